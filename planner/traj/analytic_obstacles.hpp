@@ -35,10 +35,10 @@ DistanceSample signedDistance(const VerticalCylinder& c, const Eigen::Vector3d& 
 DistanceSample signedDistance(const Box& b, const Eigen::Vector3d& p);
 
 // The union of the shapes: the distance and gradient of the nearest one (exact outside all
-// shapes). With no shapes the distance is `empty_distance` with a zero gradient.
+// shapes). With no shapes the distance is kFreeSpaceDistance with a zero gradient.
 class AnalyticDistanceField final : public DistanceField {
  public:
-  static constexpr double kEmptyDistance = 1e3;
+  static constexpr double kEmptyDistance = kFreeSpaceDistance;
 
   std::vector<Sphere> spheres;
   std::vector<VerticalCylinder> cylinders;

@@ -8,6 +8,9 @@
 
 namespace gpa::traj {
 
+// The distance reported where no obstacle is known at all (an empty world, no field).
+inline constexpr double kFreeSpaceDistance = 1e3;
+
 struct DistanceSample {
   double distance = 0.0;                               // signed, metres
   Eigen::Vector3d gradient = Eigen::Vector3d::Zero();  // d distance / d p

@@ -194,17 +194,17 @@ double uniformityPenalty(ConstraintPoints& points, double weight) {
 }
 
 double speedTrackingPenalty(ConstraintPoints& points, double desired_speed, double weight) {
-  const double v2 = desired_speed * desired_speed;
+  const double inv_v2 = 1.0 / (desired_speed * desired_speed);
   double cost = 0.0;
   auto& grads = points.gradients();
   const auto& pts = points.points();
   for (size_t k = 0; k < pts.size(); ++k) {
     const ConstraintPoint& p = pts[k];
     double slope;
-    const double P = cubicHinge(v2 - p.vel.squaredNorm(), slope);
+    const double P = cubicHinge(1.0 - p.vel.squaredNorm() * inv_v2, slope);
     if (P == 0.0) continue;
     ConstraintPointGradient& g = grads[k];
-    g.vel -= weight * p.weight * slope * 2.0 * p.vel;
+    g.vel -= weight * p.weight * slope * 2.0 * inv_v2 * p.vel;
     cost += quadrature(p, g, weight, P);
   }
   return cost;

@@ -1,0 +1,278 @@
+#include "planner/traj/trajectory_optimizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "planner/traj/time_map.hpp"
+
+namespace gpa::traj {
+namespace {
+
+bool finite(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.allFinite(); }
+
+// The warm start: inner waypoints and durations along the polyline start -> path -> target. Every
+// polyline vertex is kept as a waypoint (so the topology the path encodes survives), and each
+// segment is split into pieces of about piece_length.
+struct WarmStart {
+  Eigen::Matrix3Xd q;
+  Eigen::VectorXd T;
+  std::vector<double> lengths;
+};
+
+WarmStart warmStart(const std::vector<Eigen::Vector3d>& polyline, double piece_length,
+                    double speed) {
+  std::vector<Eigen::Vector3d> waypoints{polyline.front()};
+  for (size_t s = 1; s < polyline.size(); ++s) {
+    const Eigen::Vector3d a = polyline[s - 1], b = polyline[s];
+    const int n = std::max(1, static_cast<int>(std::lround((b - a).norm() / piece_length)));
+    for (int k = 1; k <= n; ++k) waypoints.push_back(a + (b - a) * (static_cast<double>(k) / n));
+  }
+  const int M = static_cast<int>(waypoints.size()) - 1;
+  WarmStart w;
+  w.q.resize(3, M - 1);
+  w.T.resize(M);
+  for (int i = 0; i < M; ++i) {
+    const double len = (waypoints[static_cast<size_t>(i + 1)] - waypoints[static_cast<size_t>(i)]).norm();
+    w.lengths.push_back(len);
+    // Accelerating from and braking to rest take longer than cruising.
+    const double slow = (i == 0 || i == M - 1) ? 1.5 : 1.0;
+    w.T(i) = std::max(0.05, slow * len / speed);
+    if (i + 1 < M) w.q.col(i) = waypoints[static_cast<size_t>(i + 1)];
+  }
+  return w;
+}
+
+}  // namespace
+
+const char* toString(OptimizerStatus s) {
+  switch (s) {
+    case OptimizerStatus::kConverged: return "converged";
+    case OptimizerStatus::kMaxIterations: return "max_iterations";
+    case OptimizerStatus::kLineSearchFailed: return "line_search_failed";
+    case OptimizerStatus::kInfeasible: return "infeasible";
+    case OptimizerStatus::kInvalidInput: return "invalid_input";
+  }
+  return "unknown";
+}
+
+double TrajectoryOptimizer::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd& grad,
+                                     CostBreakdown* breakdown) {
+  const int M = pieces_;
+  const int nq = 3 * (M - 1);
+  q_ = Eigen::Map<const Eigen::Matrix3Xd>(x.data(), 3, M - 1);
+  for (int i = 0; i < M; ++i) T_(i) = durationFromTau(x(nq + i));
+  minco_.setParameters(q_, T_);
+
+  gradC_.setZero();
+  gradT_.setZero();
+  const PenaltyWeights& w = weights_;
+  CostBreakdown c;
+  c.energy = w.energy * minco_.energy();
+  minco_.addEnergyGradient(gradC_, gradT_);
+  if (w.energy != 1.0) {
+    gradC_ *= w.energy;
+    gradT_ *= w.energy;
+  }
+
+  points_.sample(minco_.coefficients(), T_, kappa_);
+  c.feasibility = feasibilityPenalty(points_, limits_, w.feasibility);
+  if (problem_->field) {
+    const double clearance = config_.drone_radius + config_.safety_margin;
+    c.collision = collisionPenalty(points_, *problem_->field, clearance, w.collision);
+    if (problem_->visibility_target && w.visibility > 0.0) {
+      c.visibility = visibilityPenalty(points_, *problem_->field, *problem_->visibility_target,
+                                       config_.visibility, w.visibility);
+    }
+  }
+  if (w.uniformity > 0.0) c.uniformity = uniformityPenalty(points_, w.uniformity);
+  if (w.speed > 0.0) c.speed = speedTrackingPenalty(points_, limits_.v, w.speed);
+  points_.propagate(gradC_, gradT_);
+  c.time = executionTimePenalty(T_, w.time, gradT_);
+
+  minco_.propagateGradient(gradC_, gradT_, gradQ_, gradTotalT_);
+  grad.head(nq) = Eigen::Map<const Eigen::VectorXd>(gradQ_.data(), nq);
+  for (int i = 0; i < M; ++i) grad(nq + i) = gradTotalT_(i) * durationDerivative(x(nq + i));
+  if (breakdown) *breakdown = c;
+  return c.total();
+}
+
+TrajectoryCheck TrajectoryOptimizer::check(const Trajectory& trajectory, const DistanceField* field,
+                                           const DynamicLimits& limits) const {
+  TrajectoryCheck out;
+  out.min_clearance = std::numeric_limits<double>::infinity();
+  double t0 = 0.0;
+  for (int i = 0; i < trajectory.pieceCount(); ++i) {
+    const Piece& piece = trajectory.piece(i);
+    // Arc length of the piece from a coarse sampling, then about `spacing` between samples.
+    double length = 0.0;
+    Eigen::Vector3d prev = piece.position(0.0);
+    for (int k = 1; k <= 32; ++k) {
+      const Eigen::Vector3d p = piece.position(piece.duration * k / 32.0);
+      length += (p - prev).norm();
+      prev = p;
+    }
+    const int n = std::max(16, static_cast<int>(std::ceil(length / config_.check.spacing)));
+    for (int k = 0; k <= n; ++k) {
+      const double t = piece.duration * k / n;
+      const Eigen::Matrix<double, kCoeffsPerPiece, 5> B = basisDerivatives(t);
+      const Eigen::Matrix<double, 3, 5> D = piece.coeffs.transpose() * B;
+      out.max_v = std::max(out.max_v, D.col(1).norm());
+      out.max_a = std::max(out.max_a, D.col(2).norm());
+      out.max_j = std::max(out.max_j, D.col(3).norm());
+      if (field) {
+        out.min_clearance = std::min(out.min_clearance, field->evaluate(D.col(0), t0 + t).distance);
+      }
+    }
+    t0 += piece.duration;
+  }
+  if (!field) out.min_clearance = kFreeSpaceDistance;
+  out.collision_free = out.min_clearance >= config_.drone_radius;
+  const double tol = 1.0 + config_.check.limit_tolerance;
+  // The head state may itself exceed the limits (a throttle cut at speed); what the trajectory
+  // must not do is go beyond max(limit, head value).
+  const Eigen::Vector3d v0 = trajectory.empty() ? Eigen::Vector3d::Zero() : trajectory.velocity(0.0);
+  const Eigen::Vector3d a0 = trajectory.empty() ? Eigen::Vector3d::Zero() : trajectory.acceleration(0.0);
+  out.within_limits = out.max_v <= tol * std::max(limits.v, v0.norm()) &&
+                      out.max_a <= tol * std::max(limits.a, a0.norm()) && out.max_j <= tol * limits.j;
+  return out;
+}
+
+std::string TrajectoryOptimizer::setup(const OptimizationProblem& problem, Eigen::VectorXd& x) {
+  if (!finite(problem.start)) return "start state is not finite";
+  if (!finite(problem.target)) return "target is not finite";
+  if (!std::isfinite(problem.desired_speed) || problem.desired_speed <= 0.0) {
+    return "desired_speed must be a positive number";
+  }
+  if (problem.visibility_target && !finite(*problem.visibility_target)) {
+    return "visibility_target is not finite";
+  }
+  for (size_t i = 0; i < problem.path.size(); ++i) {
+    if (!finite(problem.path[i])) return "path[" + std::to_string(i) + "] is not finite";
+  }
+  if (!(config_.limits.v > 0 && config_.limits.a > 0 && config_.limits.j > 0)) {
+    return "limits must be positive";
+  }
+
+  // The polyline without repeated points.
+  std::vector<Eigen::Vector3d> polyline{problem.start.col(0)};
+  for (const Eigen::Vector3d& p : problem.path) {
+    if ((p - polyline.back()).norm() > 1e-6) polyline.push_back(p);
+  }
+  if ((problem.target - polyline.back()).norm() > 1e-6) {
+    polyline.push_back(problem.target);
+  } else {
+    polyline.back() = problem.target;
+  }
+  if (polyline.size() < 2) return "target coincides with the start position";
+
+  // Desired speed from the throttle sets max_v (paper Sec. V-C-2), capped by the vehicle.
+  limits_ = config_.limits;
+  limits_.v = std::min(problem.desired_speed, config_.limits.v);
+  weights_ = config_.weights;
+  problem_ = &problem;
+
+  const WarmStart warm = warmStart(polyline, config_.piece_length, limits_.v);
+  pieces_ = static_cast<int>(warm.T.size());
+  // Sample spacing v T / kappa at most half the clearance (DESIGN.md "Sampling"), with room for
+  // pieces that stretch by half during the solve.
+  const double clearance = config_.drone_radius + config_.safety_margin;
+  const double longest = *std::max_element(warm.lengths.begin(), warm.lengths.end());
+  kappa_ = std::clamp(static_cast<int>(std::ceil(1.5 * longest / (0.5 * clearance))),
+                      config_.kappa, std::max(config_.kappa, config_.max_kappa));
+
+  BoundaryState tail = BoundaryState::Zero();
+  tail.col(0) = problem.target;
+  minco_.reset(problem.start, tail, pieces_);
+  const int nq = 3 * (pieces_ - 1);
+  q_.resize(3, pieces_ - 1);
+  gradQ_.resize(3, pieces_ - 1);
+  T_.resize(pieces_);
+  gradT_.resize(pieces_);
+  gradTotalT_.resize(pieces_);
+  gradC_.resize(6 * pieces_, 3);
+
+  x.resize(nq + pieces_);
+  x.head(nq) = Eigen::Map<const Eigen::VectorXd>(warm.q.data(), nq);
+  for (int i = 0; i < pieces_; ++i) x(nq + i) = tauFromDuration(warm.T(i));
+  return {};
+}
+
+double TrajectoryOptimizer::objective(const OptimizationProblem& problem, Eigen::VectorXd& x,
+                                      Eigen::VectorXd& grad, std::string* message) {
+  Eigen::VectorXd warm;
+  const std::string error = setup(problem, warm);
+  if (!error.empty()) {
+    if (message) *message = error;
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  if (x.size() == 0) x = warm;
+  if (x.size() != warm.size()) {
+    if (message) *message = "x has " + std::to_string(x.size()) + " entries, expected " +
+                            std::to_string(warm.size());
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  grad.resize(x.size());
+  const double f = evaluate(x, grad, nullptr);
+  problem_ = nullptr;
+  return f;
+}
+
+OptimizationResult TrajectoryOptimizer::optimize(const OptimizationProblem& problem) {
+  OptimizationResult result;
+  auto invalid = [&result](std::string why) {
+    result.status = OptimizerStatus::kInvalidInput;
+    result.message = std::move(why);
+    return result;
+  };
+  Eigen::VectorXd x;
+  if (std::string error = setup(problem, x); !error.empty()) return invalid(error);
+  result.limits = limits_;
+
+  const lbfgs::Objective objective = [this](const Eigen::VectorXd& v, Eigen::VectorXd& g) {
+    return evaluate(v, g, nullptr);
+  };
+  lbfgs::Result solve{};
+  for (int attempt = 0;; ++attempt) {
+    solve = lbfgs::minimize(x, objective, config_.solver);
+    result.iterations += solve.iterations;
+    result.evaluations += solve.evaluations;
+    if (solve.status == lbfgs::Status::kInvalidParameters ||
+        solve.status == lbfgs::Status::kNonFiniteStart) {
+      return invalid(std::string("solver refused the problem: ") + lbfgs::toString(solve.status));
+    }
+    Eigen::VectorXd g(x.size());
+    evaluate(x, g, &result.cost);
+    result.trajectory = minco_.trajectory();
+    result.check = check(result.trajectory, problem.field, limits_);
+    if ((result.check.collision_free && result.check.within_limits) ||
+        attempt >= config_.max_restarts) {
+      break;
+    }
+    // Warm restart with the violated terms weighted up (EGO-Planner's restart, here with an
+    // honest outcome below).
+    ++result.restarts;
+    if (!result.check.collision_free) weights_.collision *= config_.restart_collision_gain;
+    if (!result.check.within_limits) weights_.feasibility *= config_.restart_collision_gain;
+  }
+
+  if (!result.check.collision_free || !result.check.within_limits) {
+    result.status = OptimizerStatus::kInfeasible;
+    result.message = !result.check.collision_free
+                         ? "post-check: clearance " + std::to_string(result.check.min_clearance) +
+                               " m is below the drone radius"
+                         : "post-check: dynamic limits exceeded";
+  } else if (lbfgs::isConverged(solve.status)) {
+    result.status = OptimizerStatus::kConverged;
+  } else if (solve.status == lbfgs::Status::kMaxIterations) {
+    result.status = OptimizerStatus::kMaxIterations;
+  } else {
+    result.status = OptimizerStatus::kLineSearchFailed;
+    result.message = lbfgs::toString(solve.status);
+  }
+  problem_ = nullptr;
+  return result;
+}
+
+}  // namespace gpa::traj

@@ -1,0 +1,331 @@
+#include "server/plan/plan_io.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <vector>
+
+#include "planner/traj/analytic_obstacles.hpp"
+#include "planner/traj/minco.hpp"
+#include "planner/traj/trajectory_optimizer.hpp"
+
+namespace gpa::server {
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void fail(const std::string& field, const std::string& what) {
+  throw InputError(field + ": " + what);
+}
+
+void rejectUnknownKeys(const json& j, const std::string& where,
+                       std::initializer_list<const char*> known) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool ok = false;
+    for (const char* k : known) ok = ok || it.key() == k;
+    if (!ok) fail(where.empty() ? it.key() : where + "." + it.key(), "unknown field");
+  }
+}
+
+const json& require(const json& j, const char* key, const std::string& where) {
+  const std::string field = where.empty() ? key : where + "." + key;
+  if (!j.is_object() || !j.contains(key)) fail(field, "missing");
+  return j.at(key);
+}
+
+std::string joinField(const std::string& where, const char* key) {
+  return where.empty() ? key : where + "." + key;
+}
+
+double number(const json& j, const std::string& field) {
+  if (!j.is_number()) fail(field, "expected a number");
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) fail(field, "not a finite number");
+  return v;
+}
+
+double positive(const json& j, const std::string& field) {
+  const double v = number(j, field);
+  if (!(v > 0.0)) fail(field, "must be positive");
+  return v;
+}
+
+double nonNegative(const json& j, const std::string& field) {
+  const double v = number(j, field);
+  if (v < 0.0) fail(field, "must not be negative");
+  return v;
+}
+
+template <int N>
+Eigen::Matrix<double, N, 1> vec(const json& j, const std::string& field) {
+  if (!j.is_array() || j.size() != N) {
+    fail(field, "expected an array of " + std::to_string(N) + " numbers");
+  }
+  Eigen::Matrix<double, N, 1> v;
+  for (int i = 0; i < N; ++i) v(i) = number(j[static_cast<size_t>(i)], field + "[" + std::to_string(i) + "]");
+  return v;
+}
+
+const json& array(const json& j, const std::string& field) {
+  if (!j.is_array()) fail(field, "expected an array");
+  return j;
+}
+
+// [p, v, a] as a 3x3 boundary state.
+traj::BoundaryState stateFromArray(const json& j, const std::string& field) {
+  if (!j.is_array() || j.size() != 3) fail(field, "expected [p, v, a], three 3-vectors");
+  traj::BoundaryState s;
+  for (int c = 0; c < 3; ++c) s.col(c) = vec<3>(j[static_cast<size_t>(c)], field + "[" + std::to_string(c) + "]");
+  return s;
+}
+
+json piecesJson(const traj::Trajectory& trajectory) {
+  json pieces = json::array();
+  for (const traj::Piece& piece : trajectory.pieces()) {
+    json rows = json::array();
+    for (int axis = 0; axis < 3; ++axis) {
+      json row = json::array();
+      for (int k = 0; k < traj::kCoeffsPerPiece; ++k) row.push_back(piece.coeffs(k, axis));
+      rows.push_back(row);
+    }
+    pieces.push_back({{"duration", piece.duration}, {"coefficients", rows}});
+  }
+  return pieces;
+}
+
+json solveMinco(const json& in) {
+  rejectUnknownKeys(in, "", {"mode", "head", "tail", "waypoints", "durations"});
+  const traj::BoundaryState head = stateFromArray(require(in, "head", ""), "head");
+  const traj::BoundaryState tail = stateFromArray(require(in, "tail", ""), "tail");
+  const json& wp = array(require(in, "waypoints", ""), "waypoints");
+  const json& du = array(require(in, "durations", ""), "durations");
+  if (du.size() != wp.size() + 1) {
+    fail("durations", "expected " + std::to_string(wp.size() + 1) +
+                          " durations (one more than waypoints), got " + std::to_string(du.size()));
+  }
+  const int M = static_cast<int>(du.size());
+  Eigen::Matrix3Xd q(3, M - 1);
+  Eigen::VectorXd T(M);
+  for (int i = 0; i + 1 < M; ++i) q.col(i) = vec<3>(wp[static_cast<size_t>(i)], "waypoints[" + std::to_string(i) + "]");
+  for (int i = 0; i < M; ++i) T(i) = positive(du[static_cast<size_t>(i)], "durations[" + std::to_string(i) + "]");
+  traj::MincoS3 minco;
+  minco.reset(head, tail, M);
+  minco.setParameters(q, T);
+  return {{"pieces", piecesJson(minco.trajectory())}, {"energy", minco.energy()}};
+}
+
+traj::AnalyticDistanceField obstaclesFromJson(const json& list) {
+  traj::AnalyticDistanceField field;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const std::string where = "obstacles[" + std::to_string(i) + "]";
+    const json& o = list[i];
+    if (!o.is_object()) fail(where, "expected an object");
+    const json& type = require(o, "type", where);
+    if (!type.is_string()) fail(where + ".type", "expected a string");
+    const std::string t = type.get<std::string>();
+    if (t == "cylinder") {
+      rejectUnknownKeys(o, where, {"type", "center", "radius", "z"});
+      traj::VerticalCylinder c;
+      c.center = vec<2>(require(o, "center", where), where + ".center");
+      c.radius = positive(require(o, "radius", where), where + ".radius");
+      const Eigen::Vector2d z = vec<2>(require(o, "z", where), where + ".z");
+      if (!(z(1) > z(0))) fail(where + ".z", "expected [z0, z1] with z1 > z0");
+      c.z_min = z(0);
+      c.z_max = z(1);
+      field.cylinders.push_back(c);
+    } else if (t == "sphere") {
+      rejectUnknownKeys(o, where, {"type", "center", "radius", "velocity"});
+      traj::Sphere s;
+      s.center = vec<3>(require(o, "center", where), where + ".center");
+      s.radius = positive(require(o, "radius", where), where + ".radius");
+      if (o.contains("velocity")) s.velocity = vec<3>(o["velocity"], where + ".velocity");
+      field.spheres.push_back(s);
+    } else if (t == "box") {
+      rejectUnknownKeys(o, where, {"type", "min", "max"});
+      traj::Box b;
+      b.min = vec<3>(require(o, "min", where), where + ".min");
+      b.max = vec<3>(require(o, "max", where), where + ".max");
+      if (!(b.max.array() > b.min.array()).all()) fail(where + ".max", "must exceed min on every axis");
+      field.boxes.push_back(b);
+    } else {
+      fail(where + ".type", "unknown obstacle type '" + t + "' (cylinder, sphere, box)");
+    }
+  }
+  return field;
+}
+
+void applyWeights(const json& w, traj::PenaltyWeights& weights, const std::string& where) {
+  if (!w.is_object()) fail(where, "expected an object");
+  rejectUnknownKeys(w, where, {"energy", "time", "feasibility", "collision", "visibility", "uniformity", "speed"});
+  auto set = [&](const char* key, double& target) {
+    if (w.contains(key)) target = nonNegative(w[key], joinField(where, key));
+  };
+  set("energy", weights.energy);
+  set("time", weights.time);
+  set("feasibility", weights.feasibility);
+  set("collision", weights.collision);
+  set("visibility", weights.visibility);
+  set("uniformity", weights.uniformity);
+  set("speed", weights.speed);
+}
+
+void applyLimits(const json& l, traj::DynamicLimits& limits, const std::string& where) {
+  if (!l.is_object()) fail(where, "expected an object");
+  rejectUnknownKeys(l, where, {"v", "a", "j"});
+  if (l.contains("v")) limits.v = positive(l["v"], joinField(where, "v"));
+  if (l.contains("a")) limits.a = positive(l["a"], joinField(where, "a"));
+  if (l.contains("j")) limits.j = positive(l["j"], joinField(where, "j"));
+}
+
+json costJson(const traj::CostBreakdown& c) {
+  return {{"energy", c.energy},         {"time", c.time},         {"feasibility", c.feasibility},
+          {"collision", c.collision},   {"visibility", c.visibility}, {"uniformity", c.uniformity},
+          {"speed", c.speed},           {"total", c.total()}};
+}
+
+json solveOptimize(const json& in, traj::OptimizerConfig config) {
+  rejectUnknownKeys(in, "", {"mode", "start", "target", "path", "desired_speed", "limits", "obstacles",
+                             "visibility_target", "weights"});
+  traj::OptimizationProblem problem;
+  const json& start = require(in, "start", "");
+  if (!start.is_object()) fail("start", "expected an object {p, v, a}");
+  rejectUnknownKeys(start, "start", {"p", "v", "a"});
+  problem.start.col(0) = vec<3>(require(start, "p", "start"), "start.p");
+  problem.start.col(1) = start.contains("v") ? vec<3>(start["v"], "start.v") : Eigen::Vector3d::Zero();
+  problem.start.col(2) = start.contains("a") ? vec<3>(start["a"], "start.a") : Eigen::Vector3d::Zero();
+  problem.target = vec<3>(require(in, "target", ""), "target");
+  if (in.contains("path")) {
+    const json& path = array(in["path"], "path");
+    for (size_t i = 0; i < path.size(); ++i) problem.path.push_back(vec<3>(path[i], "path[" + std::to_string(i) + "]"));
+  }
+  problem.desired_speed = positive(require(in, "desired_speed", ""), "desired_speed");
+  if (in.contains("limits")) applyLimits(in["limits"], config.limits, "limits");
+  if (in.contains("weights")) applyWeights(in["weights"], config.weights, "weights");
+  traj::AnalyticDistanceField field;
+  if (in.contains("obstacles")) field = obstaclesFromJson(array(in["obstacles"], "obstacles"));
+  problem.field = &field;
+  if (in.contains("visibility_target")) problem.visibility_target = vec<3>(in["visibility_target"], "visibility_target");
+
+  traj::TrajectoryOptimizer optimizer(config);
+  const auto t0 = std::chrono::steady_clock::now();
+  const traj::OptimizationResult r = optimizer.optimize(problem);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (r.status == traj::OptimizerStatus::kInvalidInput) throw InputError(r.message);
+
+  json out;
+  out["status"] = traj::toString(r.status);
+  if (!r.message.empty()) out["message"] = r.message;
+  out["pieces"] = piecesJson(r.trajectory);
+  out["duration"] = r.trajectory.duration();
+  out["cost"] = costJson(r.cost);
+  out["iterations"] = r.iterations;
+  out["evaluations"] = r.evaluations;
+  out["restarts"] = r.restarts;
+  out["solve_ms"] = ms;
+  out["limits"] = {{"v", r.limits.v}, {"a", r.limits.a}, {"j", r.limits.j}};
+  out["check"] = {{"min_clearance", r.check.min_clearance}, {"max_v", r.check.max_v},
+                  {"max_a", r.check.max_a},                 {"max_j", r.check.max_j},
+                  {"collision_free", r.check.collision_free}, {"within_limits", r.check.within_limits}};
+  return out;
+}
+
+json parseDocument(const std::string& text, const std::string& what) {
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {  // parse errors, and numbers beyond double's range
+    throw InputError(what + ": malformed JSON (" + std::string(e.what()) + ")");
+  }
+}
+
+}  // namespace
+
+traj::OptimizerConfig parseOptimizerConfig(const std::string& json_text, traj::OptimizerConfig c) {
+  const json j = parseDocument(json_text, "config");
+  if (!j.is_object()) fail("config", "expected an object");
+  rejectUnknownKeys(j, "", {"drone_radius", "safety_margin", "limits", "piece_length", "kappa", "max_kappa",
+                            "weights", "visibility", "solver", "check", "max_restarts", "restart_collision_gain"});
+  if (j.contains("drone_radius")) c.drone_radius = positive(j["drone_radius"], "drone_radius");
+  if (j.contains("safety_margin")) c.safety_margin = nonNegative(j["safety_margin"], "safety_margin");
+  if (j.contains("limits")) applyLimits(j["limits"], c.limits, "limits");
+  if (j.contains("piece_length")) c.piece_length = positive(j["piece_length"], "piece_length");
+  auto integer = [&](const json& v, const std::string& field, int lo) {
+    if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > 1000000) {
+      fail(field, "expected an integer >= " + std::to_string(lo));
+    }
+    return v.get<int>();
+  };
+  if (j.contains("kappa")) c.kappa = integer(j["kappa"], "kappa", 1);
+  if (j.contains("max_kappa")) c.max_kappa = integer(j["max_kappa"], "max_kappa", 1);
+  if (j.contains("weights")) applyWeights(j["weights"], c.weights, "weights");
+  if (j.contains("visibility")) {
+    const json& v = j["visibility"];
+    if (!v.is_object()) fail("visibility", "expected an object");
+    rejectUnknownKeys(v, "visibility", {"balls", "rho", "form"});
+    if (v.contains("balls")) c.visibility.balls = integer(v["balls"], "visibility.balls", 2);
+    if (v.contains("rho")) c.visibility.rho = positive(v["rho"], "visibility.rho");
+    if (v.contains("form")) {
+      const std::string f = v["form"].is_string() ? v["form"].get<std::string>() : "";
+      if (f == "ratio") c.visibility.form = traj::VisibilityForm::kRatio;
+      else if (f == "iros2021") c.visibility.form = traj::VisibilityForm::kIros2021;
+      else fail("visibility.form", "expected \"ratio\" (this paper) or \"iros2021\"");
+    }
+  }
+  if (j.contains("solver")) {
+    const json& s = j["solver"];
+    if (!s.is_object()) fail("solver", "expected an object");
+    rejectUnknownKeys(s, "solver", {"memory", "g_epsilon", "past", "delta", "max_iterations", "max_linesearch"});
+    if (s.contains("memory")) c.solver.memory = integer(s["memory"], "solver.memory", 1);
+    if (s.contains("g_epsilon")) c.solver.g_epsilon = nonNegative(s["g_epsilon"], "solver.g_epsilon");
+    if (s.contains("past")) c.solver.past = integer(s["past"], "solver.past", 0);
+    if (s.contains("delta")) c.solver.delta = nonNegative(s["delta"], "solver.delta");
+    if (s.contains("max_iterations")) c.solver.max_iterations = integer(s["max_iterations"], "solver.max_iterations", 0);
+    if (s.contains("max_linesearch")) c.solver.max_linesearch = integer(s["max_linesearch"], "solver.max_linesearch", 1);
+  }
+  if (j.contains("check")) {
+    const json& k = j["check"];
+    if (!k.is_object()) fail("check", "expected an object");
+    rejectUnknownKeys(k, "check", {"spacing", "limit_tolerance"});
+    if (k.contains("spacing")) c.check.spacing = positive(k["spacing"], "check.spacing");
+    if (k.contains("limit_tolerance")) c.check.limit_tolerance = nonNegative(k["limit_tolerance"], "check.limit_tolerance");
+  }
+  if (j.contains("max_restarts")) c.max_restarts = integer(j["max_restarts"], "max_restarts", 0);
+  if (j.contains("restart_collision_gain")) {
+    c.restart_collision_gain = positive(j["restart_collision_gain"], "restart_collision_gain");
+  }
+  return c;
+}
+
+traj::OptimizerConfig loadOptimizerConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open config file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  try {
+    return parseOptimizerConfig(ss.str());
+  } catch (const InputError& e) {
+    throw InputError(path + ": " + e.what());
+  }
+}
+
+std::string solvePlanProblem(const std::string& json_text, const traj::OptimizerConfig& config) {
+  const json in = parseDocument(json_text, "problem");
+  if (!in.is_object()) fail("problem", "expected a JSON object");
+  const json& mode = require(in, "mode", "");
+  if (!mode.is_string()) fail("mode", "expected a string");
+  const std::string m = mode.get<std::string>();
+  json out;
+  if (m == "minco") {
+    out = solveMinco(in);
+  } else if (m == "optimize") {
+    out = solveOptimize(in, config);
+  } else {
+    fail("mode", "unknown mode '" + m + "' (minco, optimize)");
+  }
+  return out.dump();
+}
+
+}  // namespace gpa::server

@@ -1,0 +1,76 @@
+// The planner config files: the shipped assets/config/planner.json equals the compiled-in
+// defaults (so neither drifts), overrides apply, and bad files are named in the error.
+#include <gtest/gtest.h>
+
+#include "server/plan/plan_io.hpp"
+
+using gpa::server::InputError;
+using gpa::server::loadOptimizerConfig;
+using gpa::server::parseOptimizerConfig;
+
+TEST(PlanConfig, ShippedFileEqualsTheDefaults) {
+  const gpa::traj::OptimizerConfig d;
+  const gpa::traj::OptimizerConfig c = loadOptimizerConfig(GPA_SOURCE_DIR "/assets/config/planner.json");
+  EXPECT_EQ(c.drone_radius, d.drone_radius);
+  EXPECT_EQ(c.safety_margin, d.safety_margin);
+  EXPECT_EQ(c.limits.v, d.limits.v);
+  EXPECT_EQ(c.limits.a, d.limits.a);
+  EXPECT_EQ(c.limits.j, d.limits.j);
+  EXPECT_EQ(c.piece_length, d.piece_length);
+  EXPECT_EQ(c.kappa, d.kappa);
+  EXPECT_EQ(c.max_kappa, d.max_kappa);
+  EXPECT_EQ(c.weights.energy, d.weights.energy);
+  EXPECT_EQ(c.weights.time, d.weights.time);
+  EXPECT_EQ(c.weights.feasibility, d.weights.feasibility);
+  EXPECT_EQ(c.weights.collision, d.weights.collision);
+  EXPECT_EQ(c.weights.visibility, d.weights.visibility);
+  EXPECT_EQ(c.weights.uniformity, d.weights.uniformity);
+  EXPECT_EQ(c.weights.speed, d.weights.speed);
+  EXPECT_EQ(c.visibility.balls, d.visibility.balls);
+  EXPECT_EQ(c.visibility.rho, d.visibility.rho);
+  EXPECT_EQ(c.visibility.form, d.visibility.form);
+  EXPECT_EQ(c.solver.memory, d.solver.memory);
+  EXPECT_EQ(c.solver.g_epsilon, d.solver.g_epsilon);
+  EXPECT_EQ(c.solver.past, d.solver.past);
+  EXPECT_EQ(c.solver.delta, d.solver.delta);
+  EXPECT_EQ(c.solver.max_iterations, d.solver.max_iterations);
+  EXPECT_EQ(c.solver.max_linesearch, d.solver.max_linesearch);
+  EXPECT_EQ(c.check.spacing, d.check.spacing);
+  EXPECT_EQ(c.check.limit_tolerance, d.check.limit_tolerance);
+  EXPECT_EQ(c.max_restarts, d.max_restarts);
+  EXPECT_EQ(c.restart_collision_gain, d.restart_collision_gain);
+}
+
+TEST(PlanConfig, OverridesApplyOnTopOfTheBase) {
+  const auto c = parseOptimizerConfig(R"({"weights":{"visibility":0},"visibility":{"form":"iros2021"},"kappa":20})");
+  EXPECT_EQ(c.weights.visibility, 0.0);
+  EXPECT_EQ(c.visibility.form, gpa::traj::VisibilityForm::kIros2021);
+  EXPECT_EQ(c.kappa, 20);
+  EXPECT_EQ(c.weights.collision, gpa::traj::PenaltyWeights{}.collision);
+}
+
+TEST(PlanConfig, ErrorsNameTheField) {
+  auto message = [](const std::string& text) {
+    try {
+      parseOptimizerConfig(text);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(R"({"wieghts":{}})").find("wieghts: unknown field"), std::string::npos);
+  EXPECT_NE(message(R"({"weights":{"time":-1}})").find("weights.time"), std::string::npos);
+  EXPECT_NE(message(R"({"limits":{"v":"fast"}})").find("limits.v: expected a number"), std::string::npos);
+  EXPECT_NE(message(R"({"visibility":{"form":"cone"}})").find("visibility.form"), std::string::npos);
+  EXPECT_NE(message(R"({"kappa":2.5})").find("kappa"), std::string::npos);
+  EXPECT_NE(message("{not json").find("malformed JSON"), std::string::npos);
+}
+
+TEST(PlanConfig, MissingFileIsNamed) {
+  try {
+    loadOptimizerConfig("/nonexistent/planner.json");
+    FAIL() << "expected an error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/planner.json"), std::string::npos);
+  }
+}
