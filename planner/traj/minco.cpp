@@ -19,11 +19,11 @@ void MincoS3::reset(const BoundaryState& head, const BoundaryState& tail, int pi
   invDiag_.assign(static_cast<size_t>(dim_), 0.0);
   b_.setZero(dim_, 3);
   adj_.setZero(dim_, 3);
-  T1_.setZero(pieces);
-  T2_.setZero(pieces);
-  T3_.setZero(pieces);
-  T4_.setZero(pieces);
-  T5_.setZero(pieces);
+  T1_.resize(pieces);
+  T2_.resize(pieces);
+  T3_.resize(pieces);
+  T4_.resize(pieces);
+  T5_.resize(pieces);
 
   // Structural profile: assemble with T = 1 (every structural entry is then non-zero), read off
   // each row's first and last non-zero column, and propagate the fill of U: row i is updated by
@@ -50,6 +50,11 @@ void MincoS3::reset(const BoundaryState& head, const BoundaryState& tail, int pi
     last_[static_cast<size_t>(i)] = hi;
   }
   std::fill(band_.begin(), band_.end(), 0.0);
+  T1_.setZero();
+  T2_.setZero();
+  T3_.setZero();
+  T4_.setZero();
+  T5_.setZero();
 }
 
 void MincoS3::setParameters(const Eigen::Matrix3Xd& q, const Eigen::VectorXd& T) {

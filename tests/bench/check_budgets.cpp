@@ -1,0 +1,97 @@
+// gpa-bench-check: reads one gpa-bench JSON report (--benchmark_format=json, with or without
+// repetitions; medians are used when present) and checks the MINCO budgets of DESIGN.md:
+//   - coefficients + energy + full gradient at most 0.5 us per piece for every M;
+//   - linear in M: time per piece at M = 80 within 1.5x of that at M = 10;
+//   - the dense solve of the same system at least 10x slower at M = 40.
+// Prints each check and a closing "N passed, N failed" line; exits non-zero on any failure.
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+
+struct Figures {
+  std::map<std::string, double> per_piece_s;  // benchmark name -> seconds per piece
+  std::map<std::string, double> real_ns;      // benchmark name -> real time per iteration, ns
+};
+
+double toNs(double t, const std::string& unit) {
+  if (unit == "ns") return t;
+  if (unit == "us") return t * 1e3;
+  if (unit == "ms") return t * 1e6;
+  return t * 1e9;
+}
+
+Figures read(const nlohmann::json& report) {
+  Figures f;
+  bool has_median = false;
+  for (const auto& b : report.at("benchmarks")) {
+    has_median = has_median || b.value("aggregate_name", "") == "median";
+  }
+  for (const auto& b : report.at("benchmarks")) {
+    const std::string aggregate = b.value("aggregate_name", "");
+    if (has_median ? aggregate != "median" : !aggregate.empty()) continue;
+    const std::string name = b.value("run_name", b.at("name").get<std::string>());
+    if (b.contains("per_piece")) f.per_piece_s[name] = b.at("per_piece").get<double>();
+    f.real_ns[name] = toNs(b.at("real_time").get<double>(), b.value("time_unit", "ns"));
+  }
+  return f;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::cerr << "usage: gpa-bench-check REPORT.json\n";
+    return 2;
+  }
+  std::ifstream in(argv[1]);
+  if (!in) {
+    std::cerr << "gpa-bench-check: " << argv[1] << ": cannot open report\n";
+    return 2;
+  }
+  Figures f;
+  try {
+    f = read(nlohmann::json::parse(in));
+  } catch (const std::exception& e) {
+    std::cerr << "gpa-bench-check: " << argv[1] << ": " << e.what() << "\n";
+    return 2;
+  }
+  int passed = 0, failed = 0;
+  auto check = [&](bool ok, const std::string& what) {
+    std::printf("%s  %s\n", ok ? "PASS" : "FAIL", what.c_str());
+    (ok ? passed : failed)++;
+  };
+  auto need = [&](const std::map<std::string, double>& m, const std::string& name) -> double {
+    auto it = m.find(name);
+    if (it == m.end()) {
+      check(false, name + " is missing from the report");
+      return -1.0;
+    }
+    return it->second;
+  };
+  char line[256];
+  for (int M : {5, 10, 20, 40, 80}) {
+    const double s = need(f.per_piece_s, "BM_MincoEvalGrad/" + std::to_string(M));
+    if (s < 0) continue;
+    std::snprintf(line, sizeof line, "BM_MincoEvalGrad/%d: %.3f us per piece (budget 0.5)", M, s * 1e6);
+    check(s <= 0.5e-6, line);
+  }
+  const double p10 = need(f.per_piece_s, "BM_MincoEvalGrad/10");
+  const double p80 = need(f.per_piece_s, "BM_MincoEvalGrad/80");
+  if (p10 > 0 && p80 > 0) {
+    std::snprintf(line, sizeof line, "linear in M: per piece at M=80 is %.2fx that at M=10 (budget 1.5x)", p80 / p10);
+    check(p80 <= 1.5 * p10, line);
+  }
+  const double band40 = need(f.real_ns, "BM_MincoEvalGrad/40");
+  const double dense40 = need(f.real_ns, "BM_MincoDenseReference/40");
+  if (band40 > 0 && dense40 > 0) {
+    std::snprintf(line, sizeof line, "dense reference at M=40 is %.1fx slower than the band solve (budget >= 10x)", dense40 / band40);
+    check(dense40 >= 10.0 * band40, line);
+  }
+  std::printf("budgets: %d passed, %d failed\n", passed, failed);
+  return failed == 0 ? 0 : 1;
+}
