@@ -2,6 +2,8 @@
 // tests/common/scenes.hpp. Counters: solver iterations and cost evaluations per solve.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+
 #include "common/scenes.hpp"
 
 namespace {
@@ -51,8 +53,47 @@ void BM_OptimizeReplan5m(benchmark::State& state) {
   runScene(state, scene);
 }
 
+// Keeping the desired speed in clutter (DESIGN.md): ten seeded 5-cylinder slaloms at 2 m/s, cruise
+// speed (beyond 3 m from start and target) for J_s on/off (arg 0: weight) and J_t's weight (arg 1).
+void BM_SpeedKeepingSlaloms(benchmark::State& state) {
+  gpa::traj::OptimizerConfig config;
+  config.weights.speed = static_cast<double>(state.range(0));
+  config.weights.time = static_cast<double>(state.range(1));
+  double sum = 0.0, min_speed = 1e9, min_clearance = 1e9;
+  int n = 0;
+  for (auto _ : state) {
+    sum = 0.0;
+    n = 0;
+    for (unsigned seed = 101; seed <= 110; ++seed) {
+      const gpa::test::Scene scene = gpa::test::randomSlalom(seed, 5);
+      const gpa::traj::OptimizationProblem problem = scene.bound();
+      const auto r = gpa::traj::TrajectoryOptimizer(config).optimize(problem);
+      min_clearance = std::min(min_clearance, r.check.min_clearance);
+      for (double t = 0.0; t <= r.trajectory.duration(); t += 0.01) {
+        const Eigen::Vector3d p = r.trajectory.position(t);
+        if ((p - problem.start.col(0)).norm() > 3.0 && (p - problem.target).norm() > 3.0) {
+          const double v = r.trajectory.velocity(t).norm();
+          sum += v;
+          min_speed = std::min(min_speed, v);
+          ++n;
+        }
+      }
+    }
+  }
+  state.counters["cruise_mean"] = sum / std::max(n, 1);
+  state.counters["cruise_min"] = min_speed;
+  state.counters["min_clearance"] = min_clearance;
+}
+
 }  // namespace
 
+BENCHMARK(BM_SpeedKeepingSlaloms)
+    ->Args({0, 20})
+    ->Args({1000, 20})
+    ->Args({0, 100})
+    ->Args({1000, 100})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OptimizeStraightCorridor)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OptimizeSlalom)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OptimizeRandomSlalom)->Arg(101)->Arg(102)->Unit(benchmark::kMillisecond);

@@ -12,6 +12,7 @@
 #include <random>
 #include <string>
 
+#include "common/random_spd.hpp"
 #include "planner/traj/lbfgs.hpp"
 
 namespace lb = gpa::traj::lbfgs;
@@ -176,20 +177,9 @@ TEST(LbfgsVsLiblbfgs, Beale) {
 
 TEST(LbfgsVsLiblbfgs, RandomSpdQuadratic) {
   const int n = 40;
-  std::mt19937 rng(11);
-  std::normal_distribution<double> normal;
-  Eigen::MatrixXd B(n, n);
-  VectorXd b(n);
-  for (int i = 0; i < n; ++i) {
-    b[i] = normal(rng);
-    for (int j = 0; j < n; ++j) B(i, j) = normal(rng);
-  }
-  const Eigen::MatrixXd A = B * B.transpose() / n + 0.05 * Eigen::MatrixXd::Identity(n, n);
-  const VectorXd x_star = A.ldlt().solve(b);
-  const lb::Objective quadratic = [&](const VectorXd& x, VectorXd& g) {
-    g.noalias() = A * x - b;
-    return 0.5 * x.dot(A * x) - b.dot(x);
-  };
+  const gpa::test::SpdQuadratic q = gpa::test::randomSpdQuadratic(n, 11, 0.05);
+  const VectorXd x_star = q.minimiser;
+  const lb::Objective quadratic = q;
   // f = O(50) is only accurate to ~1e-14: a tighter gradient test is out of reach of any line
   // search that compares costs (both solvers then stop on rounding).
   compareWithPeer("random_spd_quadratic_40d", VectorXd::Zero(n), quadratic, x_star, 1e-4, 1e-10,

@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "common/random_spd.hpp"
 #include "planner/traj/lbfgs.hpp"
 
 namespace lb = gpa::traj::lbfgs;
@@ -56,28 +57,15 @@ TEST(Lbfgs, StatusStringsAndConvergence) {
 
 TEST(Lbfgs, RandomSpdQuadraticMatchesLinearSolve) {
   const int n = 30;
-  std::mt19937 rng(7);
-  std::normal_distribution<double> normal;
-  Eigen::MatrixXd B(n, n);
-  VectorXd b(n);
-  for (int i = 0; i < n; ++i) {
-    b[i] = normal(rng);
-    for (int j = 0; j < n; ++j) B(i, j) = normal(rng);
-  }
-  const Eigen::MatrixXd A = B * B.transpose() / n + 0.1 * Eigen::MatrixXd::Identity(n, n);
-  const VectorXd x_star = A.ldlt().solve(b);
+  const gpa::test::SpdQuadratic q = gpa::test::randomSpdQuadratic(n, 7, 0.1);
+  const VectorXd& x_star = q.minimiser;
+  const VectorXd& b = q.b;
 
   VectorXd x = VectorXd::Zero(n);
   lb::Parameters p;
   p.g_epsilon = 1e-8;  // f is only accurate to ~1e-14 * |f|, which limits reachable ||g||
   p.past = 0;
-  const auto r = lb::minimize(
-      x,
-      [&](const VectorXd& v, VectorXd& g) {
-        g.noalias() = A * v - b;
-        return 0.5 * v.dot(A * v) - b.dot(v);
-      },
-      p);
+  const auto r = lb::minimize(x, q, p);
   EXPECT_EQ(r.status, lb::Status::kGradientTolerance) << lb::toString(r.status);
   EXPECT_LT((x - x_star).lpNorm<Eigen::Infinity>(), 1e-6);
   EXPECT_NEAR(r.cost, -0.5 * b.dot(x_star), 1e-10);
