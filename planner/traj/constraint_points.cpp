@@ -11,6 +11,7 @@ void ConstraintPoints::sample(const Eigen::MatrixX3d& coeffs, const Eigen::Vecto
   const size_t count = static_cast<size_t>(pieces_) * static_cast<size_t>(kappa + 1);
   points_.resize(count);
   grads_.assign(count, ConstraintPointGradient{});
+  basis_.resize(count);
   double start = 0.0;
   for (int i = 0; i < pieces_; ++i) {
     const auto c = coeffs.block<kCoeffsPerPiece, 3>(kCoeffsPerPiece * i, 0);
@@ -26,6 +27,7 @@ void ConstraintPoints::sample(const Eigen::MatrixX3d& coeffs, const Eigen::Vecto
       p.weight = p.weight_per_T * T(i);
       const Eigen::Matrix<double, kCoeffsPerPiece, 5> B = basisDerivatives(p.t_local);
       const Eigen::Matrix<double, 3, 5> D = c.transpose() * B;
+      basis_[static_cast<size_t>(index(i, j))] = B.leftCols<4>();
       p.pos = D.col(0);
       p.vel = D.col(1);
       p.acc = D.col(2);
@@ -48,7 +50,7 @@ void ConstraintPoints::propagate(Eigen::MatrixX3d& gradC, Eigen::VectorXd& gradT
       const size_t k = static_cast<size_t>(index(i, j));
       const ConstraintPoint& p = points_[k];
       const ConstraintPointGradient& g = grads_[k];
-      const Eigen::Matrix<double, kCoeffsPerPiece, 5> B = basisDerivatives(p.t_local);
+      const Eigen::Matrix<double, kCoeffsPerPiece, 4>& B = basis_[k];
       // Eq. 11 / 17: d/dc_i of p^(n)(t) is beta^(n)(t).
       gc.noalias() += B.col(0) * g.pos.transpose() + B.col(1) * g.vel.transpose() +
                       B.col(2) * g.acc.transpose() + B.col(3) * g.jerk.transpose();

@@ -53,6 +53,8 @@ class ConstraintPoints {
   int pieces_ = 0;
   std::vector<ConstraintPoint> points_;
   std::vector<ConstraintPointGradient> grads_;
+  // The basis derivatives beta^(0..3) at each point, kept from sample() for propagate().
+  std::vector<Eigen::Matrix<double, 6, 4>> basis_;
 };
 
 }  // namespace gpa::traj

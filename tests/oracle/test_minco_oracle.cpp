@@ -24,6 +24,13 @@ double worstPieceRelativeError(const Eigen::MatrixX3d& c, const Eigen::MatrixX3d
   return worst;
 }
 
+MincoS3 solvedMinco(const gpa::test::MincoProblem& p) {
+  MincoS3 minco;
+  minco.reset(p.head, p.tail, static_cast<int>(p.T.size()));
+  minco.setParameters(p.q, p.T);
+  return minco;
+}
+
 constexpr double kTol = 1e-8;
 constexpr int kMaxPieces = 40;
 
@@ -32,9 +39,7 @@ constexpr int kMaxPieces = 40;
 TEST(MincoOracle, MatchesDenseSystemForAllPieceCounts) {
   for (int M = 1; M <= kMaxPieces; ++M) {
     const auto p = gpa::test::randomMincoProblem(M, 1000u + static_cast<unsigned>(M));
-    MincoS3 minco;
-    minco.reset(p.head, p.tail, M);
-    minco.setParameters(p.q, p.T);
+    const MincoS3 minco = solvedMinco(p);
     const Eigen::MatrixX3d ref = gpa::test::denseMincoCoefficients(p.head, p.tail, p.q, p.T);
     EXPECT_LE(worstPieceRelativeError(minco.coefficients(), ref), kTol) << "M = " << M;
   }
@@ -43,9 +48,7 @@ TEST(MincoOracle, MatchesDenseSystemForAllPieceCounts) {
 TEST(MincoOracle, MatchesMinimumJerkKktSolutionForAllPieceCounts) {
   for (int M = 1; M <= kMaxPieces; ++M) {
     const auto p = gpa::test::randomMincoProblem(M, 2000u + static_cast<unsigned>(M));
-    MincoS3 minco;
-    minco.reset(p.head, p.tail, M);
-    minco.setParameters(p.q, p.T);
+    const MincoS3 minco = solvedMinco(p);
     const Eigen::MatrixX3d ref = gpa::test::kktMinimumJerkCoefficients(p.head, p.tail, p.q, p.T);
     EXPECT_LE(worstPieceRelativeError(minco.coefficients(), ref), kTol) << "M = " << M;
   }
@@ -54,9 +57,7 @@ TEST(MincoOracle, MatchesMinimumJerkKktSolutionForAllPieceCounts) {
 TEST(MincoOracle, EnergyEqualsKktObjective) {
   for (int M = 1; M <= kMaxPieces; ++M) {
     const auto p = gpa::test::randomMincoProblem(M, 3000u + static_cast<unsigned>(M));
-    MincoS3 minco;
-    minco.reset(p.head, p.tail, M);
-    minco.setParameters(p.q, p.T);
+    const MincoS3 minco = solvedMinco(p);
     const Eigen::MatrixX3d ref = gpa::test::kktMinimumJerkCoefficients(p.head, p.tail, p.q, p.T);
     const double objective = gpa::test::jerkEnergyFromGram(ref, p.T);
     EXPECT_NEAR(minco.energy(), objective, kTol * objective) << "M = " << M;

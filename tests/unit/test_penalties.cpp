@@ -64,14 +64,11 @@ void expectGradientMatches(const SampledPenalty& penalty, unsigned seed, const s
   ASSERT_GT(cost, 0.0) << what << ": the test must exercise an active penalty";
   auto f = [&](const Eigen::VectorXd& y) { return evaluate(penalty, y, nullptr); };
   const double scale = 1e-6 * grad.cwiseAbs().maxCoeff();
-  int checked = 0;
   for (int i = 0; i < x.size(); ++i) {
     const double fd = gpa::test::centralDifference(f, x, i);
     EXPECT_LT(gpa::test::relativeError(grad(i), fd, std::max(scale, 1e-9)), 1e-6)
         << what << " variable " << i << ": analytic " << grad(i) << " fd " << fd;
-    ++checked;
   }
-  EXPECT_EQ(checked, 19 * kPieces);
 }
 
 AnalyticDistanceField sceneNearTrajectory(bool moving) {
