@@ -26,6 +26,13 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(octomap 1.9 REQUIRED)
+find_package(dynamicEDT3D 1.9 REQUIRED)  # the ESDF's reference in gpa-bench only
+# PCL without VTK (we use no visualisation); its targets are linked only by the libraries that
+# need them (planner/map/global, server/mapio), so its flags stay out of every other file.
+set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io filters)
 
 enable_testing()
 add_subdirectory(planner)

@@ -1,6 +1,7 @@
 // gpa-plan: solves one planning problem given as JSON (a file named on the command line, or
 // standard input) and prints the result as JSON on standard output. Offline and deterministic.
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -54,7 +55,11 @@ int main(int argc, char** argv) {
       }
       text << in.rdbuf();
     }
-    std::cout << gpa::server::solvePlanProblem(text.str(), config) << "\n";
+    std::string base_dir;
+    if (!problem_path.empty() && problem_path != "-") {
+      base_dir = std::filesystem::path(problem_path).parent_path().string();
+    }
+    std::cout << gpa::server::solvePlanProblem(text.str(), config, base_dir) << "\n";
     return 0;
   } catch (const gpa::server::InputError& e) {
     std::cerr << "gpa-plan: " << e.what() << "\n";

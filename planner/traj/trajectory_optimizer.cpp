@@ -12,17 +12,32 @@ namespace {
 
 bool finite(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.allFinite(); }
 
+// The weighted J_d above which the warm start is stretched in time before the solve (limits
+// exceeded several times over; a feasible warm start is below 1).
+constexpr double kWarmStartFeasibilityCeiling = 1e6;
+
 // The warm start: inner waypoints and durations along the polyline start -> path -> target. Every
-// polyline vertex is kept as a waypoint (so the topology the path encodes survives), and each
-// segment is split into pieces of about piece_length.
+// polyline vertex is kept as a waypoint (so the topology the path encodes survives), except one
+// closer than a quarter piece to the vertex before it or to the target: such a piece would need
+// accelerations far beyond the limits, which the cubic hinges of J_d turn into a cost no line
+// search recovers from. Each segment is split into pieces of about piece_length.
 struct WarmStart {
   Eigen::Matrix3Xd q;
   Eigen::VectorXd T;
   std::vector<double> lengths;
 };
 
-WarmStart warmStart(const std::vector<Eigen::Vector3d>& polyline, double piece_length,
+WarmStart warmStart(const std::vector<Eigen::Vector3d>& polyline_in, double piece_length,
                     double speed) {
+  const double min_spacing = 0.25 * piece_length;
+  std::vector<Eigen::Vector3d> polyline{polyline_in.front()};
+  for (size_t s = 1; s + 1 < polyline_in.size(); ++s) {
+    if ((polyline_in[s] - polyline.back()).norm() >= min_spacing &&
+        (polyline_in[s] - polyline_in.back()).norm() >= min_spacing) {
+      polyline.push_back(polyline_in[s]);
+    }
+  }
+  polyline.push_back(polyline_in.back());
   std::vector<Eigen::Vector3d> waypoints{polyline.front()};
   for (size_t s = 1; s < polyline.size(); ++s) {
     const Eigen::Vector3d a = polyline[s - 1], b = polyline[s];
@@ -233,6 +248,18 @@ OptimizationResult TrajectoryOptimizer::optimize(const OptimizationProblem& prob
   const lbfgs::Objective objective = [this](const Eigen::VectorXd& v, Eigen::VectorXd& g) {
     return evaluate(v, g, nullptr);
   };
+  // A warm start far beyond the limits (a short piece into a sharp corner) costs 1e20 and more:
+  // its gradient is so steep that no line search finds a step. Stretch its durations first.
+  {
+    const int nq = 3 * (pieces_ - 1);
+    Eigen::VectorXd g(x.size());
+    for (int stretch = 0; stretch < 8; ++stretch) {
+      CostBreakdown c;
+      evaluate(x, g, &c);
+      if (std::isfinite(c.feasibility) && c.feasibility <= kWarmStartFeasibilityCeiling) break;
+      for (int i = 0; i < pieces_; ++i) x(nq + i) = tauFromDuration(1.5 * durationFromTau(x(nq + i)));
+    }
+  }
   lbfgs::Result solve{};
   for (int attempt = 0;; ++attempt) {
     solve = lbfgs::minimize(x, objective, config_.solver);

@@ -9,9 +9,13 @@
 #include <sstream>
 #include <vector>
 
+#include "planner/map/esdf.hpp"
+#include "planner/map/grid_path_search.hpp"
+#include "planner/map/occupancy_grid.hpp"
 #include "planner/traj/analytic_obstacles.hpp"
 #include "planner/traj/minco.hpp"
 #include "planner/traj/trajectory_optimizer.hpp"
+#include "server/mapio/map_files.hpp"
 
 namespace gpa::server {
 namespace {
@@ -158,6 +162,166 @@ traj::AnalyticDistanceField obstaclesFromJson(const json& list) {
   return field;
 }
 
+// A file named in the problem: absolute, or relative to the problem file's folder.
+std::string resolvePath(const std::string& path, const std::string& base_dir) {
+  if (path.empty() || path[0] == '/' || base_dir.empty()) return path;
+  return base_dir + "/" + path;
+}
+
+std::string stringField(const json& j, const std::string& field) {
+  if (!j.is_string() || j.get<std::string>().empty()) fail(field, "expected a non-empty string");
+  return j.get<std::string>();
+}
+
+geometry::Pose poseFromJson(const json& j, const std::string& where) {
+  if (!j.is_object()) fail(where, "expected an object {p, q}");
+  rejectUnknownKeys(j, where, {"p", "q"});
+  geometry::Pose pose;
+  pose.position = vec<3>(require(j, "p", where), where + ".p");
+  const Eigen::Vector4d q = vec<4>(require(j, "q", where), where + ".q");
+  if (std::abs(q.norm() - 1.0) > 1e-3) fail(where + ".q", "not a unit quaternion [w, x, y, z]");
+  pose.orientation = Eigen::Quaterniond(q(0), q(1), q(2), q(3)).normalized();
+  return pose;
+}
+
+// T_body_camera: a 4 x 4 rigid transform, given as four rows.
+Eigen::Isometry3d rigidFromJson(const json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 4) fail(where, "expected a 4 x 4 matrix (four rows of four numbers)");
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r) m.row(r) = vec<4>(j[static_cast<size_t>(r)], where + "[" + std::to_string(r) + "]").transpose();
+  const Eigen::Matrix3d rot = m.topLeftCorner<3, 3>();
+  if (!(rot.transpose() * rot).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || std::abs(rot.determinant() - 1.0) > 1e-6 ||
+      !m.row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1))) {
+    fail(where, "not a rigid transform (rotation must be orthonormal with determinant 1, last row [0, 0, 0, 1])");
+  }
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = rot;
+  t.translation() = m.topRightCorner<3, 1>();
+  return t;
+}
+
+geometry::CameraModel cameraFromJson(const json& j, const std::string& where) {
+  if (!j.is_object()) fail(where, "expected an object");
+  rejectUnknownKeys(j, where, {"width", "height", "fx", "fy", "cx", "cy", "T_body_camera"});
+  geometry::CameraModel cam;
+  auto dim = [&](const char* key) {
+    const json& v = require(j, key, where);
+    if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > 16384) {
+      fail(joinField(where, key), "expected an integer in [1, 16384]");
+    }
+    return v.get<int>();
+  };
+  cam.intrinsics.width = dim("width");
+  cam.intrinsics.height = dim("height");
+  cam.intrinsics.fx = positive(require(j, "fx", where), joinField(where, "fx"));
+  cam.intrinsics.fy = positive(require(j, "fy", where), joinField(where, "fy"));
+  cam.intrinsics.cx = number(require(j, "cx", where), joinField(where, "cx"));
+  cam.intrinsics.cy = number(require(j, "cy", where), joinField(where, "cy"));
+  if (j.contains("T_body_camera")) cam.body_from_camera = rigidFromJson(j["T_body_camera"], where + ".T_body_camera");
+  return cam;
+}
+
+void applyGridConfig(const json& g, map::LocalGridConfig& c, const std::string& where) {
+  if (!g.is_object()) fail(where, "expected an object");
+  rejectUnknownKeys(g, where, {"size", "resolution", "min_range", "max_range", "pixel_skip", "occupied_threshold",
+                               "virtual_floor", "virtual_ceiling"});
+  if (g.contains("size")) {
+    c.size = vec<3>(g["size"], where + ".size");
+    if (!(c.size.array() > 0.0).all()) fail(where + ".size", "every edge must be positive");
+  }
+  if (g.contains("resolution")) c.resolution = positive(g["resolution"], where + ".resolution");
+  if (g.contains("min_range")) c.min_range = nonNegative(g["min_range"], where + ".min_range");
+  if (g.contains("max_range")) c.max_range = positive(g["max_range"], where + ".max_range");
+  if (g.contains("pixel_skip")) {
+    if (!g["pixel_skip"].is_number_integer() || g["pixel_skip"].get<long long>() < 1 || g["pixel_skip"].get<long long>() > 64) {
+      fail(where + ".pixel_skip", "expected an integer in [1, 64]");
+    }
+    c.pixel_skip = g["pixel_skip"].get<int>();
+  }
+  if (g.contains("occupied_threshold")) c.occupied_threshold = positive(g["occupied_threshold"], where + ".occupied_threshold");
+  if (g.contains("virtual_floor")) c.virtual_floor = number(g["virtual_floor"], where + ".virtual_floor");
+  if (g.contains("virtual_ceiling")) c.virtual_ceiling = number(g["virtual_ceiling"], where + ".virtual_ceiling");
+  if (const std::string e = map::validate(c); !e.empty()) fail(where, e);
+}
+
+struct MapSummary {
+  std::optional<map::LocalOccupancyGrid> grid;
+  int depth_frames = 0;
+  std::size_t prior_points = 0;
+  std::size_t occupied_voxels = 0;
+  double fusion_ms = 0.0;
+  double esdf_ms = 0.0;
+};
+
+// "map": fuses the depth frames (and/or a prior map file) into the local grid around `center`,
+// then computes the ESDF the optimiser plans on. Unknown space counts as free.
+MapSummary buildMap(const json& m, const Eigen::Vector3d& default_center, const std::string& base_dir,
+                    map::LocalGridConfig grid_config, map::Esdf& esdf) {
+  if (!m.is_object()) fail("map", "expected an object");
+  rejectUnknownKeys(m, "map", {"depth_frames", "file", "grid", "center"});
+  if (!m.contains("depth_frames") && !m.contains("file")) fail("map", "expected depth_frames, file, or both");
+  if (m.contains("grid")) applyGridConfig(m["grid"], grid_config, "map.grid");
+  MapSummary summary;
+  map::LocalOccupancyGrid& grid = summary.grid.emplace(grid_config);
+  grid.moveTo(m.contains("center") ? Eigen::Vector3d(vec<3>(m["center"], "map.center")) : default_center);
+  const auto t0 = std::chrono::steady_clock::now();
+  if (m.contains("file")) {
+    const std::string path = resolvePath(stringField(m["file"], "map.file"), base_dir);
+    auto endsWith = [&](const char* ext) {
+      const std::string e(ext);
+      return path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0;
+    };
+    try {
+      std::vector<Eigen::Vector3f> points;
+      if (endsWith(".pcd")) {
+        points = readPointCloudPcd(path);
+      } else if (endsWith(".bt")) {
+        points = readOctreeBt(path).occupiedVoxelCenters();
+      } else {
+        fail("map.file", "'" + path + "': expected a .pcd or .bt file");
+      }
+      summary.prior_points = grid.markOccupied(points);
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      throw InputError(what.rfind("map.file", 0) == 0 ? what : "map.file: " + what);
+    }
+  }
+  if (m.contains("depth_frames")) {
+    const json& frames = array(m["depth_frames"], "map.depth_frames");
+    if (frames.empty()) fail("map.depth_frames", "expected at least one frame");
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const std::string where = "map.depth_frames[" + std::to_string(i) + "]";
+      const json& f = frames[i];
+      if (!f.is_object()) fail(where, "expected an object {image, camera, pose}");
+      rejectUnknownKeys(f, where, {"image", "camera", "pose"});
+      const geometry::CameraModel cam = cameraFromJson(require(f, "camera", where), where + ".camera");
+      const geometry::Pose pose = poseFromJson(require(f, "pose", where), where + ".pose");
+      const std::string image = resolvePath(stringField(require(f, "image", where), where + ".image"), base_dir);
+      geometry::DepthImage depth;
+      try {
+        depth = readDepthPng(image, cam.intrinsics.width, cam.intrinsics.height);
+      } catch (const InputError& e) {
+        throw InputError(where + ".image: " + e.what());
+      }
+      try {
+        grid.integrate(depth, cam, pose);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(where + ": " + e.what());
+      }
+      ++summary.depth_frames;
+    }
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  map::BinaryOccupancy occupancy;
+  grid.extractOccupancy(occupancy);
+  for (std::uint8_t o : occupancy.occupied) summary.occupied_voxels += o;
+  esdf.compute(occupancy);
+  const auto t2 = std::chrono::steady_clock::now();
+  summary.fusion_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  summary.esdf_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  return summary;
+}
+
 void applyWeights(const json& w, traj::PenaltyWeights& weights, const std::string& where) {
   if (!w.is_object()) fail(where, "expected an object");
   rejectUnknownKeys(w, where, {"energy", "time", "feasibility", "collision", "visibility", "uniformity", "speed"});
@@ -187,8 +351,8 @@ json costJson(const traj::CostBreakdown& c) {
           {"speed", c.speed},           {"total", c.total()}};
 }
 
-json solveOptimize(const json& in, traj::OptimizerConfig config) {
-  rejectUnknownKeys(in, "", {"mode", "start", "target", "path", "desired_speed", "limits", "obstacles",
+json solveOptimize(const json& in, traj::OptimizerConfig config, const std::string& base_dir) {
+  rejectUnknownKeys(in, "", {"mode", "start", "target", "path", "desired_speed", "limits", "obstacles", "map",
                              "visibility_target", "weights"});
   traj::OptimizationProblem problem;
   const json& start = require(in, "start", "");
@@ -205,9 +369,29 @@ json solveOptimize(const json& in, traj::OptimizerConfig config) {
   problem.desired_speed = positive(require(in, "desired_speed", ""), "desired_speed");
   if (in.contains("limits")) applyLimits(in["limits"], config.limits, "limits");
   if (in.contains("weights")) applyWeights(in["weights"], config.weights, "weights");
+  std::string warm_start = in.contains("path") ? "given" : "straight";
   traj::AnalyticDistanceField field;
+  map::Esdf esdf;
+  std::optional<MapSummary> map_summary;
+  if (in.contains("obstacles") && in.contains("map")) fail("map", "give either obstacles or map, not both");
   if (in.contains("obstacles")) field = obstaclesFromJson(array(in["obstacles"], "obstacles"));
   problem.field = &field;
+  if (in.contains("map")) {
+    map::LocalGridConfig grid;
+    grid.inflation_radius = config.drone_radius + config.safety_margin;
+    map_summary = buildMap(in["map"], 0.5 * (problem.start.col(0) + problem.target), base_dir, grid, esdf);
+    problem.field = &esdf;
+    // Without a given path, a straight warm start that crosses the inflated map is replaced by a
+    // grid search around it (the depth camera sees only the front of an obstacle).
+    if (problem.path.empty() && !map::segmentFree(*map_summary->grid, problem.start.col(0), problem.target)) {
+      const map::GridPathResult search = map::searchGridPath(*map_summary->grid, problem.start.col(0), problem.target);
+      warm_start = std::string("grid_search_") + map::toString(search.status);
+      if (search.status == map::GridPathStatus::kFound) {
+        problem.path.assign(search.path.begin() + 1, search.path.end() - 1);
+        warm_start = "grid_search";
+      }
+    }
+  }
   if (in.contains("visibility_target")) problem.visibility_target = vec<3>(in["visibility_target"], "visibility_target");
 
   traj::TrajectoryOptimizer optimizer(config);
@@ -230,6 +414,26 @@ json solveOptimize(const json& in, traj::OptimizerConfig config) {
   out["check"] = {{"min_clearance", r.check.min_clearance}, {"max_v", r.check.max_v},
                   {"max_a", r.check.max_a},                 {"max_j", r.check.max_j},
                   {"collision_free", r.check.collision_free}, {"within_limits", r.check.within_limits}};
+  if (map_summary) {
+    const map::VoxelBox& box = esdf.box();
+    auto arr = [](const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); };
+    auto inside = [&](const Eigen::Vector3d& p) {
+      return (p.array() >= box.minCorner().array()).all() && (p.array() <= box.maxCorner().array()).all();
+    };
+    out["map"] = {{"depth_frames", map_summary->depth_frames},
+                  {"prior_points", map_summary->prior_points},
+                  {"occupied_voxels", map_summary->occupied_voxels},
+                  {"window", {{"min", arr(box.minCorner())}, {"max", arr(box.maxCorner())}}},
+                  {"covers_start_and_target", inside(problem.start.col(0)) && inside(problem.target)},
+                  {"warm_start", warm_start},
+                  {"warm_start_path", [&] {
+                     json path = json::array();
+                     for (const Eigen::Vector3d& v : problem.path) path.push_back(arr(v));
+                     return path;
+                   }()},
+                  {"fusion_ms", map_summary->fusion_ms},
+                  {"esdf_ms", map_summary->esdf_ms}};
+  }
   return out;
 }
 
@@ -311,7 +515,8 @@ traj::OptimizerConfig loadOptimizerConfig(const std::string& path) {
   }
 }
 
-std::string solvePlanProblem(const std::string& json_text, const traj::OptimizerConfig& config) {
+std::string solvePlanProblem(const std::string& json_text, const traj::OptimizerConfig& config,
+                             const std::string& base_dir) {
   const json in = parseDocument(json_text, "problem");
   if (!in.is_object()) fail("problem", "expected a JSON object");
   const json& mode = require(in, "mode", "");
@@ -321,7 +526,7 @@ std::string solvePlanProblem(const std::string& json_text, const traj::Optimizer
   if (m == "minco") {
     out = solveMinco(in);
   } else if (m == "optimize") {
-    out = solveOptimize(in, config);
+    out = solveOptimize(in, config, base_dir);
   } else {
     fail("mode", "unknown mode '" + m + "' (minco, optimize)");
   }

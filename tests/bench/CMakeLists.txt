@@ -3,9 +3,9 @@ find_package(benchmark REQUIRED)
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 add_executable(gpa-bench ${bench_sources})
 target_include_directories(gpa-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(gpa-bench PRIVATE gpa_planner gpa_server benchmark::benchmark_main)
+target_link_libraries(gpa-bench PRIVATE gpa_planner gpa_server dynamicedt3d benchmark::benchmark_main)
 
-# gpa-bench-check: the MINCO budgets of DESIGN.md, read from a gpa-bench JSON report.
+# gpa-bench-check: the MINCO and ESDF budgets of DESIGN.md, read from a gpa-bench JSON report.
 add_executable(gpa-bench-check check_budgets.cpp)
 target_link_libraries(gpa-bench-check PRIVATE nlohmann_json::nlohmann_json)
 
@@ -14,3 +14,7 @@ add_test(NAME minco_budgets
   COMMAND sh -c "$<TARGET_FILE:gpa-bench> --benchmark_filter=BM_Minco --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out=minco-bench.json --benchmark_out_format=json > /dev/null && $<TARGET_FILE:gpa-bench-check> minco-bench.json"
   WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(minco_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 300)
+add_test(NAME esdf_budgets
+  COMMAND sh -c "$<TARGET_FILE:gpa-bench> --benchmark_filter='BM_EsdfRefresh|BM_DynamicEdt3dReference' --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out=esdf-bench.json --benchmark_out_format=json > /dev/null && $<TARGET_FILE:gpa-bench-check> esdf-bench.json"
+  WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(esdf_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 300)

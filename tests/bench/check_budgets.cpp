@@ -1,9 +1,17 @@
 // gpa-bench-check: reads one gpa-bench JSON report (--benchmark_format=json, with or without
-// repetitions; medians are used when present) and checks the MINCO budgets of DESIGN.md:
+// repetitions; medians are used when present) and checks the budgets of DESIGN.md for the
+// benchmarks it holds (a report of MINCO alone, of the ESDF alone, or of both):
+//   MINCO, when any BM_Minco* is in the report:
 //   - coefficients + energy + full gradient at most 0.5 us per piece for every M;
 //   - linear in M: time per piece at M = 80 within 1.5x of that at M = 10;
 //   - the dense solve of the same system at least 10x slower at M = 40.
-// Prints each check and a closing "N passed, N failed" line; exits non-zero on any failure.
+//   ESDF, when BM_EsdfRefresh or BM_DynamicEdt3dReference is in the report:
+//   - the refresh of the 100 x 100 x 40 window at most 10 ms (real time);
+//   - DynamicEDT3D on the same grid at least 3x slower;
+//   - max_abs_err_m (every voxel against brute force) at most 1e-4 m.
+// Prints each check and a closing "N passed, N failed" line; exits non-zero on any failure,
+// and when the report holds neither group.
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -14,8 +22,9 @@
 namespace {
 
 struct Figures {
-  std::map<std::string, double> per_piece_s;  // benchmark name -> seconds per piece
-  std::map<std::string, double> real_ns;      // benchmark name -> real time per iteration, ns
+  std::map<std::string, double> per_piece_s;    // benchmark name -> seconds per piece
+  std::map<std::string, double> real_ns;        // benchmark name -> real time per iteration, ns
+  std::map<std::string, double> max_abs_err_m;  // benchmark name -> that user counter
 };
 
 double toNs(double t, const std::string& unit) {
@@ -36,6 +45,7 @@ Figures read(const nlohmann::json& report) {
     if (has_median ? aggregate != "median" : !aggregate.empty()) continue;
     const std::string name = b.value("run_name", b.at("name").get<std::string>());
     if (b.contains("per_piece")) f.per_piece_s[name] = b.at("per_piece").get<double>();
+    if (b.contains("max_abs_err_m")) f.max_abs_err_m[name] = b.at("max_abs_err_m").get<double>();
     f.real_ns[name] = toNs(b.at("real_time").get<double>(), b.value("time_unit", "ns"));
   }
   return f;
@@ -74,23 +84,59 @@ int main(int argc, char** argv) {
     return it->second;
   };
   char line[256];
-  for (int M : {5, 10, 20, 40, 80}) {
-    const double s = need(f.per_piece_s, "BM_MincoEvalGrad/" + std::to_string(M));
-    if (s < 0) continue;
-    std::snprintf(line, sizeof line, "BM_MincoEvalGrad/%d: %.3f us per piece (budget 0.5)", M, s * 1e6);
-    check(s <= 0.5e-6, line);
+  // a group is checked when any of its benchmarks ran; then each missing one fails
+  auto holds = [&](const std::string& prefix) {
+    return std::any_of(f.real_ns.begin(), f.real_ns.end(),
+                       [&](const auto& kv) { return kv.first.rfind(prefix, 0) == 0; });
+  };
+  const bool minco = holds("BM_Minco");
+  const bool esdf = holds("BM_Esdf") || holds("BM_DynamicEdt3d");
+  if (!minco && !esdf) check(false, "the report holds neither MINCO nor ESDF benchmarks");
+  if (minco) {
+    for (int M : {5, 10, 20, 40, 80}) {
+      const double s = need(f.per_piece_s, "BM_MincoEvalGrad/" + std::to_string(M));
+      if (s < 0) continue;
+      std::snprintf(line, sizeof line, "BM_MincoEvalGrad/%d: %.3f us per piece (budget 0.5)", M,
+                    s * 1e6);
+      check(s <= 0.5e-6, line);
+    }
+    const double p10 = need(f.per_piece_s, "BM_MincoEvalGrad/10");
+    const double p80 = need(f.per_piece_s, "BM_MincoEvalGrad/80");
+    if (p10 > 0 && p80 > 0) {
+      std::snprintf(line, sizeof line,
+                    "linear in M: per piece at M=80 is %.2fx that at M=10 (budget 1.5x)",
+                    p80 / p10);
+      check(p80 <= 1.5 * p10, line);
+    }
+    const double band40 = need(f.real_ns, "BM_MincoEvalGrad/40");
+    const double dense40 = need(f.real_ns, "BM_MincoDenseReference/40");
+    if (band40 > 0 && dense40 > 0) {
+      std::snprintf(line, sizeof line,
+                    "dense reference at M=40 is %.1fx slower than the band solve (budget >= 10x)",
+                    dense40 / band40);
+      check(dense40 >= 10.0 * band40, line);
+    }
   }
-  const double p10 = need(f.per_piece_s, "BM_MincoEvalGrad/10");
-  const double p80 = need(f.per_piece_s, "BM_MincoEvalGrad/80");
-  if (p10 > 0 && p80 > 0) {
-    std::snprintf(line, sizeof line, "linear in M: per piece at M=80 is %.2fx that at M=10 (budget 1.5x)", p80 / p10);
-    check(p80 <= 1.5 * p10, line);
-  }
-  const double band40 = need(f.real_ns, "BM_MincoEvalGrad/40");
-  const double dense40 = need(f.real_ns, "BM_MincoDenseReference/40");
-  if (band40 > 0 && dense40 > 0) {
-    std::snprintf(line, sizeof line, "dense reference at M=40 is %.1fx slower than the band solve (budget >= 10x)", dense40 / band40);
-    check(dense40 >= 10.0 * band40, line);
+  if (esdf) {
+    const double refresh = need(f.real_ns, "BM_EsdfRefresh");
+    if (refresh > 0) {
+      std::snprintf(line, sizeof line,
+                    "BM_EsdfRefresh: %.2f ms per refresh of the window (budget 10)",
+                    refresh * 1e-6);
+      check(refresh <= 10e6, line);
+    }
+    const double peer = need(f.real_ns, "BM_DynamicEdt3dReference");
+    if (refresh > 0 && peer > 0) {
+      std::snprintf(line, sizeof line,
+                    "DynamicEDT3D on the same grid is %.1fx slower (budget >= 3x)", peer / refresh);
+      check(peer >= 3.0 * refresh, line);
+    }
+    const double err = need(f.max_abs_err_m, "BM_EsdfRefresh");
+    if (err >= 0) {
+      std::snprintf(line, sizeof line,
+                    "BM_EsdfRefresh: max_abs_err_m %.3g against brute force (budget 1e-4)", err);
+      check(err <= 1e-4, line);
+    }
   }
   std::printf("budgets: %d passed, %d failed\n", passed, failed);
   return failed == 0 ? 0 : 1;

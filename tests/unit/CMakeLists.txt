@@ -1,6 +1,14 @@
 # Unit tests: analytic ground truth and finite-difference checks (label `unit`).
 gpa_add_tests(unit gpa_server)
 target_compile_definitions(test_plan_config PRIVATE GPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_compile_definitions(test_gpa_plan PRIVATE GPA_PLAN_EXE="$<TARGET_FILE:gpa-plan>")
-add_dependencies(test_gpa_plan gpa-plan)
-target_link_libraries(test_gpa_plan PRIVATE nlohmann_json::nlohmann_json)
+foreach(t test_gpa_plan test_gpa_plan_map)
+  target_compile_definitions(${t} PRIVATE GPA_PLAN_EXE="$<TARGET_FILE:gpa-plan>")
+  add_dependencies(${t} gpa-plan)
+  target_link_libraries(${t} PRIVATE nlohmann_json::nlohmann_json)
+endforeach()
+# Independent readers and writers for the map tests: OctoMap's own OcTree reads our .bt export,
+# OpenCV writes and reads the depth PNGs directly.
+target_link_libraries(test_global_map PRIVATE octomap octomath)
+target_include_directories(test_global_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(test_map_files PRIVATE opencv_core opencv_imgcodecs)
+target_include_directories(test_map_files SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

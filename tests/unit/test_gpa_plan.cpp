@@ -3,16 +3,11 @@
 // seeded slaloms it has never seen, checked against the true geometry here; bad input.
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
+#include "common/gpa_plan_runner.hpp"
 #include "common/minco_oracle.hpp"
 #include "common/scenes.hpp"
 
@@ -21,61 +16,16 @@ using Eigen::Vector3d;
 
 namespace {
 
-struct PlanRun {
-  int exit_code = -1;
-  std::string out, err;
-};
+using gpa::test::PlanRun;
+using gpa::test::readTextFile;
+using gpa::test::trajectoryFrom;
+using gpa::test::vec3;
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// Runs gpa-plan on `input` (passed as a file, or on standard input).
 PlanRun runGpaPlan(const std::string& input, bool via_stdin = false) {
-  char in_path[] = "/tmp/gpa_plan_in_XXXXXX";
-  char err_path[] = "/tmp/gpa_plan_err_XXXXXX";
-  const int fd_in = mkstemp(in_path);
-  const int fd_err = mkstemp(err_path);
-  EXPECT_GE(fd_in, 0);
-  EXPECT_GE(fd_err, 0);
-  close(fd_err);
-  EXPECT_EQ(write(fd_in, input.data(), input.size()), static_cast<ssize_t>(input.size()));
-  close(fd_in);
-  const std::string cmd = via_stdin ? std::string(GPA_PLAN_EXE) + " < " + in_path + " 2>" + err_path
-                                    : std::string(GPA_PLAN_EXE) + " " + in_path + " 2>" + err_path;
-  PlanRun run;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  EXPECT_NE(pipe, nullptr);
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) run.out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  run.err = readFile(err_path);
-  unlink(in_path);
-  unlink(err_path);
-  return run;
+  return gpa::test::runGpaPlan(GPA_PLAN_EXE, input, via_stdin);
 }
-
-json vec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 json state(const Eigen::Matrix3d& s) { return {vec3(s.col(0)), vec3(s.col(1)), vec3(s.col(2))}; }
-
-gpa::traj::Trajectory trajectoryFrom(const json& result) {
-  std::vector<gpa::traj::Piece> pieces;
-  for (const json& p : result.at("pieces")) {
-    gpa::traj::Piece piece;
-    piece.duration = p.at("duration").get<double>();
-    for (int axis = 0; axis < 3; ++axis) {
-      for (int k = 0; k < 6; ++k) piece.coeffs(k, axis) = p.at("coefficients").at(axis).at(k).get<double>();
-    }
-    pieces.push_back(piece);
-  }
-  return gpa::traj::Trajectory(pieces);
-}
 
 json slalomProblem(const gpa::test::Scene& scene) {
   json obstacles = json::array();
@@ -233,13 +183,8 @@ TEST(GpaPlan, BadInputNamesTheOffendingField) {
 }
 
 TEST(GpaPlan, MissingProblemFileIsNamed) {
-  FILE* pipe = popen(GPA_PLAN_EXE " /nonexistent/problem.json 2>&1", "r");
-  ASSERT_NE(pipe, nullptr);
-  std::array<char, 1024> buf{};
-  std::string out;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  EXPECT_NE(WEXITSTATUS(status), 0);
-  EXPECT_NE(out.find("/nonexistent/problem.json"), std::string::npos);
+  const PlanRun run = gpa::test::runCommand(GPA_PLAN_EXE, "/nonexistent/problem.json");
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.err.find("/nonexistent/problem.json"), std::string::npos) << run.err;
+  EXPECT_TRUE(run.out.empty());
 }
