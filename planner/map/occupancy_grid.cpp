@@ -153,15 +153,22 @@ bool LocalOccupancyGrid::vote(std::size_t slot, bool hit) {
 
 namespace {
 
+// floor() without the libm call that baseline x86-64 (no SSE4.1 round) makes of std::floor:
+// this is on the per-ray path.
+inline int floorToInt(double x) {
+  const int i = static_cast<int>(x);
+  return i - (x < i ? 1 : 0);
+}
+
+inline Eigen::Vector3i floorVoxel(const Eigen::Vector3d& p) { return {floorToInt(p.x()), floorToInt(p.y()), floorToInt(p.z())}; }
+
 // Amanatides-Woo traversal of the voxels the segment a -> b (voxel coordinates) crosses, in
 // order; fn(voxel) returns false to stop.
 template <typename Fn>
 void walkVoxels(const Eigen::Vector3d& a, const Eigen::Vector3d& b, Fn fn) {
   const Eigen::Vector3d dir = b - a;
-  Eigen::Vector3i v(static_cast<int>(std::floor(a.x())), static_cast<int>(std::floor(a.y())),
-                    static_cast<int>(std::floor(a.z())));
-  const Eigen::Vector3i last(static_cast<int>(std::floor(b.x())), static_cast<int>(std::floor(b.y())),
-                             static_cast<int>(std::floor(b.z())));
+  Eigen::Vector3i v = floorVoxel(a);
+  const Eigen::Vector3i last = floorVoxel(b);
   Eigen::Vector3i step;
   Eigen::Vector3d t_max, t_delta;
   for (int k = 0; k < 3; ++k) {
@@ -192,70 +199,62 @@ void walkVoxels(const Eigen::Vector3d& a, const Eigen::Vector3d& b, Fn fn) {
 }  // namespace
 
 void LocalOccupancyGrid::castRay(const Ray& ray, const Eigen::Vector3d& camera, IntegrationStats& stats) {
-  // walkVoxels, specialised for the hot path: the slot and the window test are kept up to date
-  // per step on the one axis that moves, instead of being recomputed from the voxel index.
+  // walkVoxels, specialised for the hot path: the linear slot moves by a fixed stride per step,
+  // and the ring's wrap and the window's face are count-downs per axis, set up once per ray.
   const VoxelBox& w = ring_.window();
   const Eigen::Vector3d dir = camera - ray.end;
-  Eigen::Vector3i v(static_cast<int>(std::floor(ray.end.x())), static_cast<int>(std::floor(ray.end.y())),
-                    static_cast<int>(std::floor(ray.end.z())));
+  const Eigen::Vector3i v = floorVoxel(ray.end);
   if (!w.contains(v)) return;
-  const Eigen::Vector3i last(static_cast<int>(std::floor(camera.x())), static_cast<int>(std::floor(camera.y())),
-                             static_cast<int>(std::floor(camera.z())));
+  const Eigen::Vector3i last = floorVoxel(camera);
   int steps_left = (last - v).cwiseAbs().sum();  // voxels after the first, if none is skipped
-  int local[3], slot[3], step[3];
   const std::ptrdiff_t stride[3] = {1, w.size.x(), static_cast<std::ptrdiff_t>(w.size.x()) * w.size.y()};
-  Eigen::Vector3d t_max, t_delta;
-  const std::size_t first_slot = ring_.linearSlot(v);
+  std::ptrdiff_t delta[3], wrap_jump[3];
+  int to_face[3], to_wrap[3];
+  double t_max[3], t_delta[3];
   for (int k = 0; k < 3; ++k) {
-    local[k] = v(k) - w.min_index(k);
-    slot[k] = ring_.slot(v(k), k);
-    if (dir(k) > 0.0) {
-      step[k] = 1;
-      t_delta(k) = 1.0 / dir(k);
-      t_max(k) = (v(k) + 1.0 - ray.end(k)) * t_delta(k);
-    } else if (dir(k) < 0.0) {
-      step[k] = -1;
-      t_delta(k) = -1.0 / dir(k);
-      t_max(k) = (ray.end(k) - v(k)) * t_delta(k);
+    const int local = v(k) - w.min_index(k), slot = ring_.slot(v(k), k), n = w.size(k);
+    const int step = dir(k) > 0.0 ? 1 : (dir(k) < 0.0 ? -1 : 0);
+    delta[k] = step * stride[k];
+    wrap_jump[k] = -step * n * stride[k];
+    to_face[k] = step > 0 ? n - 1 - local : local;  // steps before leaving the window
+    to_wrap[k] = step > 0 ? n - 1 - slot : slot;    // steps before the slot wraps around
+    if (step == 0) {
+      t_delta[k] = t_max[k] = std::numeric_limits<double>::infinity();
     } else {
-      step[k] = 0;
-      t_delta(k) = t_max(k) = std::numeric_limits<double>::infinity();
+      t_delta[k] = 1.0 / std::abs(dir(k));
+      t_max[k] = (step > 0 ? v(k) + 1.0 - ray.end(k) : ray.end(k) - v(k)) * t_delta[k];
     }
   }
-  std::ptrdiff_t linear = static_cast<std::ptrdiff_t>(first_slot);
+  std::ptrdiff_t linear = static_cast<std::ptrdiff_t>(ring_.linearSlot(v));
+  const int stop_run = config_.early_stop_run;
   int run = 0;
+  std::size_t traversed = 1;
   // One miss vote; false once the run of voxels other rays have visited is long enough to stop.
   auto visit = [&]() {
     if (vote(static_cast<std::size_t>(linear), false)) {
       run = 0;
       return true;
     }
-    return !(config_.early_stop_run > 0 && ++run >= config_.early_stop_run);
+    return !(stop_run > 0 && ++run >= stop_run);
   };
-  ++stats.voxels_traversed;
-  if (!ray.hit && !visit()) return;  // a hit ray's own end voxel already has its vote
-  for (; steps_left > 0; --steps_left) {
-    // the axis whose face comes first (written for conditional moves, not branches)
-    const bool y_first = t_max(1) < t_max(0);
-    int k = y_first ? 1 : 0;
-    const double tk = y_first ? t_max(1) : t_max(0);
-    k = t_max(2) < tk ? 2 : k;
-    if (t_max(k) > 1.0) return;
-    t_max(k) += t_delta(k);
-    local[k] += step[k];
-    if (local[k] < 0 || local[k] >= w.size(k)) return;  // left the window
-    slot[k] += step[k];
-    linear += step[k] * stride[k];
-    if (slot[k] == w.size(k)) {
-      slot[k] = 0;
-      linear -= w.size(k) * stride[k];
-    } else if (slot[k] < 0) {
-      slot[k] = w.size(k) - 1;
-      linear += w.size(k) * stride[k];
+  if (ray.hit || visit()) {  // a hit ray's own end voxel already has its vote
+    for (; steps_left > 0; --steps_left) {
+      // the axis whose face comes first (written for conditional moves, not branches)
+      const bool y_first = t_max[1] < t_max[0];
+      int k = y_first ? 1 : 0;
+      k = t_max[2] < (y_first ? t_max[1] : t_max[0]) ? 2 : k;
+      if (t_max[k] > 1.0 || --to_face[k] < 0) break;  // at the camera, or out of the window
+      t_max[k] += t_delta[k];
+      linear += delta[k];
+      if (--to_wrap[k] < 0) {
+        linear += wrap_jump[k];
+        to_wrap[k] = w.size(k) - 1;
+      }
+      ++traversed;
+      if (!visit()) break;
     }
-    ++stats.voxels_traversed;
-    if (!visit()) return;
   }
+  stats.voxels_traversed += traversed;
 }
 
 void LocalOccupancyGrid::thickenSurface(const Ray& ray, const Eigen::Vector3d& camera, double thickness) {
@@ -354,8 +353,7 @@ IntegrationStats LocalOccupancyGrid::integrate(const geometry::DepthImage& depth
       // ends in; a hit ray whose end voxel another ray already claimed is not kept for
       // traversal (EGO-Planner's skip).
       if (hit) {
-        const Eigen::Vector3i ev(static_cast<int>(std::floor(e.x())), static_cast<int>(std::floor(e.y())),
-                                 static_cast<int>(std::floor(e.z())));
+        const Eigen::Vector3i ev = floorVoxel(e);
         if (!vote(ring_.linearSlot(ev), true) && config_.skip_shared_end_voxels) continue;
       }
       rays_.push_back({e, hit, true});

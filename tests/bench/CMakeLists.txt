@@ -14,7 +14,9 @@ add_test(NAME minco_budgets
   COMMAND sh -c "$<TARGET_FILE:gpa-bench> --benchmark_filter=BM_Minco --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out=minco-bench.json --benchmark_out_format=json > /dev/null && $<TARGET_FILE:gpa-bench-check> minco-bench.json"
   WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(minco_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 300)
-add_test(NAME esdf_budgets
-  COMMAND sh -c "$<TARGET_FILE:gpa-bench> --benchmark_filter='BM_EsdfRefresh|BM_DynamicEdt3dReference' --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out=esdf-bench.json --benchmark_out_format=json > /dev/null && $<TARGET_FILE:gpa-bench-check> esdf-bench.json"
+# The map's budgets in one run (issue 3): the ESDF refresh against DynamicEDT3D and brute force,
+# depth fusion against naive marching.
+add_test(NAME map_budgets
+  COMMAND sh -c "$<TARGET_FILE:gpa-bench> --benchmark_filter='BM_EsdfRefresh|BM_DynamicEdt3dReference|BM_DepthFusion$|BM_DepthFusionNaive' --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out=map-bench.json --benchmark_out_format=json > /dev/null && $<TARGET_FILE:gpa-bench-check> map-bench.json"
   WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
-set_tests_properties(esdf_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 300)
+set_tests_properties(map_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 600)

@@ -1,6 +1,6 @@
 // gpa-bench-check: reads one gpa-bench JSON report (--benchmark_format=json, with or without
 // repetitions; medians are used when present) and checks the budgets of DESIGN.md for the
-// benchmarks it holds (a report of MINCO alone, of the ESDF alone, or of both):
+// benchmarks it holds (MINCO, the map, or both):
 //   MINCO, when any BM_Minco* is in the report:
 //   - coefficients + energy + full gradient at most 0.5 us per piece for every M;
 //   - linear in M: time per piece at M = 80 within 1.5x of that at M = 10;
@@ -9,6 +9,9 @@
 //   - the refresh of the 100 x 100 x 40 window at most 10 ms (real time);
 //   - DynamicEDT3D on the same grid at least 3x slower;
 //   - max_abs_err_m (every voxel against brute force) at most 1e-4 m.
+//   Depth fusion, when BM_DepthFusion is in the report:
+//   - one 640 x 480 frame into the default window at most 3 ms (real time);
+//   - the naive per-ray marching peer (BM_DepthFusionNaive) at least 5x slower.
 // Prints each check and a closing "N passed, N failed" line; exits non-zero on any failure,
 // and when the report holds neither group.
 #include <algorithm>
@@ -91,7 +94,8 @@ int main(int argc, char** argv) {
   };
   const bool minco = holds("BM_Minco");
   const bool esdf = holds("BM_Esdf") || holds("BM_DynamicEdt3d");
-  if (!minco && !esdf) check(false, "the report holds neither MINCO nor ESDF benchmarks");
+  const bool fusion = holds("BM_DepthFusion");
+  if (!minco && !esdf && !fusion) check(false, "the report holds no MINCO, ESDF or depth fusion benchmarks");
   if (minco) {
     for (int M : {5, 10, 20, 40, 80}) {
       const double s = need(f.per_piece_s, "BM_MincoEvalGrad/" + std::to_string(M));
@@ -136,6 +140,18 @@ int main(int argc, char** argv) {
       std::snprintf(line, sizeof line,
                     "BM_EsdfRefresh: max_abs_err_m %.3g against brute force (budget 1e-4)", err);
       check(err <= 1e-4, line);
+    }
+  }
+  if (fusion) {
+    const double frame = need(f.real_ns, "BM_DepthFusion");
+    if (frame > 0) {
+      std::snprintf(line, sizeof line, "BM_DepthFusion: %.2f ms per 640 x 480 frame (budget 3)", frame * 1e-6);
+      check(frame <= 3e6, line);
+    }
+    const double naive = need(f.real_ns, "BM_DepthFusionNaive");
+    if (frame > 0 && naive > 0) {
+      std::snprintf(line, sizeof line, "naive per-ray marching is %.1fx slower (budget >= 5x)", naive / frame);
+      check(naive >= 5.0 * frame, line);
     }
   }
   std::printf("budgets: %d passed, %d failed\n", passed, failed);
