@@ -69,6 +69,7 @@ LocalOccupancyGrid::LocalOccupancyGrid(const LocalGridConfig& config) : config_(
     for (int y = -r; y <= r; ++y)
       for (int x = -r; x <= r; ++x)
         if (x * x + y * y + z * z <= r2) kernel_.emplace_back(x, y, z);
+  kernel_reach_ = r;
   ring_.setWindowMin(voxelIndex(Eigen::Vector3d::Zero(), config.resolution) - n / 2);
 }
 
@@ -132,16 +133,37 @@ void LocalOccupancyGrid::moveTo(const Eigen::Vector3d& center) {
   for (std::size_t s : slots) forgetSlot(s);
   ring_.setWindowMin(new_min);
   // The entering voxels (the same slots) start unknown; their inflation counts come from the
-  // occupied voxels that stayed.
-  for (std::size_t s : slots) {
-    const Eigen::Vector3i e = ring_.globalOf(s);
-    int count = 0;
-    for (const Eigen::Vector3i& o : kernel_) {
-      const Eigen::Vector3i n = e + o;
-      if (ring_.inWindow(n) && occupiedLogOdds(log_odds_[ring_.linearSlot(n)])) ++count;
-    }
-    inflation_count_[s] = static_cast<std::uint16_t>(count);
+  // occupied voxels that stayed, of which only those within the kernel's reach of the entering
+  // side can contribute: scan that band of the staying box, not every entering voxel's kernel.
+  const int reach = kernel_reach_;
+  Eigen::Vector3i stay_min, stay_max, band_lo, band_hi;  // band: v < band_lo or v >= band_hi
+  for (int a = 0; a < 3; ++a) {
+    stay_min(a) = std::max(old.min_index(a), new_min(a));
+    stay_max(a) = std::min(old_max(a), new_max(a));
+    band_lo(a) = new_min(a) < old.min_index(a) ? stay_min(a) + reach : stay_min(a);
+    band_hi(a) = new_max(a) > old_max(a) ? stay_max(a) - reach : stay_max(a);
   }
+  auto inBand = [&](int v, int a) { return v < band_lo(a) || v >= band_hi(a); };
+  auto entering = [&](const Eigen::Vector3i& n) {
+    return (n.array() >= new_min.array()).all() && (n.array() < new_max.array()).all() &&
+           !((n.array() >= old.min_index.array()).all() && (n.array() < old_max.array()).all());
+  };
+  for (int z = stay_min.z(); z < stay_max.z(); ++z)
+    for (int y = stay_min.y(); y < stay_max.y(); ++y) {
+      const bool whole_row = inBand(z, 2) || inBand(y, 1);
+      for (int x = stay_min.x(); x < stay_max.x(); ++x) {
+        if (!whole_row && !inBand(x, 0)) {
+          x = std::max(x, band_hi.x() - 1);  // jump over the row's interior
+          continue;
+        }
+        const Eigen::Vector3i v(x, y, z);
+        if (!occupiedLogOdds(log_odds_[ring_.linearSlot(v)])) continue;
+        for (const Eigen::Vector3i& o : kernel_) {
+          const Eigen::Vector3i n = v + o;
+          if (entering(n)) ++inflation_count_[ring_.linearSlot(n)];
+        }
+      }
+    }
 }
 
 bool LocalOccupancyGrid::vote(std::size_t slot, bool hit) {

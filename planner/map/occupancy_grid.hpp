@@ -141,6 +141,7 @@ class LocalOccupancyGrid {
   std::vector<std::uint8_t> known_;             // 1 once observed (else unknown)
   int frame_ = 0;                               // 1..127, see integrate()
   std::vector<Eigen::Vector3i> kernel_;         // inflation offsets, |o| r <= inflation_radius
+  int kernel_reach_ = 0;                        // largest |o| component, voxels
   std::vector<std::size_t> touched_;            // slots voted on in this frame
   std::vector<Ray> rays_;
   std::vector<Eigen::Vector4d> pixel_rays_;

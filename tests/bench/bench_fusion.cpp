@@ -68,3 +68,20 @@ void BM_DepthFusionThin(benchmark::State& state) {
 
 BENCHMARK(BM_DepthFusionThin)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DepthFusionStopRun)->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Arg(6)->Unit(benchmark::kMillisecond);
+
+// Moving the window by one voxel (as the drone crosses a voxel face, every ~50 ms at 2 m/s) with
+// a fused scene in it: the slab that leaves is forgotten, the one that enters gets its inflation.
+void BM_GridMoveOneVoxel(benchmark::State& state) {
+  const geometry::CameraModel camera;
+  geometry::Pose pose;
+  pose.position = Eigen::Vector3d(0.0, 0.0, 1.2);
+  map::LocalOccupancyGrid grid;
+  grid.moveTo(pose.position);
+  grid.integrate(test::renderDepth(fusionScene(), camera, pose), camera, pose);
+  double x = 0.0;
+  for (auto _ : state) {
+    x = x > 0.0 ? 0.0 : 0.1;  // back and forth across one face
+    grid.moveTo(Eigen::Vector3d(x, 0.0, 1.2));
+  }
+}
+BENCHMARK(BM_GridMoveOneVoxel)->Unit(benchmark::kMicrosecond);
