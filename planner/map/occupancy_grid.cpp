@@ -234,7 +234,7 @@ void LocalOccupancyGrid::castRay(const Ray& ray, const Eigen::Vector3d& camera, 
   int to_face[3], to_wrap[3];
   double t_max[3], t_delta[3];
   for (int k = 0; k < 3; ++k) {
-    const int local = v(k) - w.min_index(k), slot = ring_.slot(v(k), k), n = w.size(k);
+    const int local = v(k) - w.min_index(k), slot = ring_.slotInWindow(v(k), k), n = w.size(k);
     const int step = dir(k) > 0.0 ? 1 : (dir(k) < 0.0 ? -1 : 0);
     delta[k] = step * stride[k];
     wrap_jump[k] = -step * n * stride[k];
@@ -259,7 +259,7 @@ void LocalOccupancyGrid::castRay(const Ray& ray, const Eigen::Vector3d& camera, 
     }
     return !(stop_run > 0 && ++run >= stop_run);
   };
-  if (ray.hit || visit()) {  // a hit ray's own end voxel already has its vote
+  {  // the ray's own end voxel already has its vote (integrate)
     for (; steps_left > 0; --steps_left) {
       // the axis whose face comes first (written for conditional moves, not branches)
       const bool y_first = t_max[1] < t_max[0];
@@ -375,11 +375,16 @@ IntegrationStats LocalOccupancyGrid::integrate(const geometry::DepthImage& depth
       // ends in; a hit ray whose end voxel another ray already claimed is not kept for
       // traversal (EGO-Planner's skip).
       if (hit) {
-        const Eigen::Vector3i ev = floorVoxel(e);
-        if (!vote(ring_.linearSlot(ev), true) && config_.skip_shared_end_voxels) continue;
+        if (!vote(ring_.linearSlot(floorVoxel(e)), true) && config_.skip_shared_end_voxels) continue;
       }
       rays_.push_back({e, hit, true});
     }
+  }
+  // Free-ending rays (max range, window face) in a second round, after every surface has voted:
+  // one per end voxel, like the surface rays. Every kept ray's end voxel then has its vote.
+  for (Ray& r : rays_) {
+    if (r.hit) continue;
+    r.traverse = vote(ring_.linearSlot(floorVoxel(r.end)), false) || !config_.skip_shared_end_voxels;
   }
   for (const Ray& r : rays_) {
     if (r.traverse) castRay(r, o, stats);

@@ -34,15 +34,17 @@ class RingBuffer {
     const int m = global % n;
     return m < 0 ? m + n : m;
   }
-  // Linear slot of a voxel inside the window: one compare per axis instead of a modulo, since
-  // the slot of min_index + k is min_slot + k wrapped once (this is the hot path of raycasting).
+  // Per-axis slot of a voxel inside the window: one compare instead of a modulo, since the slot
+  // of min_index + k is min_slot + k wrapped once (this is the hot path of raycasting).
+  int slotInWindow(int global, int axis) const {
+    const int s = min_slot_(axis) + (global - window_.min_index(axis));
+    return s >= window_.size(axis) ? s - window_.size(axis) : s;
+  }
   std::size_t linearSlot(const Eigen::Vector3i& global) const {
-    auto wrapped = [&](int a) {
-      const int s = min_slot_(a) + (global(a) - window_.min_index(a));
-      return static_cast<std::size_t>(s >= window_.size(a) ? s - window_.size(a) : s);
-    };
-    return wrapped(0) + static_cast<std::size_t>(window_.size.x()) *
-                            (wrapped(1) + static_cast<std::size_t>(window_.size.y()) * wrapped(2));
+    return static_cast<std::size_t>(slotInWindow(global.x(), 0)) +
+           static_cast<std::size_t>(window_.size.x()) *
+               (static_cast<std::size_t>(slotInWindow(global.y(), 1)) +
+                static_cast<std::size_t>(window_.size.y()) * static_cast<std::size_t>(slotInWindow(global.z(), 2)));
   }
   // The global index that a linear slot holds in the current window (inverse of linearSlot).
   Eigen::Vector3i globalOf(std::size_t linear_slot) const {
