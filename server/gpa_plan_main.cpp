@@ -14,7 +14,8 @@ namespace {
 constexpr const char* kUsage =
     "usage: gpa-plan [--config FILE] [PROBLEM.json]\n"
     "  Reads one problem (from PROBLEM.json, or standard input when absent or '-'),\n"
-    "  writes one JSON result to standard output. Modes: minco, optimize (see README).\n";
+    "  writes one JSON result to standard output. Modes: minco, optimize (on analytic\n"
+    "  obstacles, depth frames or a .pcd/.bt map; see README).\n";
 
 }  // namespace
 
