@@ -1,6 +1,7 @@
 # libgpa_planner: the paper as pure computation (no sockets, threads, files or clocks).
 file(GLOB GPA_PLANNER_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/geometry/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/intent/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/map/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/traj/*.cpp)
 add_library(gpa_planner STATIC ${GPA_PLANNER_SOURCES})
