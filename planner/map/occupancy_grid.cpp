@@ -184,57 +184,27 @@ inline int floorToInt(double x) {
 
 inline Eigen::Vector3i floorVoxel(const Eigen::Vector3d& p) { return {floorToInt(p.x()), floorToInt(p.y()), floorToInt(p.z())}; }
 
-// Amanatides-Woo traversal of the voxels the segment a -> b (voxel coordinates) crosses, in
-// order; fn(voxel) returns false to stop.
-template <typename Fn>
-void walkVoxels(const Eigen::Vector3d& a, const Eigen::Vector3d& b, Fn fn) {
-  const Eigen::Vector3d dir = b - a;
-  Eigen::Vector3i v = floorVoxel(a);
-  const Eigen::Vector3i last = floorVoxel(b);
-  Eigen::Vector3i step;
-  Eigen::Vector3d t_max, t_delta;
-  for (int k = 0; k < 3; ++k) {
-    if (dir(k) > 0.0) {
-      step(k) = 1;
-      t_delta(k) = 1.0 / dir(k);
-      t_max(k) = (v(k) + 1.0 - a(k)) * t_delta(k);
-    } else if (dir(k) < 0.0) {
-      step(k) = -1;
-      t_delta(k) = -1.0 / dir(k);
-      t_max(k) = (a(k) - v(k)) * t_delta(k);
-    } else {
-      step(k) = 0;
-      t_delta(k) = t_max(k) = std::numeric_limits<double>::infinity();
-    }
-  }
-  while (fn(v)) {
-    if (v == last) return;
-    int k = 0;
-    if (t_max(1) < t_max(k)) k = 1;
-    if (t_max(2) < t_max(k)) k = 2;
-    if (t_max(k) > 1.0) return;
-    v(k) += step(k);
-    t_max(k) += t_delta(k);
-  }
-}
-
 }  // namespace
 
-void LocalOccupancyGrid::castRay(const Ray& ray, const Eigen::Vector3d& camera, IntegrationStats& stats) {
-  // walkVoxels, specialised for the hot path: the linear slot moves by a fixed stride per step,
-  // and the ring's wrap and the window's face are count-downs per axis, set up once per ray.
-  const VoxelBox& w = ring_.window();
-  const Eigen::Vector3d dir = camera - ray.end;
-  const Eigen::Vector3i v = floorVoxel(ray.end);
-  if (!w.contains(v)) return;
-  const Eigen::Vector3i last = floorVoxel(camera);
-  int steps_left = (last - v).cwiseAbs().sum();  // voxels after the first, if none is skipped
+namespace {
+
+// Amanatides-Woo traversal of the voxels the segment a -> b (voxel coordinates) crosses after the
+// one a lies in, specialised for the ring: the linear slot moves by a fixed stride per step, and
+// the ring's wrap and the window's face are count-downs per axis, set up once per segment.
+// visit(slot) returns false to stop; returns the voxels visited. (The hot path of raycasting.)
+template <typename Visit>
+std::size_t marchRing(const RingBuffer& ring, const Eigen::Vector3d& a, const Eigen::Vector3d& b, Visit visit) {
+  const VoxelBox& w = ring.window();
+  const Eigen::Vector3d dir = b - a;
+  const Eigen::Vector3i v = floorVoxel(a);
+  if (!w.contains(v)) return 0;
+  int steps_left = (floorVoxel(b) - v).cwiseAbs().sum();
   const std::ptrdiff_t stride[3] = {1, w.size.x(), static_cast<std::ptrdiff_t>(w.size.x()) * w.size.y()};
   std::ptrdiff_t delta[3], wrap_jump[3];
   int to_face[3], to_wrap[3];
   double t_max[3], t_delta[3];
   for (int k = 0; k < 3; ++k) {
-    const int local = v(k) - w.min_index(k), slot = ring_.slotInWindow(v(k), k), n = w.size(k);
+    const int local = v(k) - w.min_index(k), slot = ring.slotInWindow(v(k), k), n = w.size(k);
     const int step = dir(k) > 0.0 ? 1 : (dir(k) < 0.0 ? -1 : 0);
     delta[k] = step * stride[k];
     wrap_jump[k] = -step * n * stride[k];
@@ -244,46 +214,49 @@ void LocalOccupancyGrid::castRay(const Ray& ray, const Eigen::Vector3d& camera, 
       t_delta[k] = t_max[k] = std::numeric_limits<double>::infinity();
     } else {
       t_delta[k] = 1.0 / std::abs(dir(k));
-      t_max[k] = (step > 0 ? v(k) + 1.0 - ray.end(k) : ray.end(k) - v(k)) * t_delta[k];
+      t_max[k] = (step > 0 ? v(k) + 1.0 - a(k) : a(k) - v(k)) * t_delta[k];
     }
   }
-  std::ptrdiff_t linear = static_cast<std::ptrdiff_t>(ring_.linearSlot(v));
+  std::ptrdiff_t linear = static_cast<std::ptrdiff_t>(ring.linearSlot(v));
+  std::size_t visited = 0;
+  for (; steps_left > 0; --steps_left) {
+    // the axis whose face comes first (written for conditional moves, not branches)
+    const bool y_first = t_max[1] < t_max[0];
+    int k = y_first ? 1 : 0;
+    k = t_max[2] < (y_first ? t_max[1] : t_max[0]) ? 2 : k;
+    if (t_max[k] > 1.0 || --to_face[k] < 0) break;  // at b, or out of the window
+    t_max[k] += t_delta[k];
+    linear += delta[k];
+    if (--to_wrap[k] < 0) {
+      linear += wrap_jump[k];
+      to_wrap[k] = w.size(k) - 1;
+    }
+    ++visited;
+    if (!visit(static_cast<std::size_t>(linear))) break;
+  }
+  return visited;
+}
+
+}  // namespace
+
+void LocalOccupancyGrid::castRay(const Ray& ray, const Eigen::Vector3d& camera, IntegrationStats& stats) {
+  // The ray's own end voxel already has its vote (integrate); each voxel after it gets a miss,
+  // and a run of early_stop_run voxels that other rays of the frame visited stops the ray.
   const int stop_run = config_.early_stop_run;
   int run = 0;
-  std::size_t traversed = 1;
-  // One miss vote; false once the run of voxels other rays have visited is long enough to stop.
-  auto visit = [&]() {
-    if (vote(static_cast<std::size_t>(linear), false)) {
+  stats.voxels_traversed += 1 + marchRing(ring_, ray.end, camera, [&](std::size_t slot) {
+    if (vote(slot, false)) {
       run = 0;
       return true;
     }
     return !(stop_run > 0 && ++run >= stop_run);
-  };
-  {  // the ray's own end voxel already has its vote (integrate)
-    for (; steps_left > 0; --steps_left) {
-      // the axis whose face comes first (written for conditional moves, not branches)
-      const bool y_first = t_max[1] < t_max[0];
-      int k = y_first ? 1 : 0;
-      k = t_max[2] < (y_first ? t_max[1] : t_max[0]) ? 2 : k;
-      if (t_max[k] > 1.0 || --to_face[k] < 0) break;  // at the camera, or out of the window
-      t_max[k] += t_delta[k];
-      linear += delta[k];
-      if (--to_wrap[k] < 0) {
-        linear += wrap_jump[k];
-        to_wrap[k] = w.size(k) - 1;
-      }
-      ++traversed;
-      if (!visit()) break;
-    }
-  }
-  stats.voxels_traversed += traversed;
+  });
 }
 
 void LocalOccupancyGrid::thickenSurface(const Ray& ray, const Eigen::Vector3d& camera, double thickness) {
   const Eigen::Vector3d beyond = ray.end + (ray.end - camera).normalized() * thickness;
-  walkVoxels(ray.end, beyond, [&](const Eigen::Vector3i& v) {
-    if (!ring_.inWindow(v)) return false;
-    vote(ring_.linearSlot(v), true);  // no effect where this frame already voted
+  marchRing(ring_, ray.end, beyond, [&](std::size_t slot) {
+    vote(slot, true);  // no effect where this frame already voted
     return true;
   });
 }

@@ -46,7 +46,7 @@ struct LocalGridConfig {
   double max_range = 4.5;   // m; farther returns clear free space up to max_range only
   // A ray stops after this many consecutive voxels already visited in the frame (1: EGO-Planner's
   // rule; 0: never, every ray marches to the camera).
-  int early_stop_run = 4;
+  int early_stop_run = 3;
   // Voxels up to this far behind a return along its ray vote hit as well, unless the same frame
   // saw them free: a depth camera sees only the front of an obstacle, and the hidden half of a
   // pillar begins right behind its silhouette, where a path around it passes. 0 turns it off.
