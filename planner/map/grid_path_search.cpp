@@ -20,23 +20,14 @@ const char* toString(GridPathStatus s) {
   return "unknown";
 }
 
-namespace {
-
-// Samples a -> b at a quarter voxel; `blocked` decides for each sample.
-template <typename Blocked>
-bool segmentClear(const LocalOccupancyGrid& grid, const Eigen::Vector3d& a, const Eigen::Vector3d& b, Blocked blocked) {
+// Samples a -> b at a quarter voxel.
+bool segmentFree(const LocalOccupancyGrid& grid, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const double step = 0.25 * grid.resolution();
   const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
   for (int i = 0; i <= n; ++i) {
-    if (blocked(Eigen::Vector3d(a + (b - a) * (static_cast<double>(i) / n)))) return false;
+    if (grid.inflated(Eigen::Vector3d(a + (b - a) * (static_cast<double>(i) / n)))) return false;
   }
   return true;
-}
-
-}  // namespace
-
-bool segmentFree(const LocalOccupancyGrid& grid, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return segmentClear(grid, a, b, [&](const Eigen::Vector3d& p) { return grid.inflated(p); });
 }
 
 GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,

@@ -184,10 +184,6 @@ inline int floorToInt(double x) {
 
 inline Eigen::Vector3i floorVoxel(const Eigen::Vector3d& p) { return {floorToInt(p.x()), floorToInt(p.y()), floorToInt(p.z())}; }
 
-}  // namespace
-
-namespace {
-
 // Amanatides-Woo traversal of the voxels the segment a -> b (voxel coordinates) crosses after the
 // one a lies in, specialised for the ring: the linear slot moves by a fixed stride per step, and
 // the ring's wrap and the window's face are count-downs per axis, set up once per segment.

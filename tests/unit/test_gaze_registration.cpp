@@ -7,17 +7,13 @@
 #include <random>
 
 #include "common/depth_raycast.hpp"
+#include "common/poses.hpp"
 #include "planner/intent/gaze_registration.hpp"
 
 namespace gpa::intent {
 namespace {
 
-geometry::Pose poseAt(const Eigen::Vector3d& p, double yaw) {
-  geometry::Pose pose;
-  pose.position = p;
-  pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
-  return pose;
-}
+using test::poseAt;
 
 traj::AnalyticDistanceField wallAndPillar() {
   traj::AnalyticDistanceField w;

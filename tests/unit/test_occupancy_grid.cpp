@@ -7,6 +7,7 @@
 #include <set>
 
 #include "common/depth_raycast.hpp"
+#include "common/poses.hpp"
 #include "planner/map/occupancy_grid.hpp"
 
 namespace gpa::map {
@@ -17,12 +18,7 @@ using geometry::Pose;
 
 CameraModel defaultCamera() { return CameraModel{}; }
 
-Pose poseAt(const Eigen::Vector3d& p, double yaw = 0.0) {
-  Pose pose;
-  pose.position = p;
-  pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
-  return pose;
-}
+using test::poseAt;
 
 // A wall facing the camera at x = 3.03 m (off voxel faces, so that the voxel a face-on surface
 // falls in is unambiguous) and a pillar in front of it.
