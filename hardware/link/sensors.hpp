@@ -1,8 +1,9 @@
 // The sensors and operator inputs as the runtime sees them (DESIGN.md, hardware/link): the depth
-// camera, the FPV camera, the gaze source and the throttle. Each is polled by the runtime with
-// the current time and hands over what arrived since the last poll, stamped with its capture time
-// (never the time it was read), so the runtime can judge staleness honestly. The simulator's
-// renderers and operators implement them; a RealSense, an FPV link, Pupil Core and a radio later.
+// camera, the FPV camera, the gaze source, the throttle and (for the RC-only baseline) the
+// sticks. Each is polled by the runtime with the current time and hands over what arrived since
+// the last poll, stamped with its capture time (never the time it was read), so the runtime can
+// judge staleness honestly. The simulator's renderers and operators implement them; a RealSense,
+// an FPV link, Pupil Core and a radio later.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +13,7 @@
 #include "planner/geometry/camera.hpp"
 #include "planner/geometry/depth_image.hpp"
 #include "planner/intent/gaze_filter.hpp"
+#include "planner/intent/rc_intent.hpp"
 
 namespace gpa::link {
 
@@ -65,6 +67,14 @@ class ThrottleSource {
  public:
   virtual ~ThrottleSource() = default;
   virtual std::optional<ThrottleSample> poll(double now) = 0;
+};
+
+// The radio's direction sticks: the RC-only baseline's intent (the paper's comparison). The
+// newest deflection since the last poll, if any arrived.
+class SticksSource {
+ public:
+  virtual ~SticksSource() = default;
+  virtual std::optional<intent::RcSticks> poll(double now) = 0;
 };
 
 }  // namespace gpa::link

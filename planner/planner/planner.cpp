@@ -57,14 +57,19 @@ Eigen::Vector3d Planner::windowCenter(const geometry::Pose& pose) const {
 void Planner::moveWindow(const Eigen::Vector3d& center, bool lock) {
   grid_.moveTo(center);
   window_locked_ = window_locked_ || lock;
+  esdf_stale_ = true;
 }
 
 map::IntegrationStats Planner::integrateDepth(const geometry::DepthImage& depth, const geometry::Pose& pose) {
   if (!window_locked_) grid_.moveTo(windowCenter(pose));
+  esdf_stale_ = true;
   return grid_.integrate(depth, depth_camera_, pose);
 }
 
-std::size_t Planner::markOccupied(const std::vector<Eigen::Vector3f>& points) { return grid_.markOccupied(points); }
+std::size_t Planner::markOccupied(const std::vector<Eigen::Vector3f>& points) {
+  esdf_stale_ = true;
+  return grid_.markOccupied(points);
+}
 
 Plan Planner::replan(const ReplanRequest& r) {
   if (!r.depth) throw std::invalid_argument("replan: no depth frame");
@@ -74,8 +79,11 @@ Plan Planner::replan(const ReplanRequest& r) {
   plan.desired_speed = intent::desiredSpeed(r.throttle, config_.intent.throttle);  // throws outside [0, 1]
 
   auto t0 = std::chrono::steady_clock::now();
-  grid_.extractOccupancy(occupancy_);
-  esdf_.compute(occupancy_);
+  if (esdf_stale_) {
+    grid_.extractOccupancy(occupancy_);
+    esdf_.compute(occupancy_);
+    esdf_stale_ = false;
+  }
   plan.esdf_ms = msSince(t0);
 
   // The intent rays leave the drone as it is now; Algorithm 1 reads the frame where it was taken.

@@ -76,7 +76,8 @@ class Planner {
   // Prior map points (world frame), marked occupied; returns how many fell in the window.
   std::size_t markOccupied(const std::vector<Eigen::Vector3f>& points);
 
-  // One replan (refreshes the ESDF first). Throws std::invalid_argument on malformed input
+  // One replan (refreshes the ESDF first, when the grid changed since the last refresh: a replan
+  // on a new fixation between depth frames reuses it). Throws std::invalid_argument on malformed input
   // (no depth frame, no intent input, throttle outside [0, 1]).
   Plan replan(const ReplanRequest& request);
 
@@ -94,6 +95,7 @@ class Planner {
   intent::IntentEstimator estimator_;
   traj::TrajectoryOptimizer optimizer_;
   bool window_locked_ = false;
+  bool esdf_stale_ = true;  // the grid changed since the ESDF was computed
 };
 
 }  // namespace gpa::planner

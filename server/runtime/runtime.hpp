@@ -53,13 +53,9 @@ struct RuntimeStats {
   std::size_t max_history = 100000;
 };
 
-// Operator inputs other than gaze: the RC-only baseline's sticks (optional; when given, the
-// runtime flies the RC method instead of the gaze intent).
-class SticksSource {
- public:
-  virtual ~SticksSource() = default;
-  virtual std::optional<intent::RcSticks> poll(double now) = 0;
-};
+// The RC-only baseline's sticks (optional; when given instead of a gaze source, the runtime
+// flies the RC method).
+using link::SticksSource;
 
 class Runtime {
  public:
@@ -78,6 +74,7 @@ class Runtime {
   double trajectoryStart() const { return trajectory_t0_; }
   const link::TrajectorySetpoint& lastSetpoint() const { return setpoint_; }
   const intent::FilteredGaze& filteredGaze() const { return gaze_estimate_; }
+  const std::optional<link::ThrottleSample>& throttleSample() const { return throttle_sample_; }  // the newest
   const planner::Planner& planner() const { return planner_; }
 
  private:
