@@ -11,10 +11,14 @@ target_link_libraries(gpa_mapio PUBLIC gpa_planner gpa_global_map
 target_include_directories(gpa_mapio SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
 target_compile_definitions(gpa_mapio PRIVATE ${PCL_DEFINITIONS})
 
-file(GLOB GPA_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plan/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp)
+file(GLOB GPA_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plan/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
 add_library(gpa_server STATIC ${GPA_SERVER_SOURCES})
 target_include_directories(gpa_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gpa_server PUBLIC gpa_planner gpa_hardware gpa_mapio PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(gpa-plan gpa_plan_main.cpp)
 target_link_libraries(gpa-plan PRIVATE gpa_server)
+
+add_executable(gpa-eval gpa_eval_main.cpp)
+target_link_libraries(gpa-eval PRIVATE gpa_server nlohmann_json::nlohmann_json)

@@ -57,6 +57,8 @@ std::string validate(const OperatorConfig& c) {
       {c.reach_radius, "reach_radius"},       {c.pass_radius, "pass_radius"},
       {c.look_distance, "look_distance"},     {c.probe_half_width, "probe_half_width"},
       {c.search_step_deg, "search_step_deg"}, {c.fixation_min_s, "fixation_min_s"},
+      {c.stuck_after_s, "stuck_after_s"},     {c.stuck_distance, "stuck_distance"},
+      {c.avoid_deg, "avoid_deg"},             {c.avoid_for_s, "avoid_for_s"},
       {c.gaze_rate, "gaze_rate"},             {c.saccade_duration_s, "saccade_duration_s"},
       {c.blink_duration_s, "blink_duration_s"}, {c.glance_interval_s, "glance_interval_s"},
       {c.glance_min_s, "glance_min_s"},       {c.throttle_rate, "throttle_rate"},
@@ -72,6 +74,7 @@ std::string validate(const OperatorConfig& c) {
   };
   const NonNegative non_negatives[] = {
       {c.search_max_yaw_deg, "search_max_yaw_deg"}, {c.search_max_pitch_deg, "search_max_pitch_deg"},
+      {c.look_height_band, "look_height_band"},
       {c.noise_deg, "noise_deg"},                   {c.saccade_latency_s, "saccade_latency_s"},
       {c.saccade_min_deg, "saccade_min_deg"},       {c.blinks_per_minute, "blinks_per_minute"},
       {c.glance_min_deg, "glance_min_deg"},         {c.glance_quiet_distance, "glance_quiet_distance"},
@@ -168,8 +171,15 @@ bool CourseFollower::update(const Eigen::Vector3d& a, const Eigen::Vector3d& b) 
 // Looking
 
 Eigen::Vector3d chooseLook(const World& world, const Aim& aim, const Eigen::Vector3d& eye,
-                           const std::optional<Eigen::Vector3d>& previous, const OperatorConfig& c) {
+                           const std::optional<Eigen::Vector3d>& previous, const OperatorConfig& c,
+                           const std::vector<Eigen::Vector3d>& avoid) {
   if (aim.element >= 0) return aim.point;  // the opening it means to take
+  auto avoided = [&](const Eigen::Vector3d& d) {
+    for (const Eigen::Vector3d& a : avoid) {
+      if (angleBetween(a, d) < c.avoid_deg * kDeg) return true;
+    }
+    return false;
+  };
   const Eigen::Vector3d to_aim = aim.point - eye;
   const double distance = to_aim.norm();
   if (distance < 1e-6) return aim.point;
@@ -190,18 +200,21 @@ Eigen::Vector3d chooseLook(const World& world, const Aim& aim, const Eigen::Vect
     for (int iy = -ny; iy <= ny; ++iy) {
       const double yaw = yaw0 + iy * c.search_step_deg * kDeg, pitch = pitch0 + ip * c.search_step_deg * kDeg;
       const Eigen::Vector3d d(std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw), std::sin(pitch));
+      if (ip != 0 && std::abs(eye.z() + length * d.z() - aim.point.z()) > c.look_height_band) continue;
+      if (avoided(d)) continue;
       candidates.push_back({d, angleBetween(d, d0), 0.0});
     }
   }
   std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.angle < b.angle; });
   // Tiers of how free the probe must be: all the way, then three quarters, half, a quarter.
   const double prev_free = previous ? freeLength(world, eye, *previous, length, c.probe_half_width) : 0.0;
-  const bool prev_near = previous && angleBetween(*previous, d0) <= c.search_max_yaw_deg * kDeg;
+  const bool prev_near = previous && !avoided(*previous) && angleBetween(*previous, d0) <= c.search_max_yaw_deg * kDeg;
+  const bool direct_ok = !avoided(d0);
   for (const double tier : {1.0, 0.75, 0.5, 0.25}) {
     const double need = tier * length - 1e-9;
     if (prev_near && prev_free >= need) {
       // Keep the committed gap unless the direct line is as free.
-      if (freeLength(world, eye, d0, length, c.probe_half_width) >= need) return eye + d0 * length;
+      if (direct_ok && freeLength(world, eye, d0, length, c.probe_half_width) >= need) return eye + d0 * length;
       return eye + *previous * length;
     }
     for (Candidate& cand : candidates) {
@@ -256,17 +269,32 @@ void SimOperator::observe(double now) {
     return;
   }
   if (now < config_.start_time) return;
-  if (!aim_changed && look_ && now < next_decision_t_) return;
+  // No headway for a while with the throttle up (ramped): that way does not work.
+  bool stuck = false;
+  if ((position - progress_position_).norm() >= config_.stuck_distance || aim_changed ||
+      now < config_.start_time + config_.throttle_ramp_s) {
+    progress_position_ = position;
+    progress_t_ = now;
+  } else if (now - progress_t_ > config_.stuck_after_s && look_direction_) {
+    avoid_.emplace_back(now + config_.avoid_for_s, *look_direction_);
+    progress_t_ = now;
+    stuck = true;
+    ++gap_changes_;
+  }
+  std::erase_if(avoid_, [&](const auto& a) { return a.first < now; });
+  if (!aim_changed && !stuck && look_ && now < next_decision_t_) return;
   const Eigen::Vector3d eye = eyePosition();
-  const std::optional<Eigen::Vector3d> previous = aim_changed ? std::nullopt : look_direction_;
-  const Eigen::Vector3d look = chooseLook(scenario_.world, *follower_.current(), eye, previous, config_);
+  const std::optional<Eigen::Vector3d> previous = aim_changed || stuck ? std::nullopt : look_direction_;
+  std::vector<Eigen::Vector3d> avoid;
+  for (const auto& a : avoid_) avoid.push_back(a.second);
+  const Eigen::Vector3d look = chooseLook(scenario_.world, *follower_.current(), eye, previous, config_, avoid);
   look_ = look;
   look_direction_ = (look - eye).normalized();
   next_decision_t_ = now + uniform(config_.fixation_min_s, config_.fixation_max_s);
   if (!fixated_) {
     fixated_ = look;  // the first look: already there when the eyes start
   } else if (angleBetween(*fixated_ - eye, look - eye) > config_.saccade_min_deg * kDeg) {
-    if (!pending_ || aim_changed) pending_t_ = now + config_.saccade_latency_s + uniform(-0.05, 0.05);
+    if (!pending_ || aim_changed || stuck) pending_t_ = now + config_.saccade_latency_s + uniform(-0.05, 0.05);
     pending_ = look;
   } else if (!pending_) {
     fixated_ = look;  // a small correction: followed smoothly

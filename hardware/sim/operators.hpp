@@ -10,7 +10,8 @@
 // Where they look (chooseLook): a ring or gate: the centre of its opening, the gap they mean to
 // take. A route point or the goal: the direction towards it if a "fat" probe (five parallel rays,
 // a drone's width apart) is free over the look distance, else the free direction nearest to it
-// (yaw steps, then pitch steps), kept while it stays free (a person commits to a gap). The look
+// (yaw steps, then pitch steps, within a height band about the aim's), kept while it stays free
+// (a person commits to a gap). The look
 // is re-decided every fixation (0.25-0.5 s) and at once when the aim changes.
 //
 // The eye (gaze operator, a link::GazeSource at 120 Hz, Pupil Core's rate): the fixated world
@@ -60,7 +61,13 @@ struct OperatorConfig {
   double search_step_deg = 2.0;     // yaw (and pitch) step of the free-direction search
   double search_max_yaw_deg = 60.0;
   double search_max_pitch_deg = 12.0;
+  double look_height_band = 0.5;    // m: a look point stays this near the aim's height (the
+                                    // operator flies through the forest, not over it)
   double fixation_min_s = 0.25, fixation_max_s = 0.5;  // between look decisions
+  double stuck_after_s = 2.0;       // no progress (less than stuck_distance) this long with the
+  double stuck_distance = 0.3;      // throttle up: that gap does not work, look for another one
+  double avoid_deg = 10.0;          // ... away from the directions that did not work
+  double avoid_for_s = 6.0;         // ... for this long
   // The eye.
   double gaze_rate = 120.0;         // Hz
   double noise_deg = 1.0;           // fixation noise, per image axis (1 sigma)
@@ -85,7 +92,7 @@ struct OperatorConfig {
   double sticks_rate = 50.0;        // Hz
   double rc_reaction_s = 0.25;      // delay from seeing to moving the stick
   double rc_lag_s = 0.3;            // first-order lag of the thumb
-  double rc_wander = 0.12;          // stationary 1 sigma of the slowly wandering error, per axis
+  double rc_wander = 0.06;          // stationary 1 sigma of the slowly wandering error, per axis
   double rc_wander_s = 0.8;         // its correlation time
   double rc_jitter = 0.03;          // 1 sigma white jitter, per axis
 };
@@ -124,8 +131,11 @@ class CourseFollower {
 
 // The world point to look at from camera centre `eye` for `aim` (see the header comment);
 // `previous` is the last look direction (unit), kept while it stays free and near the aim's.
+// `avoid`: unit directions that did not work (the drone made no progress): candidates within
+// avoid_deg of them are not taken.
 Eigen::Vector3d chooseLook(const World& world, const Aim& aim, const Eigen::Vector3d& eye,
-                           const std::optional<Eigen::Vector3d>& previous, const OperatorConfig& config);
+                           const std::optional<Eigen::Vector3d>& previous, const OperatorConfig& config,
+                           const std::vector<Eigen::Vector3d>& avoid = {});
 
 // Both operators; one object serves the interfaces of its kind (gaze and throttle, or sticks and
 // throttle). It observes the vehicle's true state at each poll.
@@ -148,6 +158,7 @@ class SimOperator {
   int blinks() const { return blinks_; }
   int glances() const { return glances_; }
   int saccades() const { return saccades_; }
+  int gapChanges() const { return gap_changes_; }  // looks given up for lack of progress
 
  private:
   struct Eye final : link::GazeSource {
@@ -190,6 +201,11 @@ class SimOperator {
   std::optional<Eigen::Vector3d> look_;           // the world point the mind looks at now
   std::optional<Eigen::Vector3d> look_direction_; // from the eye, when decided (for hysteresis)
   double next_decision_t_ = 0.0;
+  // Progress: where the drone was when last seen to make headway, and the directions to avoid.
+  Eigen::Vector3d progress_position_ = Eigen::Vector3d::Zero();
+  double progress_t_ = 0.0;
+  std::vector<std::pair<double, Eigen::Vector3d>> avoid_;  // (until, direction)
+  int gap_changes_ = 0;
   // The eye: what it fixates (after the saccade latency), the saccade under way.
   std::optional<Eigen::Vector3d> fixated_;
   std::optional<Eigen::Vector3d> pending_;

@@ -14,6 +14,7 @@ std::string validate(const LocalTargetConfig& c) {
   if (!(std::isfinite(c.clearance) && c.clearance >= 0.0)) return "clearance: must not be negative";
   if (!(std::isfinite(c.surface_distance) && c.surface_distance >= 0.0)) return "surface_distance: must not be negative";
   if (!(std::isfinite(c.step) && c.step > 0.0)) return "step: must be positive";
+  if (!(std::isfinite(c.max_shift) && c.max_shift >= 0.0)) return "max_shift: must not be negative";
   return {};
 }
 
@@ -45,6 +46,32 @@ LocalTarget localTarget(const Ray3& ray, std::optional<double> surface_range, co
       range -= c.step;
     }
     t.moved = t.moved || range < start;
+    if (!t.clear && c.max_shift > 0.0) {
+      // The ray grazes an obstacle all along (a gap seen a little off its centre): the nearest
+      // clear point to the standoff point, on shells of growing radius in 26 directions.
+      const Eigen::Vector3d centre = ray.origin + start * ray.direction;
+      for (double radius = c.step; radius <= c.max_shift + 1e-9 && !t.clear; radius += c.step) {
+        double best = -1.0;
+        Eigen::Vector3d best_point = centre;
+        for (int dz = -1; dz <= 1; ++dz)
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              if (dx == 0 && dy == 0 && dz == 0) continue;
+              const Eigen::Vector3d p = centre + radius * Eigen::Vector3d(dx, dy, dz).normalized();
+              const double d = field->evaluate(p, 0.0).distance;
+              if (d >= c.clearance && d > best && (p - ray.origin).norm() >= c.min_range) {
+                best = d;
+                best_point = p;
+              }
+            }
+        if (best >= 0.0) {
+          t.clear = t.shifted = t.moved = true;
+          t.point = best_point;
+          t.range = (best_point - ray.origin).dot(ray.direction);
+          return t;
+        }
+      }
+    }
   }
   t.range = range;
   t.point = ray.origin + range * ray.direction;

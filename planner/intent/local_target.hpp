@@ -24,6 +24,9 @@ struct LocalTargetConfig {
   double surface_distance = 0.1;  // m; with a map, a ray point this near an obstacle meets its
                                   // surface (one voxel of the default grid)
   double step = 0.05;             // m, the march along the ray and the walk back
+  double max_shift = 0.6;         // m; when no point of the ray keeps the clearance, the nearest
+                                  // point within this of the ray's standoff point that does
+                                  // (0: none; the target then stays at min_range, not clear)
 };
 
 // Empty when valid, else what is wrong ("standoff: must not be negative").
@@ -33,7 +36,9 @@ struct LocalTarget {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // world frame
   double range = 0.0;        // m along the ray
   bool moved = false;        // moved back from the perception range (the ray was blocked)
-  bool clear = true;         // false: no point of the ray beyond min_range keeps the clearance
+  bool clear = true;         // false: no point of the ray beyond min_range, and none within
+                             // max_shift of it, keeps the clearance
+  bool shifted = false;      // moved off the ray to a clear point (the ray grazes an obstacle)
 };
 
 // `surface_range`: where the ray meets the measured surface (surfaceAlongRay), if it does.

@@ -40,11 +40,38 @@ GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vecto
   if (!w.contains(g)) return {GridPathStatus::kGoalOutsideWindow, {}, 0};
   if (grid.inflated(g)) return {GridPathStatus::kGoalBlocked, {}, 0};
 
-  // Dense per-window bookkeeping, indexed by the box-local linear index.
+  // Dense per-window bookkeeping, indexed by the box-local linear index, kept per thread between
+  // searches: a voxel's entries are valid only when its stamp is this search's, so a search
+  // touches only the voxels it visits (no clearing of the whole window, no fresh pages; a search
+  // of a few hundred voxels used to spend most of its time zeroing 3.6 MB).
+  struct Workspace {
+    std::vector<float> cost;
+    std::vector<std::int32_t> parent;
+    std::vector<std::uint32_t> stamp;  // 2 g: seen by search g; 2 g + 1: closed by it
+    std::uint32_t generation = 0;
+  };
+  thread_local Workspace ws;
   const std::size_t count = w.count();
-  std::vector<float> cost(count, std::numeric_limits<float>::infinity());
-  std::vector<std::int32_t> parent(count, -1);
-  std::vector<std::uint8_t> closed(count, 0);
+  if (ws.stamp.size() < count || ws.generation >= 0x7ffffff0u) {
+    ws.cost.assign(count, 0.0f);
+    ws.parent.assign(count, -1);
+    ws.stamp.assign(count, 0u);
+    ws.generation = 0;
+  }
+  const std::uint32_t seen = 2u * ++ws.generation, done = seen + 1u;
+  struct CostView {
+    Workspace& ws;
+    std::uint32_t seen;
+    float get(std::size_t i) const { return ws.stamp[i] >= seen ? ws.cost[i] : std::numeric_limits<float>::infinity(); }
+  };
+  const CostView cost_of{ws, seen};
+  auto closedAt = [&](std::size_t i) { return ws.stamp[i] == done; };
+  auto setCost = [&](std::size_t i, float c, std::int32_t from) {
+    ws.cost[i] = c;
+    ws.parent[i] = from;
+    ws.stamp[i] = seen;
+  };
+  std::vector<std::int32_t>& parent = ws.parent;
   auto local = [&](const Eigen::Vector3i& v) { return w.linear(v - w.min_index); };
   auto globalOf = [&](std::size_t i) -> Eigen::Vector3i {
     const auto nx = static_cast<std::size_t>(w.size.x()), ny = static_cast<std::size_t>(w.size.y());
@@ -60,14 +87,15 @@ GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vecto
   using Entry = std::pair<float, std::size_t>;  // f, local index
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   const std::size_t si = local(s), gi = local(g);
-  cost[si] = 0.0f;
+  setCost(si, 0.0f, -1);
   open.push({heuristic(s), si});
   static const float kStep[4] = {0.0f, 1.0f, std::sqrt(2.0f), std::sqrt(3.0f)};
   while (!open.empty()) {
     const auto [f, i] = open.top();
     open.pop();
-    if (closed[i]) continue;
-    closed[i] = 1;
+    if (closedAt(i)) continue;
+    const float cost_i = ws.cost[i];
+    ws.stamp[i] = done;
     if (i == gi) break;
     if (++result.expansions > config.max_expansions) return {GridPathStatus::kBudgetExceeded, {}, result.expansions};
     const Eigen::Vector3i v = globalOf(i);
@@ -80,18 +108,17 @@ GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vecto
           const Eigen::Vector3i n = v + Eigen::Vector3i(dx, dy, dz);
           if (!w.contains(n)) continue;
           const std::size_t ni = local(n);
-          if (closed[ni]) continue;
+          if (closedAt(ni)) continue;
           if (grid.inflated(n) && !(start_inflated && here_inflated && !grid.occupied(n))) continue;
           const bool unknown = grid.state(n) == VoxelState::kUnknown;
-          const float c = cost[i] + kStep[k] * (unknown ? unknown_factor : 1.0f);
-          if (c < cost[ni]) {
-            cost[ni] = c;
-            parent[ni] = static_cast<std::int32_t>(i);
+          const float c = cost_i + kStep[k] * (unknown ? unknown_factor : 1.0f);
+          if (c < cost_of.get(ni)) {
+            setCost(ni, c, static_cast<std::int32_t>(i));
             open.push({c + heuristic(n), ni});
           }
         }
   }
-  if (!closed[gi]) return {GridPathStatus::kNoPath, {}, result.expansions};
+  if (!closedAt(gi)) return {GridPathStatus::kNoPath, {}, result.expansions};
 
   std::vector<Eigen::Vector3d> raw;
   for (std::int64_t i = static_cast<std::int64_t>(gi); i >= 0; i = parent[static_cast<std::size_t>(i)]) {

@@ -4,12 +4,15 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "planner/map/grid_path_search.hpp"
+
 namespace gpa::planner {
 namespace {
 
 PlannerConfig prepared(PlannerConfig c) {
-  c.grid.inflation_radius = c.optimizer.drone_radius + c.optimizer.safety_margin;
   if (const std::string e = validate(c); !e.empty()) throw std::invalid_argument("planner config: " + e);
+  c.optimizer.drone_radius += c.voxel_allowance;
+  c.grid.inflation_radius = c.optimizer.drone_radius + c.optimizer.safety_margin;
   return c;
 }
 
@@ -23,6 +26,7 @@ std::string validate(const PlannerConfig& c) {
   if (std::string e = intent::validate(c.intent); !e.empty()) return "intent." + e;
   if (std::string e = map::validate(c.grid); !e.empty()) return "grid." + e;
   if (!(std::isfinite(c.window_lead) && c.window_lead >= 0.0 && c.window_lead <= 1.0)) return "window_lead: must lie in [0, 1]";
+  if (!(std::isfinite(c.voxel_allowance) && c.voxel_allowance >= 0.0)) return "voxel_allowance: must not be negative";
   return {};
 }
 
@@ -102,8 +106,24 @@ Plan Planner::replan(const ReplanRequest& r) {
   traj::OptimizationProblem problem;
   problem.start = r.start;
   problem.target = plan.intent.target.point;
-  const std::vector<Eigen::Vector3d>& path = plan.intent.path.path;
-  if (path.size() > 2) problem.path.assign(path.begin() + 1, path.end() - 1);
+  // The warm start: the topological path (start, waypoints, local target). Algorithm 1 sees only
+  // the depth image, so a leg may cross what the map holds beside or behind the view (a pillar
+  // passed a moment ago); such a leg is replaced by the A* polyline between its ends on the
+  // inflated grid (EGO-Planner's reason for A*: the ESDF pushes a path that pierces a thin
+  // obstacle along itself, not around it).
+  std::vector<Eigen::Vector3d> path = plan.intent.path.path;
+  if (path.size() >= 2) path.front() = r.start.col(0);
+  std::vector<Eigen::Vector3d> warm;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    warm.push_back(path[i]);
+    if (map::segmentFree(grid_, path[i], path[i + 1])) continue;
+    const map::GridPathResult search = map::searchGridPath(grid_, path[i], path[i + 1], config_.search);
+    if (search.status != map::GridPathStatus::kFound) continue;
+    warm.insert(warm.end(), search.path.begin() + 1, search.path.end() - 1);
+    ++plan.searched_legs;
+  }
+  if (!path.empty()) warm.push_back(path.back());
+  if (warm.size() > 2) problem.path.assign(warm.begin() + 1, warm.end() - 1);
   problem.desired_speed = plan.desired_speed;
   problem.visibility_target = plan.intent.target.point;  // v of Eq. 3: the target the gaze defines
   problem.field = &esdf_;

@@ -15,6 +15,7 @@
 #include "planner/geometry/depth_image.hpp"
 #include "planner/intent/intent.hpp"
 #include "planner/map/esdf.hpp"
+#include "planner/map/grid_path_search.hpp"
 #include "planner/map/occupancy_grid.hpp"
 #include "planner/traj/optimizer_config.hpp"
 #include "planner/traj/trajectory_optimizer.hpp"
@@ -28,6 +29,11 @@ struct PlannerConfig {
   // The window's centre sits this fraction of the perception range ahead of the drone (along
   // its horizontal heading), so it covers the perception range ahead and some space behind.
   double window_lead = 0.5;
+  // The ESDF measures to the centres of occupied voxels, and a surface may lie up to half a voxel
+  // nearer: the optimiser keeps its drone radius plus this much from the map (0.05 m at the
+  // default 0.1 m voxels), so that its clearance holds against the true surfaces.
+  double voxel_allowance = 0.05;
+  map::GridPathSearchConfig search;  // A* for warm-start legs the map blocks (see replan)
 };
 std::string validate(const PlannerConfig& config);
 
@@ -58,6 +64,7 @@ struct Plan {
   traj::OptimizationResult result;  // valid when the optimiser ran
   bool optimized = false;
   double esdf_ms = 0.0, intent_ms = 0.0, optimize_ms = 0.0;
+  int searched_legs = 0;  // warm-start legs the map blocked, replaced by A* polylines
 };
 
 class Planner {

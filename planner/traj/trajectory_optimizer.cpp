@@ -143,7 +143,13 @@ TrajectoryCheck TrajectoryOptimizer::check(const Trajectory& trajectory, const D
     t0 += piece.duration;
   }
   if (!field) out.min_clearance = kFreeSpaceDistance;
-  out.collision_free = out.min_clearance >= config_.drone_radius;
+  // A head already nearer than the radius (the map grew a voxel towards a drone that was clear):
+  // the trajectory must not come nearer than it starts (less 1 cm for the interpolation's
+  // ripple), so that the way out is a valid plan and the drone is never trapped in a hover.
+  out.head_clearance = field && !trajectory.empty() ? field->evaluate(trajectory.position(0.0), 0.0).distance
+                                                    : kFreeSpaceDistance;
+  out.required_clearance = std::min(config_.drone_radius, out.head_clearance - 0.01);
+  out.collision_free = out.min_clearance >= out.required_clearance;
   const double tol = 1.0 + config_.check.limit_tolerance;
   // The head state may itself exceed the limits (a throttle cut at speed); what the trajectory
   // must not do is go beyond max(limit, head value).
@@ -288,7 +294,9 @@ OptimizationResult TrajectoryOptimizer::optimize(const OptimizationProblem& prob
     result.status = OptimizerStatus::kInfeasible;
     result.message = !result.check.collision_free
                          ? "post-check: clearance " + std::to_string(result.check.min_clearance) +
-                               " m is below the drone radius"
+                               (result.check.required_clearance < config_.drone_radius
+                                    ? " m is below the clearance at the start"
+                                    : " m is below the drone radius")
                          : "post-check: dynamic limits exceeded";
   } else if (lbfgs::isConverged(solve.status)) {
     result.status = OptimizerStatus::kConverged;

@@ -46,7 +46,11 @@ struct CostBreakdown {
 struct TrajectoryCheck {
   double min_clearance = 0.0;  // m, distance of the path to the nearest obstacle surface
   double max_v = 0.0, max_a = 0.0, max_j = 0.0;
-  bool collision_free = false;  // min_clearance >= drone radius
+  double head_clearance = 0.0;      // m, at the trajectory's start
+  double required_clearance = 0.0;  // drone radius, or less when the head is nearer (see below)
+  // min_clearance >= required_clearance = min(drone radius, head_clearance - 0.01): a trajectory
+  // that starts within the radius (the map moved) may leave, never come nearer.
+  bool collision_free = false;
   bool within_limits = false;   // max_* <= (1 + tolerance) limit_*
 };
 

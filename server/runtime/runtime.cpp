@@ -30,6 +30,7 @@ std::string validate(const RuntimeConfig& c) {
   if (!positive(c.check_spacing_s)) return "check_spacing_s: must be positive";
   if (!positive(c.brake_deceleration)) return "brake_deceleration: must be positive";
   if (!positive(c.new_fixation_px)) return "new_fixation_px: must be positive";
+  if (!positive(c.escape_speed)) return "escape_speed: must be positive";
   return {};
 }
 
@@ -91,28 +92,68 @@ void Runtime::brake(double now, const std::string& why) {
     return;
   }
   // A minimum-jerk stop along the current velocity: one MINCO piece from (p, v, a) to rest,
-  // T = 2 v / a_brake (the stop of a constant deceleration), covering v T / 2.
-  const double T = std::max(0.3, 2.0 * speed / config_.brake_deceleration);
+  // T = 2 v / a_brake (the stop of a constant deceleration), covering v T / 2. The gentle stop
+  // first; when the map says it would run into something, harder ones, up to the vehicle's
+  // acceleration limit (the hardest if none is clear).
   traj::BoundaryState head, tail = traj::BoundaryState::Zero();
   head << s.position, s.velocity, s.acceleration;
-  tail.col(0) = s.position + 0.5 * T * s.velocity;
-  traj::MincoS3 minco;
-  minco.reset(head, tail, 1);
-  minco.setParameters(Eigen::Matrix3Xd(3, 0), Eigen::VectorXd::Constant(1, T));
-  trajectory_ = minco.trajectory();
-  trajectory_t0_ = now;
+  const double hardest = std::max(config_.brake_deceleration, config_.planner.optimizer.limits.a);
+  for (const double a : {config_.brake_deceleration, 0.5 * (config_.brake_deceleration + hardest), hardest}) {
+    const double T = std::max(0.3, 2.0 * speed / a);
+    tail.col(0) = s.position + 0.5 * T * s.velocity;
+    traj::MincoS3 minco;
+    minco.reset(head, tail, 1);
+    minco.setParameters(Eigen::Matrix3Xd(3, 0), Eigen::VectorXd::Constant(1, T));
+    trajectory_ = minco.trajectory();
+    trajectory_t0_ = now;
+    if (isClear(trajectory_, 0.0, T)) break;
+  }
   mode_ = Mode::kBraking;
   mode_reason_ = why;
 }
 
-bool Runtime::trajectoryAheadIsClear(double now) const {
-  const double radius = config_.planner.optimizer.drone_radius;
-  const double tau0 = std::max(0.0, now - trajectory_t0_), tau1 = std::min(trajectory_.duration(), tau0 + config_.check_horizon_s);
+bool Runtime::isClear(const traj::Trajectory& trajectory, double tau0, double tau1) const {
+  // The optimiser's post-check rule: the drone radius, or where the drone already is when the map
+  // puts it nearer (it may leave, never come nearer).
+  const traj::DistanceSample start = planner_.esdf().evaluate(trajectory.position(tau0), 0.0);
+  const double radius = planner_.config().optimizer.drone_radius;  // with the voxel allowance
+  const double required = start.in_domain ? std::min(radius, start.distance - 0.01) : radius;
+  tau1 = std::min(tau1, trajectory.duration());
   for (double tau = tau0; tau <= tau1 + 1e-12; tau += config_.check_spacing_s) {
-    const traj::DistanceSample d = planner_.esdf().evaluate(trajectory_.position(tau), 0.0);
-    if (d.in_domain && d.distance < radius) return false;
+    const traj::DistanceSample d = planner_.esdf().evaluate(trajectory.position(tau), 0.0);
+    if (d.in_domain && d.distance < required) return false;
   }
   return true;
+}
+
+void Runtime::escape(double now) {
+  // Hovering where the newest map leaves less than the planner's clearance (a tree seen late, at
+  // the side): no plan can start here, so move straight out along the distance field's gradient,
+  // slowly, to the clearance plus 5 cm, and plan again from there.
+  const traj::DistanceSample d = planner_.esdf().evaluate(hold_, 0.0);
+  const traj::OptimizerConfig& o = planner_.config().optimizer;
+  const double wanted = o.drone_radius + o.safety_margin + 0.05;
+  if (!d.in_domain || d.distance >= wanted || d.gradient.norm() < 1e-6) return;
+  const double distance = std::min(1.0, wanted - d.distance);
+  const double T = std::max(1.0, 2.0 * distance / config_.escape_speed);
+  traj::BoundaryState head = traj::BoundaryState::Zero(), tail = traj::BoundaryState::Zero();
+  head.col(0) = hold_;
+  tail.col(0) = hold_ + distance * d.gradient.normalized();
+  traj::MincoS3 minco;
+  minco.reset(head, tail, 1);
+  minco.setParameters(Eigen::Matrix3Xd(3, 0), Eigen::VectorXd::Constant(1, T));
+  const traj::Trajectory way_out = minco.trajectory();
+  if (!isClear(way_out, 0.0, T)) return;
+  trajectory_ = way_out;
+  trajectory_t0_ = now;
+  mode_ = Mode::kBraking;  // a scripted move that ends in a hover, like a brake
+  mode_reason_ = "moving clear of an obstacle";
+  ++stats_.escapes;
+}
+
+bool Runtime::trajectoryAheadIsClear(double now) const {
+  const double tau0 = std::max(0.0, now - trajectory_t0_);
+  return isClear(trajectory_, tau0, tau0 + config_.check_horizon_s);
 }
 
 void Runtime::tick(double now) {
@@ -175,6 +216,9 @@ void Runtime::tick(double now) {
     }
     ReplanRecord record;
     record.t = now;
+    // The fixation this replan answers (planned or not: a failed one is retried at the next depth
+    // frame, not at every tick).
+    if (gaze_) last_planned_fixation_ = gaze_estimate_.pixel;
     try {
       planner::Plan plan = planner_.replan(request);
       record.status = plan.status;
@@ -193,10 +237,13 @@ void Runtime::tick(double now) {
         last_plan_ok_t_ = now;
         focus_ = plan.intent.target.point;
         have_focus_ = true;
-        if (gaze_) last_planned_fixation_ = gaze_estimate_.pixel;
       } else {
         (plan.status == planner::PlanStatus::kHover ? stats_.hovers : stats_.failures)++;
-        if (mode_ == Mode::kFlying) brake(now, plan.reason);
+        if (mode_ == Mode::kFlying) {
+          brake(now, plan.reason);
+        } else if (mode_ == Mode::kHover && plan.status == planner::PlanStatus::kFailed) {
+          escape(now);
+        }
       }
       last_plan_ = std::move(plan);
     } catch (const std::invalid_argument& e) {

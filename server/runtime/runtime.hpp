@@ -3,7 +3,8 @@
 // or new fixation (whichever comes first), checks the trajectory ahead against the newest map, and
 // streams the trajectory setpoint and the topology-facing yaw to the vehicle. Watchdogs: stale
 // gaze or throttle (> 300 ms), a failed plan, no plan for too long, or a predicted collision on
-// the current trajectory lead to a controlled brake and hover, never to flying on blind.
+// the current trajectory lead to a controlled brake and hover, never to flying on blind. A hover
+// the map puts within an obstacle's reach (where no plan can start) moves slowly out of it.
 // The clock is the caller's: gpa-eval and the tests tick it as fast as possible in a fixed order
 // (deterministic); the server will tick it in real time.
 #pragma once
@@ -29,8 +30,10 @@ struct RuntimeConfig {
   double plan_deadline_s = 1.0;     // flying without a new successful plan this long: brake
   double check_horizon_s = 1.0;     // the trajectory ahead checked against the newest map, s
   double check_spacing_s = 0.02;    // s between checked points
-  double brake_deceleration = 3.0;  // m/s^2 of the controlled brake
+  double brake_deceleration = 3.0;  // m/s^2 of the controlled brake (harder, up to the vehicle's
+                                    // limit, when the map says the gentle one runs into something)
   double new_fixation_px = 20.0;    // a fixation that moved this far is a new gaze (replan)
+  double escape_speed = 0.5;        // m/s (mean) of the move out of an obstacle's reach (below)
 };
 std::string validate(const RuntimeConfig& config);
 
@@ -48,6 +51,7 @@ struct ReplanRecord {
 struct RuntimeStats {
   int depth_frames = 0, gaze_samples = 0, replans = 0, planned = 0, hovers = 0, failures = 0, brakes = 0;
   int bad_depth_frames = 0;  // dropped: they did not match the depth camera
+  int escapes = 0;           // moves out of an obstacle's reach from a hover where no plan starts
   std::string last_error;    // the last dropped input, and why
   std::vector<ReplanRecord> history;  // every replan, in order (bounded by max_history)
   std::size_t max_history = 100000;
@@ -80,7 +84,9 @@ class Runtime {
  private:
   void brake(double now, const std::string& why);
   void hover(double now, const std::string& why);
+  void escape(double now);
   bool trajectoryAheadIsClear(double now) const;
+  bool isClear(const traj::Trajectory& trajectory, double tau0, double tau1) const;
   link::TrajectorySetpoint sample(double now) const;
 
   RuntimeConfig config_;

@@ -56,12 +56,30 @@ TEST(LocalTarget, TheMapStopsTheRayAndKeepsTheClearance) {
   const double d = beside.evaluate(b.point, 0.0).distance;
   EXPECT_GE(d, c.clearance);
   EXPECT_LT(beside.evaluate(b.point + c.step * kAlongX.direction, 0.0).distance, c.clearance);
-  // everything blocked: min_range, not clear
+  // a wall 0.15 m beside the whole ray (not met, nearer than the clearance): no point of the ray
+  // is clear; the nearest clear point to the standoff point (4.5 m) lies 0.25 m off the ray,
+  // away from the wall (0.15 + 0.25 = 0.4 m)
   traj::AnalyticDistanceField wall;
-  wall.boxes.push_back({Eigen::Vector3d(-5, 0.1, -5), Eigen::Vector3d(5, 5, 5)});
+  wall.boxes.push_back({Eigen::Vector3d(-5, 0.15, -5), Eigen::Vector3d(5, 5, 5)});
   const LocalTarget w = localTarget(kAlongX, std::nullopt, c, &wall);
-  EXPECT_FALSE(w.clear);
-  EXPECT_DOUBLE_EQ(w.range, c.min_range);
+  EXPECT_TRUE(w.clear);
+  EXPECT_TRUE(w.shifted);
+  EXPECT_GE(wall.evaluate(w.point, 0.0).distance, c.clearance);
+  EXPECT_NEAR(w.point.x(), c.perception_range, 1e-9);
+  EXPECT_NEAR(w.point.y(), -0.25, c.step + 1e-9);
+  EXPECT_NEAR(w.point.z(), 1.0, 1e-9);
+  // without the shift: min_range, not clear
+  LocalTargetConfig no_shift = c;
+  no_shift.max_shift = 0.0;
+  const LocalTarget n = localTarget(kAlongX, std::nullopt, no_shift, &wall);
+  EXPECT_FALSE(n.clear);
+  EXPECT_FALSE(n.shifted);
+  EXPECT_DOUBLE_EQ(n.range, no_shift.min_range);
+  // boxed in (the wall on every side within the shift): not clear
+  traj::AnalyticDistanceField box;
+  box.boxes.push_back({Eigen::Vector3d(-5, 0.15, -5), Eigen::Vector3d(5, 5, 5)});
+  box.boxes.push_back({Eigen::Vector3d(-5, -5, -5), Eigen::Vector3d(5, -0.15, 5)});
+  EXPECT_FALSE(localTarget(kAlongX, std::nullopt, c, &box).clear);
 }
 
 TEST(LocalTarget, RejectsBadConfig) {

@@ -314,7 +314,7 @@ TEST(RcOperator, StickDirectionFollowsTheLookAfterTheReactionDelayAndLag) {
     if (t > c.start_time + c.rc_reaction_s + 4.0 * c.rc_lag_s) {
       const std::optional<Eigen::Vector3d> d = intent::rcDirection(st, pose);
       ASSERT_TRUE(d.has_value());
-      // The intended direction (0, 1, 0) within the wander's reach (0.12 sigma on each axis
+      // The intended direction (0, 1, 0) within the wander's reach (0.06 sigma on each axis
       // against a full deflection: well within 30 degrees).
       EXPECT_LT(std::acos(std::clamp(d->dot(Eigen::Vector3d::UnitY()), -1.0, 1.0)), 30.0 * kDeg) << "t " << t;
     }

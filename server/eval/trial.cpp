@@ -1,0 +1,136 @@
+#include "server/eval/trial.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "hardware/sim/sim_sensors.hpp"
+#include "hardware/sim/sim_vehicle.hpp"
+
+namespace gpa::eval {
+
+geometry::CameraModel defaultDepthCamera(int width, int height) {
+  geometry::CameraModel c;
+  const double scale = width / 640.0;  // the D435's 640 x 480 stream, binned
+  c.intrinsics.width = width;
+  c.intrinsics.height = height;
+  c.intrinsics.fx = c.intrinsics.fy = 387.229 * scale;
+  c.intrinsics.cx = (width - 1) / 2.0;
+  c.intrinsics.cy = (height - 1) / 2.0;
+  return c;
+}
+
+geometry::CameraModel defaultFpvCamera() {
+  geometry::CameraModel c;
+  c.intrinsics.fx = c.intrinsics.fy = 380.0;  // a little wider than the depth camera
+  c.body_from_camera.translation() = Eigen::Vector3d(0.0, 0.02, 0.03);  // body x forward, y left, z up
+  return c;
+}
+
+std::string validate(const TrialConfig& c) {
+  if (std::string e = runtime::validate(c.runtime); !e.empty()) return "runtime." + e;
+  if (c.desired_speed && !(std::isfinite(*c.desired_speed) && *c.desired_speed > 0.0)) {
+    return "desired_speed: must be positive";
+  }
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(c.depth_rate)) return "depth_rate: must be positive";
+  if (!positive(c.control_rate)) return "control_rate: must be positive";
+  if (!positive(c.fpv_rate)) return "fpv_rate: must be positive";
+  if (!(std::isfinite(c.settle_s) && c.settle_s >= 0.0)) return "settle_s: must not be negative";
+  if (c.time_limit_s && !positive(*c.time_limit_s)) return "time_limit_s: must be positive";
+  if (std::string e = validate(c.metrics); !e.empty()) return "metrics." + e;
+  return {};
+}
+
+TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
+  if (const std::string e = validate(config); !e.empty()) throw std::invalid_argument("trial config: " + e);
+  const auto wall0 = std::chrono::steady_clock::now();
+  TrialResult result;
+  result.seed = config.seed;
+  result.desired_speed = config.desired_speed.value_or(scenario.task.desired_speed);
+
+  runtime::RuntimeConfig runtime_config = config.runtime;
+  if (!config.visibility) runtime_config.planner.optimizer.weights.visibility = 0.0;
+  sim::OperatorConfig operator_config = config.operator_config;
+  operator_config.desired_speed = result.desired_speed;
+  operator_config.throttle = runtime_config.planner.intent.throttle;
+  if (const std::string e = sim::validate(operator_config); !e.empty()) throw std::invalid_argument("operator: " + e);
+
+  sim::SimVehicle vehicle;
+  vehicle.reset(scenario.start.position, scenario.start.yaw, 0.0);
+  sim::SimCameraConfig camera_config;
+  camera_config.rate = config.depth_rate;
+  camera_config.render.threads = 1;  // trials run side by side, one per core
+  // Seeds: the operator from the trial's seed, the depth noise from a stream of its own.
+  sim::SimDepthCamera depth(scenario.world, vehicle, config.depth_camera, config.depth_noise,
+                            (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull, camera_config);
+  sim::SimOperator person(scenario, vehicle, config.fpv_camera, config.operator_kind, config.seed, operator_config);
+  const bool gaze = config.operator_kind == sim::OperatorKind::kGaze;
+  runtime::Runtime runtime(runtime_config, vehicle, depth, config.fpv_camera, person.throttle(),
+                           gaze ? &person.gaze() : nullptr, gaze ? nullptr : &person.sticks());
+
+  const double time_limit = config.time_limit_s.value_or(scenario.task.time_limit_s);
+  const double dt = 1.0 / config.control_rate;
+  const long ticks = static_cast<long>(std::ceil(time_limit / dt));
+  double next_view = 0.0;
+  int planned_seen = 0;
+  double replan_ms_sum = 0.0;
+  Trace& trace = result.trace;
+  trace.samples.reserve(static_cast<std::size_t>(ticks) + 1);
+  const intent::ThrottleConfig& throttle = runtime_config.planner.intent.throttle;
+  std::optional<double> end_t;
+  for (long k = 0; k <= ticks; ++k) {
+    const double t = k * dt;
+    vehicle.advanceTo(t);
+    runtime.tick(t);
+    const link::VehicleState s = vehicle.state();
+    TraceSample sample;
+    sample.t = t;
+    sample.position = s.position;
+    sample.velocity = s.velocity;
+    if (const auto& th = runtime.throttleSample()) sample.desired_speed = intent::desiredSpeed(std::clamp(th->value, 0.0, 1.0), throttle);
+    sample.flying = runtime.mode() == runtime::Mode::kFlying;
+    trace.samples.push_back(sample);
+    if (t + 1e-9 >= next_view) {
+      FpvView view;
+      view.t = t;
+      view.pose.position = s.position;
+      view.pose.orientation = s.attitude;
+      trace.views.push_back(view);
+      next_view += 1.0 / config.fpv_rate;
+    }
+    if (runtime.stats().planned > planned_seen) {  // a new plan is being flown
+      planned_seen = runtime.stats().planned;
+      PlannedPath path;
+      path.t = t;
+      path.target = person.follower().nextElement();
+      const traj::Trajectory& traj = runtime.trajectory();
+      const double duration = traj.duration();
+      const int n = std::max(1, static_cast<int>(std::ceil(duration / 0.05)));
+      for (int i = 0; i <= n; ++i) path.points.push_back(traj.position(duration * i / n));
+      trace.plans.push_back(std::move(path));
+    }
+    if (person.done() && !end_t) end_t = t + config.settle_s;
+    if (end_t && t >= *end_t) break;
+  }
+  result.finished = person.done();
+  result.end = result.finished ? "finished" : "time limit";
+  result.sim_time_s = trace.samples.back().t;
+  result.stats = runtime.stats();
+  for (const runtime::ReplanRecord& r : result.stats.history) {
+    const double ms = r.esdf_ms + r.intent_ms + r.optimize_ms;
+    replan_ms_sum += ms;
+    result.max_replan_ms = std::max(result.max_replan_ms, ms);
+  }
+  if (!result.stats.history.empty()) result.mean_replan_ms = replan_ms_sum / static_cast<double>(result.stats.history.size());
+  result.blinks = person.blinks();
+  result.glances = person.glances();
+  result.saccades = person.saccades();
+  MetricsConfig metrics = config.metrics;
+  metrics.drone_radius = runtime_config.planner.optimizer.drone_radius;
+  result.metrics = computeMetrics(scenario, trace, config.fpv_camera, metrics);
+  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return result;
+}
+
+}  // namespace gpa::eval

@@ -1,0 +1,71 @@
+// One headless trial (gpa-eval): a scenario flown by a simulated operator through the whole
+// onboard pipeline on the simulation clock, as fast as the CPU allows and deterministic for a
+// seed. One thread steps everything in a fixed order at the control rate (100 Hz): the vehicle's
+// physics to the tick's time, then the runtime's tick (sensors, operator, planner, setpoint).
+// The depth camera renders from the world at the vehicle's true pose; no FPV video is rendered
+// (nobody watches), but the FPV camera's poses are kept at its frame rate for the metrics.
+// The trace and the ground-truth metrics (metrics.hpp) come back with the runtime's statistics.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "hardware/sim/operators.hpp"
+#include "hardware/sim/renderer.hpp"
+#include "hardware/sim/scenario.hpp"
+#include "server/eval/metrics.hpp"
+#include "server/runtime/runtime.hpp"
+
+namespace gpa::eval {
+
+// The cameras of the simulated drone. The depth camera: a D435-like stereo depth stream; in
+// headless trials 320 x 240 at 15 Hz by default (a mode the D435 offers), which keeps a trial
+// more than 5x faster than real time on one core; gpa-server renders 640 x 480 at 30 Hz. The FPV
+// camera: its own intrinsics, 3 cm above and 2 cm left of the depth camera.
+geometry::CameraModel defaultDepthCamera(int width = 320, int height = 240);
+geometry::CameraModel defaultFpvCamera();
+
+struct TrialConfig {
+  sim::OperatorKind operator_kind = sim::OperatorKind::kGaze;
+  std::uint32_t seed = 1;                    // operator, depth noise (the world: the scenario's)
+  std::optional<double> desired_speed;       // m/s; default: the scenario's task
+  bool visibility = true;                    // false: J_vis off (the perception-unaware ablation)
+  runtime::RuntimeConfig runtime;
+  sim::OperatorConfig operator_config;       // its desired_speed is set from the above
+  geometry::CameraModel depth_camera = defaultDepthCamera();
+  geometry::CameraModel fpv_camera = defaultFpvCamera();
+  double depth_rate = 15.0;                  // Hz
+  sim::DepthNoise depth_noise = [] {
+    sim::DepthNoise n;
+    n.sigma_1m = 0.005;  // D435-like
+    n.dropout = 0.01;
+    return n;
+  }();
+  double control_rate = 100.0;               // Hz: vehicle setpoints and runtime ticks
+  double fpv_rate = 30.0;                    // Hz: FPV poses kept for the metrics
+  double settle_s = 0.5;                     // s flown on after the operator is done
+  std::optional<double> time_limit_s;        // default: the scenario's task
+  MetricsConfig metrics;
+};
+// Empty when valid, else what is wrong.
+std::string validate(const TrialConfig& config);
+
+struct TrialResult {
+  std::uint32_t seed = 0;
+  Trace trace;
+  TrialMetrics metrics;
+  runtime::RuntimeStats stats;
+  bool finished = false;      // the operator reached the end of the course (and the goal)
+  std::string end;            // "finished" or "time limit"
+  double sim_time_s = 0.0;    // simulated seconds
+  double wall_time_s = 0.0;   // real seconds it took
+  double desired_speed = 0.0;
+  int blinks = 0, glances = 0, saccades = 0;
+  double mean_replan_ms = 0.0, max_replan_ms = 0.0;  // ESDF + intent + optimisation per replan
+};
+
+// Runs one trial of `scenario` (not modified). Throws std::invalid_argument on a bad config.
+TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config);
+
+}  // namespace gpa::eval

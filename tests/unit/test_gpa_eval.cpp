@@ -1,0 +1,122 @@
+// gpa-eval as a user runs it: a small scenario file (two rings straight ahead, then a goal),
+// trials with each operator, the table and the JSON (the issue's keys), the same numbers for the
+// same seed, and a clear error for each bad argument.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "common/gpa_plan_runner.hpp"
+
+namespace gpa::test {
+namespace {
+
+const char* kTwoRings = R"({
+  "name": "two_rings",
+  "bounds": {"min": [-2, -5, 0], "max": [14, 5, 3]},
+  "start": {"position": [0, 0, 1], "yaw_deg": 0},
+  "task": {"desired_speed": 1.2, "time_limit_s": 30, "goal": {"position": [11, 0, 1], "radius": 0.8}},
+  "obstacles": [
+    {"id": "r1", "kind": "ring", "center": [4, 0, 1.1], "inner_radius": 0.5, "thickness": 0.1},
+    {"id": "r2", "kind": "ring", "center": [8, 0.5, 1.2], "inner_radius": 0.5, "thickness": 0.1, "yaw_deg": 10},
+    {"id": "pillar", "kind": "cylinder", "center": [6, -1.5], "radius": 0.2, "z": [0, 2.5]}
+  ],
+  "course": ["r1", "r2"]
+})";
+
+struct EvalRun {
+  PlanRun run;
+  nlohmann::json doc;
+};
+
+EvalRun evalRun(const TempDir& dir, const std::string& args) {
+  EvalRun r;
+  const std::string json = dir.path.string() + "/out.json";
+  std::filesystem::remove(json);
+  r.run = runCommand(GPA_EVAL_EXE, args + " --json " + json + " --quiet");
+  if (std::filesystem::exists(json)) r.doc = nlohmann::json::parse(readTextFile(json));
+  return r;
+}
+
+TEST(GpaEval, FliesTheCourseAndReportsTheIssuesKeys) {
+  TempDir dir;
+  const std::string scenario = dir.path.string() + "/two_rings.json";
+  std::ofstream(scenario) << kTwoRings;
+  const EvalRun r = evalRun(dir, "--scenario " + scenario + " --operator gaze --trials 2 --seed 5");
+  ASSERT_EQ(r.run.exit_code, 0) << r.run.err;
+  EXPECT_NE(r.run.out.find("two_rings, gaze operator, 2 trials"), std::string::npos) << r.run.out;
+  EXPECT_NE(r.run.out.find("x real time"), std::string::npos);
+  EXPECT_EQ(r.doc["scenario"], "two_rings");
+  EXPECT_EQ(r.doc["operator"], "gaze");
+  ASSERT_EQ(r.doc["trials"].size(), 2u);
+  for (const char* key : {"seed", "success_rate", "finish_time_s", "topological_stability", "collisions", "min_clearance_m",
+                          "mean_speed", "speed_std", "max_speed", "first_seen_m"}) {
+    for (const auto& t : r.doc["trials"]) EXPECT_TRUE(t.contains(key)) << key;
+    if (std::string(key) != "seed") {
+      EXPECT_TRUE(r.doc["summary"].contains(key)) << key;
+    }
+  }
+  EXPECT_EQ(r.doc["trials"][0]["seed"], 5);
+  EXPECT_EQ(r.doc["trials"][1]["seed"], 6);
+  for (const auto& t : r.doc["trials"]) {
+    EXPECT_EQ(t["success_rate"], 1.0) << t.dump();
+    EXPECT_EQ(t["collisions"], 0);
+    EXPECT_TRUE(t["finished"].get<bool>());
+    EXPECT_GT(t["min_clearance_m"].get<double>(), 0.0);
+    EXPECT_NEAR(t["mean_speed"].get<double>(), 1.2, 0.2);
+    EXPECT_LT(t["finish_time_s"].get<double>(), 20.0);
+    EXPECT_TRUE(t["first_seen_m"].empty());  // no surprise obstacle here
+  }
+  EXPECT_GT(r.doc["realtime_factor"].get<double>(), 1.0);
+}
+
+TEST(GpaEval, GivesTheSameNumbersForTheSameSeedAndRunsTheRcPilot) {
+  TempDir dir;
+  const std::string scenario = dir.path.string() + "/two_rings.json";
+  std::ofstream(scenario) << kTwoRings;
+  const std::string args = "--scenario " + scenario + " --operator rc --trials 1 --seed 3 --no-visibility";
+  const EvalRun a = evalRun(dir, args), b = evalRun(dir, args);
+  ASSERT_EQ(a.run.exit_code, 0) << a.run.err;
+  ASSERT_EQ(b.run.exit_code, 0) << b.run.err;
+  EXPECT_EQ(a.doc["operator"], "rc");
+  EXPECT_FALSE(a.doc["visibility"].get<bool>());
+  nlohmann::json ta = a.doc["trials"][0], tb = b.doc["trials"][0];
+  for (const char* wall : {"wall_time_s", "mean_replan_ms", "max_replan_ms"}) {
+    ta.erase(wall);
+    tb.erase(wall);
+  }
+  EXPECT_EQ(ta, tb);
+  EXPECT_GT(ta["planned"].get<int>(), 10);
+}
+
+TEST(GpaEval, NamesWhatIsWrongWithItsArguments) {
+  TempDir dir;
+  struct Case {
+    std::string args, message;
+  };
+  const Case cases[] = {
+      {"", "--scenario is required"},
+      {"--scenario nowhere", "nowhere"},
+      {"--scenario " + dir.path.string() + "/missing.json", "missing.json"},
+      {"--scenario racing --operator joystick", "unknown operator \"joystick\""},
+      {"--scenario racing --trials 0", "--trials: expected a whole number in [1, 10000], got 0"},
+      {"--scenario racing --trials two", "--trials: expected a number, got \"two\""},
+      {"--scenario racing --desired-speed -1", "--desired-speed: must be positive"},
+      {"--scenario racing --desired-speed 5", "above the throttle's maximum"},
+      {"--scenario racing --desired-speed nan", "--desired-speed: expected a number"},
+      {"--scenario racing --frobnicate", "unknown argument \"--frobnicate\""},
+      {"--scenario racing --seed", "--seed: needs a value"},
+  };
+  for (const Case& c : cases) {
+    const PlanRun r = runCommand(GPA_EVAL_EXE, c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << ": " << r.err;
+  }
+  // An unknown scenario name lists the ones there are.
+  const PlanRun r = runCommand(GPA_EVAL_EXE, "--scenario nowhere");
+  EXPECT_NE(r.err.find("racing"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace gpa::test
