@@ -1,6 +1,8 @@
 #include "hardware/sim/renderer.hpp"
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -39,6 +41,64 @@ inline std::uint64_t mix(std::uint64_t x) {
 }
 inline double uniform01(std::uint64_t x) { return (static_cast<double>(mix(x) >> 11) + 0.5) * 0x1.0p-53; }
 
+// |g - round(g)| without the libm call (no SSE4.1 rounding in the portable build).
+inline float offInteger(float g) {
+  if (!(std::abs(g) < 1e9f)) return std::abs(g - std::round(g));
+  return std::abs(g - static_cast<float>(static_cast<std::int64_t>(g < 0.0f ? g - 0.5f : g + 0.5f)));
+}
+
+// The noise's Box-Muller transform through std::log and std::cos took a sixth of the frame pair;
+// the functions below give the same values to a few ulp in a fraction of the time.
+// Taylor coefficients (-1)^i / (2i + odd)! of cos (odd = 0) and of sin(a) / a (odd = 1).
+constexpr auto kTaylor = [](int odd) {
+  std::array<double, 9> c{};
+  double f = 1.0;
+  for (int i = 0; i < 9; ++i) {
+    c[static_cast<std::size_t>(i)] = (i & 1 ? -1.0 : 1.0) / f;
+    f *= (2 * i + 1 + odd) * (2 * i + 2 + odd);
+  }
+  return c;
+};
+constexpr std::array<double, 9> kCos = kTaylor(0), kSin = kTaylor(1);
+// The polynomial sum c_i x^i of degree 8, by Estrin's scheme (a short dependency chain).
+inline double poly8(const std::array<double, 9>& c, double x) {
+  const double x2 = x * x, x4 = x2 * x2;
+  return (c[0] + c[1] * x + x2 * (c[2] + c[3] * x)) +
+         x4 * ((c[4] + c[5] * x + x2 * (c[6] + c[7] * x)) + x4 * c[8]);
+}
+// cos(2 pi u) for u in [0, 1], within a few ulp of std::cos: the nearest quarter turn splits off
+// exactly, then the Taylor series of cos or sin on |angle| <= pi / 4 (truncated below 1e-17).
+// Branch-free (both series, then a select and a sign by the quarter): the quarter is random.
+inline double cos2pi(double u) {
+  const int q = static_cast<int>(4.0 * u + 0.5);  // 0..4
+  const double a = (4.0 * u - q) * (0.5 * std::numbers::pi), a2 = a * a;
+  const double c = poly8(kCos, a2), s = a * poly8(kSin, a2);
+  const std::uint64_t odd = 0 - static_cast<std::uint64_t>(q & 1);
+  const double r = std::bit_cast<double>((std::bit_cast<std::uint64_t>(s) & odd) |
+                                          (std::bit_cast<std::uint64_t>(c) & ~odd));
+  static constexpr double kSign[5] = {1.0, -1.0, -1.0, 1.0, 1.0};  // cos(pi/2 + a) = -sin a, ...
+  return kSign[q] * r;
+}
+// 2 / (2i + 1): log m = s * sum_i c_i s^(2i) with s = (m - 1) / (m + 1).
+constexpr std::array<double, 9> kAtanh = [] {
+  std::array<double, 9> c{};
+  for (int i = 0; i < 9; ++i) c[static_cast<std::size_t>(i)] = 2.0 / (2 * i + 1);
+  return c;
+}();
+// log u for normal positive finite u, within a few ulp of std::log: u = m 2^e with m in
+// [sqrt(1/2), sqrt(2)), then the atanh series (|s| <= 0.172, truncated near 1e-15 relative).
+inline double logPositive(double u) {
+  const std::uint64_t bits = std::bit_cast<std::uint64_t>(u);
+  int e = static_cast<int>(bits >> 52) - 1023;
+  double m = std::bit_cast<double>((bits & 0x000fffffffffffffull) | 0x3ff0000000000000ull);
+  const int big = m > std::numbers::sqrt2;  // (no branch: it is a coin toss per pixel)
+  static constexpr double kScale[2] = {1.0, 0.5};
+  m *= kScale[big];
+  e += big;
+  const double s = (m - 1.0) / (m + 1.0);
+  return e * std::numbers::ln2 + s * poly8(kAtanh, s * s);
+}
+
 }  // namespace
 
 geometry::DepthImage renderDepth(const World& world, const geometry::CameraModel& camera, const geometry::Pose& pose,
@@ -49,30 +109,42 @@ geometry::DepthImage renderDepth(const World& world, const geometry::CameraModel
   const Eigen::Matrix3d R = world_from_camera.linear();
   const Eigen::Vector3d origin = world_from_camera.translation();
   const bool noisy = noise.sigma_1m > 0.0 || noise.dropout > 0.0;
+  // The longest pixel ray (a corner's) bounds the ranges the frame asks for.
+  double n_max = 1.0;
+  for (double u : {0.0, k.width - 1.0})
+    for (double v : {0.0, k.height - 1.0})
+      n_max = std::max(n_max, Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0).norm());
+  // The caller's thread keeps the view's storage from frame to frame (the workers share it
+  // through the reference: the thread_local itself would name each worker's own).
+  thread_local ViewRays view;
+  view.build(world, origin, R, k, noise.max_range * n_max * (1.0 + 1e-9));
+  const ViewRays& rays = view;
   forEachRow(k.height, config.threads, [&](int v) {
+    // Two passes over the row: the rays, then the noise (apart, each loop runs faster).
+    thread_local std::vector<double> row;
+    row.resize(static_cast<std::size_t>(k.width));
     for (int u = 0; u < k.width; ++u) {
       // The pixel's ray has unit optical-axis component in the camera, length n: the metres
       // along it divided by n are the depth (the range limits apply to the depth).
       const Eigen::Vector3d d = R * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
       const double n = d.norm();
-      const RayHit hit = world.raycast(origin, d / n, noise.max_range * n);
-      float z = 0.0f;
-      if (hit.hit && hit.range >= noise.min_range * n) {
-        double depth = hit.range / n;
-        if (noisy) {
-          const std::uint64_t key = seed * 0x100000001b3ull + static_cast<std::uint64_t>(v) * 65536u + static_cast<std::uint64_t>(u);
-          if (uniform01(key * 2) < noise.dropout) {
-            depth = 0.0;
-          } else if (noise.sigma_1m > 0.0) {
-            // Box-Muller from two per-pixel uniforms
-            const double g = std::sqrt(-2.0 * std::log(uniform01(key * 2 + 1))) * std::cos(2.0 * std::numbers::pi * uniform01(key * 2 + 7));
-            depth += noise.sigma_1m * depth * depth * g;
-            if (depth < noise.min_range) depth = 0.0;
-          }
+      const RayHit hit = rays.raycast(d, noise.max_range * n);  // (normalised there)
+      row[static_cast<std::size_t>(u)] = hit.hit && hit.range >= noise.min_range * n ? hit.range / n : 0.0;
+    }
+    for (int u = 0; u < k.width; ++u) {
+      double depth = row[static_cast<std::size_t>(u)];
+      if (noisy && depth > 0.0) {
+        const std::uint64_t key = seed * 0x100000001b3ull + static_cast<std::uint64_t>(v) * 65536u + static_cast<std::uint64_t>(u);
+        if (noise.dropout > 0.0 && uniform01(key * 2) < noise.dropout) {
+          depth = 0.0;
+        } else if (noise.sigma_1m > 0.0) {
+          // Box-Muller from two per-pixel uniforms
+          const double g = std::sqrt(-2.0 * logPositive(uniform01(key * 2 + 1))) * cos2pi(uniform01(key * 2 + 7));
+          depth += noise.sigma_1m * depth * depth * g;
+          if (depth < noise.min_range) depth = 0.0;
         }
-        z = static_cast<float>(depth);
       }
-      image.at(u, v) = z;
+      image.at(u, v) = static_cast<float>(depth);
     }
   });
   return image;
@@ -89,6 +161,9 @@ link::RgbImage renderFpv(const World& world, const geometry::CameraModel& camera
   const Eigen::Matrix3d R = world_from_camera.linear();
   const Eigen::Vector3d origin = world_from_camera.translation();
   const Eigen::Vector3f light = style.light_direction.normalized();
+  thread_local ViewRays view;  // (as in renderDepth)
+  view.build(world, origin, R, k, style.max_range);
+  const ViewRays& rays = view;
   // Linear [0, 1] to 8-bit with gamma 1/2.2, through a table of 4096 steps.
   static const std::vector<std::uint8_t> kGamma = [] {
     std::vector<std::uint8_t> t(4096);
@@ -103,12 +178,11 @@ link::RgbImage renderFpv(const World& world, const geometry::CameraModel& camera
   };
   forEachRow(k.height, config.threads, [&](int v) {
     for (int u = 0; u < k.width; ++u) {
-      const Eigen::Vector3d d = (R * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0)).normalized();
-      const float up = static_cast<float>(std::clamp(d.z(), 0.0, 1.0));
-      const Eigen::Vector3f sky = style.sky_horizon + (style.sky_zenith - style.sky_horizon) * std::sqrt(up);
-      const RayHit hit = world.raycast(origin, d, style.max_range);
+      const Eigen::Vector3d d = R * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      const RayHit hit = rays.raycast(d, style.max_range);  // (normalised there)
       if (!hit.hit) {
-        store(u, v, sky);
+        const float up = static_cast<float>(std::clamp(d.z() / d.norm(), 0.0, 1.0));
+        store(u, v, style.sky_horizon + (style.sky_zenith - style.sky_horizon) * std::sqrt(up));
         continue;
       }
       const Primitive& prim = world.primitive(hit.primitive);
@@ -116,7 +190,7 @@ link::RgbImage renderFpv(const World& world, const geometry::CameraModel& camera
       if (prim.kind() == PrimitiveKind::kFloor && hit.normal.z() > 0.5) {
         // the ground grid: darker lines every grid_spacing metres
         const float gx = static_cast<float>(hit.point.x()) / style.grid_spacing, gy = static_cast<float>(hit.point.y()) / style.grid_spacing;
-        const float fx = std::abs(gx - std::round(gx)) * style.grid_spacing, fy = std::abs(gy - std::round(gy)) * style.grid_spacing;
+        const float fx = offInteger(gx) * style.grid_spacing, fy = offInteger(gy) * style.grid_spacing;
         if (std::min(fx, fy) < 0.5f * style.grid_line_width) albedo *= 0.55f;
       }
       const float lambert = std::max(0.0f, hit.normal.cast<float>().dot(light));

@@ -1,9 +1,11 @@
 // CPU rendering of the simulator's world (issue 5): the depth camera (metric depth along the
 // optical axis, an optional sensor noise model) and the FPV camera (RGB: Lambert shading of the
 // primitives' colours, a 1 m ground grid, a sky gradient and distance haze, so that a person can
-// judge distance and fly by it). One ray per pixel through World::raycast; rows are split over
-// worker threads, and every pixel depends only on the world, the pose and (for noise) a seed
-// drawn per frame, so the output is the same with any number of threads. The authors render depth
+// judge distance and fly by it). One ray per pixel through a ViewRays built per frame
+// (World::raycast's hits, tiled by the image; each calling thread keeps its storage between
+// frames); rows are split over worker threads, and every pixel depends only on the world, the
+// pose and (for noise) a seed drawn per frame, so the output is the same with any number of
+// threads. The authors render depth
 // with CUDA point splatting and have no RGB camera; this needs neither.
 #pragma once
 

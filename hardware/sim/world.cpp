@@ -713,6 +713,172 @@ RayHit World::raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
   return out;
 }
 
+void ViewRays::build(const World& world, const Eigen::Vector3d& origin,
+                     const Eigen::Matrix3d& world_from_camera,
+                     const geometry::PinholeIntrinsics& k, double max_range) {
+  world_ = &world;
+  origin_ = origin;
+  camera_from_world_ = world_from_camera.transpose();
+  k_ = k;
+  max_range_ = max_range;
+  tx_ = std::max(0, (k.width + kTile - 1) / kTile);
+  ty_ = std::max(0, (k.height + kTile - 1) / kTile);
+  const std::size_t tiles = static_cast<std::size_t>(tx_) * static_cast<std::size_t>(ty_);
+  start_.assign(tiles + 1, 0);
+  entries_.clear();
+  spans_.clear();
+  probe_.assign(world.compiled_.size(), Probe{});
+  if (!origin.allFinite() || !(max_range >= 0.0) || !camera_from_world_.allFinite()) {
+    max_range_ = -1.0;
+    return;
+  }
+  // Per primitive its near bound (the distance from the origin to its box) and the tile
+  // rectangle its box's projection covers: the projection of a box wholly in front of the camera
+  // lies within its corners' projections; a box reaching the camera plane covers every tile.
+  constexpr double kPad = 1.0;  // px: rounding between corners and rays never crosses a tile
+  for (std::size_t i = 0; i < world.compiled_.size(); ++i) {
+    const Compiled& c = world.compiled_[i];
+    const Aabb& b = c.box;
+    const double near = (b.min - origin).cwiseMax(origin - b.max).cwiseMax(0.0).norm();
+    if (near > max_range) continue;
+    double zmin = kInf, zmax = -kInf;
+    std::array<Vec3, 8> cam;
+    for (std::size_t j = 0; j < 8; ++j) {
+      const Vec3 p((j & 1) ? b.max.x() : b.min.x(), (j & 2) ? b.max.y() : b.min.y(),
+                   (j & 4) ? b.max.z() : b.min.z());
+      cam[j] = camera_from_world_ * (p - origin);
+      zmin = std::min(zmin, cam[j].z());
+      zmax = std::max(zmax, cam[j].z());
+    }
+    if (zmax < 0.0) continue;  // wholly behind: no ray into the image meets it
+    float near_f = static_cast<float>(near);
+    if (near_f > near) near_f = std::nextafter(near_f, 0.0f);
+    Span s{{near_f, static_cast<std::int32_t>(i)}, 0, tx_ - 1, 0, ty_ - 1};
+    if (zmin > 1e-9) {
+      double umin = kInf, umax = -kInf, vmin = kInf, vmax = -kInf;
+      for (const Vec3& q : cam) {
+        const double u = k.fx * q.x() / q.z() + k.cx, v = k.fy * q.y() / q.z() + k.cy;
+        umin = std::min(umin, u);
+        umax = std::max(umax, u);
+        vmin = std::min(vmin, v);
+        vmax = std::max(vmax, v);
+      }
+      // pixel u covers [u - 0.5, u + 0.5): tile floor((u + 0.5) / kTile)
+      const auto tile = [](double x) { return std::floor((x + 0.5) / kTile); };
+      const double x0 = tile(umin - kPad), x1 = tile(umax + kPad);
+      const double y0 = tile(vmin - kPad), y1 = tile(vmax + kPad);
+      if (x1 < 0.0 || y1 < 0.0 || x0 >= tx_ || y0 >= ty_) continue;  // outside the image
+      s.x0 = static_cast<int>(std::max(x0, 0.0));
+      s.x1 = static_cast<int>(std::min(x1, tx_ - 1.0));
+      s.y0 = static_cast<int>(std::max(y0, 0.0));
+      s.y1 = static_cast<int>(std::min(y1, ty_ - 1.0));
+    }
+    Probe& probe = probe_[i];
+    if (c.kind == PrimitiveKind::kFloor && origin.z() > b.max.z() && origin.x() > b.min.x() &&
+        origin.x() < b.max.x() && origin.y() > b.min.y() && origin.y() < b.max.y()) {
+      probe.mode = Mode::kFloorAbove;
+    } else if (c.kind == PrimitiveKind::kCylinder && origin.z() > c.z_lo && origin.z() < c.z_hi) {
+      const double ox = origin.x() - c.center.x(), oy = origin.y() - c.center.y();
+      const double cc = ox * ox + oy * oy - c.major * c.major;
+      if (cc > 0.0) probe = {ox, oy, cc, 1.0 / c.major, Mode::kCylinderSide};
+    }
+    spans_.push_back(s);
+  }
+  // Nearest first overall, so that every tile's list comes out sorted by the counting fill.
+  std::sort(spans_.begin(), spans_.end(), [](const Span& a, const Span& b) {
+    return a.entry.near < b.entry.near ||
+           (a.entry.near == b.entry.near && a.entry.index < b.entry.index);
+  });
+  const auto each = [&](const Span& s, auto&& f) {
+    for (int y = s.y0; y <= s.y1; ++y)
+      for (int x = s.x0; x <= s.x1; ++x)
+        f(static_cast<std::size_t>(y) * static_cast<std::size_t>(tx_) + static_cast<std::size_t>(x));
+  };
+  for (const Span& s : spans_) each(s, [&](std::size_t t) { ++start_[t + 1]; });
+  for (std::size_t t = 0; t < tiles; ++t) start_[t + 1] += start_[t];
+  entries_.resize(static_cast<std::size_t>(start_[tiles]));
+  fill_.assign(start_.begin(), start_.end() - 1);
+  for (const Span& s : spans_) {
+    each(s, [&](std::size_t t) { entries_[static_cast<std::size_t>(fill_[t]++)] = s.entry; });
+  }
+}
+
+RayHit ViewRays::raycast(const Eigen::Vector3d& dir, double max_range) const {
+  if (world_ == nullptr) return {};
+  const Vec3 cam = camera_from_world_ * dir;
+  if (!(cam.z() > 0.0) || !(max_range <= max_range_)) return world_->raycast(origin_, dir, max_range);
+  const double iz = 1.0 / cam.z();
+  const double u = k_.fx * cam.x() * iz + k_.cx + 0.5, v = k_.fy * cam.y() * iz + k_.cy + 0.5;
+  if (!(u >= 0.0 && v >= 0.0 && u < k_.width && v < k_.height))
+    return world_->raycast(origin_, dir, max_range);
+  RayHit out;
+  const double len = dir.norm();
+  if (!(len > 0.0)) return out;
+  const Vec3 d = dir * (1.0 / len);
+  Vec3 inv;
+  bool have_inv = false;
+  const std::size_t tile = static_cast<std::size_t>(static_cast<int>(v) / kTile) *
+                               static_cast<std::size_t>(tx_) +
+                           static_cast<std::size_t>(static_cast<int>(u) / kTile);
+  const double a2 = d.x() * d.x() + d.y() * d.y();  // the cylinders' quadratic term
+  double best = max_range;
+  int best_i = -1;
+  Vec3 best_n = Vec3::Zero();
+  for (int e = start_[tile], end = start_[tile + 1]; e < end; ++e) {
+    const Entry& entry = entries_[static_cast<std::size_t>(e)];
+    if (entry.near > best) break;  // this one and the rest lie beyond
+    const auto i = static_cast<std::size_t>(entry.index);
+    const Probe& q = probe_[i];
+    double t = 0.0;
+    Vec3 n;
+    switch (q.mode) {
+      case Mode::kFloorAbove: {
+        // From above the top within the xy bounds, the slab is entered through the top or not
+        // at all (as boxHit's slab test computes it).
+        if (d.z() > -kTiny) continue;
+        const Aabb& b = world_->boxes_[i];
+        t = (b.max.z() - origin_.z()) * (1.0 / d.z());
+        if (t > best) continue;
+        const double x = origin_.x() + t * d.x(), y = origin_.y() + t * d.y();
+        if (x < b.min.x() || x > b.max.x() || y < b.min.y() || y > b.max.y()) continue;
+        n = Vec3::UnitZ();
+        break;
+      }
+      case Mode::kCylinderSide: {
+        // Outside the circle, between the caps: the first hit is the side's near root or none
+        // (cylinderHit's stable root; the caps bound the ray's stay from behind only).
+        const double bh = q.ox * d.x() + q.oy * d.y();
+        if (bh >= 0.0) continue;  // moving away in xy
+        const double disc = bh * bh - a2 * q.cc;
+        if (disc < 0.0) continue;
+        t = q.cc / (std::sqrt(disc) - bh);
+        if (t > best) continue;
+        const Compiled& c = world_->compiled_[i];
+        const double z = origin_.z() + t * d.z();
+        if (z < c.z_lo || z > c.z_hi) continue;
+        n = Vec3((q.ox + t * d.x()) * q.inv_r, (q.oy + t * d.y()) * q.inv_r, 0.0);
+        break;
+      }
+      case Mode::kGeneric: {
+        if (!have_inv) {
+          inv = d.cwiseInverse();
+          have_inv = true;
+        }
+        if (!boxOverlap(origin_, inv, world_->boxes_[i], best)) continue;
+        if (!compiledHit(world_->compiled_[i], origin_, d, best, t, n)) continue;
+        break;
+      }
+    }
+    if (t < best || best_i < 0) {
+      best = t;
+      best_i = static_cast<int>(i);
+      best_n = n;
+    }
+  }
+  if (best_i >= 0) out = {true, best, origin_ + best * d, best_n, best_i};
+  return out;
+}
+
 Eigen::Vector3d World::forwardNormal(int i) const {
   const Compiled& c = compiled_.at(static_cast<std::size_t>(i));
   if (c.kind == PrimitiveKind::kRing) return c.axis;

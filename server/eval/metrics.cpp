@@ -37,6 +37,7 @@ void check(const MetricsConfig& config) {
 std::string validate(const MetricsConfig& c) {
   if (!(c.drone_radius >= 0.0) || !std::isfinite(c.drone_radius)) return "drone_radius: must be >= 0";
   if (!(c.pass_search_radius > 0.0)) return "pass_search_radius: must be positive";
+  if (!(std::isfinite(c.visibility_band) && c.visibility_band >= 0.0)) return "visibility_band: must not be negative";
   if (!(c.fully_visible_fraction > 0.0 && c.fully_visible_fraction <= 1.0))
     return "fully_visible_fraction: must be in (0, 1]";
   if (c.visibility_grid < 1) return "visibility_grid: must be >= 1";
@@ -186,10 +187,15 @@ struct RayCount {
   int hits = 0, first = 0;
 };
 std::optional<RayCount> gridRays(const sim::World& world, int i, const Eigen::Isometry3d& world_from_camera,
-                                 const geometry::CameraModel& fpv, int grid, double max_blocked) {
-  const sim::Aabb b = world.primitiveBounds(i);
+                                 const geometry::CameraModel& fpv, int grid, double max_blocked, double band) {
+  sim::Aabb b = world.primitiveBounds(i);
   const Eigen::Isometry3d camera_from_world = world_from_camera.inverse(Eigen::Isometry);
   const Vector3d origin = world_from_camera.translation();
+  if (band > 0.0) {  // the part of the obstacle within the band about the camera's height
+    b.min.z() = std::max(b.min.z(), origin.z() - band);
+    b.max.z() = std::min(b.max.z(), origin.z() + band);
+    if (!(b.max.z() > b.min.z())) return std::nullopt;
+  }
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   double max_range = 0.0;
   for (int c = 0; c < 8; ++c) {
@@ -225,8 +231,8 @@ std::optional<RayCount> gridRays(const sim::World& world, int i, const Eigen::Is
 }  // namespace
 
 std::optional<double> visibleFraction(const sim::World& world, int i, const Eigen::Isometry3d& world_from_camera,
-                                      const geometry::CameraModel& fpv, int grid) {
-  const std::optional<RayCount> n = gridRays(world, i, world_from_camera, fpv, grid, grid * grid);
+                                      const geometry::CameraModel& fpv, int grid, double band) {
+  const std::optional<RayCount> n = gridRays(world, i, world_from_camera, fpv, grid, grid * grid, band);
   if (!n || n->hits == 0) return std::nullopt;
   return static_cast<double>(n->first) / n->hits;
 }
@@ -246,7 +252,8 @@ std::vector<FirstSeen> firstSeen(const sim::World& world, const std::vector<FpvV
       // first / hits >= fraction needs blocked <= (1 - fraction) hits <= (1 - fraction) grid^2.
       const int g = config.visibility_grid;
       const std::optional<RayCount> n =
-          gridRays(world, f.primitive, world_from_camera, fpv, g, (1.0 - config.fully_visible_fraction) * g * g);
+          gridRays(world, f.primitive, world_from_camera, fpv, g, (1.0 - config.fully_visible_fraction) * g * g,
+                   config.visibility_band);
       if (!n || n->hits == 0 || static_cast<double>(n->first) / n->hits < config.fully_visible_fraction) continue;
       f.distance = world.primitiveDistance(f.primitive, world_from_camera.translation()).distance;
       f.time = view.t - views.front().t;

@@ -37,6 +37,10 @@ struct MetricsConfig {
                                         // is not an attempt at that element
   double fully_visible_fraction = 0.9;  // of the grid rays that hit the obstacle, reaching it first
   int visibility_grid = 12;             // rays per side over the obstacle's projected rectangle
+  double visibility_band = 0.5;         // m: only the obstacle's part within this of the camera's
+                                        // height must be in view (a 3 m pillar 2 m away never
+                                        // fits the image; what the drone must see is what is in
+                                        // its way); 0: the whole obstacle
   double cruise_fraction = 0.9;         // cruise starts at |v| >= this * desired speed
 };
 std::string validate(const MetricsConfig& config);  // empty when valid, else what is wrong
@@ -119,8 +123,9 @@ SpeedResult speed(const std::vector<TraceSample>& samples, const MetricsConfig& 
 // ---- 6. First seen (surprise obstacles, Sec. VI-C) -------------------------------------------------
 // For each surprise obstacle of the world, in world index order: the distance from the FPV camera
 // centre to its surface (World::primitiveDistance) at the first view where it is fully in view.
-// Fully in view: the 8 corners of its tight bounds (World::primitiveBounds) project in front of the
-// camera and inside the image, and of the rays through the centres of a visibility_grid x
+// Fully in view: the 8 corners of its tight bounds (World::primitiveBounds; with a
+// visibility_band, cut to the camera's height +- the band) project in front of the camera and
+// inside the image, and of the rays through the centres of a visibility_grid x
 // visibility_grid grid of cells over the projected corners' bounding rectangle that hit the
 // obstacle cast against it alone (primitiveRaycast), at least fully_visible_fraction reach it first
 // in the whole world (World::raycast hits that primitive, or another surface within 1e-6 m of the
@@ -136,7 +141,7 @@ std::vector<FirstSeen> firstSeen(const sim::World& world, const std::vector<FpvV
 // The fraction of the grid rays that hit primitive i alone and reach it first (nullopt when the
 // corners do not all project into the image or no ray hits it); firstSeen's test, for one view.
 std::optional<double> visibleFraction(const sim::World& world, int i, const Eigen::Isometry3d& world_from_camera,
-                                      const geometry::CameraModel& fpv, int grid);
+                                      const geometry::CameraModel& fpv, int grid, double band = 0.0);
 
 // ---- 7. Everything for one trial -----------------------------------------------------------------
 struct TrialMetrics {

@@ -25,3 +25,8 @@ add_test(NAME intent_budgets
   COMMAND sh -c "$<TARGET_FILE:gpa-bench> --benchmark_filter=BM_TopologicalPath --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out=intent-bench.json --benchmark_out_format=json > /dev/null && $<TARGET_FILE:gpa-bench-check> intent-bench.json"
   WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(intent_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 300)
+# The simulator's renderers (issue 5): a depth + FPV frame pair on two threads well inside 33 ms.
+add_test(NAME render_budgets
+  COMMAND sh -c "$<TARGET_FILE:gpa-bench> --benchmark_filter=BM_RenderFrames/2 --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out=render-bench.json --benchmark_out_format=json > /dev/null && $<TARGET_FILE:gpa-bench-check> render-bench.json"
+  WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(render_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 300)

@@ -46,6 +46,33 @@ void BM_RenderFrames(benchmark::State& state) {
   }
 }
 
+// One frame's primary rays (640 x 480, the default camera at the same pose, FPV range) without
+// the shading: BM_RayCast/0 through World::raycast (the grid walk), /1 through a ViewRays built
+// per frame (its build included). Items: rays.
+void BM_RayCast(benchmark::State& state) {
+  const gpa::sim::World w = forest();
+  const gpa::geometry::CameraModel cam;
+  const Eigen::Isometry3d world_from_camera =
+      gpa::test::poseAt({0.0, 0.0, 1.0}, 0.1).worldFromBody() * cam.body_from_camera;
+  const Eigen::Matrix3d R = world_from_camera.linear();
+  const Eigen::Vector3d o = world_from_camera.translation();
+  const auto& k = cam.intrinsics;
+  const bool view = state.range(0) == 1;
+  int hits = 0;
+  for (auto _ : state) {
+    gpa::sim::ViewRays rays;
+    if (view) rays.build(w, o, R, k, 200.0);
+    for (int v = 0; v < k.height; ++v)
+      for (int u = 0; u < k.width; ++u) {
+        const Eigen::Vector3d d = R * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+        hits += (view ? rays.raycast(d, 200.0) : w.raycast(o, d, 200.0)).hit;
+      }
+  }
+  benchmark::DoNotOptimize(hits);
+  state.SetItemsProcessed(state.iterations() * k.width * k.height);  // rays per second
+}
+
 }  // namespace
 
+BENCHMARK(BM_RayCast)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RenderFrames)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();

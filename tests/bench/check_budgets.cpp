@@ -14,8 +14,12 @@
 //   - the naive per-ray marching peer (BM_DepthFusionNaive) at least 5x slower.
 //   Algorithm 1, when BM_TopologicalPath is in the report:
 //   - every 640 x 480 scene (BM_TopologicalPath/0 to /4) at most 1 ms (real time).
+//   Rendering, when BM_RenderFrames is in the report:
+//   - one 640 x 480 depth frame and one FPV frame of the forest on two threads
+//     (BM_RenderFrames/2) at most 28 ms (real time): inside a 30 Hz frame (33 ms) with margin
+//     for this shared machine's drift (measured 21-23 ms on a quiet machine).
 // Prints each check and a closing "N passed, N failed" line; exits non-zero on any failure,
-// and when the report holds neither group.
+// and when the report holds none of the groups.
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -48,7 +52,11 @@ Figures read(const nlohmann::json& report) {
   for (const auto& b : report.at("benchmarks")) {
     const std::string aggregate = b.value("aggregate_name", "");
     if (has_median ? aggregate != "median" : !aggregate.empty()) continue;
-    const std::string name = b.value("run_name", b.at("name").get<std::string>());
+    std::string name = b.value("run_name", b.at("name").get<std::string>());
+    const std::string real_time = "/real_time";  // UseRealTime() benchmarks carry it in their names
+    if (name.size() > real_time.size() && name.compare(name.size() - real_time.size(), real_time.size(), real_time) == 0) {
+      name.resize(name.size() - real_time.size());
+    }
     if (b.contains("per_piece")) f.per_piece_s[name] = b.at("per_piece").get<double>();
     if (b.contains("max_abs_err_m")) f.max_abs_err_m[name] = b.at("max_abs_err_m").get<double>();
     f.real_ns[name] = toNs(b.at("real_time").get<double>(), b.value("time_unit", "ns"));
@@ -98,8 +106,9 @@ int main(int argc, char** argv) {
   const bool esdf = holds("BM_Esdf") || holds("BM_DynamicEdt3d");
   const bool fusion = holds("BM_DepthFusion");
   const bool topology = holds("BM_TopologicalPath");
-  if (!minco && !esdf && !fusion && !topology) {
-    check(false, "the report holds no MINCO, ESDF, depth fusion or topological path benchmarks");
+  const bool render = holds("BM_RenderFrames");
+  if (!minco && !esdf && !fusion && !topology && !render) {
+    check(false, "the report holds no MINCO, ESDF, depth fusion, topological path or render benchmarks");
   }
   if (minco) {
     for (int M : {5, 10, 20, 40, 80}) {
@@ -167,6 +176,14 @@ int main(int argc, char** argv) {
       std::snprintf(line, sizeof line, "BM_TopologicalPath/%d (%s): %.3f ms on 640 x 480 (budget 1)", scene,
                     kScenes[scene], t * 1e-6);
       check(t <= 1e6, line);
+    }
+  }
+  if (render) {
+    const double t = need(f.real_ns, "BM_RenderFrames/2");
+    if (t > 0) {
+      std::snprintf(line, sizeof line, "BM_RenderFrames/2: %.2f ms per depth + FPV frame pair on two threads (budget 28)",
+                    t * 1e-6);
+      check(t <= 28e6, line);
     }
   }
   std::printf("budgets: %d passed, %d failed\n", passed, failed);

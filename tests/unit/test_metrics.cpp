@@ -436,6 +436,25 @@ TEST(MetricsFirstSeen, LookingTheOtherWaySeesNothing) {
   EXPECT_TRUE(firstSeen(scene.w, {}, geometry::CameraModel{}).at(0).id == "hidden");
 }
 
+TEST(MetricsFirstSeen, ATallPillarNeedsOnlyItsPartAtTheDronesHeightInView) {
+  // A 3 m tall 0.6 m pillar, its front face 2.2 m ahead of a camera at 1 m: its top (2 m above
+  // the camera, 42 degrees up) never fits the image (32 degrees up), its part within +-0.5 m of
+  // the camera's height does (13 degrees).
+  World w = emptyWorld();
+  w.add(prim("pillar", sim::Box{Vector3d(7.5, 0, 1.5), Vector3d(0.6, 0.6, 3.0), 0.0}, true));
+  std::vector<FpvView> views(1);
+  views[0].pose.position = Vector3d(5.0, 0, 1);
+  MetricsConfig whole;
+  whole.visibility_band = 0.0;
+  EXPECT_FALSE(firstSeen(w, views, geometry::CameraModel{}, whole).at(0).distance);
+  const std::vector<FirstSeen> f = firstSeen(w, views, geometry::CameraModel{});
+  ASSERT_TRUE(f.at(0).distance);
+  EXPECT_NEAR(*f[0].distance, 2.2, 1e-9);
+  MetricsConfig bad;
+  bad.visibility_band = -1.0;
+  EXPECT_EQ(validate(bad), "visibility_band: must not be negative");
+}
+
 // ---- Everything together ------------------------------------------------------------------------------------
 
 TEST(MetricsTrial, ComputeMetricsGathersTheParts) {

@@ -518,6 +518,63 @@ TEST(World, GridWalkMatchesTestingEveryPrimitive) {
   }
 }
 
+TEST(World, ViewRaysMatchTheWorldsRaycast) {
+  // A frame's rays through the view's tiles against World::raycast: origins in the open, above
+  // the clutter, inside a primitive and outside the bounds, turned cameras, directions off the
+  // image and behind it, ranges beyond the build's (those two fall back).
+  const World w = clutter(5);
+  gpa::geometry::PinholeIntrinsics k;
+  k.width = 157;  // not a multiple of the tile
+  k.height = 118;
+  k.fx = 90.0;
+  k.fy = 95.0;
+  k.cx = 80.3;
+  k.cy = 57.8;
+  const Vector3d inside = w.primitiveBounds(w.find("c0")).min.cwiseMax(Vector3d(0, 0, 0)) * 0.5 +
+                          w.primitiveBounds(w.find("c0")).max * 0.5;
+  const std::vector<Vector3d> origins{{2, 15, 1.2}, {15, 15, 4.8}, inside, {-2, 12, 1.0}, {15, 3, 0.4}};
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> ua(-3.2, 3.2);
+  int hits = 0, rays = 0;
+  for (std::size_t o = 0; o < origins.size(); ++o) {
+    for (int turn = 0; turn < 3; ++turn) {
+      // camera z forward, x right, y down, turned by a random yaw, pitch and roll
+      const Eigen::Matrix3d R =
+          (Eigen::AngleAxisd(ua(rng), Vector3d::UnitZ()) * Eigen::AngleAxisd(0.3 * ua(rng), Vector3d::UnitY()) *
+           Eigen::AngleAxisd(0.2 * ua(rng), Vector3d::UnitX()))
+              .toRotationMatrix() *
+          (Eigen::Matrix3d() << 0, 0, 1, -1, 0, 0, 0, -1, 0).finished();
+      const double build_range = turn == 2 ? 1e9 : 12.0;
+      const ViewRays view(w, origins[o], R, k, build_range);
+      for (int v = -2; v < k.height + 2; ++v)
+        for (int u = -2; u < k.width + 2; ++u) {
+          Vector3d d = R * Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+          if ((u + v) % 97 == 0) d = -d;  // behind the camera
+          const double range = (u + 3 * v) % 13 == 0 ? 20.0 : (turn == 2 ? 1e9 : 12.0);
+          const RayHit a = view.raycast(d, range), b = w.raycast(origins[o], d, range);
+          ++rays;
+          ASSERT_EQ(a.hit, b.hit) << "origin " << o << " turn " << turn << " pixel " << u << ", " << v;
+          if (!a.hit) continue;
+          ++hits;
+          ASSERT_NEAR(a.range, b.range, 1e-9);
+          if (a.primitive != b.primitive) {
+            EXPECT_NEAR(a.range, b.range, 1e-12);  // a tie
+            continue;
+          }
+          EXPECT_LT((a.point - b.point).norm(), 1e-9);
+          EXPECT_LT((a.normal - b.normal).norm(), 1e-9);
+        }
+    }
+  }
+  EXPECT_GT(hits, rays / 3);
+  // An empty view falls back to nothing; a view of an empty world hits nothing.
+  EXPECT_FALSE(ViewRays().raycast(Vector3d::UnitX(), 10.0).hit);
+  const World empty(Aabb{Vector3d(0, 0, 0), Vector3d(1, 1, 1)});
+  EXPECT_FALSE(ViewRays(empty, Vector3d(0.5, 0.5, 0.5), Eigen::Matrix3d::Identity(), k, 10.0)
+                   .raycast(Vector3d::UnitZ(), 10.0)
+                   .hit);
+}
+
 TEST(World, RaycastCostPerRay) {
   // Not a timed test (budgets live in tests/bench): prints the cost of a 640 x 480 frame.
   const World w = clutter(3);
