@@ -407,6 +407,10 @@ intent::RcSticks SimOperator::desiredSticks() const {
   const Eigen::Vector3d right(forward.y(), -forward.x(), 0.0);
   const Eigen::Vector3d d = *look_ - p.position;
   Eigen::Vector3d s(d.dot(right), d.dot(forward), d.z());  // roll, pitch, climb
+  // A pilot climbs and sinks gently: the vertical command stays within half the horizontal one
+  // (about 27 degrees), unless there is nothing horizontal to do.
+  const double horizontal = std::max(std::abs(s.x()), std::abs(s.y()));
+  if (horizontal > 1e-3) s.z() = std::clamp(s.z(), -0.5 * horizontal, 0.5 * horizontal);
   const double m = s.cwiseAbs().maxCoeff();
   if (m < 1e-9) return {};
   s /= m;  // full deflection on the main axis: the sticks give the direction, the throttle the speed
@@ -423,10 +427,15 @@ std::optional<intent::RcSticks> SimOperator::Sticks::poll(double now) {
     const double dt = std::max(0.0, t - o.last_sticks_t_);
     o.last_sticks_t_ = t;
     o.next_sticks_t_ += 1.0 / c.sticks_rate;
+    const bool first = o.seen_.empty();
     o.seen_.emplace_back(t, o.desiredSticks());
+    if (first) {  // the thumbs are in place before the throttle goes up: no lag from centre
+      const intent::RcSticks& d = o.seen_.back().second;
+      o.stick_ = Eigen::Vector3d(d.roll, d.pitch, d.climb);
+    }
     // The reaction delay: the thumb acts on what the eyes saw rc_reaction_s ago.
     while (o.seen_.size() > 1 && o.seen_[1].first <= t - c.rc_reaction_s) o.seen_.pop_front();
-    const intent::RcSticks& target = o.seen_.front().first <= t - c.rc_reaction_s ? o.seen_.front().second : intent::RcSticks{};
+    const intent::RcSticks& target = o.seen_.front().second;  // the oldest kept: rc_reaction_s ago (or the first)
     const Eigen::Vector3d goal(target.roll, target.pitch, target.climb);
     o.stick_ += (goal - o.stick_) * (1.0 - std::exp(-dt / c.rc_lag_s));
     std::normal_distribution<double> unit(0.0, 1.0);

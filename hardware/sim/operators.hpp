@@ -27,8 +27,9 @@
 // noise, released when the goal is reached.
 //
 // The RC pilot (link::SticksSource at 50 Hz): the direction to the same look point as stick
-// deflections about the current heading, after a reaction delay, through a first-order lag, with
-// a slowly wandering error (an Ornstein-Uhlenbeck process) and jitter on each axis.
+// deflections about the current heading (full deflection on the main axis), after a reaction
+// delay, through a first-order lag, with a slowly wandering error (an Ornstein-Uhlenbeck process)
+// and jitter on each axis; the thumbs start on the first look's deflection.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,5 +1,6 @@
 #include "server/eval/trial.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -51,6 +52,12 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
 
   runtime::RuntimeConfig runtime_config = config.runtime;
   if (!config.visibility) runtime_config.planner.optimizer.weights.visibility = 0.0;
+  // The vehicle knows where the ground is (its altitude above the take-off point): with a floor in
+  // the world, the map's virtual floor sits on it, so no plan dives into ground the camera has not
+  // seen (it looks ahead, not down).
+  const bool has_floor = std::any_of(scenario.world.primitives().begin(), scenario.world.primitives().end(),
+                                     [](const sim::Primitive& p) { return p.kind() == sim::PrimitiveKind::kFloor; });
+  if (has_floor && !runtime_config.planner.grid.virtual_floor) runtime_config.planner.grid.virtual_floor = 0.0;
   sim::OperatorConfig operator_config = config.operator_config;
   operator_config.desired_speed = result.desired_speed;
   operator_config.throttle = runtime_config.planner.intent.throttle;

@@ -294,29 +294,42 @@ TEST(Throttle, AsksForTheDesiredSpeedAfterARampAndLetsGoAtTheEnd) {
 
 TEST(RcOperator, StickDirectionFollowsTheLookAfterTheReactionDelayAndLag) {
   Scenario s = twoRings();
-  s.course = {s.world.add(ring("left", {0, 5, 1}, {0, 1, 0}))};  // 90 degrees to the left
+  s.course = {s.world.add(ring("ahead", {5, 0, 1}, {1, 0, 0})), s.world.add(ring("left", {5.2, 5, 1}, {0, 1, 0}))};
   SimVehicle vehicle;
-  vehicle.reset(s.start.position, 0.0);
+  vehicle.reset({4.8, 0, 1}, 0.0);
   OperatorConfig c;
   SimOperator person(s, vehicle, geometry::CameraModel{}, OperatorKind::kRc, 11, c);
-  std::vector<std::pair<double, intent::RcSticks>> out;
-  for (int k = 0; k <= 400; ++k) {
-    if (auto st = person.sticks().poll(k * 0.01)) out.emplace_back(k * 0.01, *st);
-  }
-  EXPECT_NEAR(static_cast<double>(out.size()), 50.0 * 3.5, 2.0);
   geometry::Pose pose;
-  pose.position = s.start.position;
-  for (const auto& [t, st] : out) {
-    const Eigen::Vector3d v(st.roll, st.pitch, st.climb);
-    if (t < c.start_time + c.rc_reaction_s - 0.02) {
-      EXPECT_LT(v.norm(), 0.6) << "moved before reacting, t " << t;  // only wander and jitter
+  pose.position = {4.8, 0, 1};
+  auto angleTo = [&](const intent::RcSticks& st, const Eigen::Vector3d& want) {
+    const std::optional<Eigen::Vector3d> d = intent::rcDirection(st, pose);
+    return d ? std::acos(std::clamp(d->dot(want), -1.0, 1.0)) : 1e9;
+  };
+  // The thumbs start on the first look: ring "ahead", straight on (pitch forward).
+  int n = 0;
+  for (int k = 0; k <= 150; ++k) {
+    if (auto st = person.sticks().poll(k * 0.01)) {
+      ++n;
+      EXPECT_LT(angleTo(*st, Eigen::Vector3d::UnitX()), 15.0 * kDeg) << "t " << k * 0.01;
     }
-    if (t > c.start_time + c.rc_reaction_s + 4.0 * c.rc_lag_s) {
-      const std::optional<Eigen::Vector3d> d = intent::rcDirection(st, pose);
-      ASSERT_TRUE(d.has_value());
+  }
+  EXPECT_NEAR(n, 50, 1);  // 50 Hz from 0.5 s
+  // Through it (the vehicle put beyond it at t = 1.5): the look turns 90 degrees left at 1.51.
+  vehicle.reset({5.2, 0, 1}, 0.0, 1.5);
+  pose.position = {5.2, 0, 1};
+  const double change = 1.51;
+  for (int k = 151; k <= 400; ++k) {
+    const double t = k * 0.01;
+    const auto st = person.sticks().poll(t);
+    if (!st) continue;
+    if (t < change + c.rc_reaction_s - 0.02) {
+      // not reacted yet: still straight on
+      EXPECT_LT(angleTo(*st, Eigen::Vector3d::UnitX()), 15.0 * kDeg) << "moved before reacting, t " << t;
+    }
+    if (t > change + c.rc_reaction_s + 4.0 * c.rc_lag_s) {
       // The intended direction (0, 1, 0) within the wander's reach (0.06 sigma on each axis
-      // against a full deflection: well within 30 degrees).
-      EXPECT_LT(std::acos(std::clamp(d->dot(Eigen::Vector3d::UnitY()), -1.0, 1.0)), 30.0 * kDeg) << "t " << t;
+      // against a full deflection: well within 20 degrees).
+      EXPECT_LT(angleTo(*st, Eigen::Vector3d::UnitY()), 20.0 * kDeg) << "t " << t;
     }
   }
 }
