@@ -32,8 +32,8 @@ constexpr const char* kUsage =
     "noise); --world-seed reseeds the scenario's generators (forest). --config: a planner config\n"
     "(assets/config/planner.json's format). --no-visibility turns J_vis off. --jobs: trials run\n"
     "side by side (default: the number of cores). --trace-dir: one CSV per trial (trial-<seed>.csv) of\n"
-    "the 100 Hz trace: time, position, velocity, speed, desired speed, flying, true clearance; and\n"
-    "replans-<seed>.csv, one line per replan: time, status, reason, milliseconds, iterations.\n";
+    "the 100 Hz trace: time, position, velocity, speed, desired speed, flying, yaw, true clearance;\n"
+    "and replans-<seed>.csv, one line per replan: time, status, reason, milliseconds, iterations.\n";
 
 struct Options {
   std::string scenario;
@@ -151,13 +151,13 @@ std::string cell(const std::optional<double>& v, const char* format) {
 // The trace as CSV, with the true clearance (surface to surface, m) at every sample.
 bool writeTrace(const std::string& path, const gpa::eval::TrialResult& r, const gpa::sim::World& world, double radius) {
   std::ofstream out(path);
-  out << "t,x,y,z,vx,vy,vz,speed,desired_speed,flying,clearance\n";
+  out << "t,x,y,z,vx,vy,vz,speed,desired_speed,flying,yaw,clearance\n";
   char line[256];
   for (const gpa::eval::TraceSample& s : r.trace.samples) {
     const double clearance = world.signedDistance(s.position).distance - radius;
-    std::snprintf(line, sizeof line, "%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%.4f\n", s.t, s.position.x(),
+    std::snprintf(line, sizeof line, "%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%.4f,%.4f\n", s.t, s.position.x(),
                   s.position.y(), s.position.z(), s.velocity.x(), s.velocity.y(), s.velocity.z(), s.velocity.norm(),
-                  s.desired_speed, s.flying ? 1 : 0, clearance);
+                  s.desired_speed, s.flying ? 1 : 0, s.yaw, clearance);
     out << line;
   }
   return static_cast<bool>(out);

@@ -22,6 +22,7 @@ struct TraceSample {            // one control tick (100 Hz)
   Eigen::Vector3d position = Eigen::Vector3d::Zero(), velocity = Eigen::Vector3d::Zero();
   double desired_speed = 0.0;   // m/s the throttle asks for at this tick
   bool flying = false;          // the runtime was following a plan (not hover, not braking)
+  double yaw = 0.0;             // rad, the body's heading (where the cameras look)
 };
 struct PlannedPath {            // one successful replan
   double t = 0.0;

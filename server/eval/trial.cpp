@@ -97,6 +97,8 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
     sample.velocity = s.velocity;
     if (const auto& th = runtime.throttleSample()) sample.desired_speed = intent::desiredSpeed(std::clamp(th->value, 0.0, 1.0), throttle);
     sample.flying = runtime.mode() == runtime::Mode::kFlying;
+    const Eigen::Vector3d forward = s.attitude * Eigen::Vector3d::UnitX();
+    sample.yaw = std::atan2(forward.y(), forward.x());
     trace.samples.push_back(sample);
     if (t + 1e-9 >= next_view) {
       FpvView view;
