@@ -34,6 +34,40 @@ std::string validate(const RuntimeConfig& c) {
   return {};
 }
 
+traj::Trajectory brakeTrajectory(const link::TrajectorySetpoint& s, std::initializer_list<double> decelerations,
+                                 const std::function<bool(const traj::Trajectory&)>& clear) {
+  // A minimum-jerk stop along the current velocity: one MINCO piece from (p, v, a) to rest,
+  // T = 2 v / a_brake (the stop of a constant deceleration), covering v T / 2 = v^2 / a_brake.
+  const double speed = s.velocity.norm();
+  traj::BoundaryState head, tail = traj::BoundaryState::Zero();
+  head << s.position, s.velocity, s.acceleration;
+  traj::Trajectory stop;
+  for (const double a : decelerations) {
+    const double T = std::max(0.3, 2.0 * speed / a);
+    tail.col(0) = s.position + 0.5 * T * s.velocity;
+    traj::MincoS3 minco;
+    minco.reset(head, tail, 1);
+    minco.setParameters(Eigen::Matrix3Xd(3, 0), Eigen::VectorXd::Constant(1, T));
+    stop = minco.trajectory();
+    if (clear(stop)) break;
+  }
+  return stop;
+}
+
+std::optional<traj::Trajectory> escapeTrajectory(const Eigen::Vector3d& p, const traj::DistanceSample& d, double wanted,
+                                                 double speed) {
+  if (!d.in_domain || d.distance >= wanted || d.gradient.norm() < 1e-6) return std::nullopt;
+  const double distance = std::min(1.0, wanted - d.distance);
+  const double T = std::max(1.0, 1.875 * distance / speed);  // a rest-to-rest min-jerk move peaks at 1.875x its mean
+  traj::BoundaryState head = traj::BoundaryState::Zero(), tail = traj::BoundaryState::Zero();
+  head.col(0) = p;
+  tail.col(0) = p + distance * d.gradient.normalized();
+  traj::MincoS3 minco;
+  minco.reset(head, tail, 1);
+  minco.setParameters(Eigen::Matrix3Xd(3, 0), Eigen::VectorXd::Constant(1, T));
+  return minco.trajectory();
+}
+
 const char* toString(Mode m) {
   switch (m) {
     case Mode::kHover: return "hover";
@@ -91,23 +125,10 @@ void Runtime::brake(double now, const std::string& why) {
     hover(now, why);
     return;
   }
-  // A minimum-jerk stop along the current velocity: one MINCO piece from (p, v, a) to rest,
-  // T = 2 v / a_brake (the stop of a constant deceleration), covering v T / 2. The gentle stop
-  // first; when the map says it would run into something, harder ones, up to the vehicle's
-  // acceleration limit (the hardest if none is clear).
-  traj::BoundaryState head, tail = traj::BoundaryState::Zero();
-  head << s.position, s.velocity, s.acceleration;
   const double hardest = std::max(config_.brake_deceleration, config_.planner.optimizer.limits.a);
-  for (const double a : {config_.brake_deceleration, 0.5 * (config_.brake_deceleration + hardest), hardest}) {
-    const double T = std::max(0.3, 2.0 * speed / a);
-    tail.col(0) = s.position + 0.5 * T * s.velocity;
-    traj::MincoS3 minco;
-    minco.reset(head, tail, 1);
-    minco.setParameters(Eigen::Matrix3Xd(3, 0), Eigen::VectorXd::Constant(1, T));
-    trajectory_ = minco.trajectory();
-    trajectory_t0_ = now;
-    if (isClear(trajectory_, 0.0, T)) break;
-  }
+  trajectory_ = brakeTrajectory(s, {config_.brake_deceleration, 0.5 * (config_.brake_deceleration + hardest), hardest},
+                                [&](const traj::Trajectory& t) { return isClear(t, 0.0, t.duration()); });
+  trajectory_t0_ = now;
   mode_ = Mode::kBraking;
   mode_reason_ = why;
 }
@@ -130,21 +151,11 @@ void Runtime::escape(double now) {
   // Hovering where the newest map leaves less than the planner's clearance (a tree seen late, at
   // the side): no plan can start here, so move straight out along the distance field's gradient,
   // slowly, to the clearance plus 5 cm, and plan again from there.
-  const traj::DistanceSample d = planner_.esdf().evaluate(hold_, 0.0);
   const traj::OptimizerConfig& o = planner_.config().optimizer;
-  const double wanted = o.drone_radius + o.safety_margin + 0.05;
-  if (!d.in_domain || d.distance >= wanted || d.gradient.norm() < 1e-6) return;
-  const double distance = std::min(1.0, wanted - d.distance);
-  const double T = std::max(1.0, 2.0 * distance / config_.escape_speed);
-  traj::BoundaryState head = traj::BoundaryState::Zero(), tail = traj::BoundaryState::Zero();
-  head.col(0) = hold_;
-  tail.col(0) = hold_ + distance * d.gradient.normalized();
-  traj::MincoS3 minco;
-  minco.reset(head, tail, 1);
-  minco.setParameters(Eigen::Matrix3Xd(3, 0), Eigen::VectorXd::Constant(1, T));
-  const traj::Trajectory way_out = minco.trajectory();
-  if (!isClear(way_out, 0.0, T)) return;
-  trajectory_ = way_out;
+  const std::optional<traj::Trajectory> way = escapeTrajectory(hold_, planner_.esdf().evaluate(hold_, 0.0),
+                                                               o.drone_radius + o.safety_margin + 0.05, config_.escape_speed);
+  if (!way || !isClear(*way, 0.0, way->duration())) return;
+  trajectory_ = *way;
   trajectory_t0_ = now;
   mode_ = Mode::kBraking;  // a scripted move that ends in a hover, like a brake
   mode_reason_ = "moving clear of an obstacle";

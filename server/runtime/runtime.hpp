@@ -9,6 +9,8 @@
 // (deterministic); the server will tick it in real time.
 #pragma once
 
+#include <functional>
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,9 +35,20 @@ struct RuntimeConfig {
   double brake_deceleration = 3.0;  // m/s^2 of the controlled brake (harder, up to the vehicle's
                                     // limit, when the map says the gentle one runs into something)
   double new_fixation_px = 20.0;    // a fixation that moved this far is a new gaze (replan)
-  double escape_speed = 0.5;        // m/s (mean) of the move out of an obstacle's reach (below)
+  double escape_speed = 0.5;        // m/s, the peak of the move out of an obstacle's reach (below)
 };
 std::string validate(const RuntimeConfig& config);
+
+// The controlled stop from setpoint s (position, velocity, acceleration) along its velocity: a
+// minimum-jerk MINCO piece to rest over v^2 / a, for the first deceleration a of the list whose
+// stop `clear` accepts (the last one if none is).
+traj::Trajectory brakeTrajectory(const link::TrajectorySetpoint& s, std::initializer_list<double> decelerations,
+                                 const std::function<bool(const traj::Trajectory&)>& clear);
+// The slow move out of an obstacle's reach from rest at p, where the distance field reads d: along
+// d's gradient to `wanted` (at most 1 m), at `speed` m/s at most (and over at least 1 s). None
+// when p already has the clearance, lies outside the field, or has no gradient.
+std::optional<traj::Trajectory> escapeTrajectory(const Eigen::Vector3d& p, const traj::DistanceSample& d, double wanted,
+                                                 double speed);
 
 enum class Mode { kHover, kFlying, kBraking };
 const char* toString(Mode mode);

@@ -120,6 +120,61 @@ traj::AnalyticDistanceField pillarsWithoutFloor() {
   return w;
 }
 
+// The controlled stop, against analytic geometry: at 1.5 m/s, a stop at a m/s^2 covers
+// v^2 / a = 0.75 m (3), 0.5 m (4.5) or 0.375 m (6), over 2 v / a.
+double nearest(const traj::Trajectory& t, const traj::AnalyticDistanceField& w) {
+  double d = 1e9;
+  for (double tau = 0.0; tau <= t.duration() + 1e-9; tau += 0.005) d = std::min(d, w.evaluate(t.position(tau), 0.0).distance);
+  return d;
+}
+
+TEST(Brake, TakesTheGentlestStopTheMapLeavesClear) {
+  link::TrajectorySetpoint s;
+  s.position = {0, 0, 1};
+  s.velocity = {1.5, 0, 0};
+  auto wallAt = [](double x) {
+    traj::AnalyticDistanceField w;
+    w.boxes.push_back({Eigen::Vector3d(x, -5, -5), Eigen::Vector3d(x + 1, 5, 5)});
+    return w;
+  };
+  for (const auto& [wall, travel] : {std::pair{5.0, 0.75}, std::pair{0.9, 0.5}, std::pair{0.3, 0.375}}) {
+    const traj::AnalyticDistanceField w = wallAt(wall);
+    const traj::Trajectory stop = brakeTrajectory(s, {3.0, 4.5, 6.0}, [&](const traj::Trajectory& t) { return nearest(t, w) >= 0.2; });
+    EXPECT_NEAR(stop.position(stop.duration()).x(), travel, 1e-9) << "wall at " << wall;
+    EXPECT_NEAR(stop.duration(), 2.0 * 1.5 * travel / (1.5 * 1.5), 1e-9);
+    EXPECT_LT(stop.velocity(stop.duration()).norm(), 1e-9);
+    EXPECT_LT((stop.velocity(0.0) - s.velocity).norm(), 1e-9);
+    if (wall > 0.5) {
+      EXPECT_GE(nearest(stop, w), 0.2);
+    }  // the wall at 0.3 m leaves no stop clear: the hardest
+  }
+}
+
+TEST(Escape, MovesOutAlongTheGradientToTheWantedClearanceSlowly) {
+  traj::AnalyticDistanceField w;
+  w.cylinders.push_back({Eigen::Vector2d(1, 0), 0.5, 0.0, 3.0});
+  const Eigen::Vector3d p(0.3, 0, 1);  // 0.2 m from the pillar
+  const std::optional<traj::Trajectory> way = escapeTrajectory(p, w.evaluate(p, 0.0), 0.4, 0.5);
+  ASSERT_TRUE(way.has_value());
+  EXPECT_LT((way->position(0.0) - p).norm(), 1e-12);
+  EXPECT_NEAR(w.evaluate(way->position(way->duration()), 0.0).distance, 0.4, 1e-9);
+  EXPECT_NEAR(way->position(way->duration()).x(), 0.1, 1e-9);  // straight away from the axis
+  double previous = 0.0, peak = 0.0;
+  for (double tau = 0.0; tau <= way->duration() + 1e-9; tau += 0.01) {
+    const double d = w.evaluate(way->position(tau), 0.0).distance;
+    EXPECT_GE(d, previous - 1e-12) << "came nearer at " << tau;
+    previous = d;
+    peak = std::max(peak, way->velocity(tau).norm());
+  }
+  EXPECT_LE(peak, 0.5 + 1e-9);
+  EXPECT_LT(way->velocity(way->duration()).norm(), 1e-9);
+  // Nothing to do with the clearance already there, or outside the field.
+  EXPECT_FALSE(escapeTrajectory(Eigen::Vector3d(-1, 0, 1), w.evaluate(Eigen::Vector3d(-1, 0, 1), 0.0), 0.4, 0.5));
+  traj::DistanceSample outside = w.evaluate(p, 0.0);
+  outside.in_domain = false;
+  EXPECT_FALSE(escapeTrajectory(p, outside, 0.4, 0.5));
+}
+
 TEST(Runtime, FliesThroughTheGapTheOperatorLooksThrough) {
   const traj::AnalyticDistanceField world = test::twoPillars();
   sim::SimVehicle vehicle;
