@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <mutex>
@@ -33,7 +34,8 @@ constexpr const char* kUsage =
     "(assets/config/planner.json's format). --no-visibility turns J_vis off. --jobs: trials run\n"
     "side by side (default: the number of cores). --trace-dir: one CSV per trial (trial-<seed>.csv) of\n"
     "the 100 Hz trace: time, position, velocity, speed, desired speed, flying, yaw, true clearance;\n"
-    "and replans-<seed>.csv, one line per replan: time, status, reason, milliseconds, iterations.\n";
+    "and replans-<seed>.csv, one line per replan: time, status, reason, milliseconds, iterations,\n"
+    "the local target's range, the desired speed and the warm-start legs replaced by A*.\n";
 
 struct Options {
   std::string scenario;
@@ -165,7 +167,7 @@ bool writeTrace(const std::string& path, const gpa::eval::TrialResult& r, const 
 
 bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
   std::ofstream out(path);
-  out << "t,status,reason,esdf_ms,intent_ms,optimize_ms,iterations\n";
+  out << "t,status,reason,esdf_ms,intent_ms,optimize_ms,iterations,target_range,desired_speed,searched_legs\n";
   char line[128];
   for (const gpa::runtime::ReplanRecord& p : r.stats.history) {
     std::string reason = p.reason;
@@ -173,7 +175,8 @@ bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
     std::replace(reason.begin(), reason.end(), '\n', ' ');
     std::snprintf(line, sizeof line, "%.2f,%s,", p.t, gpa::planner::toString(p.status));
     out << line << reason;
-    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d\n", p.esdf_ms, p.intent_ms, p.optimize_ms, p.iterations);
+    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%.3f,%.3f,%d\n", p.esdf_ms, p.intent_ms, p.optimize_ms,
+                  p.iterations, p.target_range, p.desired_speed, p.searched_legs);
     out << line;
   }
   return static_cast<bool>(out);
@@ -208,6 +211,10 @@ nlohmann::json trialJson(const gpa::eval::TrialResult& r) {
       {"replans", r.stats.replans},
       {"planned", r.stats.planned},
       {"brakes", r.stats.brakes},
+      {"hovers", r.stats.hovers},
+      {"failed_replans", r.stats.failures},
+      {"escapes", r.stats.escapes},
+      {"flown_on_after_failure", r.stats.flown_on},
       {"mean_replan_ms", r.mean_replan_ms},
       {"max_replan_ms", r.max_replan_ms},
       {"blinks", r.blinks},
@@ -240,6 +247,16 @@ int main(int argc, char** argv) {
     std::cerr << "gpa-eval: --desired-speed " << *o.desired_speed << " m/s is above the throttle's maximum of "
               << base.runtime.planner.intent.throttle.max_speed << " m/s\n";
     return 2;
+  }
+
+  if (!o.trace_dir.empty()) {  // made (or found) before the trials, so a bad path costs nothing
+    std::error_code ec;
+    std::filesystem::create_directories(o.trace_dir, ec);
+    if (ec || !std::filesystem::is_directory(o.trace_dir)) {
+      std::cerr << "gpa-eval: --trace-dir " << o.trace_dir << " is not a directory that can be made"
+                << (ec ? ": " + ec.message() : std::string()) << "\n";
+      return 2;
+    }
   }
 
   const int jobs = std::clamp(o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())), 1, o.trials);

@@ -21,15 +21,17 @@ double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 
 // The free length (m, at most `length`) of the fat probe along unit `d` from `eye`: the centre ray
-// and four parallel rays `half_width` to either side and above and below.
+// and parallel rays half_width / 2 and half_width to either side and half_width above and below.
 double freeLength(const World& world, const Eigen::Vector3d& eye, const Eigen::Vector3d& d, double length,
                   double half_width) {
   Eigen::Vector3d side = d.cross(Eigen::Vector3d::UnitZ());
   if (side.norm() < 1e-6) side = Eigen::Vector3d::UnitY();
   side.normalize();
   const Eigen::Vector3d up = side.cross(d).normalized();
-  const Eigen::Vector3d offsets[5] = {Eigen::Vector3d::Zero(), half_width * side, -half_width * side,
-                                      half_width * up, -half_width * up};
+  // Sideways the rays lie half_width / 2 apart: a tree 0.2 m thick cannot hide between two of them.
+  const Eigen::Vector3d offsets[7] = {Eigen::Vector3d::Zero(),   half_width * side,        -half_width * side,
+                                      0.5 * half_width * side, -0.5 * half_width * side, half_width * up,
+                                      -half_width * up};
   double free = length;
   for (const Eigen::Vector3d& o : offsets) {
     const RayHit h = world.raycast(eye + o, d, free);

@@ -8,8 +8,9 @@
 // point once the drone comes within reach of it or passes it.
 //
 // Where they look (chooseLook): a ring or gate: the centre of its opening, the gap they mean to
-// take. A route point or the goal: the direction towards it if a "fat" probe (five parallel rays,
-// a drone's width apart) is free over the look distance, else the free direction nearest to it
+// take. A route point or the goal: the direction towards it if a "fat" probe (seven parallel
+// rays: the centre, 0.175 and 0.35 m to either side, 0.35 m above and below) is free over the
+// look distance, else the free direction nearest to it
 // (yaw steps, then pitch steps, within a height band about the aim's), kept while it stays free
 // (a person commits to a gap). The look
 // is re-decided every fixation (0.25-0.5 s) and at once when the aim changes.

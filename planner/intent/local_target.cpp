@@ -15,25 +15,56 @@ std::string validate(const LocalTargetConfig& c) {
   if (!(std::isfinite(c.surface_distance) && c.surface_distance >= 0.0)) return "surface_distance: must not be negative";
   if (!(std::isfinite(c.step) && c.step > 0.0)) return "step: must be positive";
   if (!(std::isfinite(c.max_shift) && c.max_shift >= 0.0)) return "max_shift: must not be negative";
+  if (!(std::isfinite(c.pass_shift) && c.pass_shift >= 0.0)) return "pass_shift: must not be negative";
+  if (!(std::isfinite(c.pass_clearance) && c.pass_clearance >= 0.0)) return "pass_clearance: must not be negative";
   return {};
 }
+
+namespace {
+
+// Whether the obstacle the ray meets at range r ends within pass_shift to the left or right of
+// the ray: some point that far aside, at the same range, keeps pass_clearance. Only sideways (a
+// floor or a ceiling met by the ray is never passed; neither is a wall).
+bool passable(const Ray3& ray, double r, const LocalTargetConfig& c, const traj::DistanceField& field) {
+  if (c.pass_shift <= 0.0) return false;
+  Eigen::Vector3d side = ray.direction.cross(Eigen::Vector3d::UnitZ());
+  if (side.norm() < 1e-6) return false;  // looking straight up or down: no left or right
+  side.normalize();
+  const Eigen::Vector3d p = ray.origin + r * ray.direction;
+  for (double w = c.step; w <= c.pass_shift + 1e-9; w += c.step) {
+    if (field.evaluate(p + w * side, 0.0).distance >= c.pass_clearance) return true;
+    if (field.evaluate(p - w * side, 0.0).distance >= c.pass_clearance) return true;
+  }
+  return false;
+}
+
+}  // namespace
 
 LocalTarget localTarget(const Ray3& ray, std::optional<double> surface_range, const LocalTargetConfig& c,
                         const traj::DistanceField* field) {
   LocalTarget t;
   double range = c.perception_range;
   if (surface_range && *surface_range - c.standoff < range) {
-    range = std::max(c.min_range, *surface_range - c.standoff);
-    t.moved = true;
+    if (field && passable(ray, *surface_range, c, *field)) {
+      ++t.passed;
+    } else {
+      range = std::max(c.min_range, *surface_range - c.standoff);
+      t.moved = true;
+    }
   }
   if (field) {
-    // The first surface of the map along the ray, if it comes before the depth image's.
+    // The first surface of the map along the ray that stops it, if it comes before the depth
+    // image's (a narrow obstacle is passed: the march goes on behind it).
     for (double r = c.min_range; r <= range; r += c.step) {
-      if (field->evaluate(ray.origin + r * ray.direction, 0.0).distance < c.surface_distance) {
-        range = std::max(c.min_range, r - c.standoff);
-        t.moved = true;
-        break;
+      if (field->evaluate(ray.origin + r * ray.direction, 0.0).distance >= c.surface_distance) continue;
+      if (passable(ray, r, c, *field)) {
+        ++t.passed;
+        while (r <= range && field->evaluate(ray.origin + r * ray.direction, 0.0).distance < c.surface_distance) r += c.step;
+        continue;
       }
+      range = std::max(c.min_range, r - c.standoff);
+      t.moved = true;
+      break;
     }
     // Back along the ray until the point keeps the clearance from every obstacle of the map.
     const double start = range;

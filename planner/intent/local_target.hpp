@@ -4,6 +4,11 @@
 // moves back along the ray, off the obstacle: the drone flies toward what the operator looks at
 // and stops short of it, on the same side of everything else. (The authors' code searches a
 // 5 x 5 x 5 fan of other directions instead, which can change the intended topology.)
+// Except a narrow obstacle: with a map, a surface whose obstacle ends within pass_shift to the
+// left or right of the ray, with room for the drone (a pillar, a tree, a ring's rim) does not stop the ray. The paper's
+// target always lies at the perception range, and its topological path takes the drone past what
+// the gaze rests on; a gaze about 1 degree off a far gap lands on the thin tree in front of it
+// as often as not, and stopping there would halt the drone in every forest.
 #pragma once
 
 #include <Eigen/Core>
@@ -27,6 +32,10 @@ struct LocalTargetConfig {
   double max_shift = 0.6;         // m; when no point of the ray keeps the clearance, the nearest
                                   // point within this of the ray's standoff point that does
                                   // (0: none; the target then stays at min_range, not clear)
+  double pass_shift = 0.6;        // m; with a map, a surface the ray meets is passed when a point
+                                  // this far (or less) to its left or right keeps pass_clearance:
+                                  // pillars up to about 0.6 m across (0: every surface stops it)
+  double pass_clearance = 0.3;    // m: room for the drone beside it (radius 0.2 + J_c's margin 0.1)
 };
 
 // Empty when valid, else what is wrong ("standoff: must not be negative").
@@ -39,6 +48,7 @@ struct LocalTarget {
   bool clear = true;         // false: no point of the ray beyond min_range, and none within
                              // max_shift of it, keeps the clearance
   bool shifted = false;      // moved off the ray to a clear point (the ray grazes an obstacle)
+  int passed = 0;            // narrow obstacles the ray met and was let through (pass_shift)
 };
 
 // `surface_range`: where the ray meets the measured surface (surfaceAlongRay), if it does.

@@ -44,7 +44,9 @@ struct OptimizerConfig {
   }();
   PostCheckConfig check;
   int max_restarts = 3;             // after a failed clearance check: warm restarts ...
-  double restart_collision_gain = 4.0;  // ... each with J_c's weight multiplied by this
+  double restart_collision_gain = 4.0;  // ... each with J_c's weight multiplied by this (J_d's
+                                        // when the limits were exceeded), ...
+  int restart_iterations = 30;          // ... for this many solver iterations
 };
 
 }  // namespace gpa::traj

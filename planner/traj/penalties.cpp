@@ -129,20 +129,47 @@ double visibilityRatio(const DistanceField& field, const Eigen::Vector3d& p, dou
 double visibilityPenalty(ConstraintPoints& points, const DistanceField& field,
                          const Eigen::Vector3d& target, const VisibilityParams& params,
                          double weight) {
-  double cost = 0.0;
+  const int kappa = points.kappa();
+  const int M = points.pieceCount();
+  if (kappa < 1 || M < 1) return 0.0;
+  const int stride = std::clamp(params.point_stride, 1, kappa);
   auto& grads = points.gradients();
   const auto& pts = points.points();
-  Eigen::Vector3d gp;
-  double gt;
-  for (size_t k = 0; k < pts.size(); ++k) {
-    const ConstraintPoint& p = pts[k];
-    const double F = visibilityCost(field, p.pos, p.t_abs, target, params, gp, gt);
-    if (F == 0.0) continue;
-    ConstraintPointGradient& g = grads[k];
-    const double s = weight * p.weight;
+  // The coarse rule's weight of node j (nodes 0, s, 2s, ..., kappa) over the fine rule's
+  // omega_j (1/2 at the ends, 1 inside): (h_left + h_right) / 2 / omega_j, h in fine steps.
+  auto scale = [&](int j) {
+    const int left = j == 0 ? 0 : (j == kappa ? kappa - ((kappa - 1) / stride) * stride : stride);
+    const int right = j == kappa ? 0 : std::min(stride, kappa - j);
+    const double omega = (j == 0 || j == kappa) ? 0.5 : 1.0;
+    return 0.5 * (left + right) / omega;
+  };
+  auto apply = [&](int k, double c, double F, const Eigen::Vector3d& gp, double gt) {
+    const ConstraintPoint& p = pts[static_cast<size_t>(k)];
+    ConstraintPointGradient& g = grads[static_cast<size_t>(k)];
+    const double s = weight * c * p.weight;
     g.pos += s * gp;
     g.t_abs += s * gt;
-    cost += quadrature(p, g, weight, F);  // Eq. 15
+    return quadrature(p, g, weight * c, F);  // Eq. 15
+  };
+  double cost = 0.0;
+  Eigen::Vector3d gp;
+  double gt;
+  bool first_done = false;  // j = 0 of this piece was done with j = kappa of the previous one
+  for (int i = 0; i < M; ++i) {
+    for (int j = first_done ? stride : 0; j <= kappa; j = j == kappa ? kappa + 1 : std::min(j + stride, kappa)) {
+      const int k = points.index(i, j);
+      const ConstraintPoint& p = pts[static_cast<size_t>(k)];
+      // A continuous trajectory's last point of a piece is the next piece's first (to rounding):
+      // one evaluation serves both.
+      const bool twin = j == kappa && i + 1 < M &&
+                        (pts[static_cast<size_t>(points.index(i + 1, 0))].pos - p.pos).squaredNorm() < 1e-18 &&
+                        std::abs(pts[static_cast<size_t>(points.index(i + 1, 0))].t_abs - p.t_abs) < 1e-9;
+      if (j == kappa) first_done = twin;
+      const double F = visibilityCost(field, p.pos, p.t_abs, target, params, gp, gt);
+      if (F == 0.0) continue;
+      cost += apply(k, scale(j), F, gp, gt);
+      if (twin) cost += apply(points.index(i + 1, 0), scale(0), F, gp, gt);
+    }
   }
   return cost;
 }

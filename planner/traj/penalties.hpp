@@ -25,6 +25,11 @@ struct VisibilityParams {
   int balls = 20;      // N of Eq. 3: balls v_k, k = 1..N-1 (k = N sits on the target: skipped)
   double rho = 0.8;    // rho of Eqs. 3-5: size of the confident field of view
   VisibilityForm form = VisibilityForm::kRatio;
+  // J_vis is a time integral like the other sampled terms, but its integrand (19 distance queries
+  // along a sightline of metres) varies slowly along the trajectory: its trapezoidal rule uses
+  // every point_stride-th constraint point of each piece (and each piece's last), with the
+  // weights of that coarser rule. 1 = every constraint point.
+  int point_stride = 3;
 };
 
 // J_t = sum_i T_i (Eq. 8); adds weight to every dK/dT_i.
@@ -38,8 +43,10 @@ double feasibilityPenalty(ConstraintPoints& points, const DynamicLimits& limits,
 double collisionPenalty(ConstraintPoints& points, const DistanceField& field, double clearance,
                         double weight);
 
-// J_vis (Eqs. 15-16, or Eqs. 18-19 for kIros2021): trapezoidal sum over the constraint points of
+// J_vis (Eqs. 15-16, or Eqs. 18-19 for kIros2021): trapezoidal sum over the constraint points
+// j = 0, s, 2s, ..., kappa of each piece (s = point_stride) of
 // F_vis(p) = sum_k max(f_vis(v_k), 0)^3, v_k = p + psi_k (target - p), psi_k = k / N.
+// A piece's last point and the next piece's first are the same point: F_vis is evaluated once.
 double visibilityPenalty(ConstraintPoints& points, const DistanceField& field,
                          const Eigen::Vector3d& target, const VisibilityParams& params,
                          double weight);

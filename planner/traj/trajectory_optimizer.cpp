@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -9,6 +10,28 @@
 
 namespace gpa::traj {
 namespace {
+
+// Which limit the post-check found exceeded, by how much: "post-check: jerk 33.1 m/s^3 exceeds
+// the limit 30 (+5%)".
+std::string limitsMessage(const TrajectoryCheck& c, const DynamicLimits& limits, double tolerance) {
+  struct Entry {
+    const char* name;
+    double value, limit;
+    const char* unit;
+  };
+  const Entry entries[] = {{"speed", c.max_v, limits.v, "m/s"}, {"acceleration", c.max_a, limits.a, "m/s^2"},
+                           {"jerk", c.max_j, limits.j, "m/s^3"}};
+  std::string out = "post-check: dynamic limits exceeded";
+  for (const Entry& e : entries) {
+    if (e.value <= (1.0 + tolerance) * e.limit) continue;
+    char text[160];
+    std::snprintf(text, sizeof text, "%s %s %.3g %s over the limit %.3g (+%.0f%%)", out.back() == 'd' ? ":" : ",", e.name,
+                  e.value, e.unit, e.limit, 100.0 * tolerance);
+    out += text;
+  }
+  return out;
+}
+
 
 bool finite(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.allFinite(); }
 
@@ -267,8 +290,9 @@ OptimizationResult TrajectoryOptimizer::optimize(const OptimizationProblem& prob
     }
   }
   lbfgs::Result solve{};
+  lbfgs::Parameters solver = config_.solver;
   for (int attempt = 0;; ++attempt) {
-    solve = lbfgs::minimize(x, objective, config_.solver);
+    solve = lbfgs::minimize(x, objective, solver);
     result.iterations += solve.iterations;
     result.evaluations += solve.evaluations;
     if (solve.status == lbfgs::Status::kInvalidParameters ||
@@ -288,6 +312,11 @@ OptimizationResult TrajectoryOptimizer::optimize(const OptimizationProblem& prob
     ++result.restarts;
     if (!result.check.collision_free) weights_.collision *= config_.restart_collision_gain;
     if (!result.check.within_limits) weights_.feasibility *= config_.restart_collision_gain;
+    // A restart runs a fixed number of iterations: the violated term is a small part of the whole
+    // cost, and the relative-decrease test would stop it within `past` iterations, before it has
+    // moved (seen: three restarts of 3 iterations each, the speed 5 % over its limit throughout).
+    solver.past = 0;
+    solver.max_iterations = config_.restart_iterations;
   }
 
   if (!result.check.collision_free || !result.check.within_limits) {
@@ -297,7 +326,7 @@ OptimizationResult TrajectoryOptimizer::optimize(const OptimizationProblem& prob
                                (result.check.required_clearance < config_.drone_radius
                                     ? " m is below the clearance at the start"
                                     : " m is below the drone radius")
-                         : "post-check: dynamic limits exceeded";
+                         : limitsMessage(result.check, limits_, config_.check.limit_tolerance);
   } else if (lbfgs::isConverged(solve.status)) {
     result.status = OptimizerStatus::kConverged;
   } else if (solve.status == lbfgs::Status::kMaxIterations) {

@@ -802,7 +802,8 @@ traj::OptimizerConfig parseOptimizerConfig(const std::string& json_text, traj::O
   const json j = parseDocument(json_text, "config");
   if (!j.is_object()) fail("config", "expected an object");
   rejectUnknownKeys(j, "", {"drone_radius", "safety_margin", "limits", "piece_length", "kappa", "max_kappa",
-                            "weights", "visibility", "solver", "check", "max_restarts", "restart_collision_gain"});
+                            "weights", "visibility", "solver", "check", "max_restarts", "restart_collision_gain",
+                            "restart_iterations"});
   if (j.contains("drone_radius")) c.drone_radius = positive(j["drone_radius"], "drone_radius");
   if (j.contains("safety_margin")) c.safety_margin = nonNegative(j["safety_margin"], "safety_margin");
   if (j.contains("limits")) applyLimits(j["limits"], c.limits, "limits");
@@ -819,7 +820,8 @@ traj::OptimizerConfig parseOptimizerConfig(const std::string& json_text, traj::O
   if (j.contains("visibility")) {
     const json& v = j["visibility"];
     if (!v.is_object()) fail("visibility", "expected an object");
-    rejectUnknownKeys(v, "visibility", {"balls", "rho", "form"});
+    rejectUnknownKeys(v, "visibility", {"balls", "rho", "form", "point_stride"});
+    if (v.contains("point_stride")) c.visibility.point_stride = integer(v["point_stride"], "visibility.point_stride", 1);
     if (v.contains("balls")) c.visibility.balls = integer(v["balls"], "visibility.balls", 2);
     if (v.contains("rho")) c.visibility.rho = positive(v["rho"], "visibility.rho");
     if (v.contains("form")) {
@@ -851,6 +853,7 @@ traj::OptimizerConfig parseOptimizerConfig(const std::string& json_text, traj::O
   if (j.contains("restart_collision_gain")) {
     c.restart_collision_gain = positive(j["restart_collision_gain"], "restart_collision_gain");
   }
+  if (j.contains("restart_iterations")) c.restart_iterations = integer(j["restart_iterations"], "restart_iterations", 1);
   return c;
 }
 

@@ -117,6 +117,12 @@ void Runtime::hover(double now, const std::string& why) {
   mode_reason_ = why;
 }
 
+bool fliesOnAfterFailure(const RuntimeConfig& c, planner::PlanStatus status, Mode mode, double since_last_plan_s,
+                         bool ahead_clear) {
+  return c.fly_on_after_failure && status == planner::PlanStatus::kFailed && mode == Mode::kFlying &&
+         since_last_plan_s <= c.plan_deadline_s && ahead_clear;
+}
+
 void Runtime::brake(double now, const std::string& why) {
   const link::TrajectorySetpoint s = sample(now);
   ++stats_.brakes;
@@ -238,6 +244,9 @@ void Runtime::tick(double now) {
       record.intent_ms = plan.intent_ms;
       record.optimize_ms = plan.optimize_ms;
       record.iterations = plan.optimized ? plan.result.iterations : 0;
+      record.desired_speed = plan.desired_speed;
+      record.searched_legs = plan.searched_legs;
+      if (plan.intent.valid) record.target_range = (plan.intent.target.point - head.position).norm();
       ++stats_.replans;
       if (plan.status == planner::PlanStatus::kPlanned) {
         ++stats_.planned;
@@ -250,7 +259,10 @@ void Runtime::tick(double now) {
         have_focus_ = true;
       } else {
         (plan.status == planner::PlanStatus::kHover ? stats_.hovers : stats_.failures)++;
-        if (mode_ == Mode::kFlying) {
+        if (fliesOnAfterFailure(config_, plan.status, mode_, now - last_plan_ok_t_,
+                                mode_ == Mode::kFlying && trajectoryAheadIsClear(now))) {
+          ++stats_.flown_on;  // step 4 below still brakes at the deadline or a predicted collision
+        } else if (mode_ == Mode::kFlying) {
           brake(now, plan.reason);
         } else if (mode_ == Mode::kHover && plan.status == planner::PlanStatus::kFailed) {
           escape(now);

@@ -30,6 +30,11 @@ struct RuntimeConfig {
   traj::YawConfig yaw;
   double stale_input_s = 0.3;       // gaze or throttle older than this: brake and hover
   double plan_deadline_s = 1.0;     // flying without a new successful plan this long: brake
+  bool fly_on_after_failure = true;  // a failed replan keeps the current trajectory while the
+                                     // trajectory ahead stays clear of the newest map (checked at
+                                     // every tick) and the deadline above has not passed; false:
+                                     // brake at once (a failure in a cluttered forest is usually
+                                     // one frame's squeeze, and every brake costs the operator speed)
   double check_horizon_s = 1.0;     // the trajectory ahead checked against the newest map, s
   double check_spacing_s = 0.02;    // s between checked points
   double brake_deceleration = 3.0;  // m/s^2 of the controlled brake (harder, up to the vehicle's
@@ -53,18 +58,29 @@ std::optional<traj::Trajectory> escapeTrajectory(const Eigen::Vector3d& p, const
 enum class Mode { kHover, kFlying, kBraking };
 const char* toString(Mode mode);
 
+// Whether a replan that ended in `status` leaves the current trajectory flying (else the runtime
+// brakes): only a failed plan (kHover means the operator's intent says stop), only when flying,
+// with fly_on_after_failure, the last successful plan at most plan_deadline_s old and the
+// trajectory ahead clear of the newest map.
+bool fliesOnAfterFailure(const RuntimeConfig& config, planner::PlanStatus status, Mode mode, double since_last_plan_s,
+                         bool ahead_clear);
+
 struct ReplanRecord {
   double t = 0.0;
   planner::PlanStatus status = planner::PlanStatus::kHover;
   std::string reason;
   double esdf_ms = 0.0, intent_ms = 0.0, optimize_ms = 0.0;
   int iterations = 0;
+  double target_range = 0.0;   // m from the drone to the local target (0 when no intent)
+  double desired_speed = 0.0;  // m/s, from the throttle
+  int searched_legs = 0;       // warm-start legs the map blocked, replaced by A* polylines
 };
 
 struct RuntimeStats {
   int depth_frames = 0, gaze_samples = 0, replans = 0, planned = 0, hovers = 0, failures = 0, brakes = 0;
   int bad_depth_frames = 0;  // dropped: they did not match the depth camera
   int escapes = 0;           // moves out of an obstacle's reach from a hover where no plan starts
+  int flown_on = 0;          // failed replans after which the current trajectory flew on
   std::string last_error;    // the last dropped input, and why
   std::vector<ReplanRecord> history;  // every replan, in order (bounded by max_history)
   std::size_t max_history = 100000;

@@ -44,8 +44,14 @@ TEST(GpaEval, FliesTheCourseAndReportsTheIssuesKeys) {
   TempDir dir;
   const std::string scenario = dir.path.string() + "/two_rings.json";
   std::ofstream(scenario) << kTwoRings;
-  const EvalRun r = evalRun(dir, "--scenario " + scenario + " --operator gaze --trials 2 --seed 5");
+  const std::string traces = dir.path.string() + "/traces/nested";  // made by gpa-eval
+  const EvalRun r = evalRun(dir, "--scenario " + scenario + " --operator gaze --trials 2 --seed 5 --trace-dir " + traces);
   ASSERT_EQ(r.run.exit_code, 0) << r.run.err;
+  for (const char* file : {"/trial-5.csv", "/trial-6.csv", "/replans-5.csv", "/replans-6.csv"}) {
+    ASSERT_TRUE(std::filesystem::exists(traces + file)) << file;
+  }
+  EXPECT_EQ(readTextFile(traces + "/trial-5.csv").rfind("t,x,y,z,vx,vy,vz,speed,desired_speed,flying,yaw,clearance\n", 0), 0u);
+  EXPECT_EQ(readTextFile(traces + "/replans-6.csv").rfind("t,status,reason,", 0), 0u);
   EXPECT_NE(r.run.out.find("two_rings, gaze operator, 2 trials"), std::string::npos) << r.run.out;
   EXPECT_NE(r.run.out.find("x real time"), std::string::npos);
   EXPECT_EQ(r.doc["scenario"], "two_rings");
@@ -111,7 +117,9 @@ TEST(GpaEval, NamesWhatIsWrongWithItsArguments) {
       {"--scenario racing --desired-speed nan", "--desired-speed: expected a number"},
       {"--scenario racing --frobnicate", "unknown argument \"--frobnicate\""},
       {"--scenario racing --seed", "--seed: needs a value"},
+      {"--scenario racing --trace-dir " + dir.path.string() + "/file.txt/sub", "--trace-dir " + dir.path.string() + "/file.txt/sub"},
   };
+  std::ofstream(dir.path / "file.txt") << "a file, not a folder";
   for (const Case& c : cases) {
     const PlanRun r = runCommand(GPA_EVAL_EXE, c.args);
     EXPECT_EQ(r.exit_code, 2) << c.args;

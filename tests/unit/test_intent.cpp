@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 
 #include "common/intent_scenes.hpp"
 #include "planner/intent/intent.hpp"
@@ -40,6 +41,7 @@ TEST(LocalTarget, TheMapStopsTheRayAndKeepsTheClearance) {
   traj::AnalyticDistanceField field;
   field.spheres.push_back({Eigen::Vector3d(3.0, 0.0, 1.0), 0.5});
   LocalTargetConfig c;
+  c.pass_shift = 0.0;  // the 1 m ball would be passed with the default 0.6 m (next test)
   const LocalTarget t = localTarget(kAlongX, std::nullopt, c, &field);
   EXPECT_TRUE(t.moved);
   EXPECT_TRUE(t.clear);
@@ -82,6 +84,59 @@ TEST(LocalTarget, TheMapStopsTheRayAndKeepsTheClearance) {
   EXPECT_FALSE(localTarget(kAlongX, std::nullopt, c, &box).clear);
 }
 
+TEST(LocalTarget, PassesANarrowObstacleButNotAWallOrTheFloor) {
+  LocalTargetConfig c;
+  // A pillar 0.2 m square on the ray, its face at x = 2: 0.4 m to the side of the face keeps
+  // pass_clearance (0.1 + 0.3), within pass_shift = 0.6. Whether the depth image shows it or only
+  // the map does, the target stays at the perception range behind it.
+  traj::AnalyticDistanceField pillar;
+  pillar.boxes.push_back({Eigen::Vector3d(2.0, -0.1, -5), Eigen::Vector3d(2.2, 0.1, 5)});
+  for (const std::optional<double> surface : {std::optional<double>(2.0), std::optional<double>()}) {
+    const LocalTarget t = localTarget(kAlongX, surface, c, &pillar);
+    EXPECT_FALSE(t.moved);
+    EXPECT_TRUE(t.clear);
+    EXPECT_GE(t.passed, 1);
+    EXPECT_DOUBLE_EQ(t.range, c.perception_range);
+    EXPECT_EQ(t.point, Eigen::Vector3d(4.5, 0, 1));
+  }
+  // A pillar that needs more than pass_shift (0.3 m across: 0.45 m aside) with pass_shift 0.4:
+  // stopped 0.8 m in front of its face.
+  LocalTargetConfig narrow = c;
+  narrow.pass_shift = 0.4;
+  traj::AnalyticDistanceField wider;
+  wider.boxes.push_back({Eigen::Vector3d(2.0, -0.15, -5), Eigen::Vector3d(2.3, 0.15, 5)});
+  LocalTarget t = localTarget(kAlongX, 2.0, narrow, &wider);
+  EXPECT_TRUE(t.moved);
+  EXPECT_EQ(t.passed, 0);
+  EXPECT_NEAR(t.range, 2.0 - c.standoff, 1e-9);
+  // A wall 6 m wide: stopped in front of it, from the depth image or from the map alone.
+  traj::AnalyticDistanceField wall;
+  wall.boxes.push_back({Eigen::Vector3d(2.0, -3, -5), Eigen::Vector3d(2.2, 3, 5)});
+  t = localTarget(kAlongX, 2.0, c, &wall);
+  EXPECT_TRUE(t.moved);
+  EXPECT_EQ(t.passed, 0);
+  EXPECT_NEAR(t.range, 2.0 - c.standoff, 1e-9);
+  t = localTarget(kAlongX, std::nullopt, c, &wall);
+  EXPECT_TRUE(t.moved);
+  EXPECT_LT(t.range, 2.0 - c.standoff + 1e-9);
+  EXPECT_GT(t.range, 2.0 - c.surface_distance - c.standoff - c.step - 1e-9);
+  // pass_shift 0: the pillar stops the ray too.
+  LocalTargetConfig never = c;
+  never.pass_shift = 0.0;
+  t = localTarget(kAlongX, 2.0, never, &pillar);
+  EXPECT_EQ(t.passed, 0);
+  EXPECT_NEAR(t.range, 2.0 - c.standoff, 1e-9);
+  // The floor, met 2 m down a ray 30 degrees below the horizon: no left or right gets off it.
+  traj::AnalyticDistanceField floor;
+  floor.boxes.push_back({Eigen::Vector3d(-10, -10, -5), Eigen::Vector3d(10, 10, 0)});
+  const Ray3 down{Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(std::cos(M_PI / 6), 0, -std::sin(M_PI / 6))};
+  t = localTarget(down, 2.0, c, &floor);
+  EXPECT_EQ(t.passed, 0);
+  EXPECT_TRUE(t.moved);
+  EXPECT_LE(t.range, 2.0 - c.standoff + 1e-9);
+  EXPECT_GE(floor.evaluate(t.point, 0.0).distance, c.clearance);
+}
+
 TEST(LocalTarget, RejectsBadConfig) {
   LocalTargetConfig c;
   c.min_range = 9.0;
@@ -89,6 +144,12 @@ TEST(LocalTarget, RejectsBadConfig) {
   c = {};
   c.standoff = NAN;
   EXPECT_EQ(validate(c), "standoff: must not be negative");
+  c = {};
+  c.pass_shift = -0.1;
+  EXPECT_EQ(validate(c), "pass_shift: must not be negative");
+  c = {};
+  c.pass_clearance = NAN;
+  EXPECT_EQ(validate(c), "pass_clearance: must not be negative");
 }
 
 TEST(Throttle, MapsToTheDesiredSpeedWithADeadZone) {

@@ -7,6 +7,7 @@
 #include <functional>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "common/finite_difference.hpp"
 #include "planner/traj/analytic_obstacles.hpp"
@@ -107,6 +108,53 @@ TEST(Penalties, VisibilityRatioGradient) {
   expectGradientMatches(
       [&](ConstraintPoints& p) { return visibilityPenalty(p, field, target, params, 1.0); }, 6,
       "J_vis");
+}
+
+TEST(Penalties, VisibilityGradientAtEveryPointStride) {
+  const AnalyticDistanceField field = sceneNearTrajectory(false);
+  const Vector3d target(4.0, 1.0, 0.5);
+  for (int stride : {1, 2, 3, 5, kKappa, kKappa + 4}) {
+    VisibilityParams params;
+    params.point_stride = stride;
+    expectGradientMatches(
+        [&](ConstraintPoints& p) { return visibilityPenalty(p, field, target, params, 1.0); }, 6,
+        "J_vis stride " + std::to_string(stride));
+  }
+}
+
+// The strided J_vis is the plain trapezoidal rule on the nodes j = 0, s, 2s, ..., kappa of each
+// piece, worked out here from the node times and visibilityCost alone.
+TEST(Penalties, VisibilityIsTheTrapezoidRuleOnTheStridedNodes) {
+  const AnalyticDistanceField field = sceneNearTrajectory(false);
+  const Vector3d target(4.0, 1.0, 0.5);
+  const Eigen::VectorXd x = randomTrajectory(12);
+  const Eigen::MatrixX3d c = Eigen::Map<const Eigen::MatrixX3d>(x.data(), 6 * kPieces, 3);
+  const Eigen::VectorXd T = x.tail(kPieces);
+  for (int stride : {1, 3, kKappa}) {
+    VisibilityParams params;
+    params.point_stride = stride;
+    ConstraintPoints points;
+    points.sample(c, T, kKappa);
+    const double penalty = visibilityPenalty(points, field, target, params, 2.5);
+    double expected = 0.0;
+    for (int i = 0; i < kPieces; ++i) {
+      std::vector<int> nodes;
+      for (int j = 0; j < kKappa; j += stride) nodes.push_back(j);
+      nodes.push_back(kKappa);
+      auto F = [&](int j) {
+        const ConstraintPoint& p = points.points()[static_cast<size_t>(points.index(i, j))];
+        Vector3d gp;
+        double gt;
+        return visibilityCost(field, p.pos, p.t_abs, target, params, gp, gt);
+      };
+      for (size_t n = 0; n + 1 < nodes.size(); ++n) {
+        const double h = (nodes[n + 1] - nodes[n]) * T(i) / kKappa;
+        expected += 0.5 * h * (F(nodes[n]) + F(nodes[n + 1]));
+      }
+    }
+    ASSERT_GT(expected, 0.0);
+    EXPECT_NEAR(penalty, 2.5 * expected, 1e-12 * expected) << "stride " << stride;
+  }
 }
 
 TEST(Penalties, VisibilityIros2021Gradient) {

@@ -39,6 +39,7 @@ TEST(PlanConfig, ShippedFileEqualsTheDefaults) {
   EXPECT_EQ(c.check.limit_tolerance, d.check.limit_tolerance);
   EXPECT_EQ(c.max_restarts, d.max_restarts);
   EXPECT_EQ(c.restart_collision_gain, d.restart_collision_gain);
+  EXPECT_EQ(c.restart_iterations, d.restart_iterations);
 }
 
 TEST(PlanConfig, OverridesApplyOnTopOfTheBase) {

@@ -175,6 +175,21 @@ TEST(Escape, MovesOutAlongTheGradientToTheWantedClearanceSlowly) {
   EXPECT_FALSE(escapeTrajectory(p, outside, 0.4, 0.5));
 }
 
+TEST(Runtime, AFailedReplanFliesOnOnlyWhileTheTrajectoryAheadIsClearAndFresh) {
+  using planner::PlanStatus;
+  const RuntimeConfig c;  // plan_deadline_s = 1
+  EXPECT_TRUE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kFlying, 0.3, true));
+  EXPECT_TRUE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kFlying, 1.0, true));
+  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kFlying, 1.01, true)) << "past the deadline";
+  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kFlying, 0.3, false)) << "collision ahead";
+  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kHover, Mode::kFlying, 0.3, true)) << "the intent says stop";
+  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kBraking, 0.3, true));
+  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kHover, 0.3, true));
+  RuntimeConfig strict;
+  strict.fly_on_after_failure = false;
+  EXPECT_FALSE(fliesOnAfterFailure(strict, PlanStatus::kFailed, Mode::kFlying, 0.3, true));
+}
+
 TEST(Runtime, FliesThroughTheGapTheOperatorLooksThrough) {
   const traj::AnalyticDistanceField world = test::twoPillars();
   sim::SimVehicle vehicle;
