@@ -227,17 +227,32 @@ bool cylinderHit(const Compiled& c, const Vec3& o, const Vec3& d, double tmax, d
   return true;
 }
 
-// Bisection for a sign change of f on [lo, hi] (f(lo) and f(hi) of opposite signs or zero).
+// A sign change of f on [lo, hi] (f(lo) and f(hi) of opposite signs or zero), to 1e-10.
 template <class F>
 double bisect(const F& f, double lo, double hi, double flo) {
-  for (int it = 0; it < 80 && hi - lo > 1e-14; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    const double fm = f(mid);
-    if ((fm > 0.0) == (flo > 0.0)) {
-      lo = mid;
-      flo = fm;
+  // The Illinois variant of regula falsi: the bracket always holds the sign change, and halving
+  // the stale end's value keeps the convergence superlinear (about 8 evaluations to 1e-10 m
+  // where plain bisection to 1e-14 took 47; this is most of a ring's ray-casting cost).
+  double fhi = f(hi);
+  if (fhi == 0.0) return hi;
+  int side = 0;
+  double last = lo;
+  for (int it = 0; it < 100 && hi - lo > 1e-10; ++it) {
+    double x = (lo * fhi - hi * flo) / (fhi - flo);
+    if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);  // (flat or lost to rounding: bisect)
+    const double fx = f(x);
+    if (fx == 0.0 || std::abs(x - last) < 1e-12) return x;
+    last = x;
+    if ((fx > 0.0) == (flo > 0.0)) {
+      lo = x;
+      flo = fx;
+      if (side == -1) fhi *= 0.5;
+      side = -1;
     } else {
-      hi = mid;
+      hi = x;
+      fhi = fx;
+      if (side == 1) flo *= 0.5;
+      side = 1;
     }
   }
   return 0.5 * (lo + hi);

@@ -38,7 +38,7 @@ struct OptimizerConfig {
     p.memory = 16;
     p.g_epsilon = 0.0;  // stop on relative decrease instead (reference note §9.5)
     p.past = 3;
-    p.delta = 1e-4;  // relative decrease over `past` iterations
+    p.delta = 1e-3;  // relative decrease over `past` iterations (EGO-Planner-v2 and the authors)
     p.max_iterations = 300;
     return p;
   }();

@@ -29,7 +29,7 @@ struct VisibilityParams {
   // along a sightline of metres) varies slowly along the trajectory: its trapezoidal rule uses
   // every point_stride-th constraint point of each piece (and each piece's last), with the
   // weights of that coarser rule. 1 = every constraint point.
-  int point_stride = 3;
+  int point_stride = 6;
 };
 
 // J_t = sum_i T_i (Eq. 8); adds weight to every dK/dT_i.

@@ -35,7 +35,7 @@ struct TrialConfig {
   sim::OperatorConfig operator_config;       // its desired_speed is set from the above
   geometry::CameraModel depth_camera = defaultDepthCamera();
   geometry::CameraModel fpv_camera = defaultFpvCamera();
-  double depth_rate = 15.0;                  // Hz
+  double depth_rate = 10.0;                  // Hz (the authors refresh their ESDF at 10 Hz)
   sim::DepthNoise depth_noise = [] {
     sim::DepthNoise n;
     n.sigma_1m = 0.005;  // D435-like

@@ -183,7 +183,9 @@ TEST(LocalOccupancyGrid, ReturnsBeyondMaxRangeClearOnlyUpToIt) {
   traj::AnalyticDistanceField world;
   world.boxes.push_back({Eigen::Vector3d(6.0, -20, -10), Eigen::Vector3d(6.5, 20, 10)});
   const Pose pose = poseAt({0, 0, 1});
-  const Fused f = fuse(world, pose);
+  LocalGridConfig wide;
+  wide.size = Eigen::Vector3d(10.0, 10.0, 4.0);  // centred on the camera, reaching past max_range
+  const Fused f = fuse(world, pose, wide);
   EXPECT_TRUE(f.grid.occupiedVoxelCenters().empty());
   EXPECT_EQ(f.grid.state(voxelIndex(Eigen::Vector3d(4.35, 0, 1), 0.1)), VoxelState::kFree);
   EXPECT_EQ(f.grid.state(voxelIndex(Eigen::Vector3d(4.65, 0, 1), 0.1)), VoxelState::kUnknown);
