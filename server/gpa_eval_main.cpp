@@ -26,12 +26,14 @@ namespace {
 constexpr const char* kUsage =
     "usage: gpa-eval --scenario NAME|FILE [--operator gaze|rc] [--trials N] [--seed S]\n"
     "                [--desired-speed V] [--no-visibility] [--json FILE] [--jobs J]\n"
-    "                [--config FILE] [--world-seed W] [--time-limit S] [--trace-dir DIR] [--quiet]\n"
+    "                [--config FILE] [--world-seed W] [--time-limit S] [--depth-rate HZ]\n"
+    "                [--trace-dir DIR] [--quiet]\n"
     "Flies N trials of the scenario (a name from assets/scenarios or a .json file) with a simulated\n"
     "operator through the whole onboard pipeline, headless and faster than real time, and prints the\n"
     "ground-truth metrics per trial and averaged. Trial k uses seed S + k (the operator, the depth\n"
     "noise); --world-seed reseeds the scenario's generators (forest). --config: a planner config\n"
-    "(assets/config/planner.json's format). --no-visibility turns J_vis off. --jobs: trials run\n"
+    "(assets/config/planner.json's format). --no-visibility turns J_vis off. --depth-rate: the\n"
+    "simulated depth camera's frame rate (default 10 Hz). --jobs: trials run\n"
     "side by side (default: the number of cores). --trace-dir: one CSV per trial (trial-<seed>.csv) of\n"
     "the 100 Hz trace: time, position, velocity, speed, desired speed, flying, yaw, true clearance;\n"
     "and replans-<seed>.csv, one line per replan: time, status, reason, milliseconds, iterations,\n"
@@ -49,6 +51,7 @@ struct Options {
   std::string config;
   std::optional<std::uint32_t> world_seed;
   std::optional<double> time_limit;
+  std::optional<double> depth_rate;
   std::string trace_dir;
   bool quiet = false;
 };
@@ -117,6 +120,9 @@ Options parse(int argc, char** argv) {
     } else if (a == "--time-limit") {
       o.time_limit = parseNumber(a, value());
       if (!(*o.time_limit > 0.0)) usageError("--time-limit: must be positive");
+    } else if (a == "--depth-rate") {
+      o.depth_rate = parseNumber(a, value());
+      if (!(*o.depth_rate > 0.0 && *o.depth_rate <= 100.0)) usageError("--depth-rate: must lie in (0, 100] Hz");
     } else if (a == "--trace-dir") {
       o.trace_dir = value();
     } else if (a == "--quiet") {
@@ -239,6 +245,7 @@ int main(int argc, char** argv) {
   base.desired_speed = o.desired_speed;
   base.visibility = o.visibility;
   base.time_limit_s = o.time_limit;
+  if (o.depth_rate) base.depth_rate = *o.depth_rate;
   if (const std::string e = gpa::eval::validate(base); !e.empty()) {
     std::cerr << "gpa-eval: " << e << "\n";
     return 2;

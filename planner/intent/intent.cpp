@@ -74,7 +74,13 @@ Intent IntentEstimator::fromRc(const RcSticks& sticks, const geometry::CameraMod
   out.valid = true;
   out.ray = {pose.position, *direction};
   const std::optional<double> surface = surfaceAlongRay(out.ray, depth_camera, pose, depth, config_.registration);
-  out.target = localTarget(out.ray, surface, config_.target, field);
+  // No pass_shift for the sticks: it answers the eye's fixation noise (a gaze meant for the gap
+  // lands on the thin tree in front of it); the stick points the drone, and what it points at
+  // stops it, as in the baseline the paper compares with. (Seen: an RC target let through a
+  // gate's post, and a brake too late to stop short of it.)
+  LocalTargetConfig target = config_.target;
+  target.pass_shift = 0.0;
+  out.target = localTarget(out.ray, surface, target, field);
   out.path.path = {pose.position, out.target.point};
   return out;
 }

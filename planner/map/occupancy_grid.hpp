@@ -23,12 +23,11 @@
 namespace gpa::map {
 
 struct LocalGridConfig {
-  // Window edge lengths (m), centred where the owner moves it; rounded up to whole voxels. The
-  // planner leads it 2.25 m ahead of the vehicle (PlannerConfig::window_lead), so 8 x 8 x 4 m
-  // reaches 6.25 m ahead, 4 m to the sides and 1.75 m behind: every local target the FPV view can
-  // give (4.5 m, within its 40 degree half-angle) with a metre and more to spare. (10 x 10 x 4 m,
-  // EGO-Planner's size, costs 1.6 times as much per ESDF refresh and adds only space behind.)
-  Eigen::Vector3d size = Eigen::Vector3d(8.0, 8.0, 4.0);
+  // Window edge lengths (m), centred on the vehicle; rounded up to whole voxels. 10 x 10 x 4 m
+  // covers a 5 m planning horizon and the 4.5 m visibility target in every horizontal direction.
+  // (8 x 8 x 4 m refreshes 1.6 times faster, but forgets obstacles 1.75 m behind and 4 m aside:
+  // the RC pilot's wandering course then met gate posts the map had seen and dropped.)
+  Eigen::Vector3d size = Eigen::Vector3d(10.0, 10.0, 4.0);
   double resolution = 0.1;  // m per voxel edge
 
   // Log-odds sensor model (EGO-Planner / Fast-Planner values). A voxel starts unknown (log-odds

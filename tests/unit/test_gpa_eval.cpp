@@ -117,6 +117,7 @@ TEST(GpaEval, NamesWhatIsWrongWithItsArguments) {
       {"--scenario racing --desired-speed nan", "--desired-speed: expected a number"},
       {"--scenario racing --frobnicate", "unknown argument \"--frobnicate\""},
       {"--scenario racing --seed", "--seed: needs a value"},
+      {"--scenario racing --depth-rate 0", "--depth-rate: must lie in (0, 100] Hz"},
       {"--scenario racing --trace-dir " + dir.path.string() + "/file.txt/sub", "--trace-dir " + dir.path.string() + "/file.txt/sub"},
   };
   std::ofstream(dir.path / "file.txt") << "a file, not a folder";
