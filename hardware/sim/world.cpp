@@ -231,8 +231,8 @@ bool cylinderHit(const Compiled& c, const Vec3& o, const Vec3& d, double tmax, d
 template <class F>
 double bisect(const F& f, double lo, double hi, double flo) {
   // The Illinois variant of regula falsi: the bracket always holds the sign change, and halving
-  // the stale end's value keeps the convergence superlinear (about 8 evaluations to 1e-10 m
-  // where plain bisection to 1e-14 took 47; this is most of a ring's ray-casting cost).
+  // the stale end's value keeps the convergence superlinear, where plain bisection to 1e-14 took
+  // 47 halvings (root finding was most of a ring's ray-casting cost: a third of racing's trials).
   double fhi = f(hi);
   if (fhi == 0.0) return hi;
   int side = 0;

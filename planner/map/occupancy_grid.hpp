@@ -25,7 +25,7 @@ namespace gpa::map {
 struct LocalGridConfig {
   // Window edge lengths (m), centred on the vehicle; rounded up to whole voxels. 10 x 10 x 4 m
   // covers a 5 m planning horizon and the 4.5 m visibility target in every horizontal direction.
-  // (8 x 8 x 4 m refreshes 1.6 times faster, but forgets obstacles 1.75 m behind and 4 m aside:
+  // (8 x 8 x 4 m holds 1.6 times fewer voxels, but forgets obstacles 1.75 m behind and 4 m aside:
   // the RC pilot's wandering course then met gate posts the map had seen and dropped.)
   Eigen::Vector3d size = Eigen::Vector3d(10.0, 10.0, 4.0);
   double resolution = 0.1;  // m per voxel edge

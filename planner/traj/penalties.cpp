@@ -161,14 +161,14 @@ double visibilityPenalty(ConstraintPoints& points, const DistanceField& field,
       const ConstraintPoint& p = pts[static_cast<size_t>(k)];
       // A continuous trajectory's last point of a piece is the next piece's first (to rounding):
       // one evaluation serves both.
-      const bool twin = j == kappa && i + 1 < M &&
-                        (pts[static_cast<size_t>(points.index(i + 1, 0))].pos - p.pos).squaredNorm() < 1e-18 &&
-                        std::abs(pts[static_cast<size_t>(points.index(i + 1, 0))].t_abs - p.t_abs) < 1e-9;
+      const int next = j == kappa && i + 1 < M ? points.index(i + 1, 0) : -1;
+      const bool twin = next >= 0 && (pts[static_cast<size_t>(next)].pos - p.pos).squaredNorm() < 1e-18 &&
+                        std::abs(pts[static_cast<size_t>(next)].t_abs - p.t_abs) < 1e-9;
       if (j == kappa) first_done = twin;
       const double F = visibilityCost(field, p.pos, p.t_abs, target, params, gp, gt);
       if (F == 0.0) continue;
       cost += apply(k, scale(j), F, gp, gt);
-      if (twin) cost += apply(points.index(i + 1, 0), scale(0), F, gp, gt);
+      if (twin) cost += apply(next, scale(0), F, gp, gt);
     }
   }
   return cost;

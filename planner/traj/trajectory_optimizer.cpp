@@ -11,8 +11,8 @@
 namespace gpa::traj {
 namespace {
 
-// Which limit the post-check found exceeded, by how much: "post-check: jerk 33.1 m/s^3 exceeds
-// the limit 30 (+5%)".
+// Which limits the post-check found exceeded, by how much: "post-check: dynamic limits exceeded:
+// jerk 33.1 m/s^3 over the limit 30 (+5%)".
 std::string limitsMessage(const TrajectoryCheck& c, const DynamicLimits& limits, double tolerance) {
   struct Entry {
     const char* name;
@@ -22,16 +22,17 @@ std::string limitsMessage(const TrajectoryCheck& c, const DynamicLimits& limits,
   const Entry entries[] = {{"speed", c.max_v, limits.v, "m/s"}, {"acceleration", c.max_a, limits.a, "m/s^2"},
                            {"jerk", c.max_j, limits.j, "m/s^3"}};
   std::string out = "post-check: dynamic limits exceeded";
+  const char* separator = ":";
   for (const Entry& e : entries) {
     if (e.value <= (1.0 + tolerance) * e.limit) continue;
     char text[160];
-    std::snprintf(text, sizeof text, "%s %s %.3g %s over the limit %.3g (+%.0f%%)", out.back() == 'd' ? ":" : ",", e.name,
-                  e.value, e.unit, e.limit, 100.0 * tolerance);
+    std::snprintf(text, sizeof text, "%s %s %.3g %s over the limit %.3g (+%.0f%%)", separator, e.name, e.value, e.unit,
+                  e.limit, 100.0 * tolerance);
     out += text;
+    separator = ",";
   }
   return out;
 }
-
 
 bool finite(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.allFinite(); }
 
