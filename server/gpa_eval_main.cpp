@@ -1,6 +1,6 @@
 // gpa-eval: headless trials of a scenario with a simulated operator, as fast as the CPU allows
-// (README "gpa-eval"). Trials are spread over the cores (one thread each, --jobs); each is
-// deterministic for its seed (seed + trial index), so the table and the JSON are the same on
+// (README "gpa-eval"). Trials are spread over the cores (one thread each, --jobs; the last ones
+// borrow the idle cores for rendering and the ESDF); each is deterministic for its seed (seed + trial index), so the table and the JSON are the same on
 // every run but for the wall times.
 #include <algorithm>
 #include <atomic>
@@ -271,19 +271,28 @@ int main(int argc, char** argv) {
   std::vector<std::string> errors(static_cast<std::size_t>(o.trials));
   std::atomic<int> next{0};
   std::mutex print;
+  // The cores are shared out among the trials in flight: when the last trials run alone, they
+  // render and refresh their ESDF on the cores the finished ones left (the results are the same).
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::atomic<int> running{0};
+  base.threads = [&running, cores] { return std::max(1, cores / std::max(1, running.load())); };
   const auto wall0 = std::chrono::steady_clock::now();
   auto worker = [&] {
     for (int k = next++; k < o.trials; k = next++) {
       gpa::eval::TrialConfig c = base;
       c.seed = o.seed + static_cast<std::uint32_t>(k);
+      ++running;
       try {
         results[static_cast<std::size_t>(k)] = gpa::eval::runTrial(scenario, c);
       } catch (const std::exception& e) {
         errors[static_cast<std::size_t>(k)] = e.what();
       }
+      --running;
       if (!o.quiet) {
         std::lock_guard lock(print);
-        std::fprintf(stderr, "gpa-eval: trial %d (seed %u) done\n", k, c.seed);
+        const gpa::eval::TrialResult& r = results[static_cast<std::size_t>(k)];
+        std::fprintf(stderr, "gpa-eval: trial %d (seed %u) done: %.1f s simulated in %.1f s\n", k, c.seed, r.sim_time_s,
+                     r.wall_time_s);
       }
     }
   };

@@ -437,7 +437,7 @@ Scenario parseScenario(const std::string& json_text, const std::string& source_n
 
   if (root.has("task")) {
     const Node t = root["task"];
-    t.object({"desired_speed", "time_limit_s", "goal", "route"});
+    t.object({"desired_speed", "time_limit_s", "goal", "route", "ceiling"});
     s.task.desired_speed = t.positive("desired_speed", s.task.desired_speed);
     s.task.time_limit_s = t.positive("time_limit_s", s.task.time_limit_s);
     if (t.has("goal")) {
@@ -451,6 +451,10 @@ Scenario parseScenario(const std::string& json_text, const std::string& source_n
     if (t.has("route")) {
       const Node r = t["route"];
       for (std::size_t i = 0, n = r.arraySize(); i < n; ++i) s.task.route.push_back(r[i].vec<3>());
+    }
+    if (t.has("ceiling")) {
+      s.task.ceiling = t.positive("ceiling", 1.0);
+      if (!(*s.task.ceiling > s.start.position.z())) t["ceiling"].fail("must lie above the start");
     }
   }
 

@@ -28,6 +28,8 @@ class SimDepthCamera final : public link::DepthCamera {
   // one wins, as with a real camera driver).
   std::optional<link::DepthFrame> poll(double now) override;
   long frames() const { return frames_; }
+  // Render threads from the next frame on (the image does not depend on them).
+  void setRenderThreads(int threads) { config_.render.threads = threads; }
 
  private:
   const World& world_;

@@ -3,13 +3,16 @@
 // for both signs (squared distance to the nearest occupied voxel, "pos", and to the nearest free
 // voxel, "neg") and combined into the signed field of esdf.hpp.
 //
-// Passes, all on exact integer squared distances in voxel units, single-threaded:
+// Passes, all on exact integer squared distances in voxel units; split into shares (Workers) the slabs
+// (passes 1-2) and then the column blocks (passes 3-4) are dealt out in turn, each share with
+// its own line scratch (every line is transformed exactly, so the field does not depend on it):
 //   1. y, per z-slab: a forward and a backward scan give the 1-D distance along y to the nearest
 //      site (binary input needs no envelope); rows of x are the inner loop, so it vectorises.
 //   2. x, per row of the slab while it is in cache: the 1-D transform d(q) = min_v f(v) + (q -
 //   v)^2.
 //   3. z, per column (stride nx ny), 32 neighbouring columns at a time (they share cache lines);
-//   4. then, on those columns, metres and sign: free r sqrt(pos), occupied r - r sqrt(neg).
+//   4. per slab, metres and sign: free r sqrt(pos), occupied r - r sqrt(neg) (whole slabs at a
+//      time measured a little faster than each column block's 32 x nz while in cache).
 // The 1-D transform is FH's lower envelope of parabolas (Sec. 2.1, Algorithm 1), its boundaries
 // compared as fractions in 64-bit integers, so exact for any box. A vectorised search, whose
 // cost grows with the distances it finds, runs first on each line and hands over to the
@@ -38,8 +41,8 @@ constexpr int kMaxRho = 8;  // the search's reach, voxels
 
 // One line of n samples f[i * stride] (squared distances; kNoSite = no site) replaced in place by
 // d(q) = min_v f(v) + (q - v)^2: FH Algorithm 1, sites with f = kNoSite left out of the envelope.
-void Esdf::envelopeLine(std::int32_t* f, std::ptrdiff_t stride, int n) {
-  Parabola* const e = envelope_.data();  // parabolas 0..k-1 of the envelope; k is `top`
+void Esdf::envelopeLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s) {
+  Parabola* const e = s.envelope.data();  // parabolas 0..k-1 of the envelope; k is `top`
   int q = 0;
   while (q < n && f[q * stride] >= kNoSite) ++q;
   if (q == n) return;  // no site: the line stays kNoSite
@@ -85,9 +88,9 @@ void Esdf::envelopeLine(std::int32_t* f, std::ptrdiff_t stride, int n) {
 // lower any). Exact, and n operations per rho: cheap where the results are small (the occupied
 // side of thin surfaces, cluttered space). A line with every f <= 1 is already final (any other
 // parabola is >= 1 there). Gives up past kMaxRho, leaving the line untouched, and returns false.
-bool Esdf::searchLine(std::int32_t* f, std::ptrdiff_t stride, int n) {
-  std::int32_t* const g = padded_.data() + kMaxRho;
-  std::int32_t* const best = best_.data();
+bool Esdf::searchLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s) {
+  std::int32_t* const g = s.padded.data() + kMaxRho;
+  std::int32_t* const best = s.best.data();
   std::int32_t top = 0;
   for (int q = 0; q < n; ++q) {
     g[q] = best[q] = f[q * stride];
@@ -112,21 +115,23 @@ bool Esdf::searchLine(std::int32_t* f, std::ptrdiff_t stride, int n) {
 // Search first, the envelope when the search would go past kMaxRho; after a fallback the next
 // lines of the same pass and sign go straight to the envelope, 8 of them, doubling (to 256) while
 // the searches keep failing.
-void Esdf::transformLine(std::int32_t* f, std::ptrdiff_t stride, int n, Backoff& b) {
+void Esdf::transformLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s, Backoff& b) {
   if (b.wait > 0) {
     --b.wait;
-  } else if (searchLine(f, stride, n)) {
+  } else if (searchLine(f, stride, n, s)) {
     b.next = 8;
     return;
   } else {
     b.wait = b.next;
     b.next = std::min(2 * b.next, 256);
   }
-  envelopeLine(f, stride, n);
+  envelopeLine(f, stride, n, s);
 }
 
-void Esdf::compute(const BinaryOccupancy& occupancy) {
+void Esdf::compute(const BinaryOccupancy& occupancy, const Workers& workers) {
   box_ = occupancy.box;
+  solid_below_ = occupancy.solid_below;
+  solid_above_ = occupancy.solid_above;
   lower_ = box_.minCorner();
   upper_ = box_.maxCorner();
   inv_resolution_ = 1.0 / box_.resolution;
@@ -155,62 +160,88 @@ void Esdf::compute(const BinaryOccupancy& occupancy) {
   squared_pos_.resize(count);
   squared_neg_.resize(count);
   const std::size_t longest = static_cast<std::size_t>(std::max({nx, ny, nz}));
-  envelope_.resize(longest + 1);
-  padded_.resize(longest + 2 * kMaxRho);
-  best_.resize(longest);
-  Backoff backoff[4];  // per pass (x, z) and sign (pos, neg)
+  // No more shares than slabs (the column blocks are at least as many).
+  const int n = workers.run ? std::clamp(workers.count, 1, std::min(16, nz)) : 1;
+  auto onShares = [&](const std::function<void(int)>& work) {
+    if (n == 1) {
+      work(0);
+    } else {
+      workers.run(n, work);
+    }
+  };
+  if (scratch_.size() < static_cast<std::size_t>(n)) scratch_.resize(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    LineScratch& s = scratch_[static_cast<std::size_t>(k)];
+    s.envelope.resize(longest + 1);
+    s.padded.resize(longest + 2 * kMaxRho);
+    s.best.resize(longest);
+    for (Backoff& b : s.backoff) b = Backoff{};
+  }
+  // Passes 1-2 per slab, slabs dealt out in turn (the upper ones, often empty, spread evenly).
+  onShares([&](int k) {
+    for (int z = k; z < nz; z += n) slabPasses(occ, z, scratch_[static_cast<std::size_t>(k)]);
+  });
+  // Pass 3 (z): the 1-D transform of each column, 32 neighbouring columns at a time (their
+  // samples share cache lines).
+  constexpr std::ptrdiff_t kBlock = 32;
+  onShares([&](int k) {
+    LineScratch& s = scratch_[static_cast<std::size_t>(k)];
+    for (std::ptrdiff_t i0 = k * kBlock; i0 < slab; i0 += n * kBlock) {
+      const std::ptrdiff_t i1 = std::min(slab, i0 + kBlock);
+      for (std::ptrdiff_t i = i0; i < i1; ++i) {
+        transformLine(squared_pos_.data() + i, slab, nz, s, s.backoff[2]);
+        transformLine(squared_neg_.data() + i, slab, nz, s, s.backoff[3]);
+      }
+    }
+  });
+  // Pass 4 over whole slabs (long vectorised runs), slabs dealt out in turn.
+  onShares([&](int k) {
+    for (int z = k; z < nz; z += n) finish(occ, z * slab, slab);
+  });
+}
 
-  for (int z = 0; z < nz; ++z) {
-    std::int32_t* const P = squared_pos_.data() + z * slab;
-    std::int32_t* const N = squared_neg_.data() + z * slab;
-    const std::uint8_t* const O = occ + z * slab;
-    // Pass 1 (y): 1-D distances forward, then backward, squaring each row once it is final;
-    // branch-free (an all-ones mask where occupied) so that the rows vectorise.
+// Passes 1 and 2 on slab z.
+void Esdf::slabPasses(const std::uint8_t* occ, int z, LineScratch& s) {
+  const int nx = box_.size.x(), ny = box_.size.y();
+  const std::ptrdiff_t slab = std::ptrdiff_t{nx} * ny;
+  std::int32_t* const P = squared_pos_.data() + z * slab;
+  std::int32_t* const N = squared_neg_.data() + z * slab;
+  const std::uint8_t* const O = occ + z * slab;
+  // Pass 1 (y): 1-D distances forward, then backward, squaring each row once it is final;
+  // branch-free (an all-ones mask where occupied) so that the rows vectorise.
+  for (int x = 0; x < nx; ++x) {
+    const std::int32_t m = -static_cast<std::int32_t>(O[x] != 0);
+    P[x] = kFar & ~m;
+    N[x] = kFar & m;
+  }
+  for (int y = 1; y < ny; ++y) {
+    std::int32_t* const p = P + y * nx;
+    std::int32_t* const n = N + y * nx;
+    const std::uint8_t* const o = O + y * nx;
     for (int x = 0; x < nx; ++x) {
-      const std::int32_t m = -static_cast<std::int32_t>(O[x] != 0);
-      P[x] = kFar & ~m;
-      N[x] = kFar & m;
-    }
-    for (int y = 1; y < ny; ++y) {
-      std::int32_t* const p = P + y * nx;
-      std::int32_t* const n = N + y * nx;
-      const std::uint8_t* const o = O + y * nx;
-      for (int x = 0; x < nx; ++x) {
-        const std::int32_t m = -static_cast<std::int32_t>(o[x] != 0);
-        p[x] = std::min(p[x - nx] + 1, kFar) & ~m;
-        n[x] = std::min(n[x - nx] + 1, kFar) & m;
-      }
-    }
-    for (int y = ny - 2; y >= 0; --y) {
-      std::int32_t* const p = P + y * nx;
-      std::int32_t* const n = N + y * nx;
-      for (int x = 0; x < nx; ++x) {
-        p[x] = std::min(p[x], p[x + nx] + 1);
-        n[x] = std::min(n[x], n[x + nx] + 1);
-        p[x + nx] *= p[x + nx];
-        n[x + nx] *= n[x + nx];
-      }
-    }
-    for (int x = 0; x < nx; ++x) {
-      P[x] *= P[x];
-      N[x] *= N[x];
-    }
-    // Pass 2 (x): the 1-D transform of each contiguous row.
-    for (int y = 0; y < ny; ++y) {
-      transformLine(P + y * nx, 1, nx, backoff[0]);
-      transformLine(N + y * nx, 1, nx, backoff[1]);
+      const std::int32_t m = -static_cast<std::int32_t>(o[x] != 0);
+      p[x] = std::min(p[x - nx] + 1, kFar) & ~m;
+      n[x] = std::min(n[x - nx] + 1, kFar) & m;
     }
   }
-  // Pass 3 (z): the 1-D transform of each column, 32 neighbouring columns at a time (their
-  // samples share cache lines), then pass 4 on those columns while they are in cache.
-  constexpr std::ptrdiff_t kBlock = 32;
-  for (std::ptrdiff_t i0 = 0; i0 < slab; i0 += kBlock) {
-    const std::ptrdiff_t i1 = std::min(slab, i0 + kBlock);
-    for (std::ptrdiff_t i = i0; i < i1; ++i) {
-      transformLine(squared_pos_.data() + i, slab, nz, backoff[2]);
-      transformLine(squared_neg_.data() + i, slab, nz, backoff[3]);
+  for (int y = ny - 2; y >= 0; --y) {
+    std::int32_t* const p = P + y * nx;
+    std::int32_t* const n = N + y * nx;
+    for (int x = 0; x < nx; ++x) {
+      p[x] = std::min(p[x], p[x + nx] + 1);
+      n[x] = std::min(n[x], n[x + nx] + 1);
+      p[x + nx] *= p[x + nx];
+      n[x + nx] *= n[x + nx];
     }
-    for (int z = 0; z < nz; ++z) finish(occ, z * slab + i0, i1 - i0);
+  }
+  for (int x = 0; x < nx; ++x) {
+    P[x] *= P[x];
+    N[x] *= N[x];
+  }
+  // Pass 2 (x): the 1-D transform of each contiguous row.
+  for (int y = 0; y < ny; ++y) {
+    transformLine(P + y * nx, 1, nx, s, s.backoff[0]);
+    transformLine(N + y * nx, 1, nx, s, s.backoff[1]);
   }
 }
 
@@ -271,6 +302,20 @@ void Esdf::interpolate(const Eigen::Vector3d& c, double& value, Eigen::Vector3d&
 }
 
 traj::DistanceSample Esdf::evaluate(const Eigen::Vector3d& p, double /*t*/) const {
+  traj::DistanceSample s = evaluateBox(p);
+  // The solid half-spaces (esdf.hpp): the plane's signed distance where it is lower.
+  if (solid_below_ && p.z() - *solid_below_ < s.distance) {
+    s.distance = p.z() - *solid_below_;
+    s.gradient = Eigen::Vector3d::UnitZ();
+  }
+  if (solid_above_ && *solid_above_ - p.z() < s.distance) {
+    s.distance = *solid_above_ - p.z();
+    s.gradient = -Eigen::Vector3d::UnitZ();
+  }
+  return s;
+}
+
+traj::DistanceSample Esdf::evaluateBox(const Eigen::Vector3d& p) const {
   traj::DistanceSample s;
   if (distance_.empty()) {  // no field yet: nothing is known anywhere
     s.distance = traj::kFreeSpaceDistance;

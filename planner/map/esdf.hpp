@@ -19,6 +19,11 @@
 //   solid is cut by a face it jumps from d(c) < 0 inside to e outside (outside the box the
 //   solid is unknown, and unknown counts as free). Never stale or uninitialised.
 //   before the first compute() (or for an empty box): kFreeSpaceDistance, in_domain = false.
+//   solid half-spaces (BinaryOccupancy::solid_below / solid_above, a virtual floor or ceiling cut
+//   short): everywhere, the value is at most the signed distance to the half-space's plane, with
+//   its gradient where that is lower. Inside the box this changes nothing (the kept solid layer
+//   already gives the field those values at every centre, and trilinear interpolation is exact on
+//   a linear function); outside it, below the floor is inside an obstacle, as it should be.
 // The interpolated value is exact at voxel centres only: between them it can exceed the true
 // distance to the nearest occupied centre by up to about a quarter voxel next to an isolated
 // voxel (the optimiser's safety margin covers it).
@@ -27,6 +32,8 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <vector>
 
 #include "planner/map/voxel_box.hpp"
@@ -34,11 +41,21 @@
 
 namespace gpa::map {
 
+// Threads lent by the caller (the planner starts none, DESIGN.md): run(n, work) calls work(k) for
+// every k in [0, n), in any order and possibly at once, and returns when all have returned.
+// count <= 1 or no run: the caller's thread does everything.
+struct Workers {
+  int count = 1;
+  std::function<void(int, const std::function<void(int)>&)> run;
+};
+
 class Esdf final : public traj::DistanceField {
  public:
   // Recomputes the whole field from `occupancy` (its box becomes the field's box). Buffers are
-  // reused while the box size stays the same, so a steady refresh allocates nothing.
-  void compute(const BinaryOccupancy& occupancy);
+  // reused while the box size stays the same, so a steady refresh allocates nothing. With
+  // `workers` the slabs and then the columns are split into workers.count shares run through
+  // workers.run; every line's transform is exact, so the field is the same for any split.
+  void compute(const BinaryOccupancy& occupancy, const Workers& workers = {});
 
   traj::DistanceSample evaluate(const Eigen::Vector3d& p, double t) const override;
 
@@ -50,6 +67,7 @@ class Esdf final : public traj::DistanceField {
  private:
   VoxelBox box_;
   std::vector<float> distance_;  // metres, x fastest (VoxelBox::linear)
+  std::optional<double> solid_below_, solid_above_;  // from the occupancy (see above)
   // for evaluate(): the box's faces, 1 / resolution, the last centre and cell per axis, and the
   // step to the next voxel per axis (0 on an axis one voxel thick)
   Eigen::Vector3d lower_ = Eigen::Vector3d::Zero(), upper_ = Eigen::Vector3d::Zero();
@@ -58,23 +76,29 @@ class Esdf final : public traj::DistanceField {
   Eigen::Array3i last_cell_ = Eigen::Array3i::Zero();
   std::ptrdiff_t step_[3] = {0, 0, 0};
   // Scratch, sized per box (esdf.cpp): squared distances in voxel units, exact integers, to the
-  // nearest occupied (pos) and free (neg) voxel; one line's lower envelope of parabolas; one
-  // line's padded copy and best values for the search.
+  // nearest occupied (pos) and free (neg) voxel; per thread, one line's lower envelope of
+  // parabolas and one line's padded copy and best values for the search.
   struct Parabola {
     std::int32_t v, h, num, den;  // site, f(site) + site^2, left boundary num / den (den > 0)
   };
   struct Backoff {
     int wait = 0, next = 8;  // lines left to send straight to the envelope, the next such wait
   };
+  struct LineScratch {
+    std::vector<Parabola> envelope;
+    std::vector<std::int32_t> padded, best;
+    Backoff backoff[4];  // per pass (x, z) and sign (pos, neg)
+  };
   std::vector<std::int32_t> squared_pos_, squared_neg_;
-  std::vector<Parabola> envelope_;
-  std::vector<std::int32_t> padded_, best_;
+  std::vector<LineScratch> scratch_;
 
-  void envelopeLine(std::int32_t* f, std::ptrdiff_t stride, int n);
-  bool searchLine(std::int32_t* f, std::ptrdiff_t stride, int n);
-  void transformLine(std::int32_t* f, std::ptrdiff_t stride, int n, Backoff& backoff);
+  static void envelopeLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s);
+  static bool searchLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s);
+  static void transformLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s, Backoff& backoff);
+  void slabPasses(const std::uint8_t* occupied, int z, LineScratch& s);
   void finish(const std::uint8_t* occupied, std::ptrdiff_t begin, std::ptrdiff_t n);
   void interpolate(const Eigen::Vector3d& c, double& value, Eigen::Vector3d& gradient) const;
+  traj::DistanceSample evaluateBox(const Eigen::Vector3d& p) const;  // without the half-spaces
 };
 
 }  // namespace gpa::map

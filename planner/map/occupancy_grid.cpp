@@ -428,18 +428,39 @@ float LocalOccupancyGrid::logOdds(const Eigen::Vector3i& voxel) const {
   return ring_.inWindow(voxel) ? log_odds_[ring_.linearSlot(voxel)] : 0.0f;
 }
 
-void LocalOccupancyGrid::extractOccupancy(BinaryOccupancy& out) const {
+void LocalOccupancyGrid::extractOccupancy(BinaryOccupancy& out, int solid_layers) const {
   const VoxelBox& w = ring_.window();
+  const double r = config_.resolution;
+  int z0 = w.min_index.z(), z1 = w.min_index.z() + w.size.z();  // layers [z0, z1)
+  out.solid_below.reset();
+  out.solid_above.reset();
+  if (solid_layers >= 1) {
+    int free0 = z0, free1 = z1;  // the layers that are not virtual solid: [free0, free1)
+    while (free0 < z1 && virtualSolid(free0)) ++free0;
+    while (free1 > free0 && virtualSolid(free1 - 1)) --free1;
+    if (free0 < free1) {  // (a window wholly inside the floor or the ceiling stays whole)
+      if (free0 > z0 && config_.virtual_floor) {
+        z0 = std::max(z0, free0 - solid_layers);
+        out.solid_below = (free0 - 1 + 0.5) * r;
+      }
+      if (free1 < z1 && config_.virtual_ceiling) {
+        z1 = std::min(z1, free1 + solid_layers);
+        out.solid_above = (free1 + 0.5) * r;
+      }
+    }
+  }
   out.box = w;
-  out.occupied.resize(w.count());
+  out.box.min_index.z() = z0;
+  out.box.size.z() = z1 - z0;
+  out.occupied.resize(out.box.count());
   std::vector<std::size_t> sx(static_cast<std::size_t>(w.size.x())), sy(static_cast<std::size_t>(w.size.y()));
   for (int x = 0; x < w.size.x(); ++x) sx[static_cast<std::size_t>(x)] = static_cast<std::size_t>(ring_.slot(w.min_index.x() + x, 0));
   for (int y = 0; y < w.size.y(); ++y) sy[static_cast<std::size_t>(y)] = static_cast<std::size_t>(ring_.slot(w.min_index.y() + y, 1));
   const auto nx = static_cast<std::size_t>(w.size.x()), ny = static_cast<std::size_t>(w.size.y());
   std::size_t i = 0;
-  for (int z = 0; z < w.size.z(); ++z) {
-    const std::size_t zbase = static_cast<std::size_t>(ring_.slot(w.min_index.z() + z, 2)) * ny;
-    const bool solid = virtualSolid(w.min_index.z() + z);
+  for (int z = z0; z < z1; ++z) {
+    const std::size_t zbase = static_cast<std::size_t>(ring_.slot(z, 2)) * ny;
+    const bool solid = virtualSolid(z);
     for (int y = 0; y < w.size.y(); ++y) {
       const std::size_t row = nx * (sy[static_cast<std::size_t>(y)] + zbase);
       for (int x = 0; x < w.size.x(); ++x, ++i) {

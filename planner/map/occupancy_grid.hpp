@@ -112,8 +112,12 @@ class LocalOccupancyGrid {
   bool inflated(const Eigen::Vector3d& p) const { return inflated(voxelIndex(p, config_.resolution)); }
   float logOdds(const Eigen::Vector3i& voxel) const;
 
-  // The window as a dense binary occupancy (floor and ceiling included): the ESDF's input.
-  void extractOccupancy(BinaryOccupancy& out) const;
+  // The window as a dense binary occupancy (floor and ceiling included): the ESDF's input. With
+  // solid_layers >= 1, of the virtual floor's (ceiling's) layers only the solid_layers next to
+  // the free layers are kept, and out.solid_below (solid_above) stands for the rest: the ESDF is
+  // the same above the floor and below the ceiling, for fewer voxels (the window reaches 1 m
+  // below the floor when the drone flies 1 m up). Otherwise the whole window, no half-spaces.
+  void extractOccupancy(BinaryOccupancy& out, int solid_layers = 0) const;
   // Occupied voxel centres in the window (log-odds only, without floor and ceiling).
   std::vector<Eigen::Vector3f> occupiedVoxelCenters() const;
 

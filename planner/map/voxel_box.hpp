@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace gpa::map {
@@ -48,6 +49,10 @@ struct VoxelBox {
 struct BinaryOccupancy {
   VoxelBox box;
   std::vector<std::uint8_t> occupied;  // box.count() entries, 1 = occupied, 0 = free or unknown
+  // Solid half-spaces that continue the box's lowest / highest layers (a virtual floor or ceiling
+  // whose deeper layers were left out): below solid_below (above solid_above), world z in m, all
+  // is obstacle. Each is the centre height of the outermost solid layer kept in the box.
+  std::optional<double> solid_below, solid_above;
 };
 
 }  // namespace gpa::map

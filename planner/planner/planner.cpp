@@ -84,8 +84,10 @@ Plan Planner::replan(const ReplanRequest& r) {
 
   auto t0 = std::chrono::steady_clock::now();
   if (esdf_stale_) {
-    grid_.extractOccupancy(occupancy_);
-    esdf_.compute(occupancy_);
+    // Of the virtual floor's (ceiling's) layers the ESDF keeps two, its half-space the rest:
+    // the same field above the floor, for a fifth fewer voxels at the usual 1 m of altitude.
+    grid_.extractOccupancy(occupancy_, 2);
+    esdf_.compute(occupancy_, workers_);
     esdf_stale_ = false;
   }
   plan.esdf_ms = msSince(t0);

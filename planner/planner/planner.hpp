@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "planner/geometry/camera.hpp"
@@ -88,6 +89,9 @@ class Planner {
   // (no depth frame, no intent input, throttle outside [0, 1]).
   Plan replan(const ReplanRequest& request);
 
+  // Threads the caller lends to the ESDF refresh (the field is the same with or without them).
+  void setWorkers(map::Workers workers) { workers_ = std::move(workers); }
+
   const map::LocalOccupancyGrid& grid() const { return grid_; }
   const map::Esdf& esdf() const { return esdf_; }
   const geometry::CameraModel& depthCamera() const { return depth_camera_; }
@@ -98,6 +102,7 @@ class Planner {
   geometry::CameraModel depth_camera_, fpv_camera_;
   map::LocalOccupancyGrid grid_;
   map::Esdf esdf_;
+  map::Workers workers_;
   map::BinaryOccupancy occupancy_;
   intent::IntentEstimator estimator_;
   traj::TrajectoryOptimizer optimizer_;

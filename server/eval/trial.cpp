@@ -4,11 +4,25 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <thread>
+#include <vector>
 
 #include "hardware/sim/sim_sensors.hpp"
 #include "hardware/sim/sim_vehicle.hpp"
 
 namespace gpa::eval {
+namespace {
+
+// map::Workers::run on threads of its own: work(0) on the caller's, one new thread per other share.
+void runOnThreads(int n, const std::function<void(int)>& work) {
+  std::vector<std::thread> helpers;
+  helpers.reserve(static_cast<std::size_t>(std::max(0, n - 1)));
+  for (int k = 1; k < n; ++k) helpers.emplace_back(work, k);
+  work(0);
+  for (std::thread& h : helpers) h.join();
+}
+
+}  // namespace
 
 geometry::CameraModel defaultDepthCamera(int width, int height) {
   geometry::CameraModel c;
@@ -58,6 +72,8 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   const bool has_floor = std::any_of(scenario.world.primitives().begin(), scenario.world.primitives().end(),
                                      [](const sim::Primitive& p) { return p.kind() == sim::PrimitiveKind::kFloor; });
   if (has_floor && !runtime_config.planner.grid.virtual_floor) runtime_config.planner.grid.virtual_floor = 0.0;
+  // The task's flight ceiling (a geofence) is the map's virtual ceiling.
+  if (scenario.task.ceiling && !runtime_config.planner.grid.virtual_ceiling) runtime_config.planner.grid.virtual_ceiling = scenario.task.ceiling;
   sim::OperatorConfig operator_config = config.operator_config;
   operator_config.desired_speed = result.desired_speed;
   operator_config.throttle = runtime_config.planner.intent.throttle;
@@ -67,7 +83,7 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   vehicle.reset(scenario.start.position, scenario.start.yaw, 0.0);
   sim::SimCameraConfig camera_config;
   camera_config.rate = config.depth_rate;
-  camera_config.render.threads = 1;  // trials run side by side, one per core
+  camera_config.render.threads = 1;  // trials run side by side, one per core (see config.threads)
   // Seeds: the operator from the trial's seed, the depth noise from a stream of its own.
   sim::SimDepthCamera depth(scenario.world, vehicle, config.depth_camera, config.depth_noise,
                             (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull, camera_config);
@@ -86,8 +102,16 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   trace.samples.reserve(static_cast<std::size_t>(ticks) + 1);
   const intent::ThrottleConfig& throttle = runtime_config.planner.intent.throttle;
   std::optional<double> end_t;
+  int lent = 1;
   for (long k = 0; k <= ticks; ++k) {
     const double t = k * dt;
+    if (config.threads) {
+      if (const int n = std::clamp(config.threads(), 1, 16); n != lent) {
+        lent = n;
+        depth.setRenderThreads(n);
+        runtime.setWorkers(n > 1 ? map::Workers{n, runOnThreads} : map::Workers{});
+      }
+    }
     vehicle.advanceTo(t);
     runtime.tick(t);
     const link::VehicleState s = vehicle.state();

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -47,6 +48,10 @@ struct TrialConfig {
   double settle_s = 0.5;                     // s flown on after the operator is done
   std::optional<double> time_limit_s;        // default: the scenario's task
   MetricsConfig metrics;
+  // How many threads the trial may use now, asked every tick (empty: 1). Beyond the first they
+  // render the depth frames and refresh the ESDF beside the trial's own thread; the run is the
+  // same for any count. gpa-eval lends a trial the cores that finished trials left idle.
+  std::function<int()> threads;
 };
 // Empty when valid, else what is wrong.
 std::string validate(const TrialConfig& config);

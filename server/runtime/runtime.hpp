@@ -13,6 +13,7 @@
 #include <initializer_list>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hardware/link/sensors.hpp"
@@ -109,6 +110,8 @@ class Runtime {
   const intent::FilteredGaze& filteredGaze() const { return gaze_estimate_; }
   const std::optional<link::ThrottleSample>& throttleSample() const { return throttle_sample_; }  // the newest
   const planner::Planner& planner() const { return planner_; }
+  // Threads lent to the planner's ESDF refresh (results do not depend on them).
+  void setWorkers(map::Workers workers) { planner_.setWorkers(std::move(workers)); }
 
  private:
   void brake(double now, const std::string& why);

@@ -33,7 +33,10 @@ inline map::VoxelBox defaultEsdfWindow() {
 }
 
 inline map::BinaryOccupancy emptyOccupancy(const map::VoxelBox& box) {
-  return {box, std::vector<std::uint8_t>(box.count(), 0)};
+  map::BinaryOccupancy o;
+  o.box = box;
+  o.occupied.assign(box.count(), 0);
+  return o;
 }
 
 // Marks the voxel holding world point p, if the box holds it.

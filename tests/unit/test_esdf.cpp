@@ -5,9 +5,11 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/finite_difference.hpp"
@@ -85,6 +87,42 @@ INSTANTIATE_TEST_SUITE_P(
                       GridCase{{14, 12, 1}, 0.1, 9u}, GridCase{{40, 1, 1}, 0.08, 10u},
                       GridCase{{1, 1, 37}, 0.5, 11u}, GridCase{{1, 1, 1}, 0.5, 12u},
                       GridCase{{2, 2, 2}, 0.4, 13u}, GridCase{{31, 3, 2}, 0.01, 14u}));
+
+// The field split into shares (Workers, here run one after the other in reverse, and on real
+// threads) equals the one computed on the caller's thread, voxel for voxel, for share counts that
+// do and do not divide the slabs and the column blocks.
+TEST(Esdf, SplitIntoSharesGivesTheSameField) {
+  const BinaryOccupancy o = gpa::test::randomOccupancy(makeBox({45, 38, 13}, {-7, 4, -2}), 0.03, 77u);
+  Esdf serial;
+  serial.compute(o);
+  expectExact(serial, o, "serial");
+  for (const int count : {2, 3, 5, 16, 40}) {
+    Esdf split;
+    int calls = 0;
+    gpa::map::Workers reversed{count, [&](int n, const std::function<void(int)>& work) {
+                                 ++calls;
+                                 for (int k = n - 1; k >= 0; --k) work(k);
+                               }};
+    split.compute(o, reversed);
+    EXPECT_EQ(calls, 3) << count;  // the slab passes, the column passes, the metres
+    Esdf threaded;
+    threaded.compute(o, gpa::map::Workers{count, [](int n, const std::function<void(int)>& work) {
+                                            std::vector<std::thread> t;
+                                            for (int k = 1; k < n; ++k) t.emplace_back(work, k);
+                                            work(0);
+                                            for (std::thread& h : t) h.join();
+                                          }});
+    int differ = 0;
+    for (int z = 0; z < o.box.size.z(); ++z)
+      for (int y = 0; y < o.box.size.y(); ++y)
+        for (int x = 0; x < o.box.size.x(); ++x) {
+          const Eigen::Vector3i g = globalIndex(o.box, x, y, z);
+          differ += split.voxelDistance(g) != serial.voxelDistance(g);
+          differ += threaded.voxelDistance(g) != serial.voxelDistance(g);
+        }
+    EXPECT_EQ(differ, 0) << count << " shares";
+  }
+}
 
 // Distances well beyond the 8 voxels of esdf.cpp's search, so the lines go to the envelope (and
 // back): a few scattered voxels in a larger box, and a solid block beside a thin wall.

@@ -8,6 +8,7 @@
 
 #include "common/depth_raycast.hpp"
 #include "common/poses.hpp"
+#include "planner/map/esdf.hpp"
 #include "planner/map/occupancy_grid.hpp"
 
 namespace gpa::map {
@@ -284,6 +285,83 @@ TEST(LocalOccupancyGrid, ExtractOccupancyMatchesQueriesWithFloorAndCeiling) {
   EXPECT_TRUE(f.grid.occupied(Eigen::Vector3d(0.0, 0.0, 2.55)));
   EXPECT_TRUE(f.grid.inflated(Eigen::Vector3d(0.0, 0.0, 0.45)));
   EXPECT_FALSE(f.grid.inflated(Eigen::Vector3d(0.0, -1.5, 1.2)));
+}
+
+// Trimming the virtual floor and ceiling to two layers each (what the planner hands its ESDF):
+// the kept layers are the window's own, the half-spaces sit at the outermost kept solid centres,
+// and the ESDF is the whole window's between floor and ceiling, and below the floor no deeper
+// than the whole window's solid (independent truth: the untrimmed field).
+TEST(LocalOccupancyGrid, TrimmedFloorAndCeilingGiveTheSameEsdf) {
+  LocalGridConfig c;
+  c.size = Eigen::Vector3d(6.0, 6.0, 4.0);
+  c.virtual_floor = 0.2;
+  c.virtual_ceiling = 2.5;
+  const Pose pose = poseAt({0.0, 0.0, 1.0});
+  const Fused f = fuse(wallAndPillar(), pose, c);
+  BinaryOccupancy whole, trimmed;
+  f.grid.extractOccupancy(whole);
+  f.grid.extractOccupancy(trimmed, 2);
+  EXPECT_FALSE(whole.solid_below || whole.solid_above);
+  // window layers -10..29; solid: centres below 0.2 (..1) and above 2.5 (25..)
+  ASSERT_EQ(whole.box.min_index.z(), -10);
+  ASSERT_EQ(whole.box.size.z(), 40);
+  EXPECT_EQ(trimmed.box.min_index.z(), 0);
+  EXPECT_EQ(trimmed.box.size.z(), 27);
+  EXPECT_EQ(trimmed.box.min_index.head<2>(), whole.box.min_index.head<2>());
+  EXPECT_EQ(trimmed.box.size.head<2>(), whole.box.size.head<2>());
+  ASSERT_TRUE(trimmed.solid_below && trimmed.solid_above);
+  EXPECT_NEAR(*trimmed.solid_below, 0.15, 1e-12);
+  EXPECT_NEAR(*trimmed.solid_above, 2.55, 1e-12);
+  int mismatches = 0;
+  for (int z = 0; z < trimmed.box.size.z(); ++z)
+    for (int y = 0; y < trimmed.box.size.y(); ++y)
+      for (int x = 0; x < trimmed.box.size.x(); ++x) {
+        const Eigen::Vector3i g = trimmed.box.min_index + Eigen::Vector3i(x, y, z);
+        mismatches += trimmed.occupied[trimmed.box.linear(g - trimmed.box.min_index)] !=
+                      whole.occupied[whole.box.linear(g - whole.box.min_index)];
+      }
+  EXPECT_EQ(mismatches, 0);
+
+  map::Esdf a, b;
+  a.compute(whole);
+  b.compute(trimmed);
+  std::mt19937 rng(5u);
+  const Eigen::Vector3d lo = whole.box.minCorner(), hi = whole.box.maxCorner();
+  std::uniform_real_distribution<double> ux(lo.x(), hi.x()), uy(lo.y(), hi.y()), uz(0.15, 2.55),
+      deep(lo.z() + 0.05, 0.15);  // (the whole field is flat in its last half voxel)
+  int differ = 0, shallower = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng));
+    const traj::DistanceSample da = a.evaluate(p, 0.0), db = b.evaluate(p, 0.0);
+    if (std::abs(da.distance - db.distance) > 1e-5 || (da.gradient - db.gradient).norm() > 1e-4) {
+      if (++differ <= 3) ADD_FAILURE() << p.transpose() << ": whole " << da.distance << ", trimmed " << db.distance;
+    }
+    const Eigen::Vector3d q(ux(rng), uy(rng), deep(rng));  // in the floor
+    const traj::DistanceSample qa = a.evaluate(q, 0.0), qb = b.evaluate(q, 0.0);
+    if (!(qb.distance <= 0.0 && qa.distance <= qb.distance + 1e-5)) {
+      if (++shallower <= 3) ADD_FAILURE() << q.transpose() << ": whole " << qa.distance << ", trimmed " << qb.distance;
+    }
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_EQ(shallower, 0);
+  // Below the window (unknown to the whole field, which counts it free) the trimmed one knows the floor.
+  const traj::DistanceSample under = b.evaluate(Eigen::Vector3d(0.0, 0.0, -1.5), 0.0);
+  EXPECT_NEAR(under.distance, -1.65, 1e-9);
+  EXPECT_EQ(under.gradient, Eigen::Vector3d::UnitZ());
+  EXPECT_GT(a.evaluate(Eigen::Vector3d(0.0, 0.0, -1.5), 0.0).distance, 0.0);
+  const traj::DistanceSample over = b.evaluate(Eigen::Vector3d(0.3, 0.0, 3.4), 0.0);
+  EXPECT_NEAR(over.distance, 2.55 - 3.4, 1e-9);
+  EXPECT_EQ(over.gradient, -Eigen::Vector3d::UnitZ());
+  // solid_layers 0 (and a window wholly free of floor and ceiling) keep the whole window
+  LocalGridConfig open = c;
+  open.virtual_floor = -5.0;
+  open.virtual_ceiling.reset();
+  const Fused g = fuse(wallAndPillar(), pose, open);
+  BinaryOccupancy kept;
+  g.grid.extractOccupancy(kept, 2);
+  EXPECT_EQ(kept.box.min_index, g.grid.window().min_index);
+  EXPECT_EQ(kept.box.size, g.grid.window().size);
+  EXPECT_FALSE(kept.solid_below || kept.solid_above);
 }
 
 TEST(LocalOccupancyGrid, MarkOccupiedSeedsAPriorMap) {

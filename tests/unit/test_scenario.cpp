@@ -182,6 +182,9 @@ TEST(Scenario, ShippedScenariosMatchThePaper) {
   EXPECT_EQ(Vector2d(f.area_max - f.area_min), Vector2d(60, 20));
   EXPECT_EQ(f.placed, 750);
   EXPECT_NEAR(forest.world.bounds().max.z() - forest.world.bounds().min.z(), 2.0, 1e-12);
+  ASSERT_TRUE(forest.task.ceiling);  // through the 2 m trees, not over them
+  EXPECT_EQ(*forest.task.ceiling, 2.5);
+  EXPECT_FALSE(loadScenario("racing").task.ceiling);
 
   const Scenario indoor = loadScenario("indoor");
   std::vector<double> gate_widths, ring_openings;
@@ -387,6 +390,9 @@ TEST(Scenario, BadFilesNameTheProblem) {
             "bad.json: obstacles[1].color: components must lie in [0, 1]");
   EXPECT_EQ(errorOf(minimal(R"("speed": 3)")), "bad.json: unknown field 'speed'");
   EXPECT_EQ(errorOf(minimal(R"("task": {"desired_speed": 0})")), "bad.json: task.desired_speed: must be positive");
+  EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": 0.8})")), "bad.json: task.ceiling: must lie above the start");
+  EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": -2})")), "bad.json: task.ceiling: must be positive");
+  EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": "high"})")), "bad.json: task.ceiling: must be a number");
   EXPECT_EQ(errorOf(minimal(R"("task": {"goal": {"position": [1, 2]}})")),
             "bad.json: task.goal.position: must be an array of 3 numbers");
   EXPECT_EQ(errorOf(minimal(R"("course": ["nothing"])")), "bad.json: course[0]: unknown obstacle id 'nothing'");
