@@ -173,16 +173,18 @@ bool writeTrace(const std::string& path, const gpa::eval::TrialResult& r, const 
 
 bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
   std::ofstream out(path);
-  out << "t,status,reason,esdf_ms,intent_ms,optimize_ms,iterations,target_range,desired_speed,searched_legs\n";
-  char line[128];
+  out << "t,status,reason,esdf_ms,intent_ms,optimize_ms,iterations,target_range,desired_speed,searched_legs,"
+         "target_moved,target_passed,head_clearance,min_clearance\n";
+  char line[192];
   for (const gpa::runtime::ReplanRecord& p : r.stats.history) {
     std::string reason = p.reason;
     std::replace(reason.begin(), reason.end(), ',', ';');
     std::replace(reason.begin(), reason.end(), '\n', ' ');
     std::snprintf(line, sizeof line, "%.2f,%s,", p.t, gpa::planner::toString(p.status));
     out << line << reason;
-    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%.3f,%.3f,%d\n", p.esdf_ms, p.intent_ms, p.optimize_ms,
-                  p.iterations, p.target_range, p.desired_speed, p.searched_legs);
+    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%.3f,%.3f,%d,%d,%d,%.3f,%.3f\n", p.esdf_ms, p.intent_ms,
+                  p.optimize_ms, p.iterations, p.target_range, p.desired_speed, p.searched_legs, p.target_moved ? 1 : 0,
+                  p.target_passed, p.head_clearance, p.min_clearance);
     out << line;
   }
   return static_cast<bool>(out);

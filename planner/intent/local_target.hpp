@@ -32,9 +32,11 @@ struct LocalTargetConfig {
   double max_shift = 0.6;         // m; when no point of the ray keeps the clearance, the nearest
                                   // point within this of the ray's standoff point that does
                                   // (0: none; the target then stays at min_range, not clear)
-  double pass_shift = 0.6;        // m; with a map, a surface the ray meets is passed when a point
+  double pass_shift = 1.0;        // m; with a map, a surface the ray meets is passed when a point
                                   // this far (or less) to its left or right keeps pass_clearance:
-                                  // pillars up to about 0.6 m across (0: every surface stops it)
+                                  // obstacles up to about 1.2 m across, a tree or two side by side
+                                  // (0: every surface stops it; at 0.6 m 9-14 % of the forest's
+                                  // replans stopped within 2.5 m, at 1 m 9 %: 1.34 -> 1.37 m/s)
   double pass_clearance = 0.3;    // m: room for the drone beside it (radius 0.2 + J_c's margin 0.1)
 };
 

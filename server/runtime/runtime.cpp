@@ -246,7 +246,15 @@ void Runtime::tick(double now) {
       record.iterations = plan.optimized ? plan.result.iterations : 0;
       record.desired_speed = plan.desired_speed;
       record.searched_legs = plan.searched_legs;
-      if (plan.intent.valid) record.target_range = (plan.intent.target.point - head.position).norm();
+      if (plan.intent.valid) {
+        record.target_range = (plan.intent.target.point - head.position).norm();
+        record.target_moved = plan.intent.target.moved;
+        record.target_passed = plan.intent.target.passed;
+      }
+      if (plan.optimized) {
+        record.head_clearance = plan.result.check.head_clearance;
+        record.min_clearance = plan.result.check.min_clearance;
+      }
       ++stats_.replans;
       if (plan.status == planner::PlanStatus::kPlanned) {
         ++stats_.planned;

@@ -75,6 +75,10 @@ struct ReplanRecord {
   double target_range = 0.0;   // m from the drone to the local target (0 when no intent)
   double desired_speed = 0.0;  // m/s, from the throttle
   int searched_legs = 0;       // warm-start legs the map blocked, replaced by A* polylines
+  bool target_moved = false;   // the intent ray was blocked: the target stopped short (LocalTarget)
+  int target_passed = 0;       // narrow obstacles the ray was let through
+  double head_clearance = 0.0; // m, the optimised trajectory's start from the map's obstacles
+  double min_clearance = 0.0;  // m, and its whole path (the post-check's figures)
 };
 
 struct RuntimeStats {

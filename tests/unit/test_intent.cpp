@@ -41,7 +41,7 @@ TEST(LocalTarget, TheMapStopsTheRayAndKeepsTheClearance) {
   traj::AnalyticDistanceField field;
   field.spheres.push_back({Eigen::Vector3d(3.0, 0.0, 1.0), 0.5});
   LocalTargetConfig c;
-  c.pass_shift = 0.0;  // the 1 m ball would be passed with the default 0.6 m (next test)
+  c.pass_shift = 0.0;  // the 1 m ball would be passed with the default 1 m (next test)
   const LocalTarget t = localTarget(kAlongX, std::nullopt, c, &field);
   EXPECT_TRUE(t.moved);
   EXPECT_TRUE(t.clear);
@@ -87,7 +87,7 @@ TEST(LocalTarget, TheMapStopsTheRayAndKeepsTheClearance) {
 TEST(LocalTarget, PassesANarrowObstacleButNotAWallOrTheFloor) {
   LocalTargetConfig c;
   // A pillar 0.2 m square on the ray, its face at x = 2: 0.4 m to the side of the face keeps
-  // pass_clearance (0.1 + 0.3), within pass_shift = 0.6. Whether the depth image shows it or only
+  // pass_clearance (0.1 + 0.3), within the default pass_shift (1 m). Whether the depth image shows it or only
   // the map does, the target stays at the perception range behind it.
   traj::AnalyticDistanceField pillar;
   pillar.boxes.push_back({Eigen::Vector3d(2.0, -0.1, -5), Eigen::Vector3d(2.2, 0.1, 5)});
@@ -109,6 +109,19 @@ TEST(LocalTarget, PassesANarrowObstacleButNotAWallOrTheFloor) {
   EXPECT_TRUE(t.moved);
   EXPECT_EQ(t.passed, 0);
   EXPECT_NEAR(t.range, 2.0 - c.standoff, 1e-9);
+  // With the default, an obstacle 1.6 m across (0.8 + 0.3 m aside): stopped too.
+  traj::AnalyticDistanceField broad;
+  broad.boxes.push_back({Eigen::Vector3d(2.0, -0.8, -5), Eigen::Vector3d(2.3, 0.8, 5)});
+  t = localTarget(kAlongX, 2.0, c, &broad);
+  EXPECT_TRUE(t.moved);
+  EXPECT_EQ(t.passed, 0);
+  EXPECT_NEAR(t.range, 2.0 - c.standoff, 1e-9);
+  // ... but 1.2 m across (0.6 + 0.3 m aside) is passed.
+  traj::AnalyticDistanceField pair;
+  pair.boxes.push_back({Eigen::Vector3d(2.0, -0.6, -5), Eigen::Vector3d(2.3, 0.6, 5)});
+  t = localTarget(kAlongX, 2.0, c, &pair);
+  EXPECT_FALSE(t.moved);
+  EXPECT_GE(t.passed, 1);
   // A wall 6 m wide: stopped in front of it, from the depth image or from the map alone.
   traj::AnalyticDistanceField wall;
   wall.boxes.push_back({Eigen::Vector3d(2.0, -3, -5), Eigen::Vector3d(2.2, 3, 5)});
