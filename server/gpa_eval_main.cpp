@@ -173,7 +173,7 @@ bool writeTrace(const std::string& path, const gpa::eval::TrialResult& r, const 
 
 bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
   std::ofstream out(path);
-  out << "t,status,reason,esdf_ms,intent_ms,optimize_ms,iterations,target_range,desired_speed,searched_legs,"
+  out << "t,status,reason,esdf_ms,intent_ms,optimize_ms,iterations,restarts,target_range,desired_speed,searched_legs,"
          "target_moved,target_passed,head_clearance,min_clearance\n";
   char line[192];
   for (const gpa::runtime::ReplanRecord& p : r.stats.history) {
@@ -182,8 +182,8 @@ bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
     std::replace(reason.begin(), reason.end(), '\n', ' ');
     std::snprintf(line, sizeof line, "%.2f,%s,", p.t, gpa::planner::toString(p.status));
     out << line << reason;
-    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%.3f,%.3f,%d,%d,%d,%.3f,%.3f\n", p.esdf_ms, p.intent_ms,
-                  p.optimize_ms, p.iterations, p.target_range, p.desired_speed, p.searched_legs, p.target_moved ? 1 : 0,
+    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%d,%.3f,%.3f,%d,%d,%d,%.3f,%.3f\n", p.esdf_ms, p.intent_ms,
+                  p.optimize_ms, p.iterations, p.restarts, p.target_range, p.desired_speed, p.searched_legs, p.target_moved ? 1 : 0,
                   p.target_passed, p.head_clearance, p.min_clearance);
     out << line;
   }
@@ -375,8 +375,8 @@ int main(int argc, char** argv) {
               cell(collect([](const auto& m) { return m.mean_speed; }), "%.2f").c_str(),
               cell(collect([](const auto& m) { return m.speed_std; }), "%.2f").c_str(), results.front().desired_speed,
               summary["max_speed"].get<double>(), finished, o.trials);
-  std::printf("%.1f s simulated in %.1f s on %d thread%s: %.1fx real time\n", sim_total, wall, jobs, jobs == 1 ? "" : "s",
-              realtime_factor);
+  std::printf("%.1f s simulated in %.1f s, %d trial%s at a time on %d core%s: %.1fx real time\n", sim_total, wall, jobs,
+              jobs == 1 ? "" : "s", cores, cores == 1 ? "" : "s", realtime_factor);
 
   if (!o.trace_dir.empty()) {
     for (const gpa::eval::TrialResult& r : results) {

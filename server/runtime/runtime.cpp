@@ -252,6 +252,7 @@ void Runtime::tick(double now) {
         record.target_passed = plan.intent.target.passed;
       }
       if (plan.optimized) {
+        record.restarts = plan.result.restarts;
         record.head_clearance = plan.result.check.head_clearance;
         record.min_clearance = plan.result.check.min_clearance;
       }

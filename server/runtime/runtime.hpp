@@ -72,6 +72,7 @@ struct ReplanRecord {
   std::string reason;
   double esdf_ms = 0.0, intent_ms = 0.0, optimize_ms = 0.0;
   int iterations = 0;
+  int restarts = 0;            // the optimiser's warm restarts after a failed post-check
   double target_range = 0.0;   // m from the drone to the local target (0 when no intent)
   double desired_speed = 0.0;  // m/s, from the throttle
   int searched_legs = 0;       // warm-start legs the map blocked, replaced by A* polylines
