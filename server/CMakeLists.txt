@@ -1,5 +1,6 @@
 # libgpa_server and the executables. Now: the JSON problem format (plan/), map and depth files
-# (mapio/), the onboard runtime (runtime/) and gpa-plan; the API and gpa-server follow.
+# (mapio/), the onboard runtime (runtime/), the foxglove.websocket.v1 codec (api/), gpa-plan and
+# gpa-eval; the Beast server and gpa-server follow.
 
 # Files on disk (OpenCV imgcodecs, PCL io, OctoMap) in a library of their own, so those headers
 # and flags reach only map_files.cpp.
@@ -12,7 +13,7 @@ target_include_directories(gpa_mapio SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${OCT
 target_compile_definitions(gpa_mapio PRIVATE ${PCL_DEFINITIONS})
 
 file(GLOB GPA_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plan/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp)
 add_library(gpa_server STATIC ${GPA_SERVER_SOURCES})
 target_include_directories(gpa_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gpa_server PUBLIC gpa_planner gpa_hardware gpa_mapio PRIVATE nlohmann_json::nlohmann_json)
