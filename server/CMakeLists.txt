@@ -16,7 +16,7 @@ file(GLOB GPA_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plan/
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp)
 add_library(gpa_server STATIC ${GPA_SERVER_SOURCES})
 target_include_directories(gpa_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gpa_server PUBLIC gpa_planner gpa_hardware gpa_mapio PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(gpa_server PUBLIC gpa_planner gpa_hardware gpa_mapio PRIVATE nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
 
 add_executable(gpa-plan gpa_plan_main.cpp)
 target_link_libraries(gpa-plan PRIVATE gpa_server)
