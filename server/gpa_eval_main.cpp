@@ -1,7 +1,7 @@
 // gpa-eval: headless trials of a scenario with a simulated operator, as fast as the CPU allows
 // (README "gpa-eval"). Trials are spread over the cores (one thread each, --jobs; the last ones
-// borrow the idle cores for rendering and the ESDF); each is deterministic for its seed (seed + trial index), so the table and the JSON are the same on
-// every run but for the wall times.
+// borrow the idle cores for rendering and the ESDF); each is deterministic for its seed (seed +
+// trial index), so the table and the JSON are the same on every run but for the wall times.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -268,14 +268,14 @@ int main(int argc, char** argv) {
     }
   }
 
-  const int jobs = std::clamp(o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())), 1, o.trials);
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int jobs = std::clamp(o.jobs > 0 ? o.jobs : cores, 1, o.trials);
   std::vector<gpa::eval::TrialResult> results(static_cast<std::size_t>(o.trials));
   std::vector<std::string> errors(static_cast<std::size_t>(o.trials));
   std::atomic<int> next{0};
   std::mutex print;
   // The cores are shared out among the trials in flight: when the last trials run alone, they
   // render and refresh their ESDF on the cores the finished ones left (the results are the same).
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::atomic<int> running{0};
   base.threads = [&running, cores] { return std::max(1, cores / std::max(1, running.load())); };
   const auto wall0 = std::chrono::steady_clock::now();

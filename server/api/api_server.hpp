@@ -60,7 +60,8 @@ class ApiServer {
   void start();
   unsigned short port() const;  // the bound port (after start)
   const std::string& sessionId() const;
-  // Sends one message of a channel to its subscribers (any thread; the payload is copied once).
+  // Sends one message of a channel to its subscribers (any thread; each subscriber's
+  // queue gets its own frame of it).
   void publish(std::uint32_t channel_id, std::uint64_t timestamp_ns, std::string payload);
   ApiServerStats stats() const;
   // Closes the listener and every connection and joins the I/O thread (idempotent).

@@ -73,7 +73,9 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
                                      [](const sim::Primitive& p) { return p.kind() == sim::PrimitiveKind::kFloor; });
   if (has_floor && !runtime_config.planner.grid.virtual_floor) runtime_config.planner.grid.virtual_floor = 0.0;
   // The task's flight ceiling (a geofence) is the map's virtual ceiling.
-  if (scenario.task.ceiling && !runtime_config.planner.grid.virtual_ceiling) runtime_config.planner.grid.virtual_ceiling = scenario.task.ceiling;
+  if (scenario.task.ceiling && !runtime_config.planner.grid.virtual_ceiling) {
+    runtime_config.planner.grid.virtual_ceiling = scenario.task.ceiling;
+  }
   sim::OperatorConfig operator_config = config.operator_config;
   operator_config.desired_speed = result.desired_speed;
   operator_config.throttle = runtime_config.planner.intent.throttle;

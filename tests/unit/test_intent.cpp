@@ -105,17 +105,19 @@ TEST(LocalTarget, PassesANarrowObstacleButNotAWallOrTheFloor) {
   narrow.pass_shift = 0.4;
   traj::AnalyticDistanceField wider;
   wider.boxes.push_back({Eigen::Vector3d(2.0, -0.15, -5), Eigen::Vector3d(2.3, 0.15, 5)});
+  // Stopped 0.8 m in front of a face at x = 2, nothing passed.
+  auto expectStoppedAtTheFace = [&](const LocalTarget& target, const char* what) {
+    EXPECT_TRUE(target.moved) << what;
+    EXPECT_EQ(target.passed, 0) << what;
+    EXPECT_NEAR(target.range, 2.0 - c.standoff, 1e-9) << what;
+  };
   LocalTarget t = localTarget(kAlongX, 2.0, narrow, &wider);
-  EXPECT_TRUE(t.moved);
-  EXPECT_EQ(t.passed, 0);
-  EXPECT_NEAR(t.range, 2.0 - c.standoff, 1e-9);
+  expectStoppedAtTheFace(t, "0.3 m pillar, pass_shift 0.4");
   // With the default, an obstacle 1.6 m across (0.8 + 0.3 m aside): stopped too.
   traj::AnalyticDistanceField broad;
   broad.boxes.push_back({Eigen::Vector3d(2.0, -0.8, -5), Eigen::Vector3d(2.3, 0.8, 5)});
   t = localTarget(kAlongX, 2.0, c, &broad);
-  EXPECT_TRUE(t.moved);
-  EXPECT_EQ(t.passed, 0);
-  EXPECT_NEAR(t.range, 2.0 - c.standoff, 1e-9);
+  expectStoppedAtTheFace(t, "1.6 m obstacle");
   // ... but 1.2 m across (0.6 + 0.3 m aside) is passed.
   traj::AnalyticDistanceField pair;
   pair.boxes.push_back({Eigen::Vector3d(2.0, -0.6, -5), Eigen::Vector3d(2.3, 0.6, 5)});
@@ -126,9 +128,7 @@ TEST(LocalTarget, PassesANarrowObstacleButNotAWallOrTheFloor) {
   traj::AnalyticDistanceField wall;
   wall.boxes.push_back({Eigen::Vector3d(2.0, -3, -5), Eigen::Vector3d(2.2, 3, 5)});
   t = localTarget(kAlongX, 2.0, c, &wall);
-  EXPECT_TRUE(t.moved);
-  EXPECT_EQ(t.passed, 0);
-  EXPECT_NEAR(t.range, 2.0 - c.standoff, 1e-9);
+  expectStoppedAtTheFace(t, "6 m wall");
   t = localTarget(kAlongX, std::nullopt, c, &wall);
   EXPECT_TRUE(t.moved);
   EXPECT_LT(t.range, 2.0 - c.standoff + 1e-9);

@@ -262,11 +262,17 @@ TEST(LocalOccupancyGrid, MovingKeepsWhatStaysAndForgetsWhatLeaves) {
   EXPECT_TRUE(f.grid.occupiedVoxelCenters().empty());
 }
 
-TEST(LocalOccupancyGrid, ExtractOccupancyMatchesQueriesWithFloorAndCeiling) {
+// A 6 x 6 x 4 m window with a virtual floor at 0.2 m and ceiling at 2.5 m.
+LocalGridConfig floorAndCeilingConfig() {
   LocalGridConfig c;
   c.size = Eigen::Vector3d(6.0, 6.0, 4.0);
   c.virtual_floor = 0.2;
   c.virtual_ceiling = 2.5;
+  return c;
+}
+
+TEST(LocalOccupancyGrid, ExtractOccupancyMatchesQueriesWithFloorAndCeiling) {
+  const LocalGridConfig c = floorAndCeilingConfig();
   const Pose pose = poseAt({0.0, 0.0, 1.0});
   const Fused f = fuse(wallAndPillar(), pose, c);
   BinaryOccupancy occ;
@@ -292,10 +298,7 @@ TEST(LocalOccupancyGrid, ExtractOccupancyMatchesQueriesWithFloorAndCeiling) {
 // and the ESDF is the whole window's between floor and ceiling, and below the floor no deeper
 // than the whole window's solid (independent truth: the untrimmed field).
 TEST(LocalOccupancyGrid, TrimmedFloorAndCeilingGiveTheSameEsdf) {
-  LocalGridConfig c;
-  c.size = Eigen::Vector3d(6.0, 6.0, 4.0);
-  c.virtual_floor = 0.2;
-  c.virtual_ceiling = 2.5;
+  const LocalGridConfig c = floorAndCeilingConfig();
   const Pose pose = poseAt({0.0, 0.0, 1.0});
   const Fused f = fuse(wallAndPillar(), pose, c);
   BinaryOccupancy whole, trimmed;
