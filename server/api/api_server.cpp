@@ -12,6 +12,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/version.hpp>
 #include <boost/beast/websocket.hpp>
+#include <cctype>
 #include <chrono>
 #include <deque>
 #include <future>
@@ -61,6 +62,33 @@ bool offersSubprotocol(beast::string_view header) {
   return false;
 }
 
+// The value of `key` in the query of a request target ("/path?a=1&token=x"), percent-decoded.
+std::string queryValue(beast::string_view target, beast::string_view key) {
+  const std::size_t q = target.find('?');
+  if (q == beast::string_view::npos) return {};
+  beast::string_view rest = target.substr(q + 1);
+  while (!rest.empty()) {
+    const std::size_t amp = rest.find('&');
+    const beast::string_view pair = rest.substr(0, amp);
+    rest = amp == beast::string_view::npos ? beast::string_view() : rest.substr(amp + 1);
+    const std::size_t eq = pair.find('=');
+    if (pair.substr(0, eq) != key || eq == beast::string_view::npos) continue;
+    const beast::string_view raw = pair.substr(eq + 1);
+    std::string out;
+    for (std::size_t i = 0; i < raw.size(); ++i) {
+      auto hex = [](char c) { return std::isxdigit(static_cast<unsigned char>(c)) != 0; };
+      if (raw[i] == '%' && i + 2 < raw.size() && hex(raw[i + 1]) && hex(raw[i + 2])) {
+        out.push_back(static_cast<char>(std::stoi(std::string(raw.substr(i + 1, 2)), nullptr, 16)));
+        i += 2;
+      } else {
+        out.push_back(raw[i] == '+' ? ' ' : raw[i]);
+      }
+    }
+    return out;
+  }
+  return {};
+}
+
 }  // namespace
 
 class WsSession;
@@ -72,11 +100,20 @@ struct ApiServer::Impl {
   tcp::acceptor acceptor{ioc};
   std::thread thread;
   std::vector<Channel> channels;
+  ApiHandlers handlers;
+  struct ServiceEntry {
+    Service description;
+    ServiceHandler handler;
+  };
+  std::vector<ServiceEntry> services;
+  std::uint64_t next_client_id = 1;
+  std::unique_ptr<std::atomic<long>[]> subscribers;  // per channel id (sized at start)
+  std::weak_ptr<Impl> self;  // for the sessions' service replies
   std::set<std::shared_ptr<WsSession>> sessions;
   std::atomic<bool> started{false}, stopped{false};
   unsigned short bound_port = 0;
   // counters, read from any thread
-  std::atomic<std::size_t> clients{0}, frames_dropped{0}, errors_sent{0};
+  std::atomic<std::size_t> clients{0}, frames_dropped{0}, errors_sent{0}, rate_limited{0};
 
   explicit Impl(ApiServerConfig c) : config(std::move(c)) {}
   void accept();
@@ -87,15 +124,35 @@ struct ApiServer::Impl {
     }
     return nullptr;
   }
+  const ServiceEntry* service(std::uint32_t id) const {
+    for (const ServiceEntry& s : services) {
+      if (s.description.id == id) return &s;
+    }
+    return nullptr;
+  }
+  ServerInfo info() const {
+    ServerInfo i;
+    i.name = config.name;
+    i.session_id = session_id;
+    if (handlers.client_message) i.capabilities.push_back("clientPublish");
+    if (!services.empty()) i.capabilities.push_back("services");
+    if (handlers.get_parameters) i.capabilities.push_back("parameters");
+    if (handlers.client_message || !services.empty()) i.supported_encodings.push_back("json");
+    return i;
+  }
 };
 
 // ---- WebSocket ------------------------------------------------------------------------------------
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket&& socket, ApiServer::Impl& server) : ws_(std::move(socket)), server_(server) {}
+  WsSession(tcp::socket&& socket, ApiServer::Impl& server, std::weak_ptr<ApiServer::Impl> server_ref)
+      : ws_(std::move(socket)), server_(server), server_ref_(std::move(server_ref)),
+        tokens_(server.config.message_burst), last_refill_(std::chrono::steady_clock::now()) {}
 
   void run(http::request<http::string_body> req) {
+    context_.id = server_.next_client_id++;
+    context_.token = queryValue(req.target(), "token");
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
       res.set(http::field::server, "gpa-server");
@@ -157,11 +214,13 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (ec) return finish();
     ++server_.clients;
     counted_ = true;
-    ServerInfo info;
-    info.name = server_.config.name;
-    info.session_id = server_.session_id;
-    sendText(serverInfoMessage(info));
+    sendText(serverInfoMessage(server_.info()));
     sendText(advertiseMessage(server_.channels));
+    if (!server_.services.empty()) {
+      std::vector<Service> services;
+      for (const auto& s : server_.services) services.push_back(s.description);
+      sendText(advertiseServicesMessage(services));
+    }
     read();
   }
 
@@ -173,6 +232,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void onRead(beast::error_code ec, std::size_t) {
     if (ec) return finish();
     const std::string frame = beast::buffers_to_string(buffer_.data());
+    if (!takeToken()) return read();
     if (ws_.got_text()) {
       handle(parseTextFrame(frame, server_.config.limits));
     } else {
@@ -184,6 +244,33 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void error(const std::string& message) {
     ++server_.errors_sent;
     sendText(statusMessage(StatusLevel::kError, message));
+  }
+  void status(const HandlerStatus& s) {
+    if (s.level == StatusLevel::kError) ++server_.errors_sent;
+    sendText(statusMessage(s.level, s.message));
+  }
+
+  // The rate limit: a token bucket refilled at max_messages_per_s up to message_burst. A message
+  // without a token is dropped, and the client hears of it at most once a second.
+  bool takeToken() {
+    const auto now = std::chrono::steady_clock::now();
+    const double rate = server_.config.max_messages_per_s;
+    tokens_ = std::min(server_.config.message_burst,
+                       tokens_ + rate * std::chrono::duration<double>(now - last_refill_).count());
+    last_refill_ = now;
+    if (tokens_ >= 1.0) {
+      tokens_ -= 1.0;
+      return true;
+    }
+    ++server_.rate_limited;
+    ++dropped_since_notice_;
+    if (now - last_rate_notice_ >= std::chrono::seconds(1)) {
+      last_rate_notice_ = now;
+      error("rate limit: more than " + std::to_string(static_cast<long>(rate)) + " messages a second; " +
+            std::to_string(dropped_since_notice_) + " dropped");
+      dropped_since_notice_ = 0;
+    }
+    return false;
   }
 
   void handle(const Parsed& parsed) {
@@ -205,6 +292,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       } else {
         subs_[s.id] = s.channel_id;
         sub_of_channel_[s.channel_id] = s.id;
+        ++server_.subscribers[s.channel_id];
       }
     }
   }
@@ -217,15 +305,109 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         continue;
       }
       sub_of_channel_.erase(it->second);
+      --server_.subscribers[it->second];
       subs_.erase(it);
     }
   }
-  void on(const ClientAdvertiseOp&) { error("advertise: this server does not offer clientPublish"); }
-  void on(const ClientUnadvertiseOp&) { error("unadvertise: this server does not offer clientPublish"); }
-  void on(const ClientMessageData&) { error("client message data: this server does not offer clientPublish"); }
-  void on(const GetParametersOp&) { error("getParameters: this server does not offer parameters"); }
-  void on(const SetParametersOp&) { error("setParameters: this server does not offer parameters"); }
-  void on(const ServiceCallRequest&) { error("service call request: this server does not offer services"); }
+  void on(const ClientAdvertiseOp& op) {
+    if (!server_.handlers.client_message) return error("advertise: this server does not offer clientPublish");
+    for (std::size_t i = 0; i < op.channels.size(); ++i) {
+      const ClientChannel& c = op.channels[i];
+      const std::string at = "advertise: channels[" + std::to_string(i) + "]";
+      if (client_channels_.count(c.id) != 0) {
+        error(at + ".id: client channel " + std::to_string(c.id) + " is already advertised");
+      } else if (c.encoding != "json") {
+        error(at + ".encoding: \"" + c.encoding + "\" is not supported (only json)");
+      } else if (client_channels_.size() >= server_.config.limits.max_items) {
+        error(at + ": more than " + std::to_string(server_.config.limits.max_items) + " client channels");
+      } else {
+        if (server_.handlers.client_advertise) {
+          if (const auto refusal = server_.handlers.client_advertise(context_, c)) {
+            status(*refusal);
+            if (refusal->level == StatusLevel::kError) continue;
+          }
+        }
+        client_channels_[c.id] = c;
+      }
+    }
+  }
+  void on(const ClientUnadvertiseOp& op) {
+    if (!server_.handlers.client_message) return error("unadvertise: this server does not offer clientPublish");
+    for (std::size_t i = 0; i < op.channel_ids.size(); ++i) {
+      if (client_channels_.erase(op.channel_ids[i]) == 0) {
+        error("unadvertise: channelIds[" + std::to_string(i) + "]: client channel " + std::to_string(op.channel_ids[i]) +
+              " is not advertised");
+      }
+    }
+  }
+  void on(const ClientMessageData& m) {
+    if (!server_.handlers.client_message) return error("client message data: this server does not offer clientPublish");
+    const auto it = client_channels_.find(m.channel_id);
+    if (it == client_channels_.end()) {
+      return error("client message data: channel " + std::to_string(m.channel_id) + " is not advertised by this client");
+    }
+    if (const auto answer = server_.handlers.client_message(context_, it->second, m.payload)) status(*answer);
+  }
+  void on(const GetParametersOp& op) {
+    if (!server_.handlers.get_parameters) return error("getParameters: this server does not offer parameters");
+    const std::vector<Parameter> values = server_.handlers.get_parameters(op.names);
+    for (const std::string& name : op.names) {
+      const bool known = std::any_of(values.begin(), values.end(), [&](const Parameter& p) { return p.name == name; });
+      if (!known) error("getParameters: parameterNames: no parameter \"" + name + "\"");
+    }
+    sendText(parameterValuesMessage(values, op.id));
+  }
+  void on(const SetParametersOp& op) {
+    if (!server_.handlers.get_parameters || !server_.handlers.set_parameter) {
+      return error("setParameters: this server does not offer parameters");
+    }
+    std::vector<std::string> names;
+    for (std::size_t i = 0; i < op.parameters.size(); ++i) {
+      const Parameter& p = op.parameters[i];
+      if (const std::string e = server_.handlers.set_parameter(context_, p); !e.empty()) {
+        error("setParameters: parameters[" + std::to_string(i) + "] (" + p.name + "): " + e);
+      }
+      names.push_back(p.name);
+    }
+    if (op.id) sendText(parameterValuesMessage(server_.handlers.get_parameters(names), op.id));
+  }
+  void on(const ServiceCallRequest& call) {
+    const auto* service = server_.service(call.service_id);
+    if (service == nullptr) {
+      ++server_.errors_sent;
+      return sendText(serviceCallFailureMessage(call.service_id, call.call_id,
+                                                "service call request: no service " + std::to_string(call.service_id)));
+    }
+    if (call.encoding != "json") {
+      ++server_.errors_sent;
+      return sendText(serviceCallFailureMessage(call.service_id, call.call_id,
+                                                service->description.name + ": encoding \"" + call.encoding +
+                                                    "\" is not supported (only json)"));
+    }
+    // The reply comes back onto the I/O thread, to this connection if it is still open.
+    auto reply = [weak_server = server_ref_, weak_self = weak_from_this(), service_id = call.service_id,
+                  call_id = call.call_id, name = service->description.name](bool ok, std::string payload) {
+      const auto server = weak_server.lock();
+      if (!server) return;
+      net::post(server->ioc, [weak_self, service_id, call_id, name, ok, payload = std::move(payload)] {
+        const auto self = weak_self.lock();
+        if (!self) return;
+        if (ok) {
+          self->sendBinary(serviceCallResponseFrame(service_id, call_id, "json", payload));
+        } else {
+          ++self->server_.errors_sent;
+          self->sendText(serviceCallFailureMessage(service_id, call_id, name + ": " + payload));
+        }
+      });
+    };
+    service->handler(context_, call.payload, std::move(reply));
+  }
+
+  void sendBinary(std::string bytes) {
+    if (closing_) return;
+    queue_.push_back({std::move(bytes), true, false, 0});
+    write();
+  }
 
   void sendText(std::string text) {
     if (closing_) return;
@@ -253,12 +435,22 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (counted_) {
       counted_ = false;
       --server_.clients;
+      if (server_.handlers.client_closed) server_.handlers.client_closed(context_);
     }
+    for (const auto& [channel, sub] : sub_of_channel_) --server_.subscribers[channel];
+    sub_of_channel_.clear();
+    subs_.clear();
     server_.sessions.erase(shared_from_this());
   }
 
   websocket::stream<beast::tcp_stream> ws_;
   ApiServer::Impl& server_;
+  std::weak_ptr<ApiServer::Impl> server_ref_;
+  ClientContext context_;
+  std::map<std::uint32_t, ClientChannel> client_channels_;
+  double tokens_;
+  std::chrono::steady_clock::time_point last_refill_, last_rate_notice_{};
+  std::size_t dropped_since_notice_ = 0;
   beast::flat_buffer buffer_;
   std::deque<Frame> queue_;
   bool writing_ = false, closing_ = false, counted_ = false;
@@ -270,7 +462,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, ApiServer::Impl& server) : stream_(std::move(socket)), server_(server) {}
+  HttpSession(tcp::socket&& socket, ApiServer::Impl& server, std::weak_ptr<ApiServer::Impl> server_ref)
+      : stream_(std::move(socket)), server_(server), server_ref_(std::move(server_ref)) {}
 
   void run() { read(); }
 
@@ -291,7 +484,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       }
       if (!server_.originAllowed(req)) return reply(plain(req, http::status::forbidden, "Origin not allowed\n"));
       stream_.expires_never();
-      auto ws = std::make_shared<WsSession>(stream_.release_socket(), server_);
+      auto ws = std::make_shared<WsSession>(stream_.release_socket(), server_, server_ref_);
       server_.sessions.insert(ws);
       ws->run(std::move(req));
       return;
@@ -359,6 +552,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   beast::tcp_stream stream_;
   ApiServer::Impl& server_;
+  std::weak_ptr<ApiServer::Impl> server_ref_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
 };
@@ -379,13 +573,26 @@ void ApiServer::Impl::accept() {
     if (ec) {
       if (!acceptor.is_open()) return;  // stopped
     } else {
-      std::make_shared<HttpSession>(std::move(socket), *this)->run();
+      std::make_shared<HttpSession>(std::move(socket), *this, self)->run();
     }
     accept();
   });
 }
 
-ApiServer::ApiServer(ApiServerConfig config) : impl_(std::make_unique<Impl>(std::move(config))) {}
+ApiServer::ApiServer(ApiServerConfig config) : impl_(std::make_shared<Impl>(std::move(config))) { impl_->self = impl_; }
+
+void ApiServer::setHandlers(ApiHandlers handlers) {
+  if (impl_->started) throw std::logic_error("ApiServer::setHandlers after start()");
+  impl_->handlers = std::move(handlers);
+}
+
+std::uint32_t ApiServer::addService(const std::string& name, const std::string& type, const std::string& request_schema,
+                                    const std::string& response_schema, ServiceHandler handler) {
+  if (impl_->started) throw std::logic_error("ApiServer::addService after start()");
+  const auto id = static_cast<std::uint32_t>(impl_->services.size() + 1);
+  impl_->services.push_back({{id, name, type, request_schema, response_schema}, std::move(handler)});
+  return id;
+}
 
 ApiServer::~ApiServer() { stop(); }
 
@@ -413,14 +620,21 @@ void ApiServer::start() {
                              ec.message());
   }
   impl_->bound_port = a.local_endpoint().port();
+  impl_->subscribers = std::make_unique<std::atomic<long>[]>(impl_->channels.size() + 1);
   impl_->accept();
   impl_->thread = std::thread([this] { impl_->ioc.run(); });
 }
 
 unsigned short ApiServer::port() const { return impl_->bound_port; }
+
+std::size_t ApiServer::subscriberCount(std::uint32_t channel_id) const {
+  if (!impl_->subscribers || channel_id == 0 || channel_id > impl_->channels.size()) return 0;
+  return static_cast<std::size_t>(std::max(0L, impl_->subscribers[channel_id].load()));
+}
 const std::string& ApiServer::sessionId() const { return impl_->session_id; }
 
 void ApiServer::publish(std::uint32_t channel_id, std::uint64_t timestamp_ns, std::string payload) {
+  if (!impl_->started || impl_->stopped) return;  // nobody to send it to (and nothing would run it)
   net::post(impl_->ioc, [impl = impl_.get(), channel_id, timestamp_ns, payload = std::move(payload)] {
     for (const auto& s : impl->sessions) s->publish(channel_id, timestamp_ns, payload);
   });
@@ -431,6 +645,7 @@ ApiServerStats ApiServer::stats() const {
   s.clients = impl_->clients;
   s.frames_dropped = impl_->frames_dropped;
   s.errors_sent = impl_->errors_sent;
+  s.rate_limited = impl_->rate_limited;
   return s;
 }
 

@@ -42,6 +42,22 @@ geometry::CameraModel defaultFpvCamera() {
   return c;
 }
 
+sim::DepthNoise defaultDepthNoise() {
+  sim::DepthNoise n;
+  n.sigma_1m = 0.005;  // D435-like
+  n.dropout = 0.01;
+  return n;
+}
+
+runtime::RuntimeConfig scenarioRuntimeConfig(const sim::Scenario& scenario, runtime::RuntimeConfig c) {
+  // No plan dives into ground the camera has not seen: the floor is known from the altitude.
+  const bool has_floor = std::any_of(scenario.world.primitives().begin(), scenario.world.primitives().end(),
+                                     [](const sim::Primitive& p) { return p.kind() == sim::PrimitiveKind::kFloor; });
+  if (has_floor && !c.planner.grid.virtual_floor) c.planner.grid.virtual_floor = 0.0;
+  if (scenario.task.ceiling && !c.planner.grid.virtual_ceiling) c.planner.grid.virtual_ceiling = scenario.task.ceiling;
+  return c;
+}
+
 std::string validate(const TrialConfig& c) {
   if (std::string e = runtime::validate(c.runtime); !e.empty()) return "runtime." + e;
   if (c.desired_speed && !(std::isfinite(*c.desired_speed) && *c.desired_speed > 0.0)) {
@@ -64,18 +80,8 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   result.seed = config.seed;
   result.desired_speed = config.desired_speed.value_or(scenario.task.desired_speed);
 
-  runtime::RuntimeConfig runtime_config = config.runtime;
+  runtime::RuntimeConfig runtime_config = scenarioRuntimeConfig(scenario, config.runtime);
   if (!config.visibility) runtime_config.planner.optimizer.weights.visibility = 0.0;
-  // The vehicle knows where the ground is (its altitude above the take-off point): with a floor in
-  // the world, the map's virtual floor sits on it, so no plan dives into ground the camera has not
-  // seen (it looks ahead, not down).
-  const bool has_floor = std::any_of(scenario.world.primitives().begin(), scenario.world.primitives().end(),
-                                     [](const sim::Primitive& p) { return p.kind() == sim::PrimitiveKind::kFloor; });
-  if (has_floor && !runtime_config.planner.grid.virtual_floor) runtime_config.planner.grid.virtual_floor = 0.0;
-  // The task's flight ceiling (a geofence) is the map's virtual ceiling.
-  if (scenario.task.ceiling && !runtime_config.planner.grid.virtual_ceiling) {
-    runtime_config.planner.grid.virtual_ceiling = scenario.task.ceiling;
-  }
   sim::OperatorConfig operator_config = config.operator_config;
   operator_config.desired_speed = result.desired_speed;
   operator_config.throttle = runtime_config.planner.intent.throttle;

@@ -27,6 +27,13 @@ namespace gpa::eval {
 geometry::CameraModel defaultDepthCamera(int width = 320, int height = 240);
 geometry::CameraModel defaultFpvCamera();
 
+// D435-like depth noise (what the trials and gpa-server fly with).
+sim::DepthNoise defaultDepthNoise();
+// The runtime config a scenario is flown with: with a floor in the world, the map's virtual floor
+// on it (the vehicle knows its altitude; the camera looks ahead, not down); the task's flight
+// ceiling (a geofence) as the map's virtual ceiling. Settings already made in `base` stay.
+runtime::RuntimeConfig scenarioRuntimeConfig(const sim::Scenario& scenario, runtime::RuntimeConfig base);
+
 struct TrialConfig {
   sim::OperatorKind operator_kind = sim::OperatorKind::kGaze;
   std::uint32_t seed = 1;                    // operator, depth noise (the world: the scenario's)
@@ -37,12 +44,7 @@ struct TrialConfig {
   geometry::CameraModel depth_camera = defaultDepthCamera();
   geometry::CameraModel fpv_camera = defaultFpvCamera();
   double depth_rate = 10.0;                  // Hz (the authors refresh their ESDF at 10 Hz)
-  sim::DepthNoise depth_noise = [] {
-    sim::DepthNoise n;
-    n.sigma_1m = 0.005;  // D435-like
-    n.dropout = 0.01;
-    return n;
-  }();
+  sim::DepthNoise depth_noise = defaultDepthNoise();
   double control_rate = 100.0;               // Hz: vehicle setpoints and runtime ticks
   double fpv_rate = 30.0;                    // Hz: FPV poses kept for the metrics
   double settle_s = 0.5;                     // s flown on after the operator is done

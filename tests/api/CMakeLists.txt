@@ -1,8 +1,18 @@
 # API tests (label `api`): gpa-server's HTTP and foxglove.websocket.v1 in process, on an ephemeral
-# loopback port, driven by a Beast client.
-gpa_add_tests(api gpa_server)
-target_link_libraries(test_api_server PRIVATE nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
-# GCC 12 at -O2 with the sanitizers reports a false -Wmaybe-uninitialized inside Beast's HTTP
-# response parser (boost/beast/http/impl/basic_parser.hpp, a boost::optional content length),
-# inlined into this file; only this file parses responses.
-set_source_files_properties(test_api_server.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+# loopback port, driven by Beast clients (tests/common/ws_client.hpp, foxglove_client.hpp).
+# test_gpa_server_live runs gpa-server in real time and measures rates: label `live` (API tests
+# in real time; one label, as gtest_discover_tests cannot give a list), run alone (RUN_SERIAL),
+# and not under the sanitizers (tests/run), whose slowdown is not the server's.
+foreach(name test_api_server test_gpa_server test_gpa_server_live)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE gpa_test_common gpa_server nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
+  # GCC 12 at -O2 with the sanitizers reports a false -Wmaybe-uninitialized inside Beast's HTTP
+  # response parser (boost/beast/http/impl/basic_parser.hpp, a boost::optional content length),
+  # inlined into the tests' clients.
+  target_compile_options(${name} PRIVATE -Wno-maybe-uninitialized)
+endforeach()
+gtest_discover_tests(test_api_server PROPERTIES LABELS api DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(test_gpa_server PROPERTIES LABELS api DISCOVERY_TIMEOUT 60)
+target_link_libraries(test_gpa_server_live PRIVATE opencv_core opencv_imgcodecs)
+target_include_directories(test_gpa_server_live SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+gtest_discover_tests(test_gpa_server_live PROPERTIES LABELS live RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)

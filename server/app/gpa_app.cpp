@@ -1,0 +1,397 @@
+#include "server/app/gpa_app.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <random>
+#include <stdexcept>
+#include <thread>
+
+#include "hardware/sim/scenario.hpp"
+#include "server/session/messages.hpp"
+
+namespace gpa::app {
+namespace {
+
+using json = nlohmann::json;
+using api::HandlerStatus;
+using api::StatusLevel;
+
+constexpr const char* kGazeTopic = "/operator/gaze";
+constexpr const char* kThrottleTopic = "/operator/throttle";
+
+// One tunable setting of the runtime config: where it lives and its range.
+struct Tunable {
+  const char* name;
+  double* (*field)(runtime::RuntimeConfig&);
+  double min, max;
+};
+const std::array<Tunable, 13> kTunables = {{
+    {"planner.weights.energy", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.energy; }, 0.0, 1e9},
+    {"planner.weights.time", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.time; }, 0.0, 1e9},
+    {"planner.weights.feasibility", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.feasibility; }, 0.0, 1e9},
+    {"planner.weights.collision", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.collision; }, 0.0, 1e9},
+    {"planner.weights.visibility", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.visibility; }, 0.0, 1e9},
+    {"planner.weights.uniformity", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.uniformity; }, 0.0, 1e9},
+    {"planner.weights.speed", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.speed; }, 0.0, 1e9},
+    {"planner.drone_radius", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.drone_radius; }, 0.05, 1.0},
+    {"planner.safety_margin", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.safety_margin; }, 0.0, 1.0},
+    {"planner.throttle.max_speed", [](runtime::RuntimeConfig& c) { return &c.planner.intent.throttle.max_speed; }, 0.1, 5.0},
+    {"runtime.stale_input_s", [](runtime::RuntimeConfig& c) { return &c.stale_input_s; }, 0.05, 5.0},
+    {"runtime.plan_deadline_s", [](runtime::RuntimeConfig& c) { return &c.plan_deadline_s; }, 0.1, 10.0},
+    {"runtime.brake_deceleration", [](runtime::RuntimeConfig& c) { return &c.brake_deceleration; }, 0.5, 10.0},
+}};
+
+// A number field of a client message: present (unless optional), a finite number, in [lo, hi].
+std::optional<std::string> numberField(const json& j, const char* key, double lo, double hi, bool required, double& out) {
+  const auto it = j.find(key);
+  if (it == j.end()) {
+    if (required) return std::string(key) + ": missing";
+    return std::nullopt;
+  }
+  if (!it->is_number()) return std::string(key) + ": expected a number, got " + std::string(it->type_name());
+  const double v = it->get<double>();
+  if (!std::isfinite(v)) return std::string(key) + ": not a finite number";
+  if (v < lo || v > hi) return std::string(key) + ": " + json(v).dump() + " is outside " + json(lo).dump() + ".." + json(hi).dump();
+  out = v;
+  return std::nullopt;
+}
+
+std::string okReply(const std::string& message, json extra = json::object()) {
+  extra["ok"] = true;
+  extra["message"] = message;
+  return extra.dump();
+}
+
+}  // namespace
+
+std::string randomToken() {
+  std::random_device rd;
+  std::uniform_int_distribution<int> digit(0, 15);
+  std::string t;
+  for (int i = 0; i < 16; ++i) t.push_back("0123456789abcdef"[digit(rd)]);
+  return t;
+}
+
+struct GpaApp::Impl {
+  GpaAppConfig config;
+  api::ApiServer server;
+  std::array<std::uint32_t, session::kTopicCount> channel{};
+  std::unique_ptr<session::Session> session;
+
+  std::mutex mutex;  // the pilot role and the refusal notices
+  std::optional<std::uint64_t> pilot;
+  std::string gaze_source = "none";
+  std::map<std::pair<std::uint64_t, std::string>, std::chrono::steady_clock::time_point> last_refusal;
+
+  // Service calls run here, not on the I/O thread (a reset builds a new flight).
+  std::mutex jobs_mutex;
+  std::condition_variable jobs_wake;
+  std::deque<std::function<void()>> jobs;
+  bool jobs_quit = false;
+  std::thread worker;
+  bool started = false, stopped = false;
+
+  explicit Impl(GpaAppConfig c) : config(std::move(c)), server(config.api) {}
+
+  void post(std::function<void()> job) {
+    {
+      std::lock_guard lock(jobs_mutex);
+      jobs.push_back(std::move(job));
+    }
+    jobs_wake.notify_one();
+  }
+  void work() {
+    for (;;) {
+      std::function<void()> job;
+      {
+        std::unique_lock lock(jobs_mutex);
+        jobs_wake.wait(lock, [&] { return jobs_quit || !jobs.empty(); });
+        if (jobs.empty()) return;
+        job = std::move(jobs.front());
+        jobs.pop_front();
+      }
+      job();
+    }
+  }
+
+  // The pilot role for a connection that publishes or advertises: refused (the status) or granted.
+  std::optional<HandlerStatus> pilotCheck(const api::ClientContext& client, const std::string& topic, bool advertising) {
+    std::lock_guard lock(mutex);
+    if (pilot && *pilot == client.id) return std::nullopt;
+    std::string why;
+    if (client.token.empty()) {
+      why = "this connection is an observer (connect with ?token=<pilot token>, or call take_pilot)";
+    } else if (client.token != config.pilot_token) {
+      why = "wrong pilot token";
+    } else if (pilot) {
+      why = "the pilot role is held by another connection (call take_pilot to take it over)";
+    } else {
+      pilot = client.id;
+      spdlog::info("connection {} is the pilot", client.id);
+      return std::nullopt;
+    }
+    // Observers are told at most once a second per channel (not for every sample they send).
+    if (!advertising) {
+      const auto now = std::chrono::steady_clock::now();
+      auto& last = last_refusal[{client.id, topic}];
+      if (now - last < std::chrono::seconds(1)) return HandlerStatus{StatusLevel::kError, {}};
+      last = now;
+    }
+    spdlog::warn("connection {}: {} refused: {}", client.id, topic, why);
+    return HandlerStatus{advertising ? StatusLevel::kWarning : StatusLevel::kError,
+                         topic + (advertising ? ": publishing will be refused: " : ": refused: ") + why};
+  }
+
+  std::optional<HandlerStatus> onClientMessage(const api::ClientContext& client, const api::ClientChannel& channel,
+                                               std::string_view payload) {
+    const std::string& topic = channel.topic;
+    if (topic != kGazeTopic && topic != kThrottleTopic) {
+      return HandlerStatus{StatusLevel::kError, topic + ": not a client channel of this server (/operator/gaze, /operator/throttle)"};
+    }
+    if (auto refused = pilotCheck(client, topic, false)) {
+      if (refused->message.empty()) return std::nullopt;  // refused, already told this second
+      return refused;
+    }
+    json j;
+    try {
+      j = json::parse(payload);
+    } catch (const json::exception& e) {
+      return HandlerStatus{StatusLevel::kError, topic + ": not JSON: " + std::string(e.what())};
+    }
+    if (!j.is_object()) return HandlerStatus{StatusLevel::kError, topic + ": expected a JSON object"};
+    auto bad = [&](const std::string& what) { return HandlerStatus{StatusLevel::kError, topic + ": " + what}; };
+    if (topic == kGazeTopic) {
+      double u = 0, v = 0, confidence = 1.0, t = 0.0;
+      if (auto e = numberField(j, "u", 0.0, 1.0, true, u)) return bad(*e);
+      if (auto e = numberField(j, "v", 0.0, 1.0, true, v)) return bad(*e);
+      if (auto e = numberField(j, "confidence", 0.0, 1.0, false, confidence)) return bad(*e);
+      if (auto e = numberField(j, "t", -1e18, 1e18, false, t)) return bad(*e);
+      if (const auto s = j.find("source"); s != j.end()) {
+        if (!s->is_string()) return bad("source: expected a string");
+        std::lock_guard lock(mutex);
+        gaze_source = s->get<std::string>().substr(0, 64);
+      }
+      if (const std::string e = session->pushGaze(u, v, confidence); !e.empty()) return bad(e);
+    } else {
+      double value = 0.0, t = 0.0;
+      if (auto e = numberField(j, "value", 0.0, 1.0, true, value)) return bad(*e);
+      if (auto e = numberField(j, "t", -1e18, 1e18, false, t)) return bad(*e);
+      if (const std::string e = session->pushThrottle(value); !e.empty()) return bad(e);
+    }
+    return std::nullopt;
+  }
+
+  std::vector<api::Parameter> getParameters(const std::vector<std::string>& names) {
+    runtime::RuntimeConfig c = session->runtimeConfig();
+    std::vector<api::Parameter> out;
+    for (const Tunable& t : kTunables) {
+      if (!names.empty() && std::find(names.begin(), names.end(), t.name) == names.end()) continue;
+      out.push_back({t.name, *t.field(c)});
+    }
+    return out;
+  }
+
+  std::string setParameter(const api::ClientContext& client, const api::Parameter& p) {
+    const auto it = std::find_if(kTunables.begin(), kTunables.end(), [&](const Tunable& t) { return p.name == t.name; });
+    if (it == kTunables.end()) return "no such parameter (getParameters lists them)";
+    if (!std::holds_alternative<double>(p.value)) return "expected a number";
+    const double v = std::get<double>(p.value);
+    if (!std::isfinite(v) || v < it->min || v > it->max) {
+      return json(v).dump() + " is outside " + json(it->min).dump() + ".." + json(it->max).dump();
+    }
+    runtime::RuntimeConfig c = session->runtimeConfig();
+    *it->field(c) = v;
+    if (const std::string e = session->setRuntimeConfig(c); !e.empty()) return e;
+    spdlog::info("connection {} set {} = {}", client.id, p.name, v);
+    post([this, name = p.name, v] { session->event("parameter", name + " = " + json(v).dump() + " (from the next flight: reset)"); });
+    return {};
+  }
+
+  void addServices() {
+    auto service = [&](const std::string& name, const std::string& request_schema,
+                       std::function<void(const api::ClientContext&, const json&, api::ServiceReply&)> body) {
+      server.addService(name, "gpa/" + name, request_schema, R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"}}})",
+                        [this, name, body](const api::ClientContext& client, std::string_view request, api::ServiceReply reply) {
+                          json j = json::object();
+                          if (!request.empty()) {
+                            try {
+                              j = json::parse(request);
+                            } catch (const json::exception& e) {
+                              return reply(false, "request: not JSON: " + std::string(e.what()));
+                            }
+                            if (!j.is_object()) return reply(false, "request: expected a JSON object");
+                          }
+                          post([this, client, j, body, reply, name]() mutable {
+                            try {
+                              body(client, j, reply);
+                            } catch (const std::exception& e) {
+                              spdlog::warn("service {}: {}", name, e.what());
+                              reply(false, e.what());
+                            }
+                          });
+                        });
+    };
+    const std::string empty = R"({"type":"object","properties":{}})";
+    service("start", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+      session->start();
+      reply(true, okReply("running"));
+    });
+    service("stop", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+      session->stop();
+      reply(true, okReply("stopped"));
+    });
+    service("reset", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+      session->reset();
+      if (config.autostart) session->start();
+      reply(true, okReply("a new flight of " + session->status().scenario));
+    });
+    service("select_scenario", R"({"type":"object","properties":{"name":{"type":"string"}},"required":["name"]})",
+            [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
+              const auto name = j.find("name");
+              if (name == j.end() || !name->is_string()) return reply(false, "name: expected a scenario name (a string)");
+              const auto known = sim::availableScenarios();
+              const std::string n = name->get<std::string>();
+              if (std::find(known.begin(), known.end(), n) == known.end()) {
+                std::string list;
+                for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+                return reply(false, "name: no scenario \"" + n + "\" (" + list + ")");
+              }
+              session->reset(sim::loadScenario(n));
+              if (config.autostart) session->start();
+              reply(true, okReply("scenario " + n));
+            });
+    service("take_pilot", R"({"type":"object","properties":{"token":{"type":"string"}},"required":["token"]})",
+            [this](const api::ClientContext& client, const json& j, api::ServiceReply& reply) {
+              const auto token = j.find("token");
+              if (token == j.end() || !token->is_string()) return reply(false, "token: expected the pilot token (a string)");
+              if (token->get<std::string>() != config.pilot_token) return reply(false, "token: wrong pilot token");
+              {
+                std::lock_guard lock(mutex);
+                pilot = client.id;
+              }
+              spdlog::info("connection {} took the pilot role", client.id);
+              session->event("pilot", "connection " + std::to_string(client.id) + " took the pilot role");
+              reply(true, okReply("you are the pilot"));
+            });
+    service("release_pilot", empty, [this](const api::ClientContext& client, const json&, api::ServiceReply& reply) {
+      {
+        std::lock_guard lock(mutex);
+        if (!pilot || *pilot != client.id) return reply(false, "this connection is not the pilot");
+        pilot.reset();
+      }
+      session->event("pilot", "connection " + std::to_string(client.id) + " released the pilot role");
+      reply(true, okReply("released"));
+    });
+    service("status", empty, [this](const api::ClientContext& client, const json&, api::ServiceReply& reply) {
+      const session::SessionStatus s = session->status();
+      json out = {{"scenario", s.scenario}, {"state", session::toString(s.state)}, {"t", s.t},
+                  {"flight", s.flight},     {"mode", runtime::toString(s.mode)},  {"mode_reason", s.mode_reason},
+                  {"passed", s.passed},     {"resolved", s.resolved},           {"total", s.total},
+                  {"collisions", s.collisions}, {"replans", s.replans},         {"overruns", s.overruns},
+                  {"video_frames", s.video_frames}, {"scenarios", sim::availableScenarios()}};
+      {
+        std::lock_guard lock(mutex);
+        out["pilot"] = pilot ? json(*pilot) : json(nullptr);
+        out["you"] = client.id;
+        out["gaze_source"] = gaze_source;
+      }
+      reply(true, okReply(std::string(session::toString(s.state)), out));
+    });
+  }
+};
+
+GpaApp::GpaApp(GpaAppConfig config) {
+  if (config.pilot_token.empty()) config.pilot_token = randomToken();
+  sim::Scenario scenario = sim::loadScenario(config.scenario);  // throws naming the scenario or file
+  impl_ = std::make_unique<Impl>(std::move(config));
+  Impl& m = *impl_;
+  using session::Topic;
+  auto add = [&](Topic topic, const session::ChannelSchema& schema) {
+    m.channel[static_cast<std::size_t>(topic)] = m.server.addChannel(session::topicName(topic), "json", schema.name, schema.schema);
+  };
+  add(Topic::kVehicleState, session::vehicleStateSchema());
+  add(Topic::kTf, session::frameTransformSchema());
+  add(Topic::kFpvImage, session::compressedImageSchema());
+  add(Topic::kFpvAnnotations, session::imageAnnotationsSchema());
+  add(Topic::kScene, session::sceneUpdateSchema());
+  add(Topic::kPlanStats, session::planStatsSchema());
+  add(Topic::kSessionMetrics, session::sessionMetricsSchema());
+  add(Topic::kSessionEvents, session::sessionEventsSchema());
+
+  api::ApiHandlers handlers;
+  handlers.client_message = [&m](const api::ClientContext& c, const api::ClientChannel& ch, std::string_view payload) {
+    return m.onClientMessage(c, ch, payload);
+  };
+  handlers.client_advertise = [&m](const api::ClientContext& c, const api::ClientChannel& ch) -> std::optional<HandlerStatus> {
+    if (ch.topic != kGazeTopic && ch.topic != kThrottleTopic) {
+      return HandlerStatus{StatusLevel::kError, "advertise: " + ch.topic + ": not a client channel of this server (/operator/gaze, /operator/throttle)"};
+    }
+    return m.pilotCheck(c, ch.topic, true);
+  };
+  handlers.client_closed = [&m](const api::ClientContext& c) {
+    std::lock_guard lock(m.mutex);
+    for (auto it = m.last_refusal.begin(); it != m.last_refusal.end();) {
+      it = it->first.first == c.id ? m.last_refusal.erase(it) : std::next(it);
+    }
+    if (m.pilot && *m.pilot == c.id) {
+      m.pilot.reset();
+      spdlog::info("connection {} (the pilot) closed: the pilot role is free", c.id);
+    }
+  };
+  handlers.get_parameters = [&m](const std::vector<std::string>& names) { return m.getParameters(names); };
+  handlers.set_parameter = [&m](const api::ClientContext& c, const api::Parameter& p) { return m.setParameter(c, p); };
+  m.server.setHandlers(std::move(handlers));
+  m.addServices();
+
+  auto* server = &m.server;
+  auto channels = m.channel;
+  m.session = std::make_unique<session::Session>(m.config.session, std::move(scenario),
+      [server, channels](Topic topic, std::uint64_t ns, std::string payload) {
+        server->publish(channels[static_cast<std::size_t>(topic)], ns, std::move(payload));
+      },
+      [server, channels](Topic topic) { return server->subscriberCount(channels[static_cast<std::size_t>(topic)]) > 0; });
+}
+
+GpaApp::~GpaApp() { stop(); }
+
+void GpaApp::start() {
+  Impl& m = *impl_;
+  if (m.started) throw std::logic_error("GpaApp::start called twice");
+  m.started = true;
+  m.server.start();
+  m.worker = std::thread([&m] { m.work(); });
+  if (m.config.autostart) m.session->start();
+  spdlog::info("serving {} on {}:{} (session {}), scenario {}", m.config.api.web_root.string(), m.config.api.bind, m.server.port(),
+               m.server.sessionId(), m.session->status().scenario);
+}
+
+void GpaApp::stop() {
+  Impl& m = *impl_;
+  if (!m.started || m.stopped) return;
+  m.stopped = true;
+  m.server.stop();  // no more calls come in
+  {
+    std::lock_guard lock(m.jobs_mutex);
+    m.jobs_quit = true;
+  }
+  m.jobs_wake.notify_all();
+  if (m.worker.joinable()) m.worker.join();
+  m.session->stop();
+}
+
+unsigned short GpaApp::port() const { return impl_->server.port(); }
+const std::string& GpaApp::pilotToken() const { return impl_->config.pilot_token; }
+session::Session& GpaApp::session() { return *impl_->session; }
+api::ApiServer& GpaApp::api() { return impl_->server; }
+
+}  // namespace gpa::app

@@ -1,0 +1,106 @@
+// The JSON messages of gpa-server's channels, as pure functions of plain values (nlohmann-json
+// stays in messages.cpp). Foxglove's schemas where they fit (foxglove.CompressedImage,
+// ImageAnnotations, FrameTransform, SceneUpdate: field names and enum values as in
+// github.com/foxglove/schemas), with the JSON encoding's rules: times as {sec, nsec}, bytes as
+// base64. Image annotation coordinates are Foxglove's: pixels from the top-left corner of the
+// top-left pixel (our camera model puts pixel centres on integers, so +0.5).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hardware/sim/world.hpp"
+
+namespace gpa::session {
+
+std::string base64Encode(std::string_view bytes);
+
+// The schema name and JSON Schema text a channel is advertised with.
+struct ChannelSchema {
+  std::string name, schema;
+};
+ChannelSchema vehicleStateSchema();
+ChannelSchema frameTransformSchema();
+ChannelSchema compressedImageSchema();
+ChannelSchema imageAnnotationsSchema();
+ChannelSchema sceneUpdateSchema();
+ChannelSchema planStatsSchema();
+ChannelSchema sessionMetricsSchema();
+ChannelSchema sessionEventsSchema();
+// The client channels' message schemas (documented in the README; the console advertises them).
+ChannelSchema gazeInputSchema();
+ChannelSchema throttleInputSchema();
+
+struct VehicleStateMessage {
+  double t = 0.0;  // s of the flight's simulation clock
+  Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  double desired_speed = 0.0, throttle = 0.0;
+  std::string mode, mode_reason, run_state, scenario;
+  int flight = 0;
+};
+std::string vehicleStateJson(const VehicleStateMessage& m);
+
+std::string frameTransformJson(std::uint64_t timestamp_ns, const std::string& parent, const std::string& child,
+                               const Eigen::Vector3d& translation, const Eigen::Quaterniond& rotation);
+
+std::string compressedImageJson(std::uint64_t timestamp_ns, const std::string& frame_id, std::string_view jpeg);
+
+struct FpvAnnotations {           // everything in the FPV camera's pixels (our convention)
+  std::optional<Eigen::Vector2d> raw_gaze;       // the newest raw sample
+  double raw_confidence = 0.0;
+  std::optional<Eigen::Vector2d> fixation;       // the filter's fixation (when not lost)
+  std::string fixation_state;                    // "fixation", "saccade", "lost", ...
+  std::vector<Eigen::Vector2d> waypoints;        // topology waypoints in front of the camera
+  std::optional<Eigen::Vector2d> local_target;
+  std::vector<std::vector<Eigen::Vector2d>> trajectory;  // the plan, split where it leaves the view
+};
+std::string imageAnnotationsJson(std::uint64_t timestamp_ns, const FpvAnnotations& a);
+
+struct SceneContent {
+  const sim::World* world = nullptr;   // the course and obstacles (as known to the scenario)
+  std::vector<int> course;             // course elements (world indices), in order
+  int next_element = 0;                // the course element to take next
+  std::vector<Eigen::Vector3f> voxels; // mapped occupied voxel centres
+  double voxel_size = 0.1;
+  std::vector<Eigen::Vector3d> topology;      // start, waypoints, local target of the last plan
+  std::vector<Eigen::Vector3d> planned, flown;
+  bool include_world = true;           // the (static) course and obstacles
+};
+std::string sceneUpdateJson(std::uint64_t timestamp_ns, const SceneContent& scene);
+
+struct PlanStatsMessage {
+  double t = 0.0;
+  std::string status, reason;
+  int iterations = 0, restarts = 0, searched_legs = 0;
+  double esdf_ms = 0.0, intent_ms = 0.0, optimize_ms = 0.0;
+  double desired_speed = 0.0, target_range = 0.0, head_clearance = 0.0, min_clearance = 0.0;
+  bool target_moved = false;
+  std::optional<double> duration;  // s of the planned trajectory
+  // Eq. 7's terms (and J_s) of the optimised trajectory, when the optimiser ran.
+  std::optional<double> energy, time, feasibility, collision, visibility, uniformity, speed;
+};
+std::string planStatsJson(const PlanStatsMessage& m);
+
+struct SessionMetricsMessage {
+  double t = 0.0;
+  std::string scenario;
+  int flight = 0;
+  int passed = 0, resolved = 0, total = 0, collisions = 0;
+  std::optional<double> min_clearance, mean_speed, mean_desired_speed, finish_time;
+  double distance = 0.0;
+  int replans = 0, planned = 0, failures = 0, brakes = 0;
+  double replan_rate = 0.0;        // Hz over the last 5 s
+  double mean_solve_ms = 0.0;      // ESDF + intent + optimisation, last 5 s
+  long overruns = 0, video_frames = 0;
+};
+std::string sessionMetricsJson(const SessionMetricsMessage& m);
+
+std::string sessionEventJson(double t, const std::string& kind, const std::string& message);
+
+}  // namespace gpa::session

@@ -1,0 +1,736 @@
+#include "server/session/session.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <future>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <unordered_map>
+#include <unordered_set>
+#include <utility>
+#include <vector>
+
+#include "hardware/sim/sim_sensors.hpp"
+#include "hardware/sim/sim_vehicle.hpp"
+#include "server/eval/metrics.hpp"
+#include "server/eval/trial.hpp"
+#include "server/session/jpeg.hpp"
+#include "server/session/messages.hpp"
+
+namespace gpa::session {
+
+const char* topicName(Topic topic) {
+  switch (topic) {
+    case Topic::kVehicleState: return "/vehicle/state";
+    case Topic::kTf: return "/tf";
+    case Topic::kFpvImage: return "/fpv/image";
+    case Topic::kFpvAnnotations: return "/fpv/annotations";
+    case Topic::kScene: return "/scene";
+    case Topic::kPlanStats: return "/plan/stats";
+    case Topic::kSessionMetrics: return "/session/metrics";
+    case Topic::kSessionEvents: return "/session/events";
+  }
+  return "?";
+}
+
+const char* toString(RunState state) {
+  switch (state) {
+    case RunState::kReady: return "ready";
+    case RunState::kRunning: return "running";
+    case RunState::kStopped: return "stopped";
+  }
+  return "?";
+}
+
+SessionConfig::SessionConfig()
+    : depth_camera(eval::defaultDepthCamera()), fpv_camera(eval::defaultFpvCamera()), depth_noise(eval::defaultDepthNoise()) {}
+
+std::string validate(const SessionConfig& c) {
+  if (std::string e = runtime::validate(c.runtime); !e.empty()) return "runtime." + e;
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(c.depth_rate)) return "depth_rate: must be positive";
+  if (!positive(c.control_rate)) return "control_rate: must be positive";
+  if (!positive(c.fpv_rate) || c.fpv_rate > c.control_rate) return "fpv_rate: must be positive and at most control_rate";
+  if (!positive(c.state_rate) || c.state_rate > c.control_rate) return "state_rate: must be positive and at most control_rate";
+  if (!positive(c.scene_rate)) return "scene_rate: must be positive";
+  if (!positive(c.metrics_rate)) return "metrics_rate: must be positive";
+  if (c.jpeg_quality < 1 || c.jpeg_quality > 100) return "jpeg_quality: must be 1..100";
+  if (c.render_threads < 1 || c.render_threads > 16) return "render_threads: must be 1..16";
+  return {};
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::uint64_t wallNowNs() {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+
+// The pilot's gaze and throttle as the runtime polls them: samples pushed from the network
+// (any thread) wait in a bounded buffer, stamped with the flight's simulation clock.
+class PilotInputs final : public link::GazeSource {
+ public:
+  explicit PilotInputs(const geometry::CameraModel& fpv) : width_(fpv.intrinsics.width), height_(fpv.intrinsics.height) {}
+
+  void pushGaze(double u, double v, double confidence, double now) {
+    intent::GazeSample s;
+    s.t = now;
+    s.pixel = Eigen::Vector2d(u * width_ - 0.5, v * height_ - 0.5);  // normalised -> pixel centres
+    s.confidence = confidence;
+    std::lock_guard lock(mutex_);
+    if (gaze_.size() >= 512) gaze_.pop_front();  // a second's worth at most (120 Hz tracker, 4 s)
+    gaze_.push_back(s);
+    last_gaze_ = s;
+  }
+  void pushThrottle(double value, double now) {
+    std::lock_guard lock(mutex_);
+    throttle_ = link::ThrottleSample{now, value};
+  }
+  std::vector<intent::GazeSample> poll(double /*now*/) override {
+    std::lock_guard lock(mutex_);
+    std::vector<intent::GazeSample> out(gaze_.begin(), gaze_.end());
+    gaze_.clear();
+    return out;
+  }
+  std::optional<link::ThrottleSample> pollThrottle() {
+    std::lock_guard lock(mutex_);
+    return std::exchange(throttle_, std::nullopt);
+  }
+  std::optional<intent::GazeSample> lastGaze() const {
+    std::lock_guard lock(mutex_);
+    return last_gaze_;
+  }
+
+ private:
+  int width_, height_;
+  mutable std::mutex mutex_;
+  std::deque<intent::GazeSample> gaze_;
+  std::optional<link::ThrottleSample> throttle_;
+  std::optional<intent::GazeSample> last_gaze_;
+};
+
+// The throttle half of the pilot's inputs (link::ThrottleSource and GazeSource both poll()).
+class PilotThrottle final : public link::ThrottleSource {
+ public:
+  explicit PilotThrottle(PilotInputs& inputs) : inputs_(inputs) {}
+  std::optional<link::ThrottleSample> poll(double) override { return inputs_.pollThrottle(); }
+
+ private:
+  PilotInputs& inputs_;
+};
+
+// What the video thread needs for one FPV frame.
+struct FrameRequest {
+  std::shared_ptr<const sim::Scenario> scenario;
+  double t = 0.0;
+  std::uint64_t ns = 0;
+  geometry::Pose pose;
+  std::optional<intent::GazeSample> raw_gaze;
+  intent::FilteredGaze fixation;
+  std::vector<Eigen::Vector3d> waypoints;
+  std::optional<Eigen::Vector3d> local_target;
+  std::vector<Eigen::Vector3d> trajectory;  // from now on
+};
+
+// One flight: a scenario flown from its start.
+struct Flight {
+  Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& config, int number)
+      : scenario(std::move(s)), inputs(config.fpv_camera), throttle(inputs), flight(number), epoch_ns(wallNowNs()) {
+    vehicle.reset(scenario->start.position, scenario->start.yaw, 0.0);
+    sim::SimCameraConfig camera;
+    camera.rate = config.depth_rate;
+    camera.render.threads = 1;
+    depth = std::make_unique<sim::SimDepthCamera>(scenario->world, vehicle, config.depth_camera, config.depth_noise,
+                                                  (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull,
+                                                  camera);
+    runtime = std::make_unique<runtime::Runtime>(eval::scenarioRuntimeConfig(*scenario, config.runtime), vehicle, *depth,
+                                                 config.fpv_camera, throttle, &inputs, nullptr);
+    last_mode_reason = runtime->modeReason();
+  }
+  std::uint64_t ns(double t) const { return epoch_ns + static_cast<std::uint64_t>(std::llround(t * 1e9)); }
+
+  std::shared_ptr<const sim::Scenario> scenario;
+  sim::SimVehicle vehicle;
+  std::unique_ptr<sim::SimDepthCamera> depth;
+  PilotInputs inputs;
+  PilotThrottle throttle;
+  std::unique_ptr<runtime::Runtime> runtime;
+  int flight = 0;
+  std::uint64_t epoch_ns = 0;
+  long k = 0;        // ticks run
+  double next_frame = 0.0;  // time of the next FPV frame
+  double t = 0.0;    // the last tick's time
+  RunState state = RunState::kReady;
+  // Bookkeeping for the channels and events.
+  std::vector<eval::TraceSample> samples;
+  std::vector<Eigen::Vector3d> flown;  // every 0.1 s
+  std::size_t replans_seen = 0;
+  runtime::Mode last_mode = runtime::Mode::kHover;
+  std::string last_mode_reason;
+  int resolved_seen = 0;
+  eval::CourseResult course;
+  bool in_contact = false;
+  int collisions = 0;
+  std::optional<double> min_clearance;
+  double distance = 0.0;
+  double last_throttle = 0.0;
+};
+
+}  // namespace
+
+struct Session::Impl {
+  SessionConfig config;
+  Sink sink;
+  Wanted wanted;
+  bool wants(Topic t) const { return !wanted || wanted(t); }
+  std::unique_ptr<Flight> flight;
+  std::shared_ptr<const sim::Scenario> next_scenario;  // scenario of the next reset
+  runtime::RuntimeConfig runtime_config;               // for the next flight
+  std::atomic<double> clock{0.0};                      // the flight's simulation time
+  std::atomic<long> overruns{0}, video_frames{0};
+  std::unordered_set<std::uint64_t> global_voxels;     // the mapped voxels of the whole flight
+
+  // Commands for the control thread.
+  std::mutex mutex;
+  std::condition_variable wake;
+  std::deque<std::function<void()>> commands;
+  bool quit = false;
+  mutable std::mutex status_mutex;
+  SessionStatus status;
+
+  // The video thread.
+  std::mutex video_mutex;
+  std::condition_variable video_wake;
+  std::optional<FrameRequest> frame_request;
+  bool video_quit = false;
+
+  std::thread control, video;
+
+  void run();
+  void videoLoop();
+  void tick(Flight& f);
+  void publishIdle(Flight& f);
+  void publishState(Flight& f);
+  void requestFrame(Flight& f);
+  void publishScene(Flight& f);
+  void publishMetrics(Flight& f);
+  void publishReplans(Flight& f);
+  void trackCourse(Flight& f);
+  void emit(Flight& f, const std::string& kind, const std::string& message) {
+    sink(Topic::kSessionEvents, f.ns(f.t), sessionEventJson(f.t, kind, message));
+  }
+  void newFlight(std::shared_ptr<const sim::Scenario> scenario) {
+    const int number = flight ? flight->flight + 1 : 0;
+    {
+      std::lock_guard lock(status_mutex);
+      config.runtime = runtime_config;
+    }
+    auto next = std::make_unique<Flight>(std::move(scenario), config, number);
+    {
+      std::lock_guard lock(mutex);  // pushGaze and pushThrottle reach the flight under it
+      std::swap(flight, next);
+      clock = 0.0;
+    }
+    next.reset();
+    global_voxels.clear();
+    updateStatus();
+  }
+  void updateStatus() {
+    const Flight& f = *flight;
+    std::lock_guard lock(status_mutex);
+    status.scenario = f.scenario->name;
+    status.state = f.state;
+    status.t = f.t;
+    status.flight = f.flight;
+    status.mode = f.runtime->mode();
+    status.mode_reason = f.runtime->modeReason();
+    status.passed = f.course.passed;
+    status.resolved = f.course.resolved;
+    status.total = f.course.total;
+    status.collisions = f.collisions;
+    status.replans = f.runtime->stats().replans;
+    status.overruns = overruns;
+    status.video_frames = video_frames;
+  }
+  // Runs `command` on the control thread and waits for it.
+  void call(std::function<void()> command) {
+    if (std::this_thread::get_id() == control.get_id()) return command();
+    std::promise<void> done;
+    {
+      std::lock_guard lock(mutex);
+      commands.push_back([&] {
+        try {
+          command();
+          updateStatus();  // what the caller reads next
+          done.set_value();
+        } catch (...) {
+          done.set_exception(std::current_exception());
+        }
+      });
+    }
+    wake.notify_all();
+    done.get_future().get();
+  }
+};
+
+Session::Session(const SessionConfig& config, sim::Scenario scenario, Sink sink, Wanted wanted) : impl_(std::make_unique<Impl>()) {
+  if (const std::string e = validate(config); !e.empty()) throw std::invalid_argument("session config: " + e);
+  if (!sink) throw std::invalid_argument("session: no sink");
+  impl_->config = config;
+  impl_->runtime_config = config.runtime;
+  impl_->sink = std::move(sink);
+  impl_->wanted = std::move(wanted);
+  impl_->next_scenario = std::make_shared<const sim::Scenario>(std::move(scenario));
+  impl_->newFlight(impl_->next_scenario);
+  impl_->control = std::thread([this] { impl_->run(); });
+  impl_->video = std::thread([this] { impl_->videoLoop(); });
+}
+
+Session::~Session() {
+  {
+    std::lock_guard lock(impl_->mutex);
+    impl_->quit = true;
+  }
+  impl_->wake.notify_all();
+  impl_->control.join();
+  {
+    std::lock_guard lock(impl_->video_mutex);
+    impl_->video_quit = true;
+  }
+  impl_->video_wake.notify_all();
+  impl_->video.join();
+}
+
+std::string Session::pushGaze(double u, double v, double confidence) {
+  if (!std::isfinite(u) || !std::isfinite(v)) return "u and v must be finite numbers";
+  if (u < 0.0 || u > 1.0 || v < 0.0 || v > 1.0) return "u and v must lie in 0..1 (the FPV image, normalised)";
+  if (!std::isfinite(confidence) || confidence < 0.0 || confidence > 1.0) return "confidence must lie in 0..1";
+  std::lock_guard lock(impl_->mutex);  // the flight may be replaced by a reset
+  impl_->flight->inputs.pushGaze(u, v, confidence, impl_->clock);
+  return {};
+}
+
+std::string Session::pushThrottle(double value) {
+  if (!std::isfinite(value) || value < 0.0 || value > 1.0) return "value must lie in 0..1";
+  std::lock_guard lock(impl_->mutex);
+  impl_->flight->inputs.pushThrottle(value, impl_->clock);
+  return {};
+}
+
+void Session::start() {
+  impl_->call([this] {
+    Flight& f = *impl_->flight;
+    if (f.state == RunState::kRunning) return;
+    f.state = RunState::kRunning;
+    impl_->emit(f, "session", "started: " + f.scenario->name);
+  });
+}
+
+void Session::stop() {
+  impl_->call([this] {
+    Flight& f = *impl_->flight;
+    if (f.state != RunState::kRunning) return;
+    f.state = RunState::kStopped;
+    impl_->emit(f, "session", "stopped at t = " + std::to_string(f.t) + " s");
+  });
+}
+
+void Session::reset() {
+  impl_->call([this] {
+    impl_->newFlight(impl_->next_scenario);
+    impl_->emit(*impl_->flight, "session", "reset: " + impl_->flight->scenario->name + " from its start");
+  });
+}
+
+void Session::reset(sim::Scenario scenario) {
+  auto s = std::make_shared<const sim::Scenario>(std::move(scenario));
+  impl_->call([this, s] {
+    impl_->next_scenario = s;
+    impl_->newFlight(s);
+    impl_->emit(*impl_->flight, "session", "scenario " + s->name + " selected, at its start");
+  });
+}
+
+void Session::event(const std::string& kind, const std::string& message) {
+  impl_->call([&] { impl_->emit(*impl_->flight, kind, message); });
+}
+
+runtime::RuntimeConfig Session::runtimeConfig() const {
+  std::lock_guard lock(impl_->status_mutex);
+  return impl_->runtime_config;
+}
+
+std::string Session::setRuntimeConfig(const runtime::RuntimeConfig& config) {
+  if (std::string e = runtime::validate(config); !e.empty()) return e;
+  std::lock_guard lock(impl_->status_mutex);
+  impl_->runtime_config = config;
+  return {};
+}
+
+SessionStatus Session::status() const {
+  std::lock_guard lock(impl_->status_mutex);
+  return impl_->status;
+}
+
+const SessionConfig& Session::config() const { return impl_->config; }
+
+// ---- The control thread ---------------------------------------------------------------------------
+
+void Session::Impl::run() {
+  const double dt = 1.0 / config.control_rate;
+  Clock::time_point origin = Clock::now();  // wall time of the flight's t = 0 (real time)
+  Clock::time_point next_idle = Clock::now();
+  bool was_running = false;
+  for (;;) {
+    std::deque<std::function<void()>> todo;
+    {
+      std::unique_lock lock(mutex);
+      if (quit) return;
+      todo.swap(commands);
+    }
+    for (auto& command : todo) command();
+    Flight& f = *flight;
+    if (f.state != RunState::kRunning) {
+      was_running = false;
+      if (Clock::now() >= next_idle) {  // the hovering drone, 2 frames a second, for the console
+        publishIdle(f);
+        next_idle = Clock::now() + std::chrono::milliseconds(500);
+      }
+      std::unique_lock lock(mutex);
+      wake.wait_until(lock, next_idle, [&] { return quit || !commands.empty(); });
+      continue;
+    }
+    const double t = static_cast<double>(f.k + 1) * dt;
+    if (config.realtime) {
+      if (!was_running) origin = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(f.t));
+      const auto due = origin + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t));
+      const auto now = Clock::now();
+      if (now < due) {
+        std::unique_lock lock(mutex);
+        if (wake.wait_until(lock, due, [&] { return quit || !commands.empty(); })) continue;  // a command first
+      } else if (now - due > std::chrono::duration<double>(dt)) {
+        ++overruns;
+        if (now - due > std::chrono::milliseconds(250)) origin += now - due;  // too far behind: let the lag go
+      }
+    }
+    was_running = true;
+    tick(f);
+  }
+}
+
+void Session::Impl::tick(Flight& f) {
+  const double dt = 1.0 / config.control_rate;
+  ++f.k;
+  const double t = static_cast<double>(f.k) * dt;
+  const Eigen::Vector3d before = f.vehicle.state().position;
+  f.vehicle.advanceTo(t);
+  f.runtime->tick(t);
+  f.t = t;
+  clock = t;
+  const link::VehicleState s = f.vehicle.state();
+  f.distance += (s.position - before).norm();
+
+  eval::TraceSample sample;
+  sample.t = t;
+  sample.position = s.position;
+  sample.velocity = s.velocity;
+  const intent::ThrottleConfig& throttle = f.runtime->planner().config().intent.throttle;
+  if (const auto& th = f.runtime->throttleSample()) {
+    f.last_throttle = th->value;
+    sample.desired_speed = intent::desiredSpeed(std::clamp(th->value, 0.0, 1.0), throttle);
+  }
+  sample.flying = f.runtime->mode() == runtime::Mode::kFlying;
+  const Eigen::Vector3d forward = s.attitude * Eigen::Vector3d::UnitX();
+  sample.yaw = std::atan2(forward.y(), forward.x());
+  f.samples.push_back(sample);
+  if (f.k % 10 == 0) f.flown.push_back(s.position);
+
+  // Contact with the world (ground truth), one episode per run of contact ticks.
+  const double radius = f.runtime->planner().config().optimizer.drone_radius;
+  const sim::WorldDistance d = f.scenario->world.signedDistance(s.position);
+  const double clearance = d.distance - radius;
+  if (!f.min_clearance || clearance < *f.min_clearance) f.min_clearance = clearance;
+  const bool contact = clearance < 0.0;
+  if (contact && !f.in_contact) {
+    ++f.collisions;
+    const std::string what = d.primitive >= 0 ? f.scenario->world.primitive(d.primitive).id : "the world";
+    emit(f, "collision", "contact with " + what);
+  }
+  f.in_contact = contact;
+
+  if (f.runtime->mode() != f.last_mode || f.runtime->modeReason() != f.last_mode_reason) {
+    f.last_mode = f.runtime->mode();
+    f.last_mode_reason = f.runtime->modeReason();
+    if (f.last_mode != runtime::Mode::kFlying) {
+      emit(f, "mode", std::string(runtime::toString(f.last_mode)) + ": " + f.last_mode_reason);
+    } else {
+      emit(f, "mode", "flying");
+    }
+  }
+  publishReplans(f);
+
+  auto every = [&](double rate) {
+    const long n = std::max(1L, std::lround(config.control_rate / rate));
+    return f.k % n == 0;
+  };
+  if (every(config.state_rate)) publishState(f);
+  if (t + 1e-9 >= f.next_frame) {  // FPV frames at fpv_rate exactly (30 Hz is no whole number of ticks)
+    f.next_frame += 1.0 / config.fpv_rate;
+    requestFrame(f);
+  }
+  if (every(config.scene_rate)) publishScene(f);
+  if (every(10.0)) trackCourse(f);
+  if (every(config.metrics_rate)) publishMetrics(f);
+  if (every(10.0)) updateStatus();
+}
+
+void Session::Impl::publishIdle(Flight& f) {
+  publishState(f);
+  requestFrame(f);
+  publishScene(f);
+  updateStatus();
+}
+
+void Session::Impl::publishState(Flight& f) {
+  const link::VehicleState s = f.vehicle.state();
+  VehicleStateMessage m;
+  m.t = f.t;
+  m.p = s.position;
+  m.v = s.velocity;
+  m.q = s.attitude;
+  m.throttle = f.last_throttle;
+  m.desired_speed = f.samples.empty() ? 0.0 : f.samples.back().desired_speed;
+  m.mode = runtime::toString(f.runtime->mode());
+  m.mode_reason = f.runtime->modeReason();
+  m.run_state = toString(f.state);
+  m.scenario = f.scenario->name;
+  m.flight = f.flight;
+  const std::uint64_t ns = f.ns(f.t);
+  sink(Topic::kVehicleState, ns, vehicleStateJson(m));
+  sink(Topic::kTf, ns, frameTransformJson(ns, "world", "body", s.position, s.attitude));
+}
+
+void Session::Impl::requestFrame(Flight& f) {
+  if (!wants(Topic::kFpvImage) && !wants(Topic::kFpvAnnotations)) return;
+  const link::VehicleState s = f.vehicle.state();
+  FrameRequest r;
+  r.scenario = f.scenario;
+  r.t = f.t;
+  r.ns = f.ns(f.t);
+  r.pose.position = s.position;
+  r.pose.orientation = s.attitude;
+  r.raw_gaze = f.inputs.lastGaze();
+  if (r.raw_gaze && f.t - r.raw_gaze->t > 0.5) r.raw_gaze.reset();  // an old sample is no gaze
+  r.fixation = f.runtime->filteredGaze();
+  if (const auto& plan = f.runtime->lastPlan(); plan && plan->intent.valid && f.runtime->mode() == runtime::Mode::kFlying) {
+    r.waypoints = plan->intent.path.waypoints;
+    r.local_target = plan->intent.target.point;
+  }
+  const traj::Trajectory& traj = f.runtime->trajectory();
+  if (traj.pieceCount() > 0) {
+    const double tau0 = std::clamp(f.t - f.runtime->trajectoryStart(), 0.0, traj.duration());
+    const double tau1 = std::min(traj.duration(), tau0 + 3.0);
+    for (double tau = tau0; tau <= tau1 + 1e-9; tau += 0.05) r.trajectory.push_back(traj.position(std::min(tau, tau1)));
+  }
+  {
+    std::lock_guard lock(video_mutex);
+    frame_request = std::move(r);  // newest wins: a frame not yet begun is replaced
+  }
+  video_wake.notify_one();
+}
+
+void Session::Impl::publishReplans(Flight& f) {
+  const auto& history = f.runtime->stats().history;
+  for (; f.replans_seen < history.size(); ++f.replans_seen) {
+    const runtime::ReplanRecord& r = history[f.replans_seen];
+    PlanStatsMessage m;
+    m.t = r.t;
+    m.status = planner::toString(r.status);
+    m.reason = r.reason;
+    m.iterations = r.iterations;
+    m.restarts = r.restarts;
+    m.searched_legs = r.searched_legs;
+    m.esdf_ms = r.esdf_ms;
+    m.intent_ms = r.intent_ms;
+    m.optimize_ms = r.optimize_ms;
+    m.desired_speed = r.desired_speed;
+    m.target_range = r.target_range;
+    m.target_moved = r.target_moved;
+    m.head_clearance = r.head_clearance;
+    m.min_clearance = r.min_clearance;
+    const auto& plan = f.runtime->lastPlan();
+    if (f.replans_seen + 1 == history.size() && plan && plan->optimized) {  // the newest: its cost terms
+      const traj::CostBreakdown& c = plan->result.cost;
+      m.energy = c.energy;
+      m.time = c.time;
+      m.feasibility = c.feasibility;
+      m.collision = c.collision;
+      m.visibility = c.visibility;
+      m.uniformity = c.uniformity;
+      m.speed = c.speed;
+      m.duration = plan->result.trajectory.duration();
+    }
+    sink(Topic::kPlanStats, f.ns(r.t), planStatsJson(m));
+  }
+}
+
+void Session::Impl::trackCourse(Flight& f) {
+  f.course = eval::course(f.scenario->world, f.scenario->course, f.samples);
+  for (; f.resolved_seen < f.course.resolved; ++f.resolved_seen) {
+    const eval::ElementResult& e = f.course.elements[static_cast<std::size_t>(f.resolved_seen)];
+    const std::string id = f.scenario->world.primitive(e.primitive).id;
+    char buf[160];
+    if (e.success) {
+      std::snprintf(buf, sizeof buf, "passed %s (%d of %d), %.2f m inside the edge", id.c_str(), f.resolved_seen + 1,
+                    f.course.total, e.clearance);
+    } else {
+      std::snprintf(buf, sizeof buf, "missed %s (%d of %d), %.2f m outside the edge", id.c_str(), f.resolved_seen + 1,
+                    f.course.total, -e.clearance);
+    }
+    emit(f, "course", buf);
+  }
+}
+
+void Session::Impl::publishScene(Flight& f) {
+  // The mapped voxels of the whole flight: the local window's occupied voxels replace, inside the
+  // window, what was mapped there before (what the drone saw free again is free again).
+  const map::LocalOccupancyGrid& grid = f.runtime->planner().grid();
+  const double res = grid.resolution();
+  auto key = [](const Eigen::Vector3i& i) {
+    return (static_cast<std::uint64_t>(i.x() & 0x1fffff) << 42) | (static_cast<std::uint64_t>(i.y() & 0x1fffff) << 21) |
+           static_cast<std::uint64_t>(i.z() & 0x1fffff);
+  };
+  auto unkey = [](std::uint64_t k) {
+    auto field = [](std::uint64_t v) {
+      const auto x = static_cast<int>(v & 0x1fffff);
+      return x >= 0x100000 ? x - 0x200000 : x;
+    };
+    return Eigen::Vector3i(field(k >> 42), field(k >> 21), field(k));
+  };
+  const map::VoxelBox& window = grid.window();
+  for (auto it = global_voxels.begin(); it != global_voxels.end();) {
+    it = window.contains(unkey(*it)) ? global_voxels.erase(it) : std::next(it);
+  }
+  for (const Eigen::Vector3f& c : grid.occupiedVoxelCenters()) {
+    global_voxels.insert(key(map::voxelIndex(c.cast<double>(), res)));
+  }
+  if (!wants(Topic::kScene)) return;  // (the map above is kept up to date all the same)
+  SceneContent scene;
+  scene.world = &f.scenario->world;
+  scene.course = f.scenario->course;
+  scene.next_element = f.course.resolved;
+  scene.voxel_size = res;
+  const Eigen::Vector3d p = f.vehicle.state().position;
+  std::vector<std::pair<double, Eigen::Vector3f>> voxels;
+  voxels.reserve(global_voxels.size());
+  for (const std::uint64_t k : global_voxels) {
+    const Eigen::Vector3d c = (unkey(k).cast<double>() + Eigen::Vector3d::Constant(0.5)) * res;
+    voxels.emplace_back((c - p).squaredNorm(), c.cast<float>());
+  }
+  const std::size_t n = std::min(voxels.size(), config.max_scene_voxels);
+  std::partial_sort(voxels.begin(), voxels.begin() + static_cast<std::ptrdiff_t>(n), voxels.end(),
+                    [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (std::size_t i = 0; i < n; ++i) scene.voxels.push_back(voxels[i].second);
+  if (const auto& plan = f.runtime->lastPlan(); plan && plan->intent.valid) scene.topology = plan->intent.path.path;
+  const traj::Trajectory& traj = f.runtime->trajectory();
+  for (double tau = 0.0; traj.pieceCount() > 0 && tau <= traj.duration(); tau += 0.05) scene.planned.push_back(traj.position(tau));
+  scene.flown = f.flown;
+  scene.flown.push_back(p);
+  sink(Topic::kScene, f.ns(f.t), sceneUpdateJson(f.ns(f.t), scene));
+}
+
+void Session::Impl::publishMetrics(Flight& f) {
+  SessionMetricsMessage m;
+  m.t = f.t;
+  m.scenario = f.scenario->name;
+  m.flight = f.flight;
+  m.passed = f.course.passed;
+  m.resolved = f.course.resolved;
+  m.total = f.course.total;
+  m.collisions = f.collisions;
+  m.min_clearance = f.min_clearance;
+  const eval::SpeedResult speed = eval::speed(f.samples);
+  m.mean_speed = speed.mean;
+  m.mean_desired_speed = speed.mean_desired;
+  m.finish_time = eval::finishTime(f.course, f.scenario->task.goal, f.samples);
+  m.distance = f.distance;
+  const runtime::RuntimeStats& stats = f.runtime->stats();
+  m.replans = stats.replans;
+  m.planned = stats.planned;
+  m.failures = stats.failures;
+  m.brakes = stats.brakes;
+  int recent = 0;
+  double ms = 0.0;
+  for (auto it = stats.history.rbegin(); it != stats.history.rend() && it->t > f.t - 5.0; ++it) {
+    ++recent;
+    ms += it->esdf_ms + it->intent_ms + it->optimize_ms;
+  }
+  const double window = std::min(5.0, f.t);
+  m.replan_rate = window > 0.0 ? recent / window : 0.0;
+  m.mean_solve_ms = recent > 0 ? ms / recent : 0.0;
+  m.overruns = overruns;
+  m.video_frames = video_frames;
+  sink(Topic::kSessionMetrics, f.ns(f.t), sessionMetricsJson(m));
+}
+
+// ---- The video thread -----------------------------------------------------------------------------
+
+void Session::Impl::videoLoop() {
+  const geometry::CameraModel& fpv = config.fpv_camera;
+  sim::RenderConfig render;
+  render.threads = config.render_threads;
+  for (;;) {
+    FrameRequest r;
+    {
+      std::unique_lock lock(video_mutex);
+      video_wake.wait(lock, [&] { return video_quit || frame_request.has_value(); });
+      if (video_quit) return;
+      r = std::move(*frame_request);
+      frame_request.reset();
+    }
+    const link::RgbImage image = sim::renderFpv(r.scenario->world, fpv, r.pose, {}, render);
+    std::string jpeg = encodeJpeg(image, config.jpeg_quality);
+    // The annotations, projected with the frame's own pose.
+    const Eigen::Isometry3d camera_from_world = (r.pose.worldFromBody() * fpv.body_from_camera).inverse();
+    auto project = [&](const Eigen::Vector3d& w) -> std::optional<Eigen::Vector2d> {
+      Eigen::Vector2d px;
+      if (!fpv.project(camera_from_world * w, px)) return std::nullopt;
+      return px;
+    };
+    FpvAnnotations a;
+    if (r.raw_gaze) {
+      a.raw_gaze = r.raw_gaze->pixel;
+      a.raw_confidence = r.raw_gaze->confidence;
+    }
+    if (r.fixation.state != intent::GazeState::kLost) {
+      a.fixation = r.fixation.pixel;
+      a.fixation_state = intent::toString(r.fixation.state);
+    }
+    for (const Eigen::Vector3d& w : r.waypoints) {
+      if (auto px = project(w)) a.waypoints.push_back(*px);
+    }
+    if (r.local_target) a.local_target = project(*r.local_target);
+    std::vector<Eigen::Vector2d> piece;
+    for (const Eigen::Vector3d& w : r.trajectory) {
+      if (auto px = project(w); px && std::abs(px->x()) < 4 * fpv.intrinsics.width && std::abs(px->y()) < 4 * fpv.intrinsics.height) {
+        piece.push_back(*px);
+      } else if (!piece.empty()) {
+        a.trajectory.push_back(std::move(piece));
+        piece.clear();
+      }
+    }
+    if (!piece.empty()) a.trajectory.push_back(std::move(piece));
+    sink(Topic::kFpvImage, r.ns, compressedImageJson(r.ns, "fpv", jpeg));
+    sink(Topic::kFpvAnnotations, r.ns, imageAnnotationsJson(r.ns, a));
+    ++video_frames;
+  }
+}
+
+}  // namespace gpa::session

@@ -1,0 +1,124 @@
+// One live flight for gpa-server (DESIGN.md, "Threads and time"): the scenario's world, the
+// simulated vehicle and depth camera, and the onboard runtime, driven by a pilot's gaze and
+// throttle that arrive from the network, with everything a console shows streamed out as JSON
+// messages of the channels below.
+//
+// Threads. The control thread owns the flight: it steps the vehicle's physics and the runtime's
+// 100 Hz tick on the simulation clock, paced to the wall clock (real time) or as fast as the CPU
+// allows (fast). Pacing the simulation clock, instead of reading the wall clock, keeps the
+// flight's physics exact even when a tick runs late (a replan, a depth frame): the simulated
+// drone waits for its pilot computer, which is what the real one cannot do, so the real hardware
+// link (later) runs the planner off the control thread; here the late tick is caught up and
+// counted (overruns). The video thread renders and JPEG-encodes the FPV frames the control thread
+// asks for (newest wins: a frame not yet begun is replaced by a newer one), so video never delays
+// the loop. Inputs (gaze, throttle) and commands come from any thread through small mutexed
+// slots, stamped with the simulation clock as they arrive.
+//
+// Output goes through the Sink: one call per message, from the control or the video thread, with
+// the time the message describes (capture time, ns since the epoch: the flight's start on the
+// wall clock plus its simulation time).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "hardware/sim/renderer.hpp"
+#include "hardware/sim/scenario.hpp"
+#include "planner/geometry/camera.hpp"
+#include "server/runtime/runtime.hpp"
+
+namespace gpa::session {
+
+enum class Topic {
+  kVehicleState,    // JSON: t, p, v, q, speed, desired_speed, mode, ...
+  kTf,              // foxglove.FrameTransform: world -> body
+  kFpvImage,        // foxglove.CompressedImage (JPEG)
+  kFpvAnnotations,  // foxglove.ImageAnnotations: gaze, topology waypoints, trajectory, local target
+  kScene,           // foxglove.SceneUpdate: course, mapped voxels, topology, planned and flown path
+  kPlanStats,       // one per replan
+  kSessionMetrics,  // once a second
+  kSessionEvents,   // mode changes, course elements passed or missed, collisions, commands
+};
+inline constexpr int kTopicCount = 8;
+const char* topicName(Topic topic);  // "/vehicle/state", ...
+
+struct SessionConfig {
+  runtime::RuntimeConfig runtime;  // the scenario's floor and ceiling are added (as in gpa-eval)
+  geometry::CameraModel depth_camera;  // default: eval::defaultDepthCamera() (320 x 240)
+  geometry::CameraModel fpv_camera;    // default: eval::defaultFpvCamera() (640 x 480)
+  double depth_rate = 10.0;     // Hz (what gpa-eval's trials fly with)
+  sim::DepthNoise depth_noise;  // default: D435-like, as in gpa-eval
+  std::uint32_t seed = 1;       // depth noise
+  double control_rate = 100.0;  // Hz
+  double fpv_rate = 30.0;       // Hz of FPV frames (with their annotations)
+  double state_rate = 50.0;     // Hz of /vehicle/state and /tf
+  double scene_rate = 2.0;      // Hz of /scene
+  double metrics_rate = 1.0;    // Hz of /session/metrics
+  int jpeg_quality = 80;        // 1..100
+  int render_threads = 1;       // the FPV renderer's threads
+  bool realtime = true;         // false: the simulation clock runs as fast as the CPU allows
+  std::size_t max_scene_voxels = 4000;  // mapped voxels in one /scene message (nearest first)
+  SessionConfig();
+};
+std::string validate(const SessionConfig& config);  // empty when valid, else what is wrong
+
+using Sink = std::function<void(Topic topic, std::uint64_t timestamp_ns, std::string payload)>;
+// Whether anybody listens to a topic now: FPV frames and scene updates nobody watches are not made.
+using Wanted = std::function<bool(Topic topic)>;
+
+enum class RunState { kReady, kRunning, kStopped };  // ready: at the start, clock not yet run
+const char* toString(RunState state);
+
+struct SessionStatus {
+  std::string scenario;
+  RunState state = RunState::kReady;
+  double t = 0.0;             // simulation seconds of this flight
+  int flight = 0;             // counts resets (0: the first flight)
+  runtime::Mode mode = runtime::Mode::kHover;
+  std::string mode_reason;
+  int passed = 0, resolved = 0, total = 0;  // course elements
+  int collisions = 0;
+  int replans = 0;
+  long overruns = 0;          // ticks that ran late by more than a tick (real time only)
+  long video_frames = 0;      // FPV frames encoded and sent to the sink
+};
+
+class Session {
+ public:
+  // Throws std::invalid_argument on a bad config. The flight waits at the start until start().
+  Session(const SessionConfig& config, sim::Scenario scenario, Sink sink, Wanted wanted = {});
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  // Pilot input (any thread), stamped with the simulation clock on arrival. u, v: the FPV image,
+  // normalised (0..1, origin top-left); confidence 0..1. throttle 0..1. Return "" or why refused.
+  std::string pushGaze(double u, double v, double confidence);
+  std::string pushThrottle(double value);
+
+  // Commands (any thread); each returns once the control thread has carried it out.
+  void start();                       // runs the clock (again)
+  void stop();                        // pauses it: the drone hangs where it is, frozen
+  void reset();                       // a new flight of the same scenario, at its start, ready
+  void reset(sim::Scenario scenario); // ... of another scenario
+  // Something for /session/events from outside (the pilot role taken, a parameter set).
+  void event(const std::string& kind, const std::string& message);
+
+  // A copy of the planner settings the next flight (and the running one, from its next replan,
+  // where the runtime allows) uses; set one: "" or why not.
+  runtime::RuntimeConfig runtimeConfig() const;
+  std::string setRuntimeConfig(const runtime::RuntimeConfig& config);
+
+  SessionStatus status() const;
+  const SessionConfig& config() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace gpa::session

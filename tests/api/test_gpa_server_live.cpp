@@ -1,0 +1,290 @@
+// gpa-server live, in real time (labels api and live; ctest runs them one at a time, and not
+// under the sanitizers, whose slowdown is not the server's): FPV frames that OpenCV decodes,
+// arriving at 25 fps or more; a pilot who flies the racing course over the network by gaze and
+// throttle and passes its rings; and eight viewers plus one client that never reads while that
+// pilot's replan rate holds.
+//
+// The pilot is the simulator's gaze operator (hardware/sim/operators) run in the test process:
+// it sees the drone only through /vehicle/state and speaks only the protocol, as a person at the
+// console with an eye tracker would.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+#include "hardware/sim/operators.hpp"
+#include "hardware/sim/scenario.hpp"
+#include "server/app/gpa_app.hpp"
+#include "server/eval/trial.hpp"
+#include "tests/common/foxglove_client.hpp"
+
+namespace gpa::app {
+namespace {
+
+using nlohmann::json;
+using test::FoxgloveClient;
+
+constexpr const char* kToken = "live-token";
+
+// Base64 (RFC 4648), decoded here rather than by the server's code.
+std::string base64Decode(const std::string& in) {
+  auto value = [](char c) -> int {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    if (c == '+') return 62;
+    if (c == '/') return 63;
+    return -1;
+  };
+  std::string out;
+  int bits = 0, acc = 0;
+  for (char c : in) {
+    const int v = value(c);
+    if (v < 0) continue;  // '=' padding
+    acc = (acc << 6) | v;
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out.push_back(static_cast<char>((acc >> bits) & 0xff));
+    }
+  }
+  return out;
+}
+
+GpaAppConfig liveConfig() {
+  GpaAppConfig c;
+  c.api.port = 0;
+  c.api.web_root = std::filesystem::temp_directory_path() / ("gpa_live_web_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(c.api.web_root);
+  std::ofstream(c.api.web_root / "index.html") << "<!doctype html><title>console</title>";
+  c.pilot_token = kToken;
+  c.scenario = "racing";
+  return c;
+}
+
+// What the test pilot sees of the drone: the newest /vehicle/state.
+class MirrorVehicle final : public link::Vehicle {
+ public:
+  link::VehicleState state() const override { return state_; }
+  void command(const link::TrajectorySetpoint&) override {}
+  void set(const json& s) {
+    state_.t = s["t"].get<double>();
+    auto vec = [](const json& j) { return Eigen::Vector3d(j["x"].get<double>(), j["y"].get<double>(), j["z"].get<double>()); };
+    state_.position = vec(s["p"]);
+    state_.velocity = vec(s["v"]);
+    const json& q = s["q"];
+    state_.attitude = Eigen::Quaterniond(q["w"].get<double>(), q["x"].get<double>(), q["y"].get<double>(), q["z"].get<double>());
+  }
+
+ private:
+  link::VehicleState state_;
+};
+
+// The simulated gaze operator flying through the protocol, on a thread of its own.
+class NetworkPilot {
+ public:
+  NetworkPilot(unsigned short port, const sim::Scenario& scenario)
+      : scenario_(scenario), client_(port, std::string("/?token=") + kToken) {
+    gaze_ = client_.advertise("/operator/gaze", "gpa.GazeInput");
+    throttle_ = client_.advertise("/operator/throttle", "gpa.ThrottleInput");
+    client_.subscribe("/vehicle/state");
+    client_.subscribe("/session/events");
+    client_.subscribe("/session/metrics");
+    thread_ = std::thread([this] { fly(); });
+  }
+  ~NetworkPilot() {
+    quit_ = true;
+    thread_.join();
+  }
+  int passed() const { return passed_; }
+  int missed() const { return missed_; }
+  int collisions() const { return collisions_; }
+  int replans() const { return replans_; }  // from /session/metrics
+  int errors() const { return errors_; }
+  double flownTime() const { return t_; }
+
+ private:
+  void fly() {
+    const geometry::CameraModel fpv = eval::defaultFpvCamera();
+    sim::OperatorConfig config;
+    config.desired_speed = scenario_.task.desired_speed;
+    sim::SimOperator person(scenario_, vehicle_, fpv, sim::OperatorKind::kGaze, 7, config);
+    const double w = fpv.intrinsics.width, h = fpv.intrinsics.height;
+    while (!quit_) {
+      const auto in = client_.next(std::chrono::milliseconds(200));
+      if (!in) continue;
+      if (in->text) {
+        if (in->message.value("op", "") == "status" && in->message.value("level", 0) == 2) {
+          ++errors_;
+          ADD_FAILURE() << "the pilot got an error: " << in->message.dump();
+        }
+        continue;
+      }
+      if (in->topic == "/session/events") {
+        const json e = json::parse(in->payload);
+        const std::string m = e.value("message", "");
+        if (e["kind"] == "course") (m.rfind("passed", 0) == 0 ? passed_ : missed_)++;
+        if (e["kind"] == "collision") ++collisions_;
+        continue;
+      }
+      if (in->topic == "/session/metrics") {
+        replans_ = json::parse(in->payload)["replans"].get<int>();
+        continue;
+      }
+      if (in->topic != "/vehicle/state") continue;
+      vehicle_.set(json::parse(in->payload));
+      const double t = vehicle_.state().t;
+      t_ = t;
+      for (const intent::GazeSample& s : person.gaze().poll(t)) {
+        // A tracker reports normalised image coordinates: clamped to the image, as Pupil's are.
+        const double u = std::clamp((s.pixel.x() + 0.5) / w, 0.0, 1.0), v = std::clamp((s.pixel.y() + 0.5) / h, 0.0, 1.0);
+        client_.publish(gaze_, json{{"u", u}, {"v", v}, {"confidence", s.confidence}, {"t", s.t}, {"source", "test-operator"}}.dump());
+      }
+      if (const auto th = person.throttle().poll(t)) client_.publish(throttle_, json{{"value", th->value}, {"t", th->t}}.dump());
+    }
+  }
+
+  const sim::Scenario& scenario_;
+  FoxgloveClient client_;
+  MirrorVehicle vehicle_;
+  std::uint32_t gaze_ = 0, throttle_ = 0;
+  std::thread thread_;
+  std::atomic<bool> quit_{false};
+  std::atomic<int> passed_{0}, missed_{0}, collisions_{0}, replans_{0}, errors_{0};
+  std::atomic<double> t_{0.0};
+};
+
+TEST(GpaServerLive, FpvFramesDecodeAtTwentyFiveFramesASecondOrMore) {
+  GpaApp app(liveConfig());
+  app.start();
+  FoxgloveClient viewer(app.port());
+  viewer.subscribe("/fpv/image");
+  viewer.subscribe("/fpv/annotations");
+  ASSERT_TRUE(viewer.untilTopic("/fpv/image"));  // the stream has begun
+  int frames = 0, annotations = 0, decoded = 0;
+  std::uint64_t last_stamp = 0;
+  bool increasing = true;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto window = std::chrono::seconds(4);
+  while (std::chrono::steady_clock::now() - t0 < window) {
+    const auto in = viewer.next(std::chrono::milliseconds(500));
+    if (!in || in->text) continue;
+    if (in->topic == "/fpv/annotations") {
+      ++annotations;
+      EXPECT_TRUE(json::parse(in->payload).contains("circles"));
+      continue;
+    }
+    if (in->topic != "/fpv/image") continue;
+    ++frames;
+    increasing = increasing && in->timestamp > last_stamp;
+    last_stamp = in->timestamp;
+    const json image = json::parse(in->payload);
+    EXPECT_EQ(image["format"], "jpeg");
+    EXPECT_EQ(image["frame_id"], "fpv");
+    EXPECT_EQ(image["timestamp"]["sec"].get<std::uint64_t>() * 1000000000ull + image["timestamp"]["nsec"].get<std::uint64_t>(),
+              in->timestamp);
+    if (frames % 10 == 1) {  // every tenth frame through OpenCV's decoder
+      const std::string bytes = base64Decode(image["data"].get<std::string>());
+      const cv::Mat m = cv::imdecode(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), cv::IMREAD_COLOR);
+      ASSERT_FALSE(m.empty()) << "OpenCV could not decode frame " << frames;
+      EXPECT_EQ(m.cols, 640);
+      EXPECT_EQ(m.rows, 480);
+      ++decoded;
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double fps = frames / seconds;
+  std::printf("FPV: %d frames in %.2f s = %.1f fps (%d decoded), %d annotation messages\n", frames, seconds, fps, decoded,
+              annotations);
+  EXPECT_GE(fps, 25.0);
+  EXPECT_GE(annotations, frames * 9 / 10);
+  EXPECT_TRUE(increasing);
+  EXPECT_GT(decoded, 5);
+}
+
+TEST(GpaServerLive, PilotFliesTheRacingCourseByGazeAndThrottleAndPassesRings) {
+  GpaApp app(liveConfig());
+  app.start();
+  const sim::Scenario scenario = sim::loadScenario("racing");
+  NetworkPilot pilot(app.port(), scenario);
+  const auto t0 = std::chrono::steady_clock::now();
+  while (pilot.passed() < 3 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(45)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  const session::SessionStatus s = app.session().status();
+  std::printf("pilot: %d passed, %d missed, %d collisions in %.1f s of flight, %d replans, %ld overruns\n", pilot.passed(),
+              pilot.missed(), pilot.collisions(), s.t, s.replans, s.overruns);
+  EXPECT_GE(pilot.passed(), 3);
+  EXPECT_EQ(pilot.missed(), 0);
+  EXPECT_EQ(pilot.collisions(), 0);
+  EXPECT_EQ(pilot.errors(), 0);
+  EXPECT_GE(s.passed, 3);  // the server's own count agrees
+}
+
+TEST(GpaServerLive, EightViewersAndOneClientThatNeverReadsLeaveThePilotsReplanRate) {
+  GpaApp app(liveConfig());
+  app.start();
+  const sim::Scenario scenario = sim::loadScenario("racing");
+  NetworkPilot pilot(app.port(), scenario);
+  // Replans a second, from the session's own count, over a window of the flight.
+  auto replanRate = [&](double seconds) {
+    const session::SessionStatus a = app.session().status();
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+    const session::SessionStatus b = app.session().status();
+    return (b.replans - a.replans) / std::max(1e-9, b.t - a.t);
+  };
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // take-off
+  const double alone = replanRate(5.0);
+
+  const std::vector<std::string> everything = {"/fpv/image", "/fpv/annotations", "/tf",           "/scene",
+                                               "/vehicle/state", "/plan/stats",  "/session/metrics", "/session/events"};
+  std::atomic<bool> quit{false};
+  std::vector<std::atomic<long>> frames(8);
+  std::vector<std::thread> viewers;
+  for (int i = 0; i < 8; ++i) {
+    viewers.emplace_back([&, i] {
+      FoxgloveClient v(app.port());
+      for (const auto& topic : everything) v.subscribe(topic);
+      while (!quit) {
+        const auto in = v.next(std::chrono::milliseconds(200));
+        if (in && !in->text && in->topic == "/fpv/image") ++frames[static_cast<std::size_t>(i)];
+      }
+    });
+  }
+  FoxgloveClient idle(app.port());
+  for (const auto& topic : everything) idle.subscribe(topic);  // ... and never reads again
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  const auto f0 = [&] {
+    std::vector<long> n;
+    for (auto& f : frames) n.push_back(f);
+    return n;
+  }();
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double watched = replanRate(5.0);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  quit = true;
+  for (auto& v : viewers) v.join();
+  double slowest = 1e9;
+  for (std::size_t i = 0; i < frames.size(); ++i) slowest = std::min(slowest, (frames[i] - f0[i]) / wall);
+  const api::ApiServerStats stats = app.api().stats();
+  std::printf("replans: %.1f Hz alone, %.1f Hz with 8 viewers and an idle client; slowest viewer %.1f fps; %zu frames dropped\n",
+              alone, watched, slowest, stats.frames_dropped);
+  EXPECT_GE(alone, 5.0);  // the depth camera's 10 Hz drives the replans, less the hovers
+  EXPECT_GE(watched, 0.8 * alone);
+  EXPECT_GE(slowest, 15.0);
+  EXPECT_GT(stats.frames_dropped, 0u);  // the idle client's queue is bounded: it lost frames
+  EXPECT_EQ(pilot.errors(), 0);
+  EXPECT_EQ(pilot.collisions(), 0);
+}
+
+}  // namespace
+}  // namespace gpa::app
