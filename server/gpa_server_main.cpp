@@ -1,5 +1,6 @@
 // gpa-server: the onboard server. One live flight on the embedded simulator, the console (web/)
 // and the foxglove.websocket.v1 API on one port. See README "gpa-server" and "Protocol".
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <csignal>
@@ -17,7 +18,8 @@ namespace {
 
 const char* const kUsage =
     "usage: gpa-server [--config FILE] [--scenario NAME|FILE] [--bind ADDR] [--port N]\n"
-    "                  [--pilot-token T] [--realtime|--fast] [--web-root DIR] [--log-level LEVEL]\n"
+    "                  [--pilot-token T] [--realtime|--fast] [--web-root DIR] [--snapshot-dir DIR]\n"
+    "                  [--log-level LEVEL]\n"
     "\n"
     "Runs one live flight of the scenario (default racing) on the embedded simulator and serves the\n"
     "console and the foxglove.websocket.v1 API on http://ADDR:PORT (default 127.0.0.1:8080; --port 0\n"
@@ -25,6 +27,8 @@ const char* const kUsage =
     "given): the connection whose URL carries ?token=<T> flies the drone by /operator/gaze and\n"
     "/operator/throttle. --realtime (default) paces the simulation to the wall clock; --fast runs it\n"
     "as fast as the CPU allows. --config: a planner config (assets/config/planner.json's format).\n"
+    "--snapshot-dir: where the save_snapshot service writes replans as gpa-plan problems\n"
+    "(default: <temp>/gpa-snapshots).\n"
     "--log-level: trace, debug, info (default), warn, error, off. SIGINT/SIGTERM stop it cleanly.\n";
 
 [[noreturn]] void usageError(const std::string& message) {
@@ -44,6 +48,8 @@ std::string defaultWebRoot() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The log goes to standard error; standard output carries only what a script reads (the address).
+  spdlog::set_default_logger(spdlog::stderr_color_mt("gpa-server"));
   gpa::app::GpaAppConfig config;
   config.api.port = 8080;
   config.api.web_root = defaultWebRoot();
@@ -81,6 +87,8 @@ int main(int argc, char** argv) {
       config.session.realtime = true;
     } else if (a == "--fast") {
       config.session.realtime = false;
+    } else if (a == "--snapshot-dir") {
+      config.session.snapshot_dir = value();
     } else if (a == "--web-root") {
       config.api.web_root = value();
     } else if (a == "--log-level") {

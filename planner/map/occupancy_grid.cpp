@@ -397,6 +397,29 @@ std::size_t LocalOccupancyGrid::markOccupied(const std::vector<Eigen::Vector3f>&
   return inside;
 }
 
+std::size_t LocalOccupancyGrid::markFree(const std::vector<Eigen::Vector3i>& voxels) {
+  std::size_t inside = 0;
+  for (const Eigen::Vector3i& v : voxels) {
+    if (!ring_.inWindow(v)) continue;
+    ++inside;
+    const std::size_t slot = ring_.linearSlot(v);
+    if (occupiedLogOdds(log_odds_[slot])) applyInflation(v, -1);
+    log_odds_[slot] = log_min_;
+    known_[slot] = 1;
+  }
+  return inside;
+}
+
+std::vector<Eigen::Vector3i> LocalOccupancyGrid::voxels(VoxelState state) const {
+  std::vector<Eigen::Vector3i> out;
+  for (std::size_t s = 0; s < log_odds_.size(); ++s) {
+    const VoxelState here = !known_[s] ? VoxelState::kUnknown
+                                       : (occupiedLogOdds(log_odds_[s]) ? VoxelState::kOccupied : VoxelState::kFree);
+    if (here == state) out.push_back(ring_.globalOf(s));
+  }
+  return out;
+}
+
 bool LocalOccupancyGrid::virtualSolid(int z_index) const {
   const double zc = (z_index + 0.5) * config_.resolution;
   return (config_.virtual_floor && zc < *config_.virtual_floor) || (config_.virtual_ceiling && zc > *config_.virtual_ceiling);

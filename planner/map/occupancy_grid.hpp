@@ -120,6 +120,12 @@ class LocalOccupancyGrid {
   void extractOccupancy(BinaryOccupancy& out, int solid_layers = 0) const;
   // Occupied voxel centres in the window (log-odds only, without floor and ceiling).
   std::vector<Eigen::Vector3f> occupiedVoxelCenters() const;
+  // The window's voxels (global indices) in one state, from log-odds (not the virtual floor and
+  // ceiling): with markOccupied and markFree, what it takes to rebuild the grid's three states.
+  std::vector<Eigen::Vector3i> voxels(VoxelState state) const;
+  // Marks voxels (global indices) seen free, as a saved grid had them; occupied ones lose their
+  // occupancy. Returns how many fell in the window.
+  std::size_t markFree(const std::vector<Eigen::Vector3i>& voxels);
 
  private:
   struct Ray {

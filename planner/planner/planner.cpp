@@ -75,6 +75,11 @@ std::size_t Planner::markOccupied(const std::vector<Eigen::Vector3f>& points) {
   return grid_.markOccupied(points);
 }
 
+std::size_t Planner::markFree(const std::vector<Eigen::Vector3i>& voxels) {
+  esdf_stale_ = true;
+  return grid_.markFree(voxels);
+}
+
 Plan Planner::replan(const ReplanRequest& r) {
   if (!r.depth) throw std::invalid_argument("replan: no depth frame");
   if (r.gaze.has_value() == r.rc.has_value()) throw std::invalid_argument("replan: give either gaze or rc");

@@ -83,6 +83,8 @@ class Planner {
   map::IntegrationStats integrateDepth(const geometry::DepthImage& depth, const geometry::Pose& pose);
   // Prior map points (world frame), marked occupied; returns how many fell in the window.
   std::size_t markOccupied(const std::vector<Eigen::Vector3f>& points);
+  // Voxels (global indices) marked seen free, as a saved grid had them; returns how many fell in the window.
+  std::size_t markFree(const std::vector<Eigen::Vector3i>& voxels);
 
   // One replan (refreshes the ESDF first, when the grid changed since the last refresh: a replan
   // on a new fixation between depth frames reuses it). Throws std::invalid_argument on malformed input

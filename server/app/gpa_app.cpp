@@ -292,6 +292,24 @@ struct GpaApp::Impl {
       session->event("pilot", "connection " + std::to_string(client.id) + " released the pilot role");
       reply(true, okReply("released"));
     });
+    service("save_snapshot", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+      const session::Session::Snapshot snap = session->saveSnapshot();
+      spdlog::info("replan snapshot: {}", snap.problem.string());
+      reply(true, okReply("saved: gpa-plan " + snap.problem.string() + " reproduces it",
+                          {{"problem", snap.problem.string()},
+                           {"depth", snap.depth.string()},
+                           {"t", snap.t},
+                           {"status", snap.status},
+                           {"pieces", snap.pieces.empty() ? json(nullptr) : json::parse(snap.pieces)},
+                           {"local_target", {snap.local_target.x(), snap.local_target.y(), snap.local_target.z()}},
+                           {"path", [&] {
+                              json p = json::array();
+                              for (const auto& v : snap.path) p.push_back({v.x(), v.y(), v.z()});
+                              return p;
+                            }()},
+                           {"iterations", snap.iterations},
+                           {"searched_legs", snap.searched_legs}}));
+    });
     service("status", empty, [this](const api::ClientContext& client, const json&, api::ServiceReply& reply) {
       const session::SessionStatus s = session->status();
       json out = {{"scenario", s.scenario}, {"state", session::toString(s.state)}, {"t", s.t},

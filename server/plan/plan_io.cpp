@@ -546,6 +546,7 @@ struct IntentInput {
   geometry::CameraModel fpv;          // the camera the operator looks at
   std::vector<intent::GazeSample> gaze;
   std::optional<intent::RcSticks> rc;  // the RC-only baseline instead of gaze
+  std::optional<intent::FilteredGaze> fixation;  // or the filter's output itself (a snapshot)
   double time = 0.0;                   // when the intent is taken
   intent::IntentConfig config;
 };
@@ -565,8 +566,29 @@ IntentInput parseIntentInput(const json& in, const std::string& base_dir) {
     rejectUnknownKeys(fpv, "fpv", {"camera"});
     r.fpv = cameraFromJson(require(fpv, "camera", "fpv"), "fpv.camera");
   }
-  if (in.contains("gaze") == in.contains("rc")) fail("gaze", "give either gaze (samples) or rc (sticks), not both or neither");
-  if (in.contains("gaze")) {
+  if (static_cast<int>(in.contains("gaze")) + static_cast<int>(in.contains("rc")) + static_cast<int>(in.contains("fixation")) != 1) {
+    fail("gaze", "give one of gaze (samples), fixation (the filtered gaze) or rc (sticks)");
+  }
+  if (in.contains("fixation")) {
+    const json& f = in["fixation"];
+    if (!f.is_object()) fail("fixation", "expected an object {u, v, t, state, support}");
+    rejectUnknownKeys(f, "fixation", {"u", "v", "t", "state", "support"});
+    intent::FilteredGaze g;
+    g.pixel = Eigen::Vector2d(number(require(f, "u", "fixation"), "fixation.u"), number(require(f, "v", "fixation"), "fixation.v"));
+    g.t = number(require(f, "t", "fixation"), "fixation.t");
+    const std::string state = stringField(require(f, "state", "fixation"), "fixation.state");
+    if (state == "fixating") g.state = intent::GazeState::kFixating;
+    else if (state == "shifting") g.state = intent::GazeState::kShifting;
+    else if (state == "lost") g.state = intent::GazeState::kLost;
+    else fail("fixation.state", "expected \"fixating\", \"shifting\" or \"lost\"");
+    const json& support = require(f, "support", "fixation");
+    if (!support.is_number_integer() || support.get<long long>() < 0 || support.get<long long>() > 1000000) {
+      fail("fixation.support", "expected a whole number >= 0");
+    }
+    g.support = support.get<int>();
+    r.fixation = g;
+    r.time = g.t;
+  } else if (in.contains("gaze")) {
     const json& g = array(in["gaze"], "gaze");
     if (g.empty()) fail("gaze", "expected at least one sample");
     for (size_t i = 0; i < g.size(); ++i) {
@@ -613,8 +635,12 @@ struct FilterRun {
   std::size_t accepted = 0, blinks = 0;
 };
 FilterRun filterGaze(const IntentInput& in) {
-  intent::GazeFilter filter(in.config.filter);
   FilterRun f;
+  if (in.fixation) {  // already filtered (a replan snapshot)
+    f.gaze = *in.fixation;
+    return f;
+  }
+  intent::GazeFilter filter(in.config.filter);
   for (const intent::GazeSample& s : in.gaze) f.accepted += filter.add(s);
   f.gaze = filter.estimate(in.time);
   f.blinks = filter.blinksRejected();
@@ -691,8 +717,15 @@ json solveIntent(const json& in, const std::string& base_dir) {
 // the depth image (and the map's extra frames or prior file) fused into the local grid, the
 // intent, then the optimiser at the throttle's speed.
 json solveReplan(const json& in, traj::OptimizerConfig config, const std::string& base_dir) {
-  rejectUnknownKeys(in, "", {"mode", "depth", "fpv", "pose", "gaze", "rc", "time", "intent", "throttle", "velocity",
-                             "acceleration", "map", "limits", "weights"});
+  rejectUnknownKeys(in, "", {"mode", "depth", "fpv", "pose", "gaze", "fixation", "rc", "time", "intent", "throttle",
+                             "position", "velocity", "acceleration", "map", "optimizer", "limits", "weights"});
+  if (in.contains("optimizer")) {  // (settings first: they fail before any file is read)
+    try {
+      config = parseOptimizerConfig(in["optimizer"].dump(), config);
+    } catch (const InputError& e) {
+      throw InputError(std::string("optimizer.") + e.what());
+    }
+  }
   const IntentInput input = parseIntentInput(in, base_dir);
   const double throttle = number(require(in, "throttle", ""), "throttle");
   if (throttle < 0.0 || throttle > 1.0) fail("throttle", "expected a number in [0, 1]");
@@ -704,7 +737,7 @@ json solveReplan(const json& in, traj::OptimizerConfig config, const std::string
   const json* m = in.contains("map") ? &in["map"] : nullptr;
   if (m) {
     if (!m->is_object()) fail("map", "expected an object");
-    rejectUnknownKeys(*m, "map", {"depth_frames", "file", "grid", "center"});
+    rejectUnknownKeys(*m, "map", {"depth_frames", "file", "grid", "center", "fuse_depth", "occupied_voxels", "free_voxels"});
     if (m->contains("grid")) applyGridConfig((*m)["grid"], pc.grid, "map.grid");
   }
   planner::Planner planner(pc, input.frame.camera, input.fpv);
@@ -741,12 +774,46 @@ json solveReplan(const json& in, traj::OptimizerConfig config, const std::string
       integrate(readDepthImage(require(f, "image", where), input.frame.camera, where + ".image", base_dir), pose, where);
     }
   }
-  integrate(input.frame.depth, input.frame.pose, "depth");
+  bool fuse = true;  // false: the depth image serves the intent only (a saved grid holds it already)
+  if (m && m->contains("fuse_depth")) {
+    if (!(*m)["fuse_depth"].is_boolean()) fail("map.fuse_depth", "expected true or false");
+    fuse = (*m)["fuse_depth"].get<bool>();
+  }
+  if (fuse) integrate(input.frame.depth, input.frame.pose, "depth");
   if (m && m->contains("file")) summary.prior_points = planner.markOccupied(readPriorMap(*m, base_dir));
+  // A saved grid's voxels (global indices at the grid's resolution): free, then occupied.
+  auto voxelList = [&](const char* key) {
+    std::vector<Eigen::Vector3i> out;
+    if (!m || !m->contains(key)) return out;
+    const std::string where = std::string("map.") + key;
+    const json& list = array((*m)[key], where);
+    out.reserve(list.size());
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      const json& v = list[k];
+      const std::string at = where + "[" + std::to_string(k) + "]";
+      if (!v.is_array() || v.size() != 3) fail(at, "expected [i, j, k], a voxel's integer indices");
+      Eigen::Vector3i i;
+      for (int d = 0; d < 3; ++d) {
+        const json& c = v[static_cast<std::size_t>(d)];
+        if (!c.is_number_integer() || std::abs(c.get<long long>()) > 1000000) fail(at, "expected integer voxel indices");
+        i[d] = c.get<int>();
+      }
+      out.push_back(i);
+    }
+    return out;
+  };
+  planner.markFree(voxelList("free_voxels"));
+  {
+    std::vector<Eigen::Vector3f> centres;
+    for (const Eigen::Vector3i& v : voxelList("occupied_voxels")) {
+      centres.push_back(map::voxelCenter(v, pc.grid.resolution).cast<float>());
+    }
+    summary.prior_points += planner.markOccupied(centres);
+  }
   summary.fusion_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
   planner::ReplanRequest request;
-  request.start.col(0) = input.frame.pose.position;
+  request.start.col(0) = in.contains("position") ? vec<3>(in["position"], "position") : input.frame.pose.position;
   request.start.col(1) = in.contains("velocity") ? vec<3>(in["velocity"], "velocity") : Eigen::Vector3d::Zero();
   request.start.col(2) = in.contains("acceleration") ? vec<3>(in["acceleration"], "acceleration") : Eigen::Vector3d::Zero();
   request.depth = &input.frame.depth;
@@ -867,6 +934,93 @@ traj::OptimizerConfig loadOptimizerConfig(const std::string& path) {
   } catch (const InputError& e) {
     throw InputError(path + ": " + e.what());
   }
+}
+
+std::string optimizerConfigJson(const traj::OptimizerConfig& c) {
+  const char* form = c.visibility.form == traj::VisibilityForm::kRatio ? "ratio" : "iros2021";
+  return json{{"drone_radius", c.drone_radius},
+              {"safety_margin", c.safety_margin},
+              {"limits", {{"v", c.limits.v}, {"a", c.limits.a}, {"j", c.limits.j}}},
+              {"piece_length", c.piece_length},
+              {"kappa", c.kappa},
+              {"max_kappa", c.max_kappa},
+              {"weights",
+               {{"energy", c.weights.energy},
+                {"time", c.weights.time},
+                {"feasibility", c.weights.feasibility},
+                {"collision", c.weights.collision},
+                {"visibility", c.weights.visibility},
+                {"uniformity", c.weights.uniformity},
+                {"speed", c.weights.speed}}},
+              {"visibility",
+               {{"balls", c.visibility.balls}, {"rho", c.visibility.rho}, {"form", form}, {"point_stride", c.visibility.point_stride}}},
+              {"solver",
+               {{"memory", c.solver.memory},
+                {"g_epsilon", c.solver.g_epsilon},
+                {"past", c.solver.past},
+                {"delta", c.solver.delta},
+                {"max_iterations", c.solver.max_iterations},
+                {"max_linesearch", c.solver.max_linesearch}}},
+              {"check", {{"spacing", c.check.spacing}, {"limit_tolerance", c.check.limit_tolerance}}},
+              {"max_restarts", c.max_restarts},
+              {"restart_collision_gain", c.restart_collision_gain},
+              {"restart_iterations", c.restart_iterations}}
+      .dump();
+}
+
+namespace {
+
+json cameraJson(const geometry::CameraModel& c) {
+  json rows = json::array();
+  const Eigen::Matrix4d m = c.body_from_camera.matrix();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return {{"width", c.intrinsics.width}, {"height", c.intrinsics.height}, {"fx", c.intrinsics.fx}, {"fy", c.intrinsics.fy},
+          {"cx", c.intrinsics.cx},       {"cy", c.intrinsics.cy},         {"T_body_camera", rows}};
+}
+json vec3Json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+json voxelsJson(const std::vector<Eigen::Vector3i>& voxels) {
+  json out = json::array();
+  for (const Eigen::Vector3i& v : voxels) out.push_back({v.x(), v.y(), v.z()});
+  return out;
+}
+
+}  // namespace
+
+std::string trajectoryPiecesJson(const traj::Trajectory& trajectory) { return piecesJson(trajectory).dump(); }
+
+std::string replanSnapshotJson(const ReplanSnapshot& s, const std::string& depth_png) {
+  const planner::ReplanRequest& r = s.request;
+  const map::LocalGridConfig& g = s.config.grid;
+  json grid = {{"size", vec3Json(g.size)},           {"resolution", g.resolution}, {"min_range", g.min_range},
+               {"max_range", g.max_range},           {"pixel_skip", g.pixel_skip}, {"occupied_threshold", g.occupied_threshold},
+               {"virtual_floor", nullptr},           {"virtual_ceiling", nullptr}};
+  if (g.virtual_floor) grid["virtual_floor"] = *g.virtual_floor; else grid.erase("virtual_floor");
+  if (g.virtual_ceiling) grid["virtual_ceiling"] = *g.virtual_ceiling; else grid.erase("virtual_ceiling");
+  const Eigen::Quaterniond& q = r.depth_pose.orientation;
+  json out = {{"mode", "replan"},
+              {"depth", {{"image", depth_png}, {"camera", cameraJson(s.depth_camera)}}},
+              {"fpv", {{"camera", cameraJson(s.fpv_camera)}}},
+              {"pose", {{"p", vec3Json(r.depth_pose.position)}, {"q", {q.w(), q.x(), q.y(), q.z()}}}},
+              {"position", vec3Json(r.start.col(0))},
+              {"velocity", vec3Json(r.start.col(1))},
+              {"acceleration", vec3Json(r.start.col(2))},
+              {"time", s.time},
+              {"throttle", r.throttle},
+              {"intent", {{"throttle", {{"max_speed", s.config.intent.throttle.max_speed}, {"deadzone", s.config.intent.throttle.deadzone}}}}},
+              {"optimizer", json::parse(optimizerConfigJson(s.config.optimizer))},
+              {"map",
+               {{"grid", grid},
+                {"center", vec3Json(s.window_center)},
+                {"fuse_depth", false},
+                {"free_voxels", voxelsJson(s.free)},
+                {"occupied_voxels", voxelsJson(s.occupied)}}}};
+  if (r.gaze) {
+    out["fixation"] = {{"u", r.gaze->pixel.x()}, {"v", r.gaze->pixel.y()}, {"t", r.gaze->t},
+                       {"state", intent::toString(r.gaze->state)}, {"support", r.gaze->support}};
+  } else if (r.rc) {
+    out["rc"] = {{"roll", r.rc->roll}, {"pitch", r.rc->pitch}, {"climb", r.rc->climb}};
+  }
+  return out.dump();
 }
 
 std::string solvePlanProblem(const std::string& json_text, const traj::OptimizerConfig& config,

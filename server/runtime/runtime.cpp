@@ -236,6 +236,8 @@ void Runtime::tick(double now) {
     // The fixation this replan answers (planned or not: a failed one is retried at the next depth
     // frame, not at every tick).
     if (gaze_) last_planned_fixation_ = gaze_estimate_.pixel;
+    last_inputs_ = ReplanInputs{now, request, *depth_};
+    last_inputs_->request.depth = nullptr;  // (the copy's frame is last_inputs_->depth)
     try {
       planner::Plan plan = planner_.replan(request);
       record.status = plan.status;

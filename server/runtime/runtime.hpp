@@ -92,6 +92,14 @@ struct RuntimeStats {
   std::size_t max_history = 100000;
 };
 
+// What one replan was given (replan snapshots): the request, with its depth frame kept here
+// (request.depth is null in the copy).
+struct ReplanInputs {
+  double t = 0.0;
+  planner::ReplanRequest request;
+  link::DepthFrame depth;
+};
+
 // The RC-only baseline's sticks (optional; when given instead of a gaze source, the runtime
 // flies the RC method).
 using link::SticksSource;
@@ -105,6 +113,7 @@ class Runtime {
   // One tick at time `now` (seconds, non-decreasing): call it at the control rate (100 Hz).
   void tick(double now);
 
+  const RuntimeConfig& config() const { return config_; }  // as given (the planner's own is prepared from it)
   Mode mode() const { return mode_; }
   const std::string& modeReason() const { return mode_reason_; }  // why the last brake or hover
   const RuntimeStats& stats() const { return stats_; }
@@ -115,6 +124,9 @@ class Runtime {
   const intent::FilteredGaze& filteredGaze() const { return gaze_estimate_; }
   const std::optional<link::ThrottleSample>& throttleSample() const { return throttle_sample_; }  // the newest
   const planner::Planner& planner() const { return planner_; }
+  // The newest replan's inputs (set at every replan; the planner's grid is the one it used until
+  // the next depth frame is fused).
+  const std::optional<ReplanInputs>& lastReplanInputs() const { return last_inputs_; }
   // Threads lent to the planner's ESDF refresh (results do not depend on them).
   void setWorkers(map::Workers workers) { planner_.setWorkers(std::move(workers)); }
 
@@ -153,6 +165,7 @@ class Runtime {
   bool have_focus_ = false;
   link::TrajectorySetpoint setpoint_;
   std::optional<planner::Plan> last_plan_;
+  std::optional<ReplanInputs> last_inputs_;
   RuntimeStats stats_;
   bool started_ = false;
 };

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <deque>
+#include <fstream>
 #include <future>
 #include <mutex>
 #include <stdexcept>
@@ -19,6 +20,8 @@
 #include "hardware/sim/sim_vehicle.hpp"
 #include "server/eval/metrics.hpp"
 #include "server/eval/trial.hpp"
+#include "server/mapio/map_files.hpp"
+#include "server/plan/plan_io.hpp"
 #include "server/session/jpeg.hpp"
 #include "server/session/messages.hpp"
 
@@ -126,6 +129,26 @@ class PilotThrottle final : public link::ThrottleSource {
   PilotInputs& inputs_;
 };
 
+// The depth camera in whole millimetres (a D435's z16 stream): what a 16-bit PNG keeps exactly.
+class MillimetreDepthCamera final : public link::DepthCamera {
+ public:
+  explicit MillimetreDepthCamera(std::unique_ptr<sim::SimDepthCamera> camera) : camera_(std::move(camera)) {}
+  const geometry::CameraModel& model() const override { return camera_->model(); }
+  std::optional<link::DepthFrame> poll(double now) override {
+    std::optional<link::DepthFrame> f = camera_->poll(now);
+    if (f) {
+      for (float& z : f->image.depth) {
+        const double mm = std::isfinite(z) && z > 0.0f ? std::round(static_cast<double>(z) * 1000.0) : 0.0;
+        z = mm > 65535.0 ? 0.0f : static_cast<float>(mm) * 0.001f;  // as readDepthPng reads it back
+      }
+    }
+    return f;
+  }
+
+ private:
+  std::unique_ptr<sim::SimDepthCamera> camera_;
+};
+
 // What the video thread needs for one FPV frame.
 struct FrameRequest {
   std::shared_ptr<const sim::Scenario> scenario;
@@ -147,9 +170,9 @@ struct Flight {
     sim::SimCameraConfig camera;
     camera.rate = config.depth_rate;
     camera.render.threads = 1;
-    depth = std::make_unique<sim::SimDepthCamera>(scenario->world, vehicle, config.depth_camera, config.depth_noise,
-                                                  (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull,
-                                                  camera);
+    depth = std::make_unique<MillimetreDepthCamera>(std::make_unique<sim::SimDepthCamera>(
+        scenario->world, vehicle, config.depth_camera, config.depth_noise,
+        (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull, camera));
     runtime = std::make_unique<runtime::Runtime>(eval::scenarioRuntimeConfig(*scenario, config.runtime), vehicle, *depth,
                                                  config.fpv_camera, throttle, &inputs, nullptr);
     last_mode_reason = runtime->modeReason();
@@ -158,7 +181,7 @@ struct Flight {
 
   std::shared_ptr<const sim::Scenario> scenario;
   sim::SimVehicle vehicle;
-  std::unique_ptr<sim::SimDepthCamera> depth;
+  std::unique_ptr<MillimetreDepthCamera> depth;
   PilotInputs inputs;
   PilotThrottle throttle;
   std::unique_ptr<runtime::Runtime> runtime;
@@ -212,6 +235,14 @@ struct Session::Impl {
   bool video_quit = false;
 
   std::thread control, video;
+
+  // A replan snapshot asked for (control thread, under `mutex`).
+  struct SnapshotRequest {
+    std::promise<Session::Snapshot> done;
+  };
+  std::shared_ptr<SnapshotRequest> snapshot_request;
+  long snapshot_count = 0;
+  void captureSnapshot(Flight& f, SnapshotRequest& request);
 
   void run();
   void videoLoop();
@@ -381,6 +412,76 @@ SessionStatus Session::status() const {
 
 const SessionConfig& Session::config() const { return impl_->config; }
 
+Session::Snapshot Session::saveSnapshot(double timeout_s) {
+  auto request = std::make_shared<Impl::SnapshotRequest>();
+  std::future<Snapshot> result = request->done.get_future();
+  {
+    std::lock_guard lock(impl_->mutex);
+    if (impl_->snapshot_request) throw std::runtime_error("a snapshot is being taken already");
+    impl_->snapshot_request = request;
+  }
+  if (result.wait_for(std::chrono::duration<double>(timeout_s)) != std::future_status::ready) {
+    std::lock_guard lock(impl_->mutex);
+    if (impl_->snapshot_request == request) {
+      impl_->snapshot_request.reset();
+      throw std::runtime_error("no replan within " + std::to_string(timeout_s) +
+                               " s: a snapshot captures a replan as it happens (the drone replans while it is flown)");
+    }
+  }
+  return result.get();  // (taken just as the wait ran out, or failed with the reason)
+}
+
+void Session::Impl::captureSnapshot(Flight& f, SnapshotRequest& request) {
+  try {
+    const auto& inputs = f.runtime->lastReplanInputs();
+    if (!inputs) throw std::runtime_error("no replan inputs");
+    const planner::Planner& planner = f.runtime->planner();
+    server::ReplanSnapshot s;
+    s.config = f.runtime->config().planner;  // as given: the planner prepares it again (radius allowance)
+    s.depth_camera = planner.depthCamera();
+    s.fpv_camera = planner.fpvCamera();
+    s.request = inputs->request;
+    s.request.depth = &inputs->depth.image;
+    s.time = inputs->t;
+    s.window_center = planner.windowCenter(inputs->depth.pose);
+    s.occupied = planner.grid().voxels(map::VoxelState::kOccupied);
+    s.free = planner.grid().voxels(map::VoxelState::kFree);
+    std::filesystem::path dir = config.snapshot_dir.empty() ? std::filesystem::temp_directory_path() / "gpa-snapshots"
+                                                            : config.snapshot_dir;
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw std::runtime_error("cannot create the snapshot folder " + dir.string() + ": " + ec.message());
+    char stem[96];
+    std::snprintf(stem, sizeof stem, "replan-%llu-f%d-%.2f-%ld", static_cast<unsigned long long>(f.epoch_ns / 1000000ull),
+                  f.flight, inputs->t, ++snapshot_count);
+    Session::Snapshot out;
+    out.problem = dir / (std::string(stem) + ".json");
+    out.depth = dir / (std::string(stem) + "-depth.png");
+    try {
+      server::writeDepthPng(out.depth.string(), inputs->depth.image);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(std::string("cannot write the depth PNG: ") + e.what());
+    }
+    std::ofstream file(out.problem);
+    file << server::replanSnapshotJson(s, out.depth.filename().string()) << "\n";
+    if (!file) throw std::runtime_error("cannot write " + out.problem.string());
+    out.t = inputs->t;
+    const auto& plan = f.runtime->lastPlan();
+    out.status = plan ? planner::toString(plan->status) : "none";
+    if (plan && plan->optimized) {
+      out.pieces = server::trajectoryPiecesJson(plan->result.trajectory);
+      out.local_target = plan->intent.target.point;
+      out.path = plan->intent.path.path;
+      out.iterations = plan->result.iterations;
+      out.searched_legs = plan->searched_legs;
+    }
+    emit(f, "snapshot", "replan at t = " + std::to_string(inputs->t) + " s saved to " + out.problem.string());
+    request.done.set_value(std::move(out));
+  } catch (...) {
+    request.done.set_exception(std::current_exception());
+  }
+}
+
 // ---- The control thread ---------------------------------------------------------------------------
 
 void Session::Impl::run() {
@@ -431,7 +532,16 @@ void Session::Impl::tick(Flight& f) {
   const double t = static_cast<double>(f.k) * dt;
   const Eigen::Vector3d before = f.vehicle.state().position;
   f.vehicle.advanceTo(t);
+  const int replans_before = f.runtime->stats().replans + f.runtime->stats().failures;
   f.runtime->tick(t);
+  if (f.runtime->stats().replans + f.runtime->stats().failures != replans_before) {  // a replan ran: its grid is the planner's now
+    std::shared_ptr<SnapshotRequest> request;
+    {
+      std::lock_guard lock(mutex);
+      request = std::exchange(snapshot_request, nullptr);
+    }
+    if (request) captureSnapshot(f, *request);
+  }
   f.t = t;
   clock = t;
   const link::VehicleState s = f.vehicle.state();
@@ -453,7 +563,7 @@ void Session::Impl::tick(Flight& f) {
   if (f.k % 10 == 0) f.flown.push_back(s.position);
 
   // Contact with the world (ground truth), one episode per run of contact ticks.
-  const double radius = f.runtime->planner().config().optimizer.drone_radius;
+  const double radius = f.runtime->config().planner.optimizer.drone_radius;  // the true one (not with the map allowance)
   const sim::WorldDistance d = f.scenario->world.signedDistance(s.position);
   const double clearance = d.distance - radius;
   if (!f.min_clearance || clearance < *f.min_clearance) f.min_clearance = clearance;

@@ -14,16 +14,21 @@
 // the loop. Inputs (gaze, throttle) and commands come from any thread through small mutexed
 // slots, stamped with the simulation clock as they arrive.
 //
+// The simulated depth camera delivers whole millimetres, as a D435's 16-bit z16 stream does, so a
+// replan snapshot's depth PNG holds the very image the planner saw.
+//
 // Output goes through the Sink: one call per message, from the control or the video thread, with
 // the time the message describes (capture time, ns since the epoch: the flight's start on the
 // wall clock plus its simulation time).
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "hardware/sim/renderer.hpp"
 #include "hardware/sim/scenario.hpp"
@@ -61,6 +66,7 @@ struct SessionConfig {
   int render_threads = 1;       // the FPV renderer's threads
   bool realtime = true;         // false: the simulation clock runs as fast as the CPU allows
   std::size_t max_scene_voxels = 4000;  // mapped voxels in one /scene message (nearest first)
+  std::filesystem::path snapshot_dir;    // replan snapshots go here (default: <temp>/gpa-snapshots)
   SessionConfig();
 };
 std::string validate(const SessionConfig& config);  // empty when valid, else what is wrong
@@ -104,6 +110,19 @@ class Session {
   void stop();                        // pauses it: the drone hangs where it is, frozen
   void reset();                       // a new flight of the same scenario, at its start, ready
   void reset(sim::Scenario scenario); // ... of another scenario
+  // Saves the next replan (within timeout_s) as gpa-plan's replan problem: a JSON file and its
+  // depth PNG in snapshot_dir. Throws std::runtime_error when no replan comes in time (nobody
+  // flies) or a file cannot be written.
+  struct Snapshot {
+    std::filesystem::path problem, depth;  // the files
+    double t = 0.0;                        // the replan's time
+    std::string status;                    // its plan status
+    std::string pieces;                    // its trajectory, as gpa-plan prints it (JSON), "" if none
+    Eigen::Vector3d local_target = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> path;     // its topological path (start, waypoints, local target)
+    int iterations = 0, searched_legs = 0;
+  };
+  Snapshot saveSnapshot(double timeout_s = 3.0);
   // Something for /session/events from outside (the pilot role taken, a parameter set).
   void event(const std::string& kind, const std::string& message);
 

@@ -94,7 +94,7 @@ TEST_F(GpaAppTest, ConnectingClientLearnsCapabilitiesChannelsAndServices) {
     EXPECT_EQ(c.channels[topic]["encoding"], "json") << topic;
     EXPECT_TRUE(json::parse(c.channels[topic]["schema"].get<std::string>()).is_object()) << topic;
   }
-  for (const char* s : {"start", "stop", "reset", "select_scenario", "take_pilot", "release_pilot", "status"}) {
+  for (const char* s : {"start", "stop", "reset", "select_scenario", "take_pilot", "release_pilot", "save_snapshot", "status"}) {
     EXPECT_EQ(c.services.count(s), 1u) << s;
   }
   // The state streams, stamped with wall-clock nanoseconds of the flight.
@@ -246,6 +246,7 @@ TEST_F(GpaAppTest, ThirtyKindsOfBadMessageEachGetANamedErrorAndTheConnectionServ
       {"service: scenario name missing", call("select_scenario", "{}"), "name: expected a scenario name", true},
       {"service: wrong pilot token", call("take_pilot", R"({"token":"x"})"), "wrong pilot token", true},
       {"service: token not a string", call("take_pilot", R"({"token":5})"), "token: expected the pilot token", true},
+      {"service: snapshot while nobody flies", call("save_snapshot", "{}"), "no replan within", true},
   };
   ASSERT_GE(cases.size(), 30u);  // the issue's bar: at least 30 kinds
 

@@ -26,6 +26,7 @@
 #include "server/app/gpa_app.hpp"
 #include "server/eval/trial.hpp"
 #include "tests/common/foxglove_client.hpp"
+#include "tests/common/gpa_plan_runner.hpp"
 
 namespace gpa::app {
 namespace {
@@ -228,6 +229,37 @@ TEST(GpaServerLive, PilotFliesTheRacingCourseByGazeAndThrottleAndPassesRings) {
   EXPECT_EQ(pilot.collisions(), 0);
   EXPECT_EQ(pilot.errors(), 0);
   EXPECT_GE(s.passed, 3);  // the server's own count agrees
+
+  // A replan of this flight, saved through the service, is the same plan when gpa-plan solves it.
+  FoxgloveClient instructor(app.port());
+  const auto saved = instructor.call("save_snapshot");
+  ASSERT_TRUE(saved.ok) << saved.error;
+  const json& r = saved.response;
+  ASSERT_EQ(r["status"], "planned") << r.dump();
+  const std::string problem = r["problem"].get<std::string>();
+  const test::PlanRun run = test::runCommand(GPA_PLAN_EXE, "'" + problem + "'");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json replayed = json::parse(run.out);
+  ASSERT_EQ(replayed["status"], "planned");
+  // What the online plan and the replay say of the intent (printed when they differ).
+  const std::string both = "online: target " + r["local_target"].dump() + " path " + r["path"].dump() + " iterations " +
+                           r["iterations"].dump() + " searched " + r["searched_legs"].dump() + "\nreplay: target " +
+                           replayed["intent"]["local_target"].dump() + " path " + replayed["intent"]["path"].dump() +
+                           " iterations " + replayed["plan"].value("iterations", json()).dump() + " searched " +
+                           replayed.value("searched_legs", json()).dump();
+  SCOPED_TRACE(both);
+  const traj::Trajectory online = test::trajectoryFrom(json{{"pieces", r["pieces"]}});
+  const traj::Trajectory offline = test::trajectoryFrom(replayed["plan"]);
+  ASSERT_EQ(offline.pieceCount(), online.pieceCount());
+  double worst = 0.0;
+  for (int i = 0; i < online.pieceCount(); ++i) {
+    worst = std::max(worst, std::abs(online.piece(i).duration - offline.piece(i).duration));
+    worst = std::max(worst, (online.piece(i).coeffs - offline.piece(i).coeffs).cwiseAbs().maxCoeff());
+  }
+  std::printf("snapshot %s: %d pieces, largest difference %.3g\n", problem.c_str(), online.pieceCount(), worst);
+  EXPECT_LE(worst, 1e-9);
+  std::filesystem::remove(problem);
+  std::filesystem::remove(r["depth"].get<std::string>());
 }
 
 TEST(GpaServerLive, EightViewersAndOneClientThatNeverReadsLeaveThePilotsReplanRate) {

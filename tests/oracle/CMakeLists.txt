@@ -6,3 +6,11 @@ add_library(lbfgs_peer INTERFACE)
 target_include_directories(lbfgs_peer INTERFACE ${LBFGS_INCLUDE_DIR})
 target_link_libraries(lbfgs_peer INTERFACE ${LBFGS_LIBRARY})
 gpa_add_tests(oracle gpa_server lbfgs_peer)
+
+# Foxglove's own client library (npm @foxglove/ws-protocol over `ws`) against a real gpa-server:
+# an independent implementation of foxglove.websocket.v1. Its packages: npm ci --prefix
+# tests/oracle/foxglove_ws (tests/run does it). Serial: it measures the FPV stream's frame rate.
+find_program(NODE node REQUIRED)
+add_test(NAME foxglove_ws_protocol_oracle
+         COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_ws/oracle.mjs $<TARGET_FILE:gpa-server>)
+set_tests_properties(foxglove_ws_protocol_oracle PROPERTIES LABELS oracle RUN_SERIAL TRUE TIMEOUT 120)

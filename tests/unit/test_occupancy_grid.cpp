@@ -123,6 +123,42 @@ TEST(LocalOccupancyGrid, RaycastingOccupiesSurfacesAndClearsFreeSpace) {
   EXPECT_EQ(f.grid.state(voxelIndex(Eigen::Vector3d(-1, 0, 1), 0.1)), VoxelState::kUnknown);
 }
 
+// A saved grid (its voxels in each state) rebuilt in a fresh grid at the same window: every
+// voxel's state and inflation as before, after the window has moved between frames (the replan
+// snapshots of gpa-server rely on it).
+TEST(LocalOccupancyGrid, ItsVoxelsInEachStateRebuildTheSameGrid) {
+  const auto world = wallAndPillar();
+  const Pose a = poseAt({0, 0, 1}), b = poseAt({0.73, 0.21, 1.05});
+  LocalGridConfig config;
+  config.virtual_floor = 0.0;
+  LocalOccupancyGrid grid(config);
+  grid.moveTo(a.position);
+  grid.integrate(test::renderDepth(world, defaultCamera(), a), defaultCamera(), a);
+  grid.moveTo(b.position);
+  grid.integrate(test::renderDepth(world, defaultCamera(), b), defaultCamera(), b);
+  const auto occupied = grid.voxels(VoxelState::kOccupied), free = grid.voxels(VoxelState::kFree);
+  ASSERT_GT(occupied.size(), 500u);
+  ASSERT_GT(free.size(), 5000u);
+  LocalOccupancyGrid copy(config);
+  copy.moveTo(b.position);
+  EXPECT_EQ(copy.markFree(free), free.size());
+  std::vector<Eigen::Vector3f> centres;
+  for (const Eigen::Vector3i& v : occupied) centres.push_back(voxelCenter(v, config.resolution).cast<float>());
+  EXPECT_EQ(copy.markOccupied(centres), centres.size());
+  ASSERT_EQ(copy.window().min_index, grid.window().min_index);
+  const VoxelBox& w = grid.window();
+  int differ_state = 0, differ_inflated = 0;
+  for (int z = 0; z < w.size.z(); ++z)
+    for (int y = 0; y < w.size.y(); ++y)
+      for (int x = 0; x < w.size.x(); ++x) {
+        const Eigen::Vector3i v = w.min_index + Eigen::Vector3i(x, y, z);
+        differ_state += grid.state(v) != copy.state(v);
+        differ_inflated += grid.inflated(v) != copy.inflated(v);
+      }
+  EXPECT_EQ(differ_state, 0);
+  EXPECT_EQ(differ_inflated, 0);
+}
+
 TEST(LocalOccupancyGrid, NaiveMarchingClearsEverythingEarlyStopNearlyAllAtAFractionOfTheCost) {
   auto world = wallAndPillar();
   world.boxes.push_back({Eigen::Vector3d(-5, -8, -1), Eigen::Vector3d(8, 8, 0)});  // a floor

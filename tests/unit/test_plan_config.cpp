@@ -75,3 +75,56 @@ TEST(PlanConfig, MissingFileIsNamed) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/planner.json"), std::string::npos);
   }
 }
+
+// optimizerConfigJson is parseOptimizerConfig's inverse: every field of a config unlike the
+// defaults comes back (gpa-server's replan snapshots carry the config this way).
+TEST(PlanConfig, WrittenConfigParsesBackToItself) {
+  gpa::traj::OptimizerConfig c;
+  c.drone_radius = 0.31;
+  c.safety_margin = 0.07;
+  c.limits = {2.5, 5.5, 25.0};
+  c.piece_length = 0.8;
+  c.kappa = 10;
+  c.max_kappa = 40;
+  c.weights.visibility = 0.0;
+  c.weights.time = 17.5;
+  c.visibility.balls = 12;
+  c.visibility.rho = 0.6;
+  c.visibility.form = gpa::traj::VisibilityForm::kIros2021;
+  c.visibility.point_stride = 3;
+  c.solver.memory = 9;
+  c.solver.delta = 2e-4;
+  c.solver.max_iterations = 123;
+  c.check.spacing = 0.03;
+  c.max_restarts = 2;
+  c.restart_collision_gain = 3.0;
+  c.restart_iterations = 20;
+  const std::string text = gpa::server::optimizerConfigJson(c);
+  const gpa::traj::OptimizerConfig back = parseOptimizerConfig(text);
+  EXPECT_EQ(gpa::server::optimizerConfigJson(back), text);
+  EXPECT_EQ(back.drone_radius, 0.31);
+  EXPECT_EQ(back.visibility.form, gpa::traj::VisibilityForm::kIros2021);
+  EXPECT_EQ(back.solver.max_iterations, 123);
+  EXPECT_EQ(back.restart_iterations, 20);
+  EXPECT_NE(text, gpa::server::optimizerConfigJson(gpa::traj::OptimizerConfig{}));
+}
+
+// A replan problem's filtered gaze ("fixation") and inline optimiser config are checked by name.
+TEST(PlanConfig, ReplanFixationAndOptimizerErrorsNameTheField) {
+  const std::string head = R"({"mode":"replan","throttle":0.5,"pose":{"p":[0,0,1],"q":[1,0,0,0]},)"
+                           R"("depth":{"image":"none.png","camera":{"width":64,"height":48,"fx":50,"fy":50,"cx":31.5,"cy":23.5}},)";
+  auto error = [&](const std::string& rest) {
+    try {
+      gpa::server::solvePlanProblem(head + rest, {});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"dreaming","support":3}})").find("fixation.state"), std::string::npos);
+  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"fixating","support":-1}})").find("fixation.support"), std::string::npos);
+  EXPECT_NE(error(R"("fixation":{"u":1,"t":0,"state":"fixating","support":1}})").find("fixation.v"), std::string::npos);
+  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"fixating","support":1},"gaze":[]})").find("give one of"), std::string::npos);
+  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"fixating","support":1},"optimizer":{"kappa":0}})").find("optimizer.kappa"),
+            std::string::npos);
+}
