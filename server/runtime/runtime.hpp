@@ -127,6 +127,7 @@ class Runtime {
   // The newest replan's inputs (set at every replan; the planner's grid is the one it used until
   // the next depth frame is fused).
   const std::optional<ReplanInputs>& lastReplanInputs() const { return last_inputs_; }
+  const std::optional<link::DepthFrame>& depthFrame() const { return depth_; }  // the newest one
   // Threads lent to the planner's ESDF refresh (results do not depend on them).
   void setWorkers(map::Workers workers) { planner_.setWorkers(std::move(workers)); }
 

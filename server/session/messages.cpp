@@ -397,12 +397,12 @@ std::string sceneUpdateJson(std::uint64_t ns, const SceneContent& s) {
   }
   json map = entity(ns, "map");
   if (!s.voxels.empty()) {
-    // One cube per mapped voxel would be a large message; a LINE_LIST-free way that Foxglove draws
-    // fast is a cube list: cubes share a size and colour.
-    for (const Eigen::Vector3f& v : s.voxels) {
-      map["cubes"].push_back({{"pose", pose(v.cast<double>())},
-                              {"size", vec3(Eigen::Vector3d::Constant(s.voxel_size))},
-                              {"color", color(0.55, 0.55, 0.6, 0.8)}});
+    // One cube a voxel (the caller bounds their number), shaded by height so that depth reads.
+    for (const SceneVoxel& v : s.voxels) {
+      const double shade = std::clamp(0.45 + 0.15 * v.center.z(), 0.45, 0.85);
+      map["cubes"].push_back({{"pose", pose(v.center.cast<double>())},
+                              {"size", vec3(Eigen::Vector3d::Constant(v.size))},
+                              {"color", color(shade, shade, shade + 0.05, 0.85)}});
     }
   }
   entities.push_back(std::move(map));

@@ -62,12 +62,15 @@ struct FpvAnnotations {           // everything in the FPV camera's pixels (our 
 };
 std::string imageAnnotationsJson(std::uint64_t timestamp_ns, const FpvAnnotations& a);
 
+struct SceneVoxel {  // a mapped voxel (the global map's, coarser where it was decimated for display)
+  Eigen::Vector3f center = Eigen::Vector3f::Zero();
+  float size = 0.1f;
+};
 struct SceneContent {
   const sim::World* world = nullptr;   // the course and obstacles (as known to the scenario)
   std::vector<int> course;             // course elements (world indices), in order
   int next_element = 0;                // the course element to take next
-  std::vector<Eigen::Vector3f> voxels; // mapped occupied voxel centres
-  double voxel_size = 0.1;
+  std::vector<SceneVoxel> voxels;      // the global map's occupied voxels
   std::vector<Eigen::Vector3d> topology;      // start, waypoints, local target of the last plan
   std::vector<Eigen::Vector3d> planned, flown;
   bool include_world = true;           // the (static) course and obstacles

@@ -11,13 +11,13 @@
 #include <mutex>
 #include <stdexcept>
 #include <thread>
-#include <unordered_map>
-#include <unordered_set>
 #include <utility>
 #include <vector>
 
 #include "hardware/sim/sim_sensors.hpp"
 #include "hardware/sim/sim_vehicle.hpp"
+#include "planner/map/depth_points.hpp"
+#include "planner/map/global/global_map.hpp"
 #include "server/eval/metrics.hpp"
 #include "server/eval/trial.hpp"
 #include "server/mapio/map_files.hpp"
@@ -62,6 +62,7 @@ std::string validate(const SessionConfig& c) {
   if (!positive(c.state_rate) || c.state_rate > c.control_rate) return "state_rate: must be positive and at most control_rate";
   if (!positive(c.scene_rate)) return "scene_rate: must be positive";
   if (!positive(c.metrics_rate)) return "metrics_rate: must be positive";
+  if (!positive(c.map_rate)) return "map_rate: must be positive";
   if (c.jpeg_quality < 1 || c.jpeg_quality > 100) return "jpeg_quality: must be 1..100";
   if (c.render_threads < 1 || c.render_threads > 16) return "render_threads: must be 1..16";
   return {};
@@ -195,6 +196,8 @@ struct Flight {
   std::vector<eval::TraceSample> samples;
   std::vector<Eigen::Vector3d> flown;  // every 0.1 s
   std::size_t replans_seen = 0;
+  int depth_frames_seen = 0;
+  double next_map = 0.0;  // time the global map takes its next frame
   runtime::Mode last_mode = runtime::Mode::kHover;
   std::string last_mode_reason;
   int resolved_seen = 0;
@@ -218,7 +221,6 @@ struct Session::Impl {
   runtime::RuntimeConfig runtime_config;               // for the next flight
   std::atomic<double> clock{0.0};                      // the flight's simulation time
   std::atomic<long> overruns{0}, video_frames{0};
-  std::unordered_set<std::uint64_t> global_voxels;     // the mapped voxels of the whole flight
 
   // Commands for the control thread.
   std::mutex mutex;
@@ -234,7 +236,20 @@ struct Session::Impl {
   std::optional<FrameRequest> frame_request;
   bool video_quit = false;
 
-  std::thread control, video;
+  std::thread control, video, mapper;
+
+  // The mapper thread and what it shares (under map_mutex).
+  struct MapRequest {
+    int flight = 0;
+    link::DepthFrame frame;
+  };
+  std::mutex map_mutex;
+  std::condition_variable map_wake;
+  std::optional<MapRequest> map_request;  // newest wins
+  bool map_quit = false;
+  int map_flight = -1;                     // the flight the display voxels belong to
+  std::vector<SceneVoxel> map_display;
+  void mapLoop();
 
   // A replan snapshot asked for (control thread, under `mutex`).
   struct SnapshotRequest {
@@ -270,7 +285,6 @@ struct Session::Impl {
       clock = 0.0;
     }
     next.reset();
-    global_voxels.clear();
     updateStatus();
   }
   void updateStatus() {
@@ -322,6 +336,7 @@ Session::Session(const SessionConfig& config, sim::Scenario scenario, Sink sink,
   impl_->newFlight(impl_->next_scenario);
   impl_->control = std::thread([this] { impl_->run(); });
   impl_->video = std::thread([this] { impl_->videoLoop(); });
+  impl_->mapper = std::thread([this] { impl_->mapLoop(); });
 }
 
 Session::~Session() {
@@ -337,6 +352,12 @@ Session::~Session() {
   }
   impl_->video_wake.notify_all();
   impl_->video.join();
+  {
+    std::lock_guard lock(impl_->map_mutex);
+    impl_->map_quit = true;
+  }
+  impl_->map_wake.notify_all();
+  impl_->mapper.join();
 }
 
 std::string Session::pushGaze(double u, double v, double confidence) {
@@ -585,6 +606,17 @@ void Session::Impl::tick(Flight& f) {
     }
   }
   publishReplans(f);
+  if (f.runtime->stats().depth_frames != f.depth_frames_seen) {  // a new depth frame was fused
+    f.depth_frames_seen = f.runtime->stats().depth_frames;
+    if (t + 1e-9 >= f.next_map && f.runtime->depthFrame()) {
+      f.next_map = t + 1.0 / config.map_rate;
+      {
+        std::lock_guard lock(map_mutex);
+        map_request = MapRequest{f.flight, *f.runtime->depthFrame()};
+      }
+      map_wake.notify_one();
+    }
+  }
 
   auto every = [&](double rate) {
     const long n = std::max(1L, std::lround(config.control_rate / rate));
@@ -709,45 +741,16 @@ void Session::Impl::trackCourse(Flight& f) {
 }
 
 void Session::Impl::publishScene(Flight& f) {
-  // The mapped voxels of the whole flight: the local window's occupied voxels replace, inside the
-  // window, what was mapped there before (what the drone saw free again is free again).
-  const map::LocalOccupancyGrid& grid = f.runtime->planner().grid();
-  const double res = grid.resolution();
-  auto key = [](const Eigen::Vector3i& i) {
-    return (static_cast<std::uint64_t>(i.x() & 0x1fffff) << 42) | (static_cast<std::uint64_t>(i.y() & 0x1fffff) << 21) |
-           static_cast<std::uint64_t>(i.z() & 0x1fffff);
-  };
-  auto unkey = [](std::uint64_t k) {
-    auto field = [](std::uint64_t v) {
-      const auto x = static_cast<int>(v & 0x1fffff);
-      return x >= 0x100000 ? x - 0x200000 : x;
-    };
-    return Eigen::Vector3i(field(k >> 42), field(k >> 21), field(k));
-  };
-  const map::VoxelBox& window = grid.window();
-  for (auto it = global_voxels.begin(); it != global_voxels.end();) {
-    it = window.contains(unkey(*it)) ? global_voxels.erase(it) : std::next(it);
-  }
-  for (const Eigen::Vector3f& c : grid.occupiedVoxelCenters()) {
-    global_voxels.insert(key(map::voxelIndex(c.cast<double>(), res)));
-  }
-  if (!wants(Topic::kScene)) return;  // (the map above is kept up to date all the same)
+  if (!wants(Topic::kScene)) return;
   SceneContent scene;
   scene.world = &f.scenario->world;
   scene.course = f.scenario->course;
   scene.next_element = f.course.resolved;
-  scene.voxel_size = res;
   const Eigen::Vector3d p = f.vehicle.state().position;
-  std::vector<std::pair<double, Eigen::Vector3f>> voxels;
-  voxels.reserve(global_voxels.size());
-  for (const std::uint64_t k : global_voxels) {
-    const Eigen::Vector3d c = (unkey(k).cast<double>() + Eigen::Vector3d::Constant(0.5)) * res;
-    voxels.emplace_back((c - p).squaredNorm(), c.cast<float>());
+  {
+    std::lock_guard lock(map_mutex);
+    if (map_flight == f.flight) scene.voxels = map_display;
   }
-  const std::size_t n = std::min(voxels.size(), config.max_scene_voxels);
-  std::partial_sort(voxels.begin(), voxels.begin() + static_cast<std::ptrdiff_t>(n), voxels.end(),
-                    [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (std::size_t i = 0; i < n; ++i) scene.voxels.push_back(voxels[i].second);
   if (const auto& plan = f.runtime->lastPlan(); plan && plan->intent.valid) scene.topology = plan->intent.path.path;
   const traj::Trajectory& traj = f.runtime->trajectory();
   for (double tau = 0.0; traj.pieceCount() > 0 && tau <= traj.duration(); tau += 0.05) scene.planned.push_back(traj.position(tau));
@@ -788,6 +791,36 @@ void Session::Impl::publishMetrics(Flight& f) {
   m.overruns = overruns;
   m.video_frames = video_frames;
   sink(Topic::kSessionMetrics, f.ns(f.t), sessionMetricsJson(m));
+}
+
+// ---- The mapper thread ----------------------------------------------------------------------------
+
+void Session::Impl::mapLoop() {
+  const geometry::CameraModel& camera = config.depth_camera;
+  std::optional<map::GlobalMap> global;
+  int flight_of_map = -1;
+  for (;;) {
+    MapRequest r;
+    {
+      std::unique_lock lock(map_mutex);
+      map_wake.wait(lock, [&] { return map_quit || map_request.has_value(); });
+      if (map_quit) return;
+      r = std::move(*map_request);
+      map_request.reset();
+    }
+    if (r.flight != flight_of_map || !global) {  // a new flight maps afresh
+      global.emplace();
+      flight_of_map = r.flight;
+    }
+    const std::vector<Eigen::Vector3f> points = map::depthToWorldPoints(r.frame.image, camera, r.frame.pose);
+    const Eigen::Vector3d origin = (r.frame.pose.worldFromBody() * camera.body_from_camera).translation();
+    global->insertScan(points, origin);
+    std::vector<SceneVoxel> display;
+    for (const map::DisplayVoxel& v : global->occupiedForDisplay(config.max_scene_voxels)) display.push_back({v.center, v.size});
+    std::lock_guard lock(map_mutex);
+    map_flight = flight_of_map;
+    map_display = std::move(display);
+  }
 }
 
 // ---- The video thread -----------------------------------------------------------------------------

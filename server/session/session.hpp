@@ -9,7 +9,8 @@
 // flight's physics exact even when a tick runs late (a replan, a depth frame): the simulated
 // drone waits for its pilot computer, which is what the real one cannot do, so the real hardware
 // link (later) runs the planner off the control thread; here the late tick is caught up and
-// counted (overruns). The video thread renders and JPEG-encodes the FPV frames the control thread
+// counted (overruns). The mapper thread feeds the global map (OctoMap, planner/map/global) with
+// the newest depth frame a few times a second, for the scene's voxels. The video thread renders and JPEG-encodes the FPV frames the control thread
 // asks for (newest wins: a frame not yet begun is replaced by a newer one), so video never delays
 // the loop. Inputs (gaze, throttle) and commands come from any thread through small mutexed
 // slots, stamped with the simulation clock as they arrive.
@@ -62,6 +63,7 @@ struct SessionConfig {
   double state_rate = 50.0;     // Hz of /vehicle/state and /tf
   double scene_rate = 2.0;      // Hz of /scene
   double metrics_rate = 1.0;    // Hz of /session/metrics
+  double map_rate = 2.0;        // Hz of depth frames fed to the global map (OctoMap) for /scene
   int jpeg_quality = 80;        // 1..100
   int render_threads = 1;       // the FPV renderer's threads
   bool realtime = true;         // false: the simulation clock runs as fast as the CPU allows

@@ -11,12 +11,14 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <thread>
 #include <unistd.h>
 #include <vector>
 
+#include "hardware/sim/scenario.hpp"
 #include "server/app/gpa_app.hpp"
 #include "tests/common/foxglove_client.hpp"
 
@@ -110,6 +112,34 @@ TEST_F(GpaAppTest, ConnectingClientLearnsCapabilitiesChannelsAndServices) {
   // HTTP on the same port.
   EXPECT_EQ(test::httpGet(app_->port(), "/").result_int(), 200);
   EXPECT_NE(test::httpGet(app_->port(), "/healthz").body().find(app_->api().sessionId()), std::string::npos);
+}
+
+// /scene: the course as the scenario has it (one line a ring or gate), the obstacles, and the
+// global map's voxels once the depth camera has seen something (the drone hovers, the clock runs).
+TEST_F(GpaAppTest, SceneCarriesTheCourseAndTheGlobalMapsVoxels) {
+  const sim::Scenario racing = sim::loadScenario("racing");
+  FoxgloveClient c(app_->port());
+  c.subscribe("/scene");
+  json scene;
+  std::size_t cubes = 0;
+  for (int i = 0; i < 10 && cubes == 0; ++i) {
+    const auto in = c.untilTopic("/scene");
+    ASSERT_TRUE(in);
+    scene = json::parse(in->payload);
+    for (const json& e : scene["entities"]) {
+      if (e["id"] == "map") cubes = e["cubes"].size();
+    }
+  }
+  EXPECT_GT(cubes, 0u);
+  std::map<std::string, json> entities;
+  for (const json& e : scene["entities"]) entities[e["id"].get<std::string>()] = e;
+  ASSERT_EQ(entities.count("course"), 1u);
+  EXPECT_EQ(entities["course"]["lines"].size(), racing.course.size());
+  EXPECT_EQ(entities["course"]["frame_id"], "world");
+  ASSERT_EQ(entities.count("paths"), 1u);
+  for (const json& cube : entities["map"]["cubes"]) {  // voxels at the map's resolution or coarser
+    EXPECT_GE(cube["size"]["x"].get<double>(), 0.1 - 1e-6);
+  }
 }
 
 TEST_F(GpaAppTest, ObserverPublishIsRefusedAndTheFlightIgnoresIt) {
@@ -275,6 +305,22 @@ TEST_F(GpaAppTest, ThirtyKindsOfBadMessageEachGetANamedErrorAndTheConnectionServ
   // And the flight went on: the state still streams, and the server still runs.
   EXPECT_TRUE(pilot.untilTopic("/vehicle/state"));
   EXPECT_GE(app_->api().stats().errors_sent, cases.size());
+}
+
+// The one bad message that ends a connection: a text frame that is not UTF-8 (RFC 6455 makes the
+// server fail it with close code 1007; Beast does). The server and the other clients go on.
+TEST_F(GpaAppTest, TextThatIsNotUtf8ClosesOnlyThatConnection) {
+  FoxgloveClient watcher(app_->port());
+  watcher.subscribe("/vehicle/state");
+  FoxgloveClient bad(app_->port());
+  bad.sendText(std::string("{\"op\":\"subscribe\",\"x\":\"\xc3\x28\"}"));  // 0xC3 0x28: an invalid sequence
+  std::optional<Incoming> after;
+  for (int i = 0; i < 5 && (after = bad.next(std::chrono::milliseconds(1000))); ++i) {
+  }
+  EXPECT_FALSE(after) << "the connection should be closed";
+  EXPECT_TRUE(watcher.untilTopic("/vehicle/state"));
+  FoxgloveClient next(app_->port());
+  EXPECT_EQ(next.server_info.value("op", ""), "serverInfo");
 }
 
 TEST_F(GpaAppTest, RateLimitDropsAFloodAndSaysSo) {

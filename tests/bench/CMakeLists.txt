@@ -3,7 +3,10 @@ find_package(benchmark REQUIRED)
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 add_executable(gpa-bench ${bench_sources})
 target_include_directories(gpa-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(gpa-bench PRIVATE gpa_planner gpa_server dynamicedt3d benchmark::benchmark_main)
+target_link_libraries(gpa-bench PRIVATE gpa_planner gpa_server dynamicedt3d benchmark::benchmark_main Boost::headers Threads::Threads)
+# GCC 12's false -Wmaybe-uninitialized in Beast's parsers (see tests/api/CMakeLists.txt), inlined
+# into the FPV stream benchmark's viewers.
+set_source_files_properties(bench_fpv_stream.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 
 # gpa-bench-check: the MINCO and ESDF budgets of DESIGN.md, read from a gpa-bench JSON report.
 add_executable(gpa-bench-check check_budgets.cpp)
@@ -30,3 +33,8 @@ add_test(NAME render_budgets
   COMMAND sh -c "$<TARGET_FILE:gpa-bench> --benchmark_filter=BM_RenderFrames/2 --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out=render-bench.json --benchmark_out_format=json > /dev/null && $<TARGET_FILE:gpa-bench-check> render-bench.json"
   WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(render_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 300)
+# gpa-server's FPV stream (issue 6): JPEG to 8 viewers within one core at 30 fps.
+add_test(NAME stream_budgets
+  COMMAND sh -c "$<TARGET_FILE:gpa-bench> --benchmark_filter=BM_FpvStream/8 --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out=stream-bench.json --benchmark_out_format=json > /dev/null && $<TARGET_FILE:gpa-bench-check> stream-bench.json"
+  WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(stream_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 300)

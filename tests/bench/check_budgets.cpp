@@ -18,6 +18,9 @@
 //   - one 640 x 480 depth frame and one FPV frame of the forest on two threads
 //     (BM_RenderFrames/2) at most 28 ms (real time): inside a 30 Hz frame (33 ms) with margin
 //     for this shared machine's drift (measured 21-23 ms on a quiet machine).
+//   The FPV stream, when BM_FpvStream is in the report:
+//   - one 640 x 480 frame JPEG-encoded, wrapped and sent to 8 viewers (BM_FpvStream/8) at most
+//     33.3 ms of process CPU time (all threads): one core at 30 fps.
 // Prints each check and a closing "N passed, N failed" line; exits non-zero on any failure,
 // and when the report holds none of the groups.
 #include <algorithm>
@@ -33,6 +36,7 @@ namespace {
 struct Figures {
   std::map<std::string, double> per_piece_s;    // benchmark name -> seconds per piece
   std::map<std::string, double> real_ns;        // benchmark name -> real time per iteration, ns
+  std::map<std::string, double> cpu_ns;         // benchmark name -> CPU time per iteration, ns
   std::map<std::string, double> max_abs_err_m;  // benchmark name -> that user counter
 };
 
@@ -60,6 +64,7 @@ Figures read(const nlohmann::json& report) {
     if (b.contains("per_piece")) f.per_piece_s[name] = b.at("per_piece").get<double>();
     if (b.contains("max_abs_err_m")) f.max_abs_err_m[name] = b.at("max_abs_err_m").get<double>();
     f.real_ns[name] = toNs(b.at("real_time").get<double>(), b.value("time_unit", "ns"));
+    f.cpu_ns[name] = toNs(b.at("cpu_time").get<double>(), b.value("time_unit", "ns"));
   }
   return f;
 }
@@ -107,7 +112,8 @@ int main(int argc, char** argv) {
   const bool fusion = holds("BM_DepthFusion");
   const bool topology = holds("BM_TopologicalPath");
   const bool render = holds("BM_RenderFrames");
-  if (!minco && !esdf && !fusion && !topology && !render) {
+  const bool stream = holds("BM_FpvStream");
+  if (!minco && !esdf && !fusion && !topology && !render && !stream) {
     check(false, "the report holds no MINCO, ESDF, depth fusion, topological path or render benchmarks");
   }
   if (minco) {
@@ -184,6 +190,13 @@ int main(int argc, char** argv) {
       std::snprintf(line, sizeof line, "BM_RenderFrames/2: %.2f ms per depth + FPV frame pair on two threads (budget 28)",
                     t * 1e-6);
       check(t <= 28e6, line);
+    }
+  }
+  if (stream) {
+    const double t = need(f.cpu_ns, "BM_FpvStream/8");
+    if (t > 0) {
+      std::snprintf(line, sizeof line, "BM_FpvStream/8: %.2f ms of CPU per 640 x 480 JPEG frame to 8 viewers (budget 33.3)", t * 1e-6);
+      check(t <= 33.3e6, line);
     }
   }
   std::printf("budgets: %d passed, %d failed\n", passed, failed);

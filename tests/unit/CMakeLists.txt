@@ -10,6 +10,7 @@ target_compile_definitions(test_gpa_eval PRIVATE GPA_EVAL_EXE="$<TARGET_FILE:gpa
 add_dependencies(test_gpa_eval gpa-eval)
 target_link_libraries(test_gpa_eval PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(test_foxglove_protocol PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(test_session_messages PRIVATE nlohmann_json::nlohmann_json)
 # Independent readers and writers for the map tests: OctoMap's own OcTree reads our .bt export,
 # OpenCV writes and reads the depth PNGs directly.
 target_link_libraries(test_global_map PRIVATE octomap octomath)

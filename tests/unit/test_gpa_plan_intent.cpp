@@ -388,10 +388,10 @@ TEST(GpaPlanIntent, BadInputNamesTheField) {
   auto errorOf = [&](json p) { return run(s, p, 2).value("error", ""); };
   json p = good;
   p.erase("gaze");
-  EXPECT_NE(errorOf(p).find("gaze: give either gaze"), std::string::npos);
+  EXPECT_NE(errorOf(p).find("gaze: give one of gaze (samples), fixation"), std::string::npos);
   p = good;
   p["rc"] = {{"pitch", 1.0}};
-  EXPECT_NE(errorOf(p).find("gaze: give either gaze"), std::string::npos);
+  EXPECT_NE(errorOf(p).find("gaze: give one of gaze (samples), fixation"), std::string::npos);
   p = good;
   p["gaze"][3]["confidence"] = 1.5;
   EXPECT_NE(errorOf(p).find("gaze[3].confidence: expected a number in [0, 1]"), std::string::npos);
