@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/forest_world.hpp"
 #include "common/poses.hpp"
 #include "hardware/sim/renderer.hpp"
 #include "server/api/api_server.hpp"
@@ -34,21 +35,6 @@ namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
 
-gpa::sim::World forest() {
-  gpa::sim::World w(gpa::sim::Aabb{Eigen::Vector3d(-5, -12, -1), Eigen::Vector3d(62, 12, 4)});
-  w.addFloor();
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> ux(1.0, 61.0), uy(-10.0, 10.0), ur(0.1, 0.3);
-  for (int i = 0; i < 750; ++i) {
-    gpa::sim::Primitive p;
-    p.id = "tree";
-    p.id += std::to_string(i);
-    p.color = Eigen::Vector3f(0.35f, 0.55f, 0.25f);
-    p.shape = gpa::sim::Cylinder{Eigen::Vector2d(ux(rng), uy(rng)), ur(rng), 0.0, 2.0};
-    w.add(p);
-  }
-  return w;
-}
 
 // A viewer: connects, subscribes to channel 1 and counts the frames it reads until the server closes.
 class Viewer {
@@ -88,7 +74,7 @@ class Viewer {
 };
 
 void BM_FpvStream(benchmark::State& state) {
-  const gpa::sim::World w = forest();
+  const gpa::sim::World w = gpa::bench::forest();
   const gpa::geometry::CameraModel fpv = gpa::eval::defaultFpvCamera();
   const gpa::link::RgbImage image = gpa::sim::renderFpv(w, fpv, gpa::test::poseAt({0.0, 0.0, 1.0}, 0.1));
   gpa::api::ApiServerConfig config;
@@ -118,7 +104,7 @@ void BM_FpvStream(benchmark::State& state) {
 }
 
 void BM_FpvRender(benchmark::State& state) {
-  const gpa::sim::World w = forest();
+  const gpa::sim::World w = gpa::bench::forest();
   const gpa::geometry::CameraModel fpv = gpa::eval::defaultFpvCamera();
   const gpa::geometry::Pose pose = gpa::test::poseAt({0.0, 0.0, 1.0}, 0.1);
   gpa::sim::RenderConfig one;

@@ -7,30 +7,15 @@
 #include <random>
 #include <string>
 
+#include "bench/forest_world.hpp"
 #include "common/poses.hpp"
 #include "hardware/sim/renderer.hpp"
 
 namespace {
 
-gpa::sim::World forest() {
-  gpa::sim::World w(gpa::sim::Aabb{Eigen::Vector3d(-5, -12, -1), Eigen::Vector3d(62, 12, 4)});
-  w.addFloor();
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> ux(1.0, 61.0), uy(-10.0, 10.0), ur(0.1, 0.3);
-  for (int i = 0; i < 750; ++i) {
-    gpa::sim::Primitive p;
-    p.id = "tree";
-    p.id += std::to_string(i);
-    p.color = Eigen::Vector3f(0.35f, 0.55f, 0.25f);
-    const double x = ux(rng), y = uy(rng), r = ur(rng);
-    p.shape = gpa::sim::Cylinder{Eigen::Vector2d(x, y), r, 0.0, 2.0};
-    w.add(p);
-  }
-  return w;
-}
 
 void BM_RenderFrames(benchmark::State& state) {
-  const gpa::sim::World w = forest();
+  const gpa::sim::World w = gpa::bench::forest();
   const gpa::geometry::CameraModel cam;
   const gpa::geometry::Pose pose = gpa::test::poseAt({0.0, 0.0, 1.0}, 0.1);
   gpa::sim::RenderConfig config;
@@ -50,7 +35,7 @@ void BM_RenderFrames(benchmark::State& state) {
 // the shading: BM_RayCast/0 through World::raycast (the grid walk), /1 through a ViewRays built
 // per frame (its build included). Items: rays.
 void BM_RayCast(benchmark::State& state) {
-  const gpa::sim::World w = forest();
+  const gpa::sim::World w = gpa::bench::forest();
   const gpa::geometry::CameraModel cam;
   const Eigen::Isometry3d world_from_camera =
       gpa::test::poseAt({0.0, 0.0, 1.0}, 0.1).worldFromBody() * cam.body_from_camera;

@@ -57,9 +57,11 @@ Figures read(const nlohmann::json& report) {
     const std::string aggregate = b.value("aggregate_name", "");
     if (has_median ? aggregate != "median" : !aggregate.empty()) continue;
     std::string name = b.value("run_name", b.at("name").get<std::string>());
-    const std::string real_time = "/real_time";  // UseRealTime() benchmarks carry it in their names
-    if (name.size() > real_time.size() && name.compare(name.size() - real_time.size(), real_time.size(), real_time) == 0) {
-      name.resize(name.size() - real_time.size());
+    // UseRealTime() and MeasureProcessCPUTime() benchmarks carry them in their names.
+    for (const std::string suffix : {"/real_time", "/process_time"}) {
+      if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+        name.resize(name.size() - suffix.size());
+      }
     }
     if (b.contains("per_piece")) f.per_piece_s[name] = b.at("per_piece").get<double>();
     if (b.contains("max_abs_err_m")) f.max_abs_err_m[name] = b.at("max_abs_err_m").get<double>();
