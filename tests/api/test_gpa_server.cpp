@@ -381,23 +381,3 @@ TEST_F(GpaAppTest, ServicesControlTheFlightAndParametersAreListedAndSet) {
 
 }  // namespace
 }  // namespace gpa::app
-
-namespace gpa::app {
-namespace {
-
-// --fast: the simulation clock is not paced to the wall clock (the drone hovers, nobody watches,
-// and a second of wall time carries several of the flight's).
-TEST(GpaAppFast, TheClockRunsAheadOfTheWallClock) {
-  GpaAppConfig c = testConfig();
-  c.session.realtime = false;
-  GpaApp app(c);
-  app.start();
-  std::this_thread::sleep_for(std::chrono::seconds(1));
-  const session::SessionStatus s = app.session().status();
-  app.stop();
-  EXPECT_EQ(s.state, session::RunState::kRunning);
-  EXPECT_GT(s.t, 2.0);
-}
-
-}  // namespace
-}  // namespace gpa::app

@@ -2,7 +2,7 @@
 // under the sanitizers, whose slowdown is not the server's): FPV frames that OpenCV decodes,
 // arriving at 25 fps or more; a pilot who flies the racing course over the network by gaze and
 // throttle and passes its rings; and eight viewers plus one client that never reads while that
-// pilot's replan rate holds.
+// pilot's replan rate holds; and --fast running the clock ahead of the wall clock.
 //
 // The pilot is the simulator's gaze operator (hardware/sim/operators) run in the test process:
 // it sees the drone only through /vehicle/state and speaks only the protocol, as a person at the
@@ -163,6 +163,23 @@ class NetworkPilot {
   std::atomic<int> passed_{0}, missed_{0}, collisions_{0}, replans_{0}, errors_{0};
   std::atomic<double> t_{0.0};
 };
+
+// --fast: the simulation clock is not paced to the wall clock (the drone hovers and nobody
+// watches, so a second of wall time carries several of the flight's).
+TEST(GpaServerLive, FastModeRunsTheClockAheadOfTheWallClock) {
+  GpaAppConfig c = liveConfig();
+  c.session.realtime = false;
+  GpaApp app(c);
+  app.start();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  const session::SessionStatus s = app.session().status();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  app.stop();
+  std::printf("--fast: %.1f s of flight in %.2f s\n", s.t, wall);
+  EXPECT_EQ(s.state, session::RunState::kRunning);
+  EXPECT_GT(s.t, 2.0 * wall);
+}
 
 TEST(GpaServerLive, FpvFramesDecodeAtTwentyFiveFramesASecondOrMore) {
   GpaApp app(liveConfig());
