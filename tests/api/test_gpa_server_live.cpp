@@ -1,4 +1,4 @@
-// gpa-server live, in real time (labels api and live; ctest runs them one at a time, and not
+// gpa-server live, in real time (label live; ctest runs them one at a time, and not
 // under the sanitizers, whose slowdown is not the server's): FPV frames that OpenCV decodes,
 // arriving at 25 fps or more; a pilot who flies the racing course over the network by gaze and
 // throttle and passes its rings; and eight viewers plus one client that never reads while that
