@@ -89,7 +89,7 @@ class PilotInputs final : public link::GazeSource {
     s.pixel = Eigen::Vector2d(u * width_ - 0.5, v * height_ - 0.5);  // normalised -> pixel centres
     s.confidence = confidence;
     std::lock_guard lock(mutex_);
-    if (gaze_.size() >= 512) gaze_.pop_front();  // a second's worth at most (120 Hz tracker, 4 s)
+    if (gaze_.size() >= 512) gaze_.pop_front();  // bounded: about 4 s of a 120 Hz tracker between polls
     gaze_.push_back(s);
     last_gaze_ = s;
   }
