@@ -1,7 +1,7 @@
 # libgpa_server and the executables: the JSON problem format (plan/), map and depth files
 # (mapio/), the onboard runtime (runtime/), trials and metrics (eval/), the foxglove.websocket.v1
-# codec and the Beast server (api/), the live flight (session/), gpa-server's wiring of the two
-# (app/), and gpa-plan, gpa-eval and gpa-server.
+# codec and the Beast server (api/), the live flight (session/), volunteer training (training/),
+# gpa-server's wiring of them (app/), and gpa-plan, gpa-eval and gpa-server.
 
 # Files on disk (OpenCV imgcodecs, PCL io, OctoMap) in a library of their own, so those headers
 # and flags reach only map_files.cpp.
@@ -13,12 +13,18 @@ target_link_libraries(gpa_mapio PUBLIC gpa_planner gpa_global_map
 target_include_directories(gpa_mapio SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
 target_compile_definitions(gpa_mapio PRIVATE ${PCL_DEFINITIONS})
 
+# Volunteer training programs and the results store (training/): no Beast, nlohmann-json only in
+# its .cpp; the session's report types are plain structs (headers only, no link to gpa_server).
+add_library(gpa_training STATIC training/training.cpp)
+target_include_directories(gpa_training PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gpa_training PUBLIC gpa_planner gpa_hardware PRIVATE nlohmann_json::nlohmann_json)
+
 file(GLOB GPA_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plan/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/session/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 add_library(gpa_server STATIC ${GPA_SERVER_SOURCES})
 target_include_directories(gpa_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gpa_server PUBLIC gpa_planner gpa_hardware gpa_mapio
+target_link_libraries(gpa_server PUBLIC gpa_planner gpa_hardware gpa_mapio gpa_training
   PRIVATE nlohmann_json::nlohmann_json Boost::headers Threads::Threads spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(gpa_server SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 

@@ -19,16 +19,19 @@ namespace {
 const char* const kUsage =
     "usage: gpa-server [--config FILE] [--scenario NAME|FILE] [--bind ADDR] [--port N]\n"
     "                  [--pilot-token T] [--realtime|--fast] [--web-root DIR] [--snapshot-dir DIR]\n"
-    "                  [--log-level LEVEL]\n"
+    "                  [--results-dir DIR] [--log-level LEVEL]\n"
     "\n"
     "Runs one live flight of the scenario (default racing) on the embedded simulator and serves the\n"
     "console and the foxglove.websocket.v1 API on http://ADDR:PORT (default 127.0.0.1:8080; --port 0\n"
     "picks a free port). Prints \"listening on http://ADDR:PORT\" and the pilot token (random unless\n"
-    "given): the connection whose URL carries ?token=<T> flies the drone by /operator/gaze and\n"
-    "/operator/throttle. --realtime (default) paces the simulation to the wall clock; --fast runs it\n"
-    "as fast as the CPU allows. --config: a planner config (assets/config/planner.json's format).\n"
+    "given): the connection whose URL carries ?token=<T> flies the drone by /operator/gaze (or\n"
+    "/operator/sticks in an rc flight) and /operator/throttle. --realtime (default) paces the\n"
+    "simulation to the wall clock; --fast runs it as fast as the CPU allows. --config: a planner config (assets/config/planner.json's format).\n"
     "--snapshot-dir: where the save_snapshot service writes replans as gpa-plan problems\n"
     "(default: <temp>/gpa-snapshots).\n"
+    "--results-dir: where volunteer training results are kept (training-results.jsonl, appended;\n"
+    "GET /training/results.csv exports them); created if missing (default: $XDG_DATA_HOME/gpa-console\n"
+    "or ~/.local/share/gpa-console).\n"
     "--log-level: trace, debug, info (default), warn, error, off. SIGINT/SIGTERM stop it cleanly.\n";
 
 [[noreturn]] void usageError(const std::string& message) {
@@ -43,6 +46,13 @@ std::string defaultWebRoot() {
 #else
   return "web";
 #endif
+}
+
+// $XDG_DATA_HOME/gpa-console, else ~/.local/share/gpa-console ("" when neither is set).
+std::filesystem::path defaultResultsDir() {
+  if (const char* x = std::getenv("XDG_DATA_HOME"); x != nullptr && *x == '/') return std::filesystem::path(x) / "gpa-console";
+  if (const char* h = std::getenv("HOME"); h != nullptr && *h != '\0') return std::filesystem::path(h) / ".local" / "share" / "gpa-console";
+  return {};
 }
 
 }  // namespace
@@ -89,6 +99,9 @@ int main(int argc, char** argv) {
       config.session.realtime = false;
     } else if (a == "--snapshot-dir") {
       config.session.snapshot_dir = value();
+    } else if (a == "--results-dir") {
+      config.results_dir = value();
+      if (config.results_dir.empty()) usageError("--results-dir: must not be empty");
     } else if (a == "--web-root") {
       config.api.web_root = value();
     } else if (a == "--log-level") {
@@ -103,6 +116,13 @@ int main(int argc, char** argv) {
   if (!std::filesystem::is_directory(config.api.web_root)) {
     std::cerr << "gpa-server: --web-root: " << config.api.web_root << " is not a directory\n";
     return 2;
+  }
+  if (config.results_dir.empty()) {
+    config.results_dir = defaultResultsDir();
+    if (config.results_dir.empty()) {
+      std::cerr << "gpa-server: --results-dir: no default (neither XDG_DATA_HOME nor HOME is set): give one\n";
+      return 2;
+    }
   }
   // SIGINT and SIGTERM are waited for below, by this thread alone: block them before any thread starts.
   sigset_t signals;

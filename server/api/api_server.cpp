@@ -62,6 +62,21 @@ bool offersSubprotocol(beast::string_view header) {
   return false;
 }
 
+// A query component, percent-decoded ('+' is a space).
+std::string percentDecode(beast::string_view raw) {
+  std::string out;
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    auto hex = [](char c) { return std::isxdigit(static_cast<unsigned char>(c)) != 0; };
+    if (raw[i] == '%' && i + 2 < raw.size() && hex(raw[i + 1]) && hex(raw[i + 2])) {
+      out.push_back(static_cast<char>(std::stoi(std::string(raw.substr(i + 1, 2)), nullptr, 16)));
+      i += 2;
+    } else {
+      out.push_back(raw[i] == '+' ? ' ' : raw[i]);
+    }
+  }
+  return out;
+}
+
 // The value of `key` in the query of a request target ("/path?a=1&token=x"), percent-decoded.
 std::string queryValue(beast::string_view target, beast::string_view key) {
   const std::size_t q = target.find('?');
@@ -73,20 +88,26 @@ std::string queryValue(beast::string_view target, beast::string_view key) {
     rest = amp == beast::string_view::npos ? beast::string_view() : rest.substr(amp + 1);
     const std::size_t eq = pair.find('=');
     if (pair.substr(0, eq) != key || eq == beast::string_view::npos) continue;
-    const beast::string_view raw = pair.substr(eq + 1);
-    std::string out;
-    for (std::size_t i = 0; i < raw.size(); ++i) {
-      auto hex = [](char c) { return std::isxdigit(static_cast<unsigned char>(c)) != 0; };
-      if (raw[i] == '%' && i + 2 < raw.size() && hex(raw[i + 1]) && hex(raw[i + 2])) {
-        out.push_back(static_cast<char>(std::stoi(std::string(raw.substr(i + 1, 2)), nullptr, 16)));
-        i += 2;
-      } else {
-        out.push_back(raw[i] == '+' ? ' ' : raw[i]);
-      }
-    }
-    return out;
+    return percentDecode(pair.substr(eq + 1));
   }
   return {};
+}
+
+// Every parameter of a request target's query, percent-decoded (the first value of a name).
+HttpQuery parseQuery(beast::string_view target) {
+  HttpQuery out;
+  const std::size_t q = target.find('?');
+  if (q == beast::string_view::npos) return out;
+  beast::string_view rest = target.substr(q + 1);
+  while (!rest.empty()) {
+    const std::size_t amp = rest.find('&');
+    const beast::string_view pair = rest.substr(0, amp);
+    rest = amp == beast::string_view::npos ? beast::string_view() : rest.substr(amp + 1);
+    if (pair.empty()) continue;
+    const std::size_t eq = pair.find('=');
+    out.emplace(percentDecode(pair.substr(0, eq)), eq == beast::string_view::npos ? std::string() : percentDecode(pair.substr(eq + 1)));
+  }
+  return out;
 }
 
 }  // namespace
@@ -106,6 +127,9 @@ struct ApiServer::Impl {
     ServiceHandler handler;
   };
   std::vector<ServiceEntry> services;
+  std::map<std::string, HttpRouteHandler> routes;
+  std::set<std::uint32_t> latched;  // channel ids
+  std::map<std::uint32_t, std::pair<std::uint64_t, std::string>> latched_last;  // newest message (I/O thread)
   std::uint64_t next_client_id = 1;
   std::unique_ptr<std::atomic<long>[]> subscribers;  // per channel id (sized at start)
   std::weak_ptr<Impl> self;  // for the sessions' service replies
@@ -293,6 +317,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         subs_[s.id] = s.channel_id;
         sub_of_channel_[s.channel_id] = s.id;
         ++server_.subscribers[s.channel_id];
+        if (const auto last = server_.latched_last.find(s.channel_id); last != server_.latched_last.end()) {
+          enqueueData(s.channel_id, messageDataFrame(s.id, last->second.first, last->second.second));
+        }
       }
     }
   }
@@ -500,6 +527,25 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       res.set(http::field::content_type, "application/json");
       return reply(std::move(res));
     }
+    const std::string path = target.substr(0, target.find('?'));
+    if (const auto route = server_.routes.find(path); route != server_.routes.end()) {
+      HttpRouteResponse out;
+      try {
+        out = route->second(parseQuery(req.target()));
+      } catch (const std::exception& e) {
+        out = HttpRouteResponse{500, "text/plain; charset=utf-8", {}, std::string("internal error: ") + e.what() + "\n"};
+      }
+      http::response<http::string_body> res{static_cast<http::status>(out.status), req.version()};
+      res.set(http::field::server, "gpa-server");
+      res.set(http::field::content_type, out.content_type);
+      res.set(http::field::cache_control, "no-cache");
+      for (const auto& [name, value] : out.headers) res.set(name, value);
+      res.keep_alive(req.keep_alive());
+      res.body() = std::move(out.body);
+      res.prepare_payload();
+      if (req.method() == http::verb::head) res.body().clear();  // (the length stays the GET's)
+      return reply(std::move(res));
+    }
     const StaticFile file = resolveStaticFile(server_.config.web_root, target);
     if (!file.error.empty()) return reply(plain(req, static_cast<http::status>(file.status), file.error + "\n"));
     http::file_body::value_type body;
@@ -597,11 +643,18 @@ std::uint32_t ApiServer::addService(const std::string& name, const std::string& 
 ApiServer::~ApiServer() { stop(); }
 
 std::uint32_t ApiServer::addChannel(const std::string& topic, const std::string& encoding, const std::string& schema_name,
-                                    const std::string& schema) {
+                                    const std::string& schema, bool latched) {
   if (impl_->started) throw std::logic_error("ApiServer::addChannel after start()");
   const auto id = static_cast<std::uint32_t>(impl_->channels.size() + 1);
   impl_->channels.push_back({id, topic, encoding, schema_name, schema});
+  if (latched) impl_->latched.insert(id);
   return id;
+}
+
+void ApiServer::addHttpRoute(const std::string& path, HttpRouteHandler handler) {
+  if (impl_->started) throw std::logic_error("ApiServer::addHttpRoute after start()");
+  if (path.empty() || path.front() != '/') throw std::invalid_argument("ApiServer::addHttpRoute: a path begins with /");
+  impl_->routes[path] = std::move(handler);
 }
 
 void ApiServer::start() {
@@ -637,6 +690,7 @@ void ApiServer::publish(std::uint32_t channel_id, std::uint64_t timestamp_ns, st
   if (!impl_->started || impl_->stopped) return;  // nobody to send it to (and nothing would run it)
   net::post(impl_->ioc, [impl = impl_.get(), channel_id, timestamp_ns, payload = std::move(payload)] {
     for (const auto& s : impl->sessions) s->publish(channel_id, timestamp_ns, payload);
+    if (impl->latched.count(channel_id) != 0) impl->latched_last[channel_id] = {timestamp_ns, payload};
   });
 }
 

@@ -2,7 +2,8 @@
 // Boost 1.74 examples advanced_server and websocket chat-multi, with their unbounded queues
 // bounded). Beast stays inside api_server.cpp (a pimpl), so this header is cheap to include.
 //
-// HTTP: GET/HEAD /healthz (JSON status and the session id), the files of the web root
+// HTTP: GET/HEAD /healthz (JSON status and the session id), the application's routes
+// (addHttpRoute), the files of the web root
 // (static_files.hpp: no way out of it), 405 for other methods. WebSocket: an upgrade that offers
 // the subprotocol foxglove.websocket.v1 gets it echoed, then serverInfo (with a session id that
 // changes on every start) and one advertise of the channels; an upgrade without it, or from an
@@ -29,6 +30,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -83,6 +85,17 @@ struct ApiHandlers {
 using ServiceReply = std::function<void(bool ok, std::string payload_or_error)>;
 using ServiceHandler = std::function<void(const ClientContext&, std::string_view request, ServiceReply reply)>;
 
+// An HTTP route of the application (GET and HEAD): the query's parameters, percent-decoded, in;
+// the response out. Runs on the I/O thread: it must be quick.
+struct HttpRouteResponse {
+  int status = 200;
+  std::string content_type = "text/plain; charset=utf-8";
+  std::vector<std::pair<std::string, std::string>> headers;  // e.g. {"Content-Disposition", "attachment; ..."}
+  std::string body;
+};
+using HttpQuery = std::map<std::string, std::string>;  // a name given twice: the first value
+using HttpRouteHandler = std::function<HttpRouteResponse(const HttpQuery& query)>;
+
 struct ApiServerStats {
   std::size_t clients = 0;          // WebSocket connections open now
   std::size_t frames_dropped = 0;   // outgoing data frames dropped (replaced or over the queue bound)
@@ -98,8 +111,12 @@ class ApiServer {
   ApiServer& operator=(const ApiServer&) = delete;
 
   // A server channel, advertised to every client that connects after start(). Before start() only.
+  // Latched: the newest message is kept and sent at once to every new subscriber (a status that
+  // changes seldom).
   std::uint32_t addChannel(const std::string& topic, const std::string& encoding, const std::string& schema_name,
-                           const std::string& schema);
+                           const std::string& schema, bool latched = false);
+  // An HTTP route for GET and HEAD of `path` (exactly, with any query). Before start() only.
+  void addHttpRoute(const std::string& path, HttpRouteHandler handler);
   // Handlers of client channels and parameters (before start() only).
   void setHandlers(ApiHandlers handlers);
   // A service (JSON request and response), advertised on connect. Before start() only.

@@ -28,6 +28,16 @@ using api::StatusLevel;
 
 constexpr const char* kGazeTopic = "/operator/gaze";
 constexpr const char* kThrottleTopic = "/operator/throttle";
+constexpr const char* kSticksTopic = "/operator/sticks";
+constexpr const char* kClientTopics = "/operator/gaze, /operator/throttle, /operator/sticks";
+constexpr const char* kTrainingTopic = "/training/status";
+
+bool isClientTopic(const std::string& topic) { return topic == kGazeTopic || topic == kThrottleTopic || topic == kSticksTopic; }
+
+std::uint64_t wallNowNs() {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
 
 // One tunable setting of the runtime config: where it lives and its range.
 struct Tunable {
@@ -72,6 +82,52 @@ std::string okReply(const std::string& message, json extra = json::object()) {
   return extra.dump();
 }
 
+// training_begin's request as a program: every field checked, unknown fields refused.
+std::string parseProgram(const json& j, training::Program& p) {
+  static const std::vector<std::string> kFields = {"volunteer", "scenario", "intent", "perception_aware",
+                                                   "practice", "trials", "time_limit_s"};
+  for (const auto& [key, value] : j.items()) {
+    if (std::find(kFields.begin(), kFields.end(), key) == kFields.end()) {
+      return "unknown field \"" + key + "\" (volunteer, scenario, intent, perception_aware, practice, trials, time_limit_s)";
+    }
+  }
+  auto text = [&](const char* key, std::string& out) -> std::string {
+    const auto it = j.find(key);
+    if (it == j.end()) return std::string(key) + ": missing";
+    if (!it->is_string()) return std::string(key) + ": expected a string, got " + it->type_name();
+    out = it->get<std::string>();
+    return {};
+  };
+  if (std::string e = text("volunteer", p.volunteer); !e.empty()) return e;
+  if (std::string e = text("scenario", p.scenario); !e.empty()) return e;
+  std::string intent;
+  if (std::string e = text("intent", intent); !e.empty()) return e + " (gaze or rc)";
+  if (intent == "gaze") {
+    p.intent = sim::OperatorKind::kGaze;
+  } else if (intent == "rc") {
+    p.intent = sim::OperatorKind::kRc;
+  } else {
+    return "intent: \"" + intent + "\" is neither gaze nor rc";
+  }
+  if (const auto it = j.find("perception_aware"); it != j.end()) {
+    if (!it->is_boolean()) return std::string("perception_aware: expected true or false, got ") + it->type_name();
+    p.perception_aware = it->get<bool>();
+  }
+  for (const auto& [key, out] : {std::pair<const char*, int*>{"practice", &p.practice}, {"trials", &p.trials}}) {
+    const auto it = j.find(key);
+    if (it == j.end()) continue;
+    if (!it->is_number_integer()) return std::string(key) + ": expected a whole number, got " + it->dump();
+    const long long v = it->get<long long>();
+    if (v < 0 || v > 20) return std::string(key) + ": " + std::to_string(v) + " is outside 0..20";
+    *out = static_cast<int>(v);
+  }
+  if (const auto it = j.find("time_limit_s"); it != j.end() && !it->is_null()) {
+    if (!it->is_number()) return std::string("time_limit_s: expected a number of seconds, got ") + it->type_name();
+    p.time_limit_s = it->get<double>();
+  }
+  return {};
+}
+
 }  // namespace
 
 std::string randomToken() {
@@ -86,6 +142,10 @@ struct GpaApp::Impl {
   GpaAppConfig config;
   api::ApiServer server;
   std::array<std::uint32_t, session::kTopicCount> channel{};
+  std::uint32_t training_channel = 0;
+  std::uint32_t calibration_channel = 0, static_channel = 0;  // latched: published once, at the start
+  std::string calibration_message, static_message;
+  std::unique_ptr<training::Training> training;
   std::unique_ptr<session::Session> session;
 
   std::mutex mutex;  // the pilot role and the refusal notices
@@ -155,8 +215,8 @@ struct GpaApp::Impl {
   std::optional<HandlerStatus> onClientMessage(const api::ClientContext& client, const api::ClientChannel& channel,
                                                std::string_view payload) {
     const std::string& topic = channel.topic;
-    if (topic != kGazeTopic && topic != kThrottleTopic) {
-      return HandlerStatus{StatusLevel::kError, topic + ": not a client channel of this server (/operator/gaze, /operator/throttle)"};
+    if (!isClientTopic(topic)) {
+      return HandlerStatus{StatusLevel::kError, topic + ": not a client channel of this server (" + kClientTopics + ")"};
     }
     if (auto refused = pilotCheck(client, topic, false)) {
       if (refused->message.empty()) return std::nullopt;  // refused, already told this second
@@ -182,6 +242,13 @@ struct GpaApp::Impl {
         gaze_source = s->get<std::string>().substr(0, 64);
       }
       if (const std::string e = session->pushGaze(u, v, confidence); !e.empty()) return bad(e);
+    } else if (topic == kSticksTopic) {
+      double roll = 0.0, pitch = 0.0, climb = 0.0, t = 0.0;
+      if (auto e = numberField(j, "roll", -1.0, 1.0, true, roll)) return bad(*e);
+      if (auto e = numberField(j, "pitch", -1.0, 1.0, true, pitch)) return bad(*e);
+      if (auto e = numberField(j, "climb", -1.0, 1.0, true, climb)) return bad(*e);
+      if (auto e = numberField(j, "t", -1e18, 1e18, false, t)) return bad(*e);
+      if (const std::string e = session->pushSticks(roll, pitch, climb); !e.empty()) return bad(e);
     } else {
       double value = 0.0, t = 0.0;
       if (auto e = numberField(j, "value", 0.0, 1.0, true, value)) return bad(*e);
@@ -217,6 +284,162 @@ struct GpaApp::Impl {
     return {};
   }
 
+  // ---- Training ----------------------------------------------------------------------------------
+
+  json trainingStatus() const { return json::parse(training::trainingStatusJson(training->status())); }
+  void publishTraining() { server.publish(training_channel, wallNowNs(), training::trainingStatusJson(training->status())); }
+  void trainingEvent(const std::string& message) {
+    spdlog::info("training: {}", message);
+    session->event("training", message);
+  }
+  // Records a run (by `how`: Training::record or abort) and tells: the event, the status channel.
+  // A row that could not be appended to the file stays in memory; the error is told, not thrown.
+  std::optional<training::ResultRow> recordRun(const session::FlightReport& report, bool aborted, std::string& note) {
+    std::optional<training::ResultRow> row;
+    const std::optional<training::Program> program = training->status().program;
+    try {
+      row = aborted ? training->abort(report) : training->record(report);
+    } catch (const std::exception& e) {
+      note = e.what();
+      spdlog::error("training: {}", note);
+      row = training->status().last;
+    }
+    if (row && program) {
+      trainingEvent(training::describe(*row, *program) + (note.empty() ? "" : " (" + note + ")"));
+      if (training->status().complete) {
+        trainingEvent("program of " + program->volunteer + " complete: " + std::to_string(program->practice) + " practice, " +
+                      std::to_string(program->trials) + " trials recorded");
+      }
+    }
+    publishTraining();
+    return row;
+  }
+  // Stops the running run and records it (aborted, unless it had just ended by itself).
+  std::optional<training::ResultRow> abortRun(std::string& note) {
+    if (!training->running()) return std::nullopt;
+    session->stop();
+    return recordRun(session->report(), true, note);
+  }
+  // Session::onFlightEnd, handed over to the worker thread.
+  void onFlightEnded(const session::FlightReport& report) {
+    if (!training->running() || training->runningFlight() != report.flight) return;
+    std::string note;
+    recordRun(report, false, note);
+  }
+  std::string refuseDuringRun() const {
+    const training::TrainingStatus t = training->status();
+    if (!t.running || !t.current) return {};
+    return "a training run (" + t.current->phase + " " + std::to_string(t.current->index) +
+           ") is flying: training_abort ends it first";
+  }
+
+  void addTrainingServices(const std::function<void(const std::string&, const std::string&,
+                                                    std::function<void(const api::ClientContext&, const json&, api::ServiceReply&)>)>& service) {
+    const std::string empty = R"({"type":"object","properties":{}})";
+    service("training_begin",
+            R"({"type":"object","properties":{"volunteer":{"type":"string"},"scenario":{"type":"string"},)"
+            R"("intent":{"type":"string","enum":["gaze","rc"]},"perception_aware":{"type":"boolean"},)"
+            R"("practice":{"type":"integer","minimum":0,"maximum":20},"trials":{"type":"integer","minimum":0,"maximum":20},)"
+            R"("time_limit_s":{"type":["number","null"]}},"required":["volunteer","scenario","intent"]})",
+            [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
+              training::Program program;
+              if (std::string e = parseProgram(j, program); !e.empty()) return reply(false, e);
+              const std::vector<std::string> scenarios = sim::availableScenarios();
+              if (std::string e = training::validate(program, scenarios); !e.empty()) return reply(false, e);
+              sim::Scenario scenario = sim::loadScenario(program.scenario);  // throws naming the problem
+              std::string note;
+              if (training->running()) abortRun(note);  // the program it belonged to ends
+              if (std::string e = training->begin(program, scenarios); !e.empty()) return reply(false, e);
+              session->setFlightOptions(training::flightOptions(program));
+              session->reset(std::move(scenario));
+              const std::string what = "program of " + program.volunteer + ": " + program.scenario + ", " +
+                                       sim::toString(program.intent) + (program.perception_aware ? ", perception-aware" : ", perception-unaware") +
+                                       ", " + std::to_string(program.practice) + " practice, " + std::to_string(program.trials) + " trials";
+              trainingEvent(what);
+              publishTraining();
+              reply(true, okReply(what, trainingStatus()));
+            });
+    service("training_next", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+      const training::TrainingStatus t = training->status();
+      if (!t.active) return reply(false, "no training program (training_begin first)");
+      if (t.running) return reply(false, refuseDuringRun());
+      if (!t.next) return reply(false, "the program is complete: training_end, or training_begin a new one");
+      sim::Scenario scenario = sim::loadScenario(t.program->scenario);
+      session->setFlightOptions(training::flightOptions(*t.program));
+      session->reset(std::move(scenario));
+      if (std::string e = training->startRun(session->status().flight, wallNowNs()); !e.empty()) return reply(false, e);
+      session->start();
+      const int of = t.next->phase == "practice" ? t.program->practice : t.program->trials;
+      const std::string what = t.next->phase + " " + std::to_string(t.next->index) + " of " + std::to_string(of) + " started";
+      trainingEvent(what);
+      publishTraining();
+      reply(true, okReply(what, trainingStatus()));
+    });
+    service("training_abort", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+      if (!training->running()) return reply(false, "no training run is flying");
+      std::string note;
+      const std::optional<training::ResultRow> row = abortRun(note);
+      std::string what = row ? std::string(row->end == "aborted" ? "aborted: " : "it had ended by itself: ") + row->phase + " " +
+                                   std::to_string(row->index) + " recorded as " + row->end
+                             : "aborted";
+      if (!note.empty()) what += " (" + note + ")";
+      reply(true, okReply(what, trainingStatus()));
+    });
+    service("training_end", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+      const training::TrainingStatus t = training->status();
+      if (!t.active) return reply(false, "no training program (training_begin first)");
+      std::string note;
+      abortRun(note);
+      const training::TrainingStatus done = training->status();
+      training->end();
+      session->setFlightOptions(session::FlightOptions{});  // the next flights as without a program
+      const std::string message = "program of " + t.program->volunteer + " ended (" + std::to_string(done.practice_done) + " practice, " +
+                                  std::to_string(done.trials_done) + " trials recorded)" + (note.empty() ? "" : " (" + note + ")");
+      trainingEvent(message);
+      publishTraining();
+      reply(true, okReply(message, trainingStatus()));
+    });
+    service("training_status", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+      const training::TrainingStatus t = training->status();
+      const std::string what = !t.active ? "no program" : t.running ? "running" : t.complete ? "complete" : "waiting for training_next";
+      reply(true, okReply(what, trainingStatus()));
+    });
+    service("training_results", R"({"type":"object","properties":{"volunteer":{"type":"string"}}})",
+            [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
+              std::string volunteer;
+              for (const auto& [key, value] : j.items()) {
+                if (key != "volunteer") return reply(false, "unknown field \"" + key + "\" (volunteer)");
+              }
+              if (const auto it = j.find("volunteer"); it != j.end() && !it->is_null()) {
+                if (!it->is_string()) return reply(false, std::string("volunteer: expected a string, got ") + it->type_name());
+                volunteer = it->get<std::string>();
+                if (std::string e = training::validateVolunteer(volunteer); !e.empty()) return reply(false, e);
+              }
+              const std::vector<training::ResultRow> rows = training->rows(volunteer);
+              json list = json::array();
+              for (const training::ResultRow& r : rows) list.push_back(json::parse(training::resultRowJson(r)));
+              reply(true, okReply(std::to_string(rows.size()) + " rows",
+                                  {{"rows", list},
+                                   {"summary", json::parse(training::summaryJson(training->summary(volunteer)))},
+                                   {"csv", training::resultsCsv(rows)}}));
+            });
+  }
+
+  api::HttpRouteResponse resultsCsvRoute(const api::HttpQuery& query) {
+    std::string volunteer;
+    for (const auto& [name, value] : query) {
+      if (name != "volunteer") return {400, "text/plain; charset=utf-8", {}, "unknown query parameter \"" + name + "\" (volunteer)\n"};
+    }
+    if (const auto it = query.find("volunteer"); it != query.end()) {
+      volunteer = it->second;
+      if (std::string e = training::validateVolunteer(volunteer); !e.empty()) return {400, "text/plain; charset=utf-8", {}, e + "\n"};
+    }
+    return {200,
+            "text/csv; charset=utf-8",
+            {{"Content-Disposition", "attachment; filename=\"gpa-training-results.csv\""}},
+            training->csv(volunteer)};
+  }
+
   void addServices() {
     auto service = [&](const std::string& name, const std::string& request_schema,
                        std::function<void(const api::ClientContext&, const json&, api::ServiceReply&)> body) {
@@ -244,6 +467,10 @@ struct GpaApp::Impl {
     const std::string empty = R"({"type":"object","properties":{}})";
     service("start", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
       session->start();
+      const session::SessionStatus s = session->status();
+      if (s.state == session::RunState::kFinished) {
+        return reply(false, "flight " + std::to_string(s.flight) + " has ended (" + s.end + "): reset for a new flight");
+      }
       reply(true, okReply("running"));
     });
     service("stop", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
@@ -251,6 +478,7 @@ struct GpaApp::Impl {
       reply(true, okReply("stopped"));
     });
     service("reset", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+      if (std::string e = refuseDuringRun(); !e.empty()) return reply(false, e);
       session->reset();
       if (config.autostart) session->start();
       reply(true, okReply("a new flight of " + session->status().scenario));
@@ -261,6 +489,7 @@ struct GpaApp::Impl {
               if (name == j.end() || !name->is_string()) return reply(false, "name: expected a scenario name (a string)");
               const auto known = sim::availableScenarios();
               const std::string n = name->get<std::string>();
+              if (std::string e = refuseDuringRun(); !e.empty()) return reply(false, e);
               if (std::find(known.begin(), known.end(), n) == known.end()) {
                 std::string list;
                 for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
@@ -316,7 +545,10 @@ struct GpaApp::Impl {
                   {"flight", s.flight},     {"mode", runtime::toString(s.mode)},  {"mode_reason", s.mode_reason},
                   {"passed", s.passed},     {"resolved", s.resolved},           {"total", s.total},
                   {"collisions", s.collisions}, {"replans", s.replans},         {"overruns", s.overruns},
-                  {"video_frames", s.video_frames}, {"scenarios", sim::availableScenarios()}};
+                  {"video_frames", s.video_frames}, {"scenarios", sim::availableScenarios()},
+                  {"intent", sim::toString(s.options.intent)}, {"perception_aware", s.options.perception_aware},
+                  {"time_limit_s", s.options.time_limit_s ? json(*s.options.time_limit_s) : json(nullptr)},
+                  {"end", s.end.empty() ? json(nullptr) : json(s.end)}};
       {
         std::lock_guard lock(mutex);
         out["pilot"] = pilot ? json(*pilot) : json(nullptr);
@@ -325,6 +557,21 @@ struct GpaApp::Impl {
       }
       reply(true, okReply(std::string(session::toString(s.state)), out));
     });
+    addTrainingServices(service);
+    // ping answers on the I/O thread at once (the console estimates the clock offset and the
+    // round trip from it): not queued behind a reset on the worker.
+    server.addService("ping", "gpa/ping", empty,
+                      R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"},"server_time_ns":{"type":"integer"}}})",
+                      [](const api::ClientContext&, std::string_view request, api::ServiceReply reply) {
+                        if (!request.empty()) {
+                          try {
+                            if (!json::parse(request).is_object()) return reply(false, "request: expected a JSON object");
+                          } catch (const json::exception& e) {
+                            return reply(false, "request: not JSON: " + std::string(e.what()));
+                          }
+                        }
+                        reply(true, okReply("pong", {{"server_time_ns", wallNowNs()}}));
+                      });
   }
 };
 
@@ -345,14 +592,34 @@ GpaApp::GpaApp(GpaAppConfig config) {
   add(Topic::kPlanStats, session::planStatsSchema());
   add(Topic::kSessionMetrics, session::sessionMetricsSchema());
   add(Topic::kSessionEvents, session::sessionEventsSchema());
+  m.training_channel = m.server.addChannel(kTrainingTopic, "json", "gpa.TrainingStatus", training::trainingStatusSchema(), true);
+  // The FPV camera, latched (each subscriber gets it at once): its calibration, and where it sits
+  // on the body (/tf_static, as ROS and Foxglove name the transforms that never change), so that a
+  // console can project the scene into the video and draw the camera's frustum.
+  {
+    const geometry::CameraModel& fpv = m.config.session.fpv_camera;
+    const geometry::PinholeIntrinsics& k = fpv.intrinsics;
+    const session::ChannelSchema calibration = session::cameraCalibrationSchema();
+    const session::ChannelSchema transform = session::frameTransformSchema();
+    m.calibration_channel = m.server.addChannel("/fpv/calibration", "json", calibration.name, calibration.schema, true);
+    m.static_channel = m.server.addChannel("/tf_static", "json", transform.name, transform.schema, true);
+    const std::uint64_t now = wallNowNs();
+    m.calibration_message = session::cameraCalibrationJson(now, "fpv", k.width, k.height, k.fx, k.fy, k.cx, k.cy);
+    m.static_message = session::frameTransformJson(now, "body", "fpv", fpv.body_from_camera.translation(),
+                                                   Eigen::Quaterniond(fpv.body_from_camera.linear()));
+  }
+  m.training = std::make_unique<training::Training>(
+      m.config.results_dir.empty() ? std::filesystem::temp_directory_path() / "gpa-training" : m.config.results_dir);
+  for (const std::string& w : m.training->loadWarnings()) spdlog::warn("{}", w);
+  m.server.addHttpRoute("/training/results.csv", [&m](const api::HttpQuery& q) { return m.resultsCsvRoute(q); });
 
   api::ApiHandlers handlers;
   handlers.client_message = [&m](const api::ClientContext& c, const api::ClientChannel& ch, std::string_view payload) {
     return m.onClientMessage(c, ch, payload);
   };
   handlers.client_advertise = [&m](const api::ClientContext& c, const api::ClientChannel& ch) -> std::optional<HandlerStatus> {
-    if (ch.topic != kGazeTopic && ch.topic != kThrottleTopic) {
-      return HandlerStatus{StatusLevel::kError, "advertise: " + ch.topic + ": not a client channel of this server (/operator/gaze, /operator/throttle)"};
+    if (!isClientTopic(ch.topic)) {
+      return HandlerStatus{StatusLevel::kError, "advertise: " + ch.topic + ": not a client channel of this server (" + kClientTopics + ")"};
     }
     return m.pilotCheck(c, ch.topic, true);
   };
@@ -378,9 +645,15 @@ GpaApp::GpaApp(GpaAppConfig config) {
         server->publish(channels[static_cast<std::size_t>(topic)], ns, std::move(payload));
       },
       [server, channels](Topic topic) { return server->subscriberCount(channels[static_cast<std::size_t>(topic)]) > 0; });
+  m.session->onFlightEnd([&m](const session::FlightReport& report) {  // (the control thread: hand it over)
+    m.post([&m, report] { m.onFlightEnded(report); });
+  });
 }
 
-GpaApp::~GpaApp() { stop(); }
+GpaApp::~GpaApp() {
+  stop();
+  impl_->session.reset();  // its control thread (and the flight-end callback) first
+}
 
 void GpaApp::start() {
   Impl& m = *impl_;
@@ -388,6 +661,9 @@ void GpaApp::start() {
   m.started = true;
   m.server.start();
   m.worker = std::thread([&m] { m.work(); });
+  m.publishTraining();  // latched: every subscriber gets the status at once
+  m.server.publish(m.calibration_channel, wallNowNs(), m.calibration_message);
+  m.server.publish(m.static_channel, wallNowNs(), m.static_message);
   if (m.config.autostart) m.session->start();
   spdlog::info("serving {} on {}:{} (session {}), scenario {}", m.config.api.web_root.string(), m.config.api.bind, m.server.port(),
                m.server.sessionId(), m.session->status().scenario);
@@ -410,6 +686,7 @@ void GpaApp::stop() {
 unsigned short GpaApp::port() const { return impl_->server.port(); }
 const std::string& GpaApp::pilotToken() const { return impl_->config.pilot_token; }
 session::Session& GpaApp::session() { return *impl_->session; }
+training::Training& GpaApp::training() { return *impl_->training; }
 api::ApiServer& GpaApp::api() { return impl_->server; }
 
 }  // namespace gpa::app

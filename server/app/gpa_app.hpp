@@ -1,6 +1,6 @@
 // gpa-server's application: one live flight (session/) behind the API server (api/). It
-// advertises the session's channels, accepts the pilot's gaze and throttle on the client channels
-// /operator/gaze and /operator/throttle, offers the session's services and the tunable planner
+// advertises the session's channels, accepts the pilot's gaze, throttle and RC sticks on the client
+// channels /operator/gaze, /operator/throttle and /operator/sticks, offers the session's services and the tunable planner
 // settings as parameters, and logs (spdlog, with levels) what a person running it needs to know.
 //
 // The pilot: the connection whose upgrade URL carries ?token=<pilot token> becomes the pilot when
@@ -8,13 +8,19 @@
 // (with the token) takes it over, release_pilot gives it up, and closing the connection releases
 // it. Every other connection is an observer: what it publishes on the operator channels is refused
 // with a status error (at most one a second per channel), and the flight goes on.
+//
+// Training (training/): the training_* services run a volunteer's program on the session (each
+// run a fresh flight, recorded when it ends by itself or is aborted), /training/status (latched)
+// tells every change, GET /training/results.csv exports the results.
 #pragma once
 
+#include <filesystem>
 #include <memory>
 #include <string>
 
 #include "server/api/api_server.hpp"
 #include "server/session/session.hpp"
+#include "server/training/training.hpp"
 
 namespace gpa::app {
 
@@ -24,6 +30,7 @@ struct GpaAppConfig {
   std::string scenario = "racing";  // a name (assets/scenarios) or a file
   std::string pilot_token;          // "": a random one
   bool autostart = true;            // run the clock from the start (the drone hovers until a pilot flies)
+  std::filesystem::path results_dir;  // training results (training-results.jsonl); "": <temp>/gpa-training
 };
 
 class GpaApp {
@@ -40,6 +47,7 @@ class GpaApp {
   const std::string& pilotToken() const;
   session::Session& session();
   api::ApiServer& api();
+  training::Training& training();
 
   struct Impl;
 

@@ -1,6 +1,7 @@
 #include "server/session/messages.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 namespace gpa::session {
@@ -75,9 +76,40 @@ ChannelSchema vehicleStateSchema() {
                        {"throttle", {{"type", "number"}}},
                        {"mode", {{"type", "string"}, {"enum", {"hover", "flying", "braking"}}}},
                        {"mode_reason", {{"type", "string"}}},
-                       {"run_state", {{"type", "string"}, {"enum", {"ready", "running", "stopped"}}}},
+                       {"run_state", {{"type", "string"}, {"enum", {"ready", "running", "stopped", "finished"}}}},
                        {"scenario", {{"type", "string"}}},
-                       {"flight", {{"type", "integer"}}}});
+                       {"flight", {{"type", "integer"}}},
+                       {"intent", {{"type", "string"}, {"enum", {"gaze", "rc"}}}},
+                       {"perception_aware", {{"type", "boolean"}}},
+                       {"clearance", {{"type", {"number", "null"}}}}});
+}
+
+ChannelSchema cameraCalibrationSchema() {
+  const json numbers = {{"type", "array"}, {"items", {{"type", "number"}}}};
+  return objectSchema("foxglove.CameraCalibration", "Camera calibration parameters",
+                      {{"timestamp", kTime},
+                       {"frame_id", {{"type", "string"}}},
+                       {"width", {{"type", "integer"}}},
+                       {"height", {{"type", "integer"}}},
+                       {"distortion_model", {{"type", "string"}}},
+                       {"D", numbers},
+                       {"K", numbers},
+                       {"R", numbers},
+                       {"P", numbers}});
+}
+
+std::string cameraCalibrationJson(std::uint64_t ns, const std::string& frame_id, int width, int height, double fx, double fy,
+                                  double cx, double cy) {
+  return json{{"timestamp", timeJson(ns)},
+              {"frame_id", frame_id},
+              {"width", width},
+              {"height", height},
+              {"distortion_model", ""},
+              {"D", json::array()},
+              {"K", {fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0}},
+              {"R", {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}},
+              {"P", {fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0}}}
+      .dump();
 }
 
 ChannelSchema frameTransformSchema() {
@@ -210,6 +242,15 @@ ChannelSchema throttleInputSchema() {
   return {"gpa.ThrottleInput", s.dump()};
 }
 
+ChannelSchema sticksInputSchema() {
+  const json stick = {{"type", "number"}, {"minimum", -1}, {"maximum", 1}};
+  json s = {{"title", "The RC sticks of the RC-only baseline: roll (right +), pitch (forward +), climb (up +), each -1..1"},
+            {"type", "object"},
+            {"properties", {{"roll", stick}, {"pitch", stick}, {"climb", stick}, {"t", {{"type", "number"}}}}},
+            {"required", {"roll", "pitch", "climb"}}};
+  return {"gpa.SticksInput", s.dump()};
+}
+
 // ---- Messages ----------------------------------------------------------------------------------
 
 std::string vehicleStateJson(const VehicleStateMessage& m) {
@@ -224,7 +265,10 @@ std::string vehicleStateJson(const VehicleStateMessage& m) {
               {"mode_reason", m.mode_reason},
               {"run_state", m.run_state},
               {"scenario", m.scenario},
-              {"flight", m.flight}}
+              {"flight", m.flight},
+              {"intent", m.intent},
+              {"perception_aware", m.perception_aware},
+              {"clearance", m.clearance ? json(*m.clearance) : json(nullptr)}}
       .dump();
 }
 
@@ -270,7 +314,9 @@ std::string imageAnnotationsJson(std::uint64_t ns, const FpvAnnotations& a) {
                        {"outline_color", color(0.2, 1.0, 0.4, 0.9)}});
     texts.push_back({{"timestamp", t},
                      {"position", point2(*a.fixation + Eigen::Vector2d(22.0, -22.0))},
-                     {"text", a.fixation_state},
+                     {"text", a.fixation_window > 0 ? a.fixation_state + " " + std::to_string(a.fixation_support) + "/" +
+                                                          std::to_string(a.fixation_window)
+                                                    : a.fixation_state},
                      {"font_size", 14.0},
                      {"text_color", color(0.2, 1.0, 0.4, 1.0)},
                      {"background_color", color(0, 0, 0, 0.4)}});
@@ -391,6 +437,13 @@ std::string sceneUpdateJson(std::uint64_t ns, const SceneContent& s) {
       } else {
         addPrimitive(course, *s.world, i, static_cast<int>(it - s.course.begin()) == s.next_element);
       }
+    }
+    if (s.next_center) {
+      const Eigen::Vector3d& c = *s.next_center;
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "%.4f,%.4f,%.4f", c.x(), c.y(), c.z());
+      course["metadata"].push_back({{"key", "next_id"}, {"value", s.next_id}});
+      course["metadata"].push_back({{"key", "next_center"}, {"value", buf}});
     }
     entities.push_back(std::move(obstacles));
     entities.push_back(std::move(course));

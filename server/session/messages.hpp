@@ -35,6 +35,7 @@ ChannelSchema sessionEventsSchema();
 // The client channels' message schemas (documented in the README; the console advertises them).
 ChannelSchema gazeInputSchema();
 ChannelSchema throttleInputSchema();
+ChannelSchema sticksInputSchema();
 
 struct VehicleStateMessage {
   double t = 0.0;  // s of the flight's simulation clock
@@ -43,8 +44,17 @@ struct VehicleStateMessage {
   double desired_speed = 0.0, throttle = 0.0;
   std::string mode, mode_reason, run_state, scenario;
   int flight = 0;
+  std::string intent = "gaze";  // "gaze" or "rc" (the RC-only baseline)
+  bool perception_aware = true;
+  std::optional<double> clearance;  // m, the true one (ground truth: the nearest surface minus the drone's radius)
 };
 std::string vehicleStateJson(const VehicleStateMessage& m);
+
+// foxglove.CameraCalibration of a pinhole camera (no distortion): K, P and R as Foxglove (and
+// ROS) define them; the principal point in pixel-centre coordinates, as our camera model's.
+ChannelSchema cameraCalibrationSchema();
+std::string cameraCalibrationJson(std::uint64_t timestamp_ns, const std::string& frame_id, int width, int height, double fx,
+                                  double fy, double cx, double cy);
 
 std::string frameTransformJson(std::uint64_t timestamp_ns, const std::string& parent, const std::string& child,
                                const Eigen::Vector3d& translation, const Eigen::Quaterniond& rotation);
@@ -55,7 +65,8 @@ struct FpvAnnotations {           // everything in the FPV camera's pixels (our 
   std::optional<Eigen::Vector2d> raw_gaze;       // the newest raw sample
   double raw_confidence = 0.0;
   std::optional<Eigen::Vector2d> fixation;       // the filter's fixation (when not lost)
-  std::string fixation_state;                    // "fixation", "saccade", "lost", ...
+  std::string fixation_state;                    // "fixating", "shifting"
+  int fixation_support = 0, fixation_window = 0; // the window's samples that support the fixation, of how many
   std::vector<Eigen::Vector2d> waypoints;        // topology waypoints in front of the camera
   std::optional<Eigen::Vector2d> local_target;
   std::vector<std::vector<Eigen::Vector2d>> trajectory;  // the plan, split where it leaves the view
@@ -74,6 +85,10 @@ struct SceneContent {
   std::vector<Eigen::Vector3d> topology;      // start, waypoints, local target of the last plan
   std::vector<Eigen::Vector3d> planned, flown;
   bool include_world = true;           // the (static) course and obstacles
+  // What to fly through next: the next course element's opening, or the goal once the course is
+  // done (the course entity's metadata next_id and next_center "x,y,z"; none when nothing is left).
+  std::string next_id;
+  std::optional<Eigen::Vector3d> next_center;
 };
 std::string sceneUpdateJson(std::uint64_t timestamp_ns, const SceneContent& scene);
 

@@ -46,6 +46,7 @@ const char* toString(RunState state) {
     case RunState::kReady: return "ready";
     case RunState::kRunning: return "running";
     case RunState::kStopped: return "stopped";
+    case RunState::kFinished: return "finished";
   }
   return "?";
 }
@@ -65,6 +66,15 @@ std::string validate(const SessionConfig& c) {
   if (!positive(c.map_rate)) return "map_rate: must be positive";
   if (c.jpeg_quality < 1 || c.jpeg_quality > 100) return "jpeg_quality: must be 1..100";
   if (c.render_threads < 1 || c.render_threads > 16) return "render_threads: must be 1..16";
+  return {};
+}
+
+std::string validate(const FlightOptions& o) {
+  if (o.intent != sim::OperatorKind::kGaze && o.intent != sim::OperatorKind::kRc) return "intent: must be gaze or rc";
+  if (o.time_limit_s && !(std::isfinite(*o.time_limit_s) && *o.time_limit_s > 0.0)) {
+    return "time_limit_s: must be a positive number of seconds";
+  }
+  if (o.time_limit_s && *o.time_limit_s > 24.0 * 3600.0) return "time_limit_s: must be at most 86400 s (a day)";
   return {};
 }
 
@@ -103,6 +113,14 @@ class PilotInputs final : public link::GazeSource {
     gaze_.clear();
     return out;
   }
+  void pushSticks(const intent::RcSticks& sticks) {
+    std::lock_guard lock(mutex_);
+    sticks_ = sticks;
+  }
+  std::optional<intent::RcSticks> pollSticks() {  // the newest, once (the runtime stamps it on poll)
+    std::lock_guard lock(mutex_);
+    return std::exchange(sticks_, std::nullopt);
+  }
   std::optional<link::ThrottleSample> pollThrottle() {
     std::lock_guard lock(mutex_);
     return std::exchange(throttle_, std::nullopt);
@@ -117,6 +135,7 @@ class PilotInputs final : public link::GazeSource {
   mutable std::mutex mutex_;
   std::deque<intent::GazeSample> gaze_;
   std::optional<link::ThrottleSample> throttle_;
+  std::optional<intent::RcSticks> sticks_;
   std::optional<intent::GazeSample> last_gaze_;
 };
 
@@ -125,6 +144,16 @@ class PilotThrottle final : public link::ThrottleSource {
  public:
   explicit PilotThrottle(PilotInputs& inputs) : inputs_(inputs) {}
   std::optional<link::ThrottleSample> poll(double) override { return inputs_.pollThrottle(); }
+
+ private:
+  PilotInputs& inputs_;
+};
+
+// The sticks half (an rc flight's intent: link::SticksSource).
+class PilotSticks final : public link::SticksSource {
+ public:
+  explicit PilotSticks(PilotInputs& inputs) : inputs_(inputs) {}
+  std::optional<intent::RcSticks> poll(double) override { return inputs_.pollSticks(); }
 
  private:
   PilotInputs& inputs_;
@@ -158,6 +187,7 @@ struct FrameRequest {
   geometry::Pose pose;
   std::optional<intent::GazeSample> raw_gaze;
   intent::FilteredGaze fixation;
+  int fixation_window = 0;  // the gaze filter's window (samples)
   std::vector<Eigen::Vector3d> waypoints;
   std::optional<Eigen::Vector3d> local_target;
   std::vector<Eigen::Vector3d> trajectory;  // from now on
@@ -165,8 +195,10 @@ struct FrameRequest {
 
 // One flight: a scenario flown from its start.
 struct Flight {
-  Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& config, int number)
-      : scenario(std::move(s)), inputs(config.fpv_camera), throttle(inputs), flight(number), epoch_ns(wallNowNs()) {
+  Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& config, int number, const FlightOptions& flight_options)
+      : scenario(std::move(s)), inputs(config.fpv_camera), throttle(inputs), sticks(inputs), flight(number),
+        epoch_ns(wallNowNs()), options(flight_options) {
+    if (!options.time_limit_s) options.time_limit_s = scenario->task.time_limit_s;
     vehicle.reset(scenario->start.position, scenario->start.yaw, 0.0);
     sim::SimCameraConfig camera;
     camera.rate = config.depth_rate;
@@ -174,9 +206,16 @@ struct Flight {
     depth = std::make_unique<MillimetreDepthCamera>(std::make_unique<sim::SimDepthCamera>(
         scenario->world, vehicle, config.depth_camera, config.depth_noise,
         (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull, camera));
-    runtime = std::make_unique<runtime::Runtime>(eval::scenarioRuntimeConfig(*scenario, config.runtime), vehicle, *depth,
-                                                 config.fpv_camera, throttle, &inputs, nullptr);
+    runtime::RuntimeConfig runtime_config = eval::scenarioRuntimeConfig(*scenario, config.runtime);
+    if (!options.perception_aware) runtime_config.planner.optimizer.weights.visibility = 0.0;  // as eval::runTrial
+    const bool gaze = options.intent == sim::OperatorKind::kGaze;
+    runtime = std::make_unique<runtime::Runtime>(runtime_config, vehicle, *depth, config.fpv_camera, throttle,
+                                                 gaze ? &inputs : nullptr, gaze ? nullptr : &sticks);
     last_mode_reason = runtime->modeReason();
+    eval::TraceSample first;  // the start, at rest (as a trial's trace begins at t = 0)
+    first.position = vehicle.state().position;
+    first.yaw = scenario->start.yaw;
+    samples.push_back(first);
   }
   std::uint64_t ns(double t) const { return epoch_ns + static_cast<std::uint64_t>(std::llround(t * 1e9)); }
 
@@ -185,15 +224,23 @@ struct Flight {
   std::unique_ptr<MillimetreDepthCamera> depth;
   PilotInputs inputs;
   PilotThrottle throttle;
+  PilotSticks sticks;
   std::unique_ptr<runtime::Runtime> runtime;
   int flight = 0;
   std::uint64_t epoch_ns = 0;
+  FlightOptions options;     // time_limit_s filled in
+  std::uint64_t started_at_ns = 0;  // wall clock of the first start
+  std::string end;           // "finished" or "time limit" once it ended by itself
+  std::optional<double> finish_time;  // s (eval::finishTime), once the course is done and the goal reached
   long k = 0;        // ticks run
   double next_frame = 0.0;  // time of the next FPV frame
   double t = 0.0;    // the last tick's time
   RunState state = RunState::kReady;
-  // Bookkeeping for the channels and events.
+  // Bookkeeping for the channels and events, and the trace of the metrics (samples, plans, views).
   std::vector<eval::TraceSample> samples;
+  std::vector<eval::PlannedPath> plans;  // every successful replan's trajectory
+  std::vector<eval::FpvView> views;      // the body pose at every FPV frame
+  int planned_seen = 0;
   std::vector<Eigen::Vector3d> flown;  // every 0.1 s
   std::size_t replans_seen = 0;
   int depth_frames_seen = 0;
@@ -207,6 +254,7 @@ struct Flight {
   std::optional<double> min_clearance;
   double distance = 0.0;
   double last_throttle = 0.0;
+  std::optional<double> clearance;  // m, the newest tick's (ground truth)
 };
 
 }  // namespace
@@ -219,6 +267,8 @@ struct Session::Impl {
   std::unique_ptr<Flight> flight;
   std::shared_ptr<const sim::Scenario> next_scenario;  // scenario of the next reset
   runtime::RuntimeConfig runtime_config;               // for the next flight
+  FlightOptions next_options;                          // for the next flight (under status_mutex)
+  std::function<void(const FlightReport&)> on_flight_end;  // (under status_mutex)
   std::atomic<double> clock{0.0};                      // the flight's simulation time
   std::atomic<long> overruns{0}, video_frames{0};
 
@@ -269,16 +319,22 @@ struct Session::Impl {
   void publishMetrics(Flight& f);
   void publishReplans(Flight& f);
   void trackCourse(Flight& f);
+  void recordTrace(Flight& f);
+  void checkEnd(Flight& f);
+  void finish(Flight& f, const std::string& end);
+  FlightReport makeReport(const Flight& f) const;
   void emit(Flight& f, const std::string& kind, const std::string& message) {
     sink(Topic::kSessionEvents, f.ns(f.t), sessionEventJson(f.t, kind, message));
   }
   void newFlight(std::shared_ptr<const sim::Scenario> scenario) {
     const int number = flight ? flight->flight + 1 : 0;
+    FlightOptions options;
     {
       std::lock_guard lock(status_mutex);
       config.runtime = runtime_config;
+      options = next_options;
     }
-    auto next = std::make_unique<Flight>(std::move(scenario), config, number);
+    auto next = std::make_unique<Flight>(std::move(scenario), config, number, options);
     {
       std::lock_guard lock(mutex);  // pushGaze and pushThrottle reach the flight under it
       std::swap(flight, next);
@@ -303,6 +359,8 @@ struct Session::Impl {
     status.replans = f.runtime->stats().replans;
     status.overruns = overruns;
     status.video_frames = video_frames;
+    status.options = f.options;
+    status.end = f.end;
   }
   // Runs `command` on the control thread and waits for it.
   void call(std::function<void()> command) {
@@ -376,10 +434,31 @@ std::string Session::pushThrottle(double value) {
   return {};
 }
 
+std::string Session::pushSticks(double roll, double pitch, double climb) {
+  for (const auto& [name, v] : {std::pair<const char*, double>{"roll", roll}, {"pitch", pitch}, {"climb", climb}}) {
+    if (!std::isfinite(v)) return std::string(name) + " must be a finite number";
+    if (v < -1.0 || v > 1.0) return std::string(name) + " must lie in -1..1";
+  }
+  intent::RcSticks s;
+  s.roll = roll;
+  s.pitch = pitch;
+  s.climb = climb;
+  std::lock_guard lock(impl_->mutex);
+  impl_->flight->inputs.pushSticks(s);
+  return {};
+}
+
 void Session::start() {
   impl_->call([this] {
     Flight& f = *impl_->flight;
     if (f.state == RunState::kRunning) return;
+    if (f.state == RunState::kFinished) {
+      impl_->emit(f, "session", "flight " + std::to_string(f.flight) + " has " +
+                                    (f.end == "finished" ? std::string("finished") : "reached its time limit") +
+                                    ": reset for a new flight");
+      return;
+    }
+    if (f.started_at_ns == 0) f.started_at_ns = wallNowNs();
     f.state = RunState::kRunning;
     impl_->emit(f, "session", "started: " + f.scenario->name);
   });
@@ -424,6 +503,34 @@ std::string Session::setRuntimeConfig(const runtime::RuntimeConfig& config) {
   std::lock_guard lock(impl_->status_mutex);
   impl_->runtime_config = config;
   return {};
+}
+
+std::string Session::setFlightOptions(const FlightOptions& options) {
+  if (std::string e = validate(options); !e.empty()) return e;
+  std::lock_guard lock(impl_->status_mutex);
+  impl_->next_options = options;
+  return {};
+}
+
+FlightOptions Session::flightOptions() const {
+  std::lock_guard lock(impl_->status_mutex);
+  return impl_->status.options;
+}
+
+FlightOptions Session::nextFlightOptions() const {
+  std::lock_guard lock(impl_->status_mutex);
+  return impl_->next_options;
+}
+
+FlightReport Session::report() {
+  FlightReport out;
+  impl_->call([&] { out = impl_->makeReport(*impl_->flight); });
+  return out;
+}
+
+void Session::onFlightEnd(std::function<void(const FlightReport&)> callback) {
+  std::lock_guard lock(impl_->status_mutex);
+  impl_->on_flight_end = std::move(callback);
 }
 
 SessionStatus Session::status() const {
@@ -531,7 +638,11 @@ void Session::Impl::run() {
     }
     const double t = static_cast<double>(f.k + 1) * dt;
     if (config.realtime) {
-      if (!was_running) origin = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(f.t));
+      if (!was_running) {
+        origin = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(f.t));
+        // Messages carry the wall time their moment was flown at: the clock (re)starts now.
+        f.epoch_ns = wallNowNs() - static_cast<std::uint64_t>(std::llround(f.t * 1e9));
+      }
       const auto due = origin + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t));
       const auto now = Clock::now();
       if (now < due) {
@@ -539,7 +650,10 @@ void Session::Impl::run() {
         if (wake.wait_until(lock, due, [&] { return quit || !commands.empty(); })) continue;  // a command first
       } else if (now - due > std::chrono::duration<double>(dt)) {
         ++overruns;
-        if (now - due > std::chrono::milliseconds(250)) origin += now - due;  // too far behind: let the lag go
+        if (now - due > std::chrono::milliseconds(250)) {  // too far behind: let the lag go
+          origin += now - due;
+          f.epoch_ns += static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(now - due).count());
+        }
       }
     }
     was_running = true;
@@ -588,6 +702,7 @@ void Session::Impl::tick(Flight& f) {
   const sim::WorldDistance d = f.scenario->world.signedDistance(s.position);
   const double clearance = d.distance - radius;
   if (!f.min_clearance || clearance < *f.min_clearance) f.min_clearance = clearance;
+  f.clearance = clearance;
   const bool contact = clearance < 0.0;
   if (contact && !f.in_contact) {
     ++f.collisions;
@@ -606,6 +721,7 @@ void Session::Impl::tick(Flight& f) {
     }
   }
   publishReplans(f);
+  recordTrace(f);
   if (f.runtime->stats().depth_frames != f.depth_frames_seen) {  // a new depth frame was fused
     f.depth_frames_seen = f.runtime->stats().depth_frames;
     if (t + 1e-9 >= f.next_map && f.runtime->depthFrame()) {
@@ -625,12 +741,93 @@ void Session::Impl::tick(Flight& f) {
   if (every(config.state_rate)) publishState(f);
   if (t + 1e-9 >= f.next_frame) {  // FPV frames at fpv_rate exactly (30 Hz is no whole number of ticks)
     f.next_frame += 1.0 / config.fpv_rate;
+    eval::FpvView view;  // for the metrics (first seen), whether or not anybody watches
+    view.t = t;
+    view.pose.position = s.position;
+    view.pose.orientation = s.attitude;
+    f.views.push_back(view);
     requestFrame(f);
   }
   if (every(config.scene_rate)) publishScene(f);
-  if (every(10.0)) trackCourse(f);
+  if (every(10.0)) {
+    trackCourse(f);
+    if (!f.finish_time && f.course.complete()) f.finish_time = eval::finishTime(f.course, f.scenario->task.goal, f.samples);
+  }
   if (every(config.metrics_rate)) publishMetrics(f);
   if (every(10.0)) updateStatus();
+  checkEnd(f);
+}
+
+// Every successful replan's trajectory, with the course element it was made for (the next one
+// not yet resolved; -1 once the course is done), for the topological stability.
+void Session::Impl::recordTrace(Flight& f) {
+  const int planned = f.runtime->stats().planned;
+  if (planned <= f.planned_seen) return;
+  f.planned_seen = planned;
+  trackCourse(f);  // the course as of this tick
+  eval::PlannedPath path;
+  path.t = f.t;
+  path.target = f.course.complete() ? -1 : f.course.resolved;
+  const traj::Trajectory& traj = f.runtime->trajectory();
+  const double duration = traj.duration();
+  const int n = std::max(1, static_cast<int>(std::ceil(duration / 0.05)));
+  for (int i = 0; i <= n && traj.pieceCount() > 0; ++i) path.points.push_back(traj.position(duration * i / n));
+  f.plans.push_back(std::move(path));
+}
+
+// The flight ends by itself: 0.5 s after the course is done and the goal reached (as a trial
+// settles), or when its time limit passes.
+void Session::Impl::checkEnd(Flight& f) {
+  constexpr double kSettle = 0.5;
+  if (f.finish_time && f.t + 1e-9 >= f.samples.front().t + *f.finish_time + kSettle) return finish(f, "finished");
+  if (f.t + 1e-9 >= *f.options.time_limit_s) finish(f, "time limit");
+}
+
+void Session::Impl::finish(Flight& f, const std::string& end) {
+  f.state = RunState::kFinished;
+  f.end = end;
+  trackCourse(f);
+  char buf[160];
+  if (end == "finished") {
+    std::snprintf(buf, sizeof buf, "finished in %.1f s, %d/%d passed", f.finish_time.value_or(f.t), f.course.passed,
+                  f.course.total);
+  } else {
+    std::snprintf(buf, sizeof buf, "time limit %g s reached, %d/%d passed", *f.options.time_limit_s, f.course.passed,
+                  f.course.total);
+  }
+  emit(f, "flight", buf);
+  publishState(f);
+  publishMetrics(f);
+  updateStatus();
+  std::function<void(const FlightReport&)> callback;
+  {
+    std::lock_guard lock(status_mutex);
+    callback = on_flight_end;
+  }
+  if (callback) callback(makeReport(f));
+}
+
+FlightReport Session::Impl::makeReport(const Flight& f) const {
+  FlightReport r;
+  r.scenario = f.scenario->name;
+  r.flight = f.flight;
+  r.options = f.options;
+  r.end = f.state == RunState::kFinished ? f.end : toString(f.state);
+  r.sim_time_s = f.t;
+  r.started_at_ns = f.started_at_ns;
+  r.desired_speed = f.scenario->task.desired_speed;
+  eval::Trace trace;
+  trace.samples = f.samples;
+  trace.plans = f.plans;
+  trace.views = f.views;
+  eval::MetricsConfig metrics;
+  metrics.drone_radius = f.runtime->config().planner.optimizer.drone_radius;  // the true one, as in a trial
+  r.metrics = eval::computeMetrics(*f.scenario, trace, config.fpv_camera, metrics);
+  const runtime::RuntimeStats& stats = f.runtime->stats();
+  r.replans = stats.replans;
+  r.failures = stats.failures;
+  r.brakes = stats.brakes;
+  return r;
 }
 
 void Session::Impl::publishIdle(Flight& f) {
@@ -654,6 +851,9 @@ void Session::Impl::publishState(Flight& f) {
   m.run_state = toString(f.state);
   m.scenario = f.scenario->name;
   m.flight = f.flight;
+  m.intent = sim::toString(f.options.intent);
+  m.perception_aware = f.options.perception_aware;
+  m.clearance = f.clearance;
   const std::uint64_t ns = f.ns(f.t);
   sink(Topic::kVehicleState, ns, vehicleStateJson(m));
   sink(Topic::kTf, ns, frameTransformJson(ns, "world", "body", s.position, s.attitude));
@@ -671,6 +871,7 @@ void Session::Impl::requestFrame(Flight& f) {
   r.raw_gaze = f.inputs.lastGaze();
   if (r.raw_gaze && f.t - r.raw_gaze->t > 0.5) r.raw_gaze.reset();  // an old sample is no gaze
   r.fixation = f.runtime->filteredGaze();
+  r.fixation_window = f.runtime->config().planner.intent.filter.window;
   if (const auto& plan = f.runtime->lastPlan(); plan && plan->intent.valid && f.runtime->mode() == runtime::Mode::kFlying) {
     r.waypoints = plan->intent.path.waypoints;
     r.local_target = plan->intent.target.point;
@@ -725,6 +926,9 @@ void Session::Impl::publishReplans(Flight& f) {
 
 void Session::Impl::trackCourse(Flight& f) {
   f.course = eval::course(f.scenario->world, f.scenario->course, f.samples);
+  // A resolved element changes what the pilot flies through next: the scene says so at once,
+  // not at its next 2 Hz update (half a second of looking at a ring already behind the drone).
+  if (f.resolved_seen < f.course.resolved) publishScene(f);
   for (; f.resolved_seen < f.course.resolved; ++f.resolved_seen) {
     const eval::ElementResult& e = f.course.elements[static_cast<std::size_t>(f.resolved_seen)];
     const std::string id = f.scenario->world.primitive(e.primitive).id;
@@ -746,6 +950,15 @@ void Session::Impl::publishScene(Flight& f) {
   scene.world = &f.scenario->world;
   scene.course = f.scenario->course;
   scene.next_element = f.course.resolved;
+  if (f.course.resolved < static_cast<int>(f.scenario->course.size())) {  // (f.course is filled in at 10 Hz)
+    const int i = f.scenario->course[static_cast<std::size_t>(f.course.resolved)];
+    const sim::Aabb b = f.scenario->world.primitiveBounds(i);
+    scene.next_id = f.scenario->world.primitive(i).id;
+    scene.next_center = 0.5 * (b.min + b.max);  // the opening's centre: rings and gates are symmetric about it
+  } else if (f.scenario->task.goal) {
+    scene.next_id = "goal";
+    scene.next_center = f.scenario->task.goal->position;
+  }
   const Eigen::Vector3d p = f.vehicle.state().position;
   {
     std::lock_guard lock(map_mutex);
@@ -855,6 +1068,8 @@ void Session::Impl::videoLoop() {
     if (r.fixation.state != intent::GazeState::kLost) {
       a.fixation = r.fixation.pixel;
       a.fixation_state = intent::toString(r.fixation.state);
+      a.fixation_support = r.fixation.support;
+      a.fixation_window = r.fixation_window;
     }
     for (const Eigen::Vector3d& w : r.waypoints) {
       if (auto px = project(w)) a.waypoints.push_back(*px);

@@ -18,6 +18,12 @@
 // The simulated depth camera delivers whole millimetres, as a D435's 16-bit z16 stream does, so a
 // replan snapshot's depth PNG holds the very image the planner saw.
 //
+// A flight ends by itself 0.5 s after the course is done and the goal reached
+// (eval::finishTime), or when its time limit passes: its state becomes finished (the clock stands
+// still, the drone holds), a "flight" event tells how, and onFlightEnd's callback gets its
+// report. The trace eval::computeMetrics needs is recorded as it flies (every tick, every
+// successful replan with the course element it was made for, the pose at every FPV frame).
+//
 // Output goes through the Sink: one call per message, from the control or the video thread, with
 // the time the message describes (capture time, ns since the epoch: the flight's start on the
 // wall clock plus its simulation time).
@@ -31,9 +37,11 @@
 #include <string>
 #include <vector>
 
+#include "hardware/sim/operators.hpp"
 #include "hardware/sim/renderer.hpp"
 #include "hardware/sim/scenario.hpp"
 #include "planner/geometry/camera.hpp"
+#include "server/eval/metrics.hpp"
 #include "server/runtime/runtime.hpp"
 
 namespace gpa::session {
@@ -77,8 +85,34 @@ using Sink = std::function<void(Topic topic, std::uint64_t timestamp_ns, std::st
 // Whether anybody listens to a topic now: FPV frames and scene updates nobody watches are not made.
 using Wanted = std::function<bool(Topic topic)>;
 
-enum class RunState { kReady, kRunning, kStopped };  // ready: at the start, clock not yet run
+// ready: at the start, clock not yet run; finished: the flight ended by itself (the course done
+// and the goal reached, or the time limit passed): the clock stands still, a reset is needed.
+enum class RunState { kReady, kRunning, kStopped, kFinished };
 const char* toString(RunState state);
+
+// How a flight is flown (a volunteer's training run, a comparison): set for the next reset.
+struct FlightOptions {
+  sim::OperatorKind intent = sim::OperatorKind::kGaze;  // kRc: the RC-only baseline (sticks, pushSticks)
+  bool perception_aware = true;        // false: the optimiser's visibility weight (J_vis) is 0, as in gpa-eval
+  std::optional<double> time_limit_s;  // s of simulation time; default: the scenario's task.time_limit_s
+};
+std::string validate(const FlightOptions& options);  // empty when valid, else what is wrong
+
+// One flight's outcome with the ground-truth metrics of the paper (eval::computeMetrics over the
+// trace recorded during the flight: every control tick, every successful replan's trajectory with
+// the course element it was made for, the body pose at every FPV frame).
+struct FlightReport {
+  std::string scenario;
+  int flight = 0;
+  FlightOptions options;       // as flown (time_limit_s filled in with the limit in force)
+  std::string end;             // "finished", "time limit" (it ended by itself), else the state now:
+                               // "stopped", "running" or "ready"
+  double sim_time_s = 0.0;     // the flight's simulation time at the end (or now)
+  std::uint64_t started_at_ns = 0;  // wall clock (ns since the epoch) when its clock first ran; 0: never
+  double desired_speed = 0.0;  // m/s, the scenario's task
+  eval::TrialMetrics metrics;
+  int replans = 0, failures = 0, brakes = 0;
+};
 
 struct SessionStatus {
   std::string scenario;
@@ -92,6 +126,8 @@ struct SessionStatus {
   int replans = 0;
   long overruns = 0;          // ticks that ran late by more than a tick (real time only)
   long video_frames = 0;      // FPV frames encoded and sent to the sink
+  FlightOptions options;      // of this flight (time_limit_s filled in)
+  std::string end;            // "finished" or "time limit" once finished, else ""
 };
 
 class Session {
@@ -106,9 +142,12 @@ class Session {
   // normalised (0..1, origin top-left); confidence 0..1. throttle 0..1. Return "" or why refused.
   std::string pushGaze(double u, double v, double confidence);
   std::string pushThrottle(double value);
+  // The RC sticks (roll, pitch, climb, each in -1..1): the intent of an rc flight
+  // (FlightOptions::intent); kept but unused in a gaze flight.
+  std::string pushSticks(double roll, double pitch, double climb);
 
   // Commands (any thread); each returns once the control thread has carried it out.
-  void start();                       // runs the clock (again)
+  void start();                       // runs the clock (again); a finished flight needs a reset
   void stop();                        // pauses it: the drone hangs where it is, frozen
   void reset();                       // a new flight of the same scenario, at its start, ready
   void reset(sim::Scenario scenario); // ... of another scenario
@@ -132,6 +171,17 @@ class Session {
   // where the runtime allows) uses; set one: "" or why not.
   runtime::RuntimeConfig runtimeConfig() const;
   std::string setRuntimeConfig(const runtime::RuntimeConfig& config);
+
+  // The options of the next flights (from the next reset, as setRuntimeConfig): "" or why not.
+  std::string setFlightOptions(const FlightOptions& options);
+  FlightOptions flightOptions() const;      // of the current flight (time_limit_s filled in)
+  FlightOptions nextFlightOptions() const;  // as set for the next reset
+
+  // The current flight's report, computed now (on the control thread).
+  FlightReport report();
+  // Called on the control thread when a flight ends by itself (finished or time limit), after
+  // its "flight" event: keep it cheap (hand the report over to another thread).
+  void onFlightEnd(std::function<void(const FlightReport&)> callback);
 
   SessionStatus status() const;
   const SessionConfig& config() const;

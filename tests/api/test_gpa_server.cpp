@@ -7,7 +7,9 @@
 // tests (frame rate, a flown course, many viewers) are in test_gpa_server_live.cpp.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -20,6 +22,7 @@
 
 #include "hardware/sim/scenario.hpp"
 #include "server/app/gpa_app.hpp"
+#include "server/eval/trial.hpp"
 #include "tests/common/foxglove_client.hpp"
 
 namespace gpa::app {
@@ -88,7 +91,9 @@ TEST_F(GpaAppTest, ConnectingClientLearnsCapabilitiesChannelsAndServices) {
       {"/fpv/image", "foxglove.CompressedImage"}, {"/fpv/annotations", "foxglove.ImageAnnotations"},
       {"/tf", "foxglove.FrameTransform"},         {"/scene", "foxglove.SceneUpdate"},
       {"/vehicle/state", "gpa.VehicleState"},     {"/plan/stats", "gpa.PlanStats"},
-      {"/session/metrics", "gpa.SessionMetrics"}, {"/session/events", "gpa.SessionEvent"}};
+      {"/session/metrics", "gpa.SessionMetrics"}, {"/session/events", "gpa.SessionEvent"},
+      {"/training/status", "gpa.TrainingStatus"}, {"/fpv/calibration", "foxglove.CameraCalibration"},
+      {"/tf_static", "foxglove.FrameTransform"}};
   EXPECT_EQ(c.channels.size(), expected.size());
   for (const auto& [topic, schema] : expected) {
     ASSERT_EQ(c.channels.count(topic), 1u) << topic;
@@ -96,7 +101,9 @@ TEST_F(GpaAppTest, ConnectingClientLearnsCapabilitiesChannelsAndServices) {
     EXPECT_EQ(c.channels[topic]["encoding"], "json") << topic;
     EXPECT_TRUE(json::parse(c.channels[topic]["schema"].get<std::string>()).is_object()) << topic;
   }
-  for (const char* s : {"start", "stop", "reset", "select_scenario", "take_pilot", "release_pilot", "save_snapshot", "status"}) {
+  for (const char* s : {"start", "stop", "reset", "select_scenario", "take_pilot", "release_pilot", "save_snapshot", "status",
+                        "ping", "training_begin", "training_next", "training_abort", "training_end", "training_status",
+                        "training_results"}) {
     EXPECT_EQ(c.services.count(s), 1u) << s;
   }
   // The state streams, stamped with wall-clock nanoseconds of the flight.
@@ -140,6 +147,60 @@ TEST_F(GpaAppTest, SceneCarriesTheCourseAndTheGlobalMapsVoxels) {
   for (const json& cube : entities["map"]["cubes"]) {  // voxels at the map's resolution or coarser
     EXPECT_GE(cube["size"]["x"].get<double>(), 0.1 - 1e-6);
   }
+}
+
+// What a console needs to project the scene into the video: the FPV camera's calibration and its
+// place on the body, latched (a new subscriber gets them at once); the scene's course names the
+// element to fly through next (racing's ring1, whose centre the scenario file gives as
+// [5.0, 0.0, 1.2]); the state carries the true clearance (the drone hovers 1 m over the floor at
+// the start, 5 m from the nearest ring: 1 m less its 0.2 m radius).
+TEST_F(GpaAppTest, TheFpvCameraIsLatchedAndTheSceneNamesWhatToFlyThroughNext) {
+  FoxgloveClient c(app_->port());
+  c.subscribe("/fpv/calibration");
+  c.subscribe("/tf_static");
+  const auto calibration = c.untilTopic("/fpv/calibration");
+  ASSERT_TRUE(calibration);
+  const json k = json::parse(calibration->payload);
+  const geometry::PinholeIntrinsics fpv = eval::defaultFpvCamera().intrinsics;
+  EXPECT_EQ(k["width"], fpv.width);
+  EXPECT_EQ(k["height"], fpv.height);
+  EXPECT_EQ(k["frame_id"], "fpv");
+  EXPECT_EQ(k["K"], json::array({fpv.fx, 0.0, fpv.cx, 0.0, fpv.fy, fpv.cy, 0.0, 0.0, 1.0}));
+  EXPECT_EQ(k["P"].size(), 12u);
+  const auto tf = c.untilTopic("/tf_static");
+  ASSERT_TRUE(tf);
+  const json t = json::parse(tf->payload);
+  EXPECT_EQ(t["parent_frame_id"], "body");
+  EXPECT_EQ(t["child_frame_id"], "fpv");
+  // The optical axis (camera z) looks along the body's x, the image's right (camera x) is the body's -y.
+  const Eigen::Quaterniond q(t["rotation"]["w"].get<double>(), t["rotation"]["x"].get<double>(), t["rotation"]["y"].get<double>(),
+                             t["rotation"]["z"].get<double>());
+  EXPECT_NEAR((q * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitX()).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((q * Eigen::Vector3d::UnitX() + Eigen::Vector3d::UnitY()).norm(), 0.0, 1e-9);
+
+  c.subscribe("/scene");
+  const auto scene = c.untilTopic("/scene");
+  ASSERT_TRUE(scene);
+  std::map<std::string, std::string> meta;
+  const json update = json::parse(scene->payload);
+  for (const json& e : update["entities"]) {
+    if (e["id"] != "course") continue;
+    for (const json& kv : e["metadata"]) meta[kv["key"].get<std::string>()] = kv["value"].get<std::string>();
+  }
+  EXPECT_EQ(meta["next_id"], "ring1");
+  double x = 0, y = 0, z = 0;
+  ASSERT_EQ(std::sscanf(meta["next_center"].c_str(), "%lf,%lf,%lf", &x, &y, &z), 3) << meta["next_center"];
+  EXPECT_NEAR(x, 5.0, 1e-3);
+  EXPECT_NEAR(y, 0.0, 1e-3);
+  EXPECT_NEAR(z, 1.2, 1e-3);
+
+  c.subscribe("/vehicle/state");
+  const auto state = c.untilTopic("/vehicle/state");
+  ASSERT_TRUE(state);
+  const json v = json::parse(state->payload);
+  ASSERT_TRUE(v["clearance"].is_number()) << v.dump();
+  EXPECT_NEAR(v["clearance"].get<double>(), v["p"]["z"].get<double>() - 0.2, 1e-6);
+  EXPECT_NEAR(v["clearance"].get<double>(), 0.8, 0.05);
 }
 
 TEST_F(GpaAppTest, ObserverPublishIsRefusedAndTheFlightIgnoresIt) {

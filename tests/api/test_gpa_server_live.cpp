@@ -335,5 +335,70 @@ TEST(GpaServerLive, EightViewersAndOneClientThatNeverReadsLeaveThePilotsReplanRa
   EXPECT_EQ(pilot.collisions(), 0);
 }
 
+// A volunteer's practice run through the training services: the network pilot flies racing to its
+// end (every ring, then the goal), the flight ends by itself, and the run is recorded: the row
+// (finished, every ring passed, a finish time within the flight), the "training" event, the CSV.
+TEST(GpaServerLive, APracticeRunOfRacingFlownToItsEndIsRecorded) {
+  GpaAppConfig c = liveConfig();
+  c.results_dir = std::filesystem::temp_directory_path() / ("gpa_live_training_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(c.results_dir);
+  GpaApp app(c);
+  app.start();
+  FoxgloveClient instructor(app.port());
+  const auto begun = instructor.call("training_begin", R"({"volunteer":"live-1","scenario":"racing","intent":"gaze",)"
+                                                       R"("perception_aware":true,"practice":1,"trials":1})");
+  ASSERT_TRUE(begun.ok) << begun.error;
+  const auto next = instructor.call("training_next");
+  ASSERT_TRUE(next.ok) << next.error;
+  const sim::Scenario scenario = sim::loadScenario("racing");
+  NetworkPilot pilot(app.port(), scenario);
+  json last;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(130)) {
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    const auto status = instructor.call("training_status");
+    ASSERT_TRUE(status.ok) << status.error;
+    if (!status.response["last"].is_null()) {
+      last = status.response["last"];
+      EXPECT_EQ(status.response["running"], false);
+      EXPECT_EQ(status.response["practice_done"], 1);
+      EXPECT_EQ(status.response["next"], json::parse(R"({"phase":"trial","index":1})"));
+      break;
+    }
+  }
+  const session::SessionStatus s = app.session().status();
+  std::printf("training run: %s\n%d passed, %d missed, %d collisions, %.1f s of flight, %ld overruns\n", last.dump().c_str(),
+              pilot.passed(), pilot.missed(), pilot.collisions(), s.t, s.overruns);
+  ASSERT_FALSE(last.is_null()) << "the run was not recorded";
+  EXPECT_EQ(last["volunteer"], "live-1");
+  EXPECT_EQ(last["phase"], "practice");
+  EXPECT_EQ(last["index"], 1);
+  EXPECT_EQ(last["end"], "finished");
+  EXPECT_EQ(last["total"], static_cast<int>(scenario.course.size()));
+  EXPECT_EQ(last["passed"], last["total"]);
+  EXPECT_EQ(last["success_rate"], 1.0);
+  ASSERT_TRUE(last["finish_time_s"].is_number());
+  EXPECT_GT(last["finish_time_s"].get<double>(), 0.0);
+  EXPECT_LE(last["finish_time_s"].get<double>(), last["sim_time_s"].get<double>());
+  EXPECT_NEAR(last["sim_time_s"].get<double>(), last["finish_time_s"].get<double>() + 0.5, 0.15);  // ended 0.5 s after
+  EXPECT_EQ(last["collisions"], 0);
+  EXPECT_TRUE(last["mean_speed_mps"].is_number());
+  EXPECT_EQ(s.state, session::RunState::kFinished);
+  EXPECT_EQ(s.end, "finished");
+  EXPECT_EQ(pilot.errors(), 0);
+
+  const auto csv = test::httpGet(app.port(), "/training/results.csv?volunteer=live-1");
+  EXPECT_EQ(csv.result_int(), 200);
+  const std::string body = csv.body();
+  const std::string row_start = "live-1,racing,gaze,true,practice,1,finished," + last["started_at"].get<std::string>() + ",1.0,";
+  EXPECT_NE(body.find("\r\n" + row_start), std::string::npos) << body;
+  const auto results = instructor.call("training_results", R"({"volunteer":"live-1"})");
+  ASSERT_TRUE(results.ok);
+  EXPECT_EQ(results.response["csv"], body);
+  ASSERT_EQ(results.response["rows"].size(), 1u);
+  EXPECT_EQ(results.response["rows"][0], last);
+  std::filesystem::remove_all(c.results_dir);
+}
+
 }  // namespace
 }  // namespace gpa::app

@@ -1,0 +1,8 @@
+# The console in a real browser (label browser): node's test runner drives Debian's
+# /usr/bin/chromium through playwright-core (tests/browser/package.json; npm ci --prefix
+# tests/browser, which tests/run does) against gpa-server, serving web/ (its libraries: npm ci
+# --prefix web). Serial: it flies in real time, and a loaded machine would change the flight.
+find_program(NODE node REQUIRED)
+add_test(NAME browser_console COMMAND ${NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/console.test.mjs)
+set_tests_properties(browser_console PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 900
+  ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")

@@ -1,0 +1,248 @@
+// The console in a real browser (label browser): Debian's Chromium, driven by playwright-core,
+// against gpa-server on an ephemeral loopback port. The tests run in order on one server and
+// one browser, as a person would use them: open the console as a new user, fly as the pilot
+// (keyboard throttle, mouse gaze), look at the 3D view, then run a volunteer's training program
+// (a practice run and a recorded trial of racing) and read its result in the table. Screenshots
+// go to $GPA_ARTIFACTS.
+
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { startServer, launchBrowser, openPage, until, shot, lookAtNextElement, artifacts } from "./harness.mjs";
+
+let server, browser;
+const pages = [];
+
+before(async () => {
+  server = await startServer();
+  browser = await launchBrowser();
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) {
+    const code = await server.stop();
+    assert.equal(code, 0, "gpa-server exits cleanly on SIGTERM");
+  }
+  console.log(`screenshots and the server's log: ${artifacts}`);
+});
+
+const hudNumber = (page, id) => page.$eval(`#${id}`, (e) => parseFloat(e.textContent));
+const fpvState = (page) => page.evaluate(() => ({ frames: window.gpaConsole.fpv.frames, stamp: String(window.gpaConsole.fpv.imageStampNs) }));
+
+function noErrors(watch, what) {
+  assert.deepEqual(watch.errors, [], `${what}: no console or page error`);
+  assert.deepEqual(watch.offMachine, [], `${what}: no request off the machine`);
+}
+
+test("opened as a new user: no page error, nothing off the machine, the FPV and 3D canvases are live", async () => {
+  const { page, watch } = await openPage(browser, `${server.url}/`);
+  pages.push({ page, watch, what: "observer" });
+  await until("FPV frames", async () => (await fpvState(page)).frames >= 10, 20000);
+  const a = await fpvState(page);
+  await page.waitForTimeout(1000);
+  const b = await fpvState(page);
+  assert.ok(b.frames > a.frames, `the FPV canvas shows new frames (${a.frames} then ${b.frames})`);
+  assert.ok(BigInt(b.stamp) > BigInt(a.stamp), "with newer capture times");
+  const pixels = await page.$eval("#fpv", (c) => {
+    const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    let lit = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] + d[i + 1] + d[i + 2] > 60) lit += 1;
+    return lit / (d.length / 4);
+  });
+  assert.ok(pixels > 0.5, `the FPV canvas holds the rendered scene (${(pixels * 100).toFixed(0)} % lit pixels)`);
+  await until("the 3D view's scene", () => page.evaluate(() => window.gpaConsole.scene.entities.has("course")), 10000);
+  const scene = await page.evaluate(() => ({ renders: window.gpaConsole.scene.renders, drawn: window.gpaConsole.scene.drawnFraction() }));
+  assert.ok(scene.renders >= 2, `the 3D view draws (${scene.renders} renders)`);
+  assert.ok(scene.drawn > 0.01, `the 3D view shows the scene (${(scene.drawn * 100).toFixed(1)} % of its pixels)`);
+  assert.equal(await page.$eval("#role", (e) => e.textContent), "observer");
+  assert.ok(await page.$eval("#banner", (e) => e.hidden), "no stale-data or link-lost banner");
+  await shot(page, "01-observer");
+  noErrors(watch, "the observer's page");
+  assert.ok(watch.requests.some((u) => u.includes("node_modules/three/")), "three.js is served by gpa-server");
+  assert.ok(watch.requests.some((u) => u.includes("node_modules/uplot/")), "uPlot is served by gpa-server");
+});
+
+let pilot;  // the pilot's page, used by the tests below
+
+test("the pilot: keys raise the throttle and the HUD speed rises", async () => {
+  const { page, watch } = await openPage(browser, `${server.url}/?token=${server.token}`);
+  pilot = { page, watch };
+  pages.push({ page, watch, what: "pilot" });
+  await until("the pilot role", async () => (await page.$eval("#role", (e) => e.textContent)) === "pilot", 10000);
+  await until("the FPV's next-gate marker", () => page.evaluate(() => window.gpaConsole.fpv.nextMarker !== null), 10000);
+  const eye = await lookAtNextElement(page);
+  assert.equal(await hudNumber(page, "speed"), 0, "the drone hovers at first");
+  for (let i = 0; i < 15; ++i) await page.keyboard.press("w");
+  assert.equal(await page.$eval("#throttle-value", (e) => e.textContent), "0.75", "15 presses of W: throttle 0.75");
+  await until("the HUD's desired speed", async () => (await hudNumber(page, "desired")) > 1.4, 5000);
+  await until("the HUD's speed above 0.8 m/s", async () => (await hudNumber(page, "speed")) > 0.8, 20000);
+  await shot(page, "02-pilot-flying");
+  await eye.stop();
+  await page.keyboard.press(" ");
+  assert.equal(await page.$eval("#throttle-value", (e) => e.textContent), "0.00", "Space: throttle to zero");
+  await until("the drone to slow down", async () => (await hudNumber(page, "speed")) < 0.3, 20000);
+  noErrors(watch, "the pilot's page");
+});
+
+test("mouse gaze moves the overlay and the plan", async () => {
+  const { page } = pilot;
+  await page.keyboard.press("Shift+R");  // a fresh flight, at the start
+  await until("the flight's reset", () => page.evaluate(() => window.gpaConsole.state.vehicle?.t < 1), 10000);
+  const canvas = await page.$("#fpv");
+  const box = await canvas.boundingBox();
+  // The annotations of a gaze held at (u, v): the fixation ring (36 px circle) and the plan's local
+  // target (the orange 16 px circle) in image pixels.
+  // The first frame that shows both is the plan made for this gaze: the drone hovered, planless,
+  // before it (a hovering drone shows no plan), and has not yet turned towards it.
+  const lookAt = async (u, v, name) => {
+    await page.mouse.move(box.x + u * box.width, box.y + v * box.height);
+    await page.mouse.down();
+    for (let i = 0; i < 8; ++i) await page.keyboard.press("w");  // a slow 0.4: the target stays near
+    try {
+      // The fixation on the new point (the filter keeps the old one until the new one holds).
+      const seen = await until(`a fixation and a plan at u = ${u}`, () => page.evaluate((x) => {
+        const a = window.gpaConsole.fpv.annotations;
+        const ring = a?.circles.find((c) => c.diameter === 36 && Math.abs(c.position.x - x) < 40);
+        const target = a?.circles.find((c) => c.diameter === 16);
+        return ring && target ? { ring: ring.position, target: target.position } : null;
+      }, u * 640), 10000, 20);
+      await shot(page, name);
+      return seen;
+    } finally {
+      await page.keyboard.press(" ");
+      await page.mouse.up();
+    }
+  };
+  const left = await lookAt(0.3, 0.5, "03-gaze-left");
+  await until("the drone to stop", async () => (await hudNumber(page, "speed")) < 0.2, 20000);
+  const right = await lookAt(0.7, 0.5, "04-gaze-right");
+  assert.ok(Math.abs(left.ring.x - 0.3 * 640) < 40, `the fixation ring follows the mouse on the left (${left.ring.x.toFixed(0)} px)`);
+  assert.ok(Math.abs(right.ring.x - 0.7 * 640) < 40, `and on the right (${right.ring.x.toFixed(0)} px)`);
+  assert.ok(left.target.x < 320 && right.target.x > 320 && right.target.x - left.target.x > 100,
+    `the plan's local target moves with the gaze (${left.target.x.toFixed(0)} px, then ${right.target.x.toFixed(0)} px)`);
+  await until("the drone to stop", async () => (await hudNumber(page, "speed")) < 0.2, 20000);
+});
+
+test("the 3D view shows the map, the course, the paths and the drone, in orbit and chase cameras", async () => {
+  const { page } = pilot;
+  const content = await until("mapped voxels and paths", () => page.evaluate(() => {
+    const s = window.gpaConsole.scene;
+    const count = (id) => {
+      let n = 0;
+      s.entities.get(id)?.traverse((o) => (n += o.isInstancedMesh ? o.count : o.isLine ? 1 : 0));
+      return n;
+    };
+    const c = { voxels: count("map"), course: count("course"), paths: count("paths"), drone: s.drone.visible, frustum: s.frustum !== null };
+    return c.voxels > 0 && c.course > 0 && c.paths > 0 ? c : null;
+  }), 15000);
+  assert.equal(content.course, 10, "racing's ten rings");
+  assert.ok(content.drone && content.frustum, "the drone with its camera frustum");
+  const orbit = await page.evaluate(() => window.gpaConsole.scene.drawnFraction());
+  await page.locator("#scene").screenshot({ path: `${artifacts}/05-3d-orbit.png` });
+  await page.keyboard.press("c");
+  assert.equal(await page.evaluate(() => window.gpaConsole.scene.mode), "chase");
+  await page.waitForTimeout(1500);
+  const chase = await page.evaluate(() => window.gpaConsole.scene.drawnFraction());
+  await page.locator("#scene").screenshot({ path: `${artifacts}/06-3d-chase.png` });
+  assert.ok(orbit > 0.01 && chase > 0.01, `both cameras show the scene (${(orbit * 100).toFixed(1)} %, ${(chase * 100).toFixed(1)} %)`);
+  await page.keyboard.press("c");
+  assert.equal(await page.evaluate(() => window.gpaConsole.scene.mode), "orbit");
+});
+
+// Flies the current run: looks at the next element and holds the throttle at 0.5 (0.95 m/s, a
+// trainee's pace) until the training status says the run is over.
+async function flyRun(page, field) {
+  const before = await page.evaluate((f) => window.gpaConsole.state.training?.[f] ?? 0, field);
+  await page.keyboard.press("Enter");  // the next run
+  await until("the run to start", () => page.evaluate(() => window.gpaConsole.state.training?.running === true), 10000);
+  const eye = await lookAtNextElement(page);
+  for (let i = 0; i < 10; ++i) await page.keyboard.press("w");
+  try {
+    await until(`the run to end (${field})`, () => page.evaluate(([f, n]) => {
+      const s = window.gpaConsole.state.training;
+      return s && !s.running && s[f] === n + 1;
+    }, [field, before]), 150000, 500);
+  } finally {
+    await eye.stop();
+    await page.keyboard.press(" ");
+  }
+  return eye.looks;
+}
+
+test("a volunteer flies a practice run and a recorded trial of racing and sees the results in the table", async () => {
+  const { page, watch } = pilot;
+  const form = page.locator("#training-form");
+  await form.locator("[name=volunteer]").fill("V01");
+  await form.locator("[name=scenario]").selectOption("racing");
+  await form.locator("[name=intent]").selectOption("gaze");
+  await form.locator("[name=practice]").fill("1");
+  await form.locator("[name=trials]").fill("1");
+  await form.locator("[name=time_limit_s]").fill("60");
+  await page.locator("#training-begin").click();
+  assert.match(await page.$eval("#training-message", (e) => e.textContent), /consent/, "no program without the volunteer's consent");
+  await form.locator("[name=consent]").check();
+  await page.locator("#training-begin").click();
+  await until("the program", () => page.evaluate(() => window.gpaConsole.state.training?.active === true), 10000);
+  assert.match(await page.$eval("#training-what", (e) => e.textContent), /V01 · racing .*60 s limit.* next: practice 1 of 1/);
+
+  const practiceLooks = await flyRun(page, "practice_done");
+  assert.ok(practiceLooks.total > 50, `the trainee looked ${practiceLooks.total} times`);
+  const practiceRow = await until("the practice run in the table", () => page.$$eval("#results tbody tr", (rows) =>
+    rows.map((r) => [...r.cells].map((c) => c.textContent)).find((c) => c[0] === "V01 practice 1")), 10000);
+  await shot(page, "07-practice-result");
+  // The run ends by itself: at the goal, or at its time limit (a scripted trainee does not fly as
+  // well as a person: see the README).
+  assert.ok(["finished", "time limit"].includes(practiceRow[1]), `the practice run ended by itself: ${practiceRow.join(" | ")}`);
+  assert.ok(await page.$eval("#recording", (e) => e.hidden), "a practice run is not a recorded trial");
+
+  await page.keyboard.press("Enter");
+  await until("the recorded trial", () => page.evaluate(() => window.gpaConsole.state.training?.running === true), 10000);
+  assert.ok(!(await page.$eval("#recording", (e) => e.hidden)), "the recording indicator is on during a trial");
+  const eye = await lookAtNextElement(page);
+  for (let i = 0; i < 10; ++i) await page.keyboard.press("w");
+  try {
+    await until("the trial to end", () => page.evaluate(() => {
+      const s = window.gpaConsole.state.training;
+      return s && !s.running && s.trials_done === 1;
+    }), 150000, 500);
+  } finally {
+    await eye.stop();
+    await page.keyboard.press(" ");
+  }
+  const trialRow = await until("the trial in the table", () => page.$$eval("#results tbody tr", (rows) =>
+    rows.map((r) => [...r.cells].map((c) => c.textContent)).find((c) => c[0] === "V01 trial 1")), 10000);
+  await shot(page, "08-trial-result");
+  assert.ok(["finished", "time limit"].includes(trialRow[1]), `the trial ended by itself: ${trialRow.join(" | ")}`);
+  // The table shows what the server measured (training_results, from the ground truth).
+  const rows = (await page.evaluate(() => window.gpaConsole.client().call("training_results", { volunteer: "V01" }))).rows;
+  const trial = rows.find((r) => r.phase === "trial" && r.index === 1);
+  assert.ok(trial, "the trial's row on the server");
+  assert.equal(trialRow[2], `${trial.passed}/${trial.total}`, "the table's S is the server's");
+  assert.equal(trial.total, 10, "racing's ten rings");
+  // The trainee flew it (how many rings a scripted mouse gaze gets through varies from run to run:
+  // 0 to 5 of 10 here, where the simulated eye of the live test passes all ten).
+  assert.ok(trial.max_speed_mps > 0.5, `the drone flew (up to ${trial.max_speed_mps.toFixed(2)} m/s)`);
+  console.log(`trial: ${trial.passed} of ${trial.total} rings, end ${trial.end}, ${trial.collisions} collisions`);
+  assert.equal(trialRow[4], trial.finish_time_s === null ? "–" : `${trial.finish_time_s.toFixed(1)} s`, "its finish time");
+  assert.equal(trialRow[5], String(trial.collisions), "its collisions");
+  assert.ok(trial.sim_time_s <= 60 + 1e-6, `within the 60 s limit (${trial.sim_time_s} s)`);
+  assert.ok(await page.evaluate(() => window.gpaConsole.state.training.complete), "the program is complete");
+  const summary = await page.$$eval("#summary tbody tr", (rows) => rows.map((r) => [...r.cells].map((c) => c.textContent)));
+  const v01 = summary.find((r) => r[0] === "V01");
+  assert.ok(v01, "the volunteer's summary row");
+  assert.equal(v01[1], "1", "one recorded trial in the summary (the practice is not counted)");
+
+  // The CSV export, as the link downloads it.
+  const href = await page.$eval("#csv-volunteer", (a) => a.href);
+  const csv = await page.request.get(href);
+  assert.equal(csv.status(), 200);
+  assert.match(csv.headers()["content-type"], /^text\/csv/);
+  const lines = (await csv.text()).trim().split(/\r?\n/);
+  assert.equal(lines.length, 3, "a header and the two runs");
+  assert.ok(lines[1].includes("practice") && lines[2].includes("trial"), "the practice run, then the trial");
+  noErrors(watch, "the pilot's page");
+});
+
+test("every page stayed free of errors and off-machine requests", () => {
+  for (const { watch, what } of pages) noErrors(watch, what);
+});

@@ -1,0 +1,272 @@
+// The FPV panel: the newest JPEG frame (foxglove.CompressedImage) on a canvas, the server's
+// foxglove.ImageAnnotations over it (raw gaze, fixation ring with its state and confidence,
+// topology waypoints, local target, planned trajectory), and the console's own layer: the next
+// course element projected from the scene (CameraCalibration + /tf), and the pilot's mouse gaze
+// while it is pressed. Frames are drawn once per animation frame, newest first: a frame decoded
+// after a newer one is dropped and counted.
+
+import { apply, compose, conjugate, inverse, project, rotate } from "./geometry.js";
+
+const cameraPoint = (worldFromCamera, p) => apply(inverse(worldFromCamera), p);
+
+function rgba(c) {
+  return `rgba(${Math.round(c.r * 255)}, ${Math.round(c.g * 255)}, ${Math.round(c.b * 255)}, ${c.a})`;
+}
+
+function base64Bytes(text) {
+  const bin = atob(text);
+  const bytes = new Uint8Array(bin.length);
+  for (let i = 0; i < bin.length; ++i) bytes[i] = bin.charCodeAt(i);
+  return bytes;
+}
+
+// createImageBitmap, into a canvas in main memory (below). Measured here in headless Chromium
+// (SwiftShader) while flying, 5 s of the page's main thread: WebCodecs' ImageDecoder drew its
+// VideoFrames with 1.0 s of drawImage (a read back from the GPU process each), createImageBitmap
+// with no drawImage cost to speak of and 1.6 s idle.
+async function decodeImage(bytes, type) {
+  const bitmap = await createImageBitmap(new Blob([bytes], { type }));
+  return { source: bitmap, width: bitmap.width, height: bitmap.height, close: () => bitmap.close() };
+}
+
+export class FpvView {
+  constructor(canvas) {
+    this.canvas = canvas;
+    // A canvas in main memory: without a GPU (SwiftShader) an accelerated 2D canvas costs a round
+    // trip to the GPU process for every frame drawn (measured here: drawImage took 16 % of the main
+    // thread, and the frames fell behind).
+    this.ctx = canvas.getContext("2d", { willReadFrequently: true });
+    this.image = null;          // the decoded frame: {source, width, height, close}
+    this.imageStampNs = 0n;
+    this.pending = null;        // the newest frame not yet decoded
+    this.busy = false;
+    this.annotations = null;
+    this.calibration = null;    // foxglove.CameraCalibration of the FPV camera
+    this.worldFromBody = null;  // from /tf
+    this.bodyFromCamera = null; // from /tf (body -> fpv)
+    this.nextElement = null;    // {id, center: {x,y,z}} from /scene's course metadata
+    this.pointer = null;        // {x, y} canvas pixels of the pilot's mouse gaze, while pressed
+    this.layers = { gaze: true, topology: true, trajectory: true, next: true };
+    this.frames = 0;            // frames shown
+    this.dropped = 0;           // frames replaced by a newer one before they were decoded
+    this.received = 0;
+    this.nextMarker = null;     // where the next element's marker was drawn (canvas pixels)
+    this.dirty = true;
+    const loop = () => {
+      if (this.dirty) this.draw();
+      requestAnimationFrame(loop);
+    };
+    requestAnimationFrame(loop);
+  }
+
+  // One decode at a time; a frame that arrives meanwhile waits, and a newer one replaces it
+  // (newest wins, counted as dropped): the view never falls behind the stream.
+  showImage(message, stampNs) {
+    this.received += 1;
+    if (message.format !== "jpeg" && message.format !== "png") return;
+    if (this.pending) this.dropped += 1;
+    this.pending = { message, stampNs };
+    if (!this.busy) this.decodeNext();
+  }
+
+  async decodeNext() {
+    this.busy = true;
+    while (this.pending) {
+      const { message, stampNs } = this.pending;
+      this.pending = null;
+      try {
+        const t0 = performance.now();
+        const bitmap = await decodeImage(base64Bytes(message.data), `image/${message.format}`);
+        if (this.image) this.image.close();
+        this.image = bitmap;
+        this.imageStampNs = stampNs;
+        this.frames += 1;
+        this.decodeMs = performance.now() - t0;  // the last frame's decode (the HUD shows it)
+        if (this.canvas.width !== bitmap.width || this.canvas.height !== bitmap.height) {
+          this.canvas.width = bitmap.width;
+          this.canvas.height = bitmap.height;
+        }
+        this.dirty = true;
+      } catch (err) {
+        this.dropped += 1;
+        this.decodeError = err.message;
+      }
+    }
+    this.busy = false;
+  }
+
+  showAnnotations(a) {
+    this.annotations = a;
+    this.dirty = true;
+  }
+
+  // The canvas pixel of a world point in the FPV camera, or null (no calibration yet, behind).
+  projectWorld(p) {
+    if (!this.calibration || !this.worldFromBody || !this.bodyFromCamera) return null;
+    return project(this.calibration, compose(this.worldFromBody, this.bodyFromCamera), p);
+  }
+
+  draw() {
+    this.dirty = false;
+    const ctx = this.ctx;
+    const { width, height } = this.canvas;
+    if (this.image) {
+      ctx.drawImage(this.image.source, 0, 0, width, height);
+    } else {
+      ctx.fillStyle = "#000";
+      ctx.fillRect(0, 0, width, height);
+      ctx.fillStyle = "#888";
+      ctx.font = "16px system-ui";
+      ctx.fillText("waiting for video…", 20, 30);
+    }
+    if (this.annotations) this.drawAnnotations(this.annotations);
+    this.drawNext();
+    if (this.pointer) {
+      ctx.strokeStyle = "rgba(255, 255, 255, 0.9)";
+      ctx.lineWidth = 1.5;
+      ctx.beginPath();
+      ctx.moveTo(this.pointer.x - 10, this.pointer.y);
+      ctx.lineTo(this.pointer.x + 10, this.pointer.y);
+      ctx.moveTo(this.pointer.x, this.pointer.y - 10);
+      ctx.lineTo(this.pointer.x, this.pointer.y + 10);
+      ctx.stroke();
+    }
+  }
+
+  // Which layer an annotation belongs to, by its role's colour (messages.cpp): fixation and raw
+  // gaze (circles), waypoints (POINTS), the trajectory (LINE_STRIP), the local target (orange).
+  drawAnnotations(a) {
+    const ctx = this.ctx;
+    for (const p of a.points ?? []) {
+      const layer = p.type === 1 ? "topology" : "trajectory";
+      if (!this.layers[layer]) continue;
+      ctx.strokeStyle = rgba(p.outline_color);
+      ctx.fillStyle = rgba(p.fill_color);
+      ctx.lineWidth = p.thickness;
+      if (p.type === 1) {
+        for (const q of p.points) {
+          ctx.beginPath();
+          ctx.arc(q.x, q.y, p.thickness / 2, 0, 2 * Math.PI);
+          ctx.fill();
+        }
+      } else if (p.points.length > 1) {
+        ctx.beginPath();
+        p.points.forEach((q, i) => (i ? ctx.lineTo(q.x, q.y) : ctx.moveTo(q.x, q.y)));
+        if (p.type === 2) ctx.closePath();
+        ctx.stroke();
+      }
+    }
+    for (const c of a.circles ?? []) {
+      const target = c.outline_color.r > 0.9 && c.outline_color.g > 0.4 && c.outline_color.g < 0.6;
+      if (!this.layers[target ? "topology" : "gaze"]) continue;
+      ctx.beginPath();
+      ctx.arc(c.position.x, c.position.y, c.diameter / 2, 0, 2 * Math.PI);
+      ctx.fillStyle = rgba(c.fill_color);
+      ctx.fill();
+      if (c.thickness > 0) {
+        ctx.lineWidth = c.thickness;
+        ctx.strokeStyle = rgba(c.outline_color);
+        ctx.stroke();
+      }
+    }
+    if (!this.layers.gaze) return;
+    for (const t of a.texts ?? []) {
+      ctx.font = `${t.font_size}px system-ui`;
+      const w = ctx.measureText(t.text).width;
+      if (t.background_color && t.background_color.a > 0) {
+        ctx.fillStyle = rgba(t.background_color);
+        ctx.fillRect(t.position.x - 2, t.position.y - t.font_size, w + 4, t.font_size + 4);
+      }
+      ctx.fillStyle = rgba(t.text_color);
+      ctx.fillText(t.text, t.position.x, t.position.y);
+    }
+  }
+
+  // The next course element (or the goal): a diamond at its projected centre, or an arrow on the
+  // image's edge in its direction when it is out of view. nextMarker keeps where (canvas pixels,
+  // clamped to the image) and whether it was in view: where a trainee would look.
+  drawNext() {
+    this.nextMarker = null;
+    if (!this.nextElement || !this.calibration || !this.worldFromBody || !this.bodyFromCamera) return;
+    const { width, height } = this.canvas;
+    let p = this.projectWorld(this.nextElement.center);
+    let inView = p !== null && p.x >= 0 && p.y >= 0 && p.x < width && p.y < height;
+    if (p === null) {  // behind the camera: towards the nearer side
+      const c = cameraPoint(compose(this.worldFromBody, this.bodyFromCamera), this.nextElement.center);
+      p = { x: c.x >= 0 ? width : 0, y: height / 2, depth: Math.hypot(c.x, c.y, c.z) };
+    }
+    const x = Math.min(width - 1, Math.max(0, p.x)), y = Math.min(height - 1, Math.max(0, p.y));
+    this.nextMarker = { x, y, inView, id: this.nextElement.id, range: p.depth };
+    if (!this.layers.next) return;
+    const ctx = this.ctx;
+    ctx.strokeStyle = "rgba(255, 217, 26, 0.95)";
+    ctx.fillStyle = "rgba(255, 217, 26, 0.95)";
+    ctx.lineWidth = 2;
+    if (inView) {
+      ctx.beginPath();
+      ctx.moveTo(x, y - 12);
+      ctx.lineTo(x + 12, y);
+      ctx.lineTo(x, y + 12);
+      ctx.lineTo(x - 12, y);
+      ctx.closePath();
+      ctx.stroke();
+      ctx.font = "13px system-ui";
+      ctx.fillText(`${this.nextElement.id} ${p.depth.toFixed(1)} m`, x + 15, y + 4);
+    } else {
+      const ex = Math.min(width - 14, Math.max(14, x)), ey = Math.min(height - 14, Math.max(14, y));
+      const a = Math.atan2(p.y - height / 2, p.x - width / 2);
+      ctx.beginPath();
+      ctx.moveTo(ex + 12 * Math.cos(a), ey + 12 * Math.sin(a));
+      ctx.lineTo(ex + 8 * Math.cos(a + 2.4), ey + 8 * Math.sin(a + 2.4));
+      ctx.lineTo(ex + 8 * Math.cos(a - 2.4), ey + 8 * Math.sin(a - 2.4));
+      ctx.closePath();
+      ctx.fill();
+    }
+  }
+
+  // The world direction (unit) of the ray through canvas pixel (x, y), or null without the camera.
+  worldDirectionAt(x, y) {
+    if (!this.calibration || !this.worldFromBody || !this.bodyFromCamera) return null;
+    const K = this.calibration.K;
+    const d = { x: (x - 0.5 - K[2]) / K[0], y: (y - 0.5 - K[5]) / K[4], z: 1 };
+    const r = rotate(compose(this.worldFromBody, this.bodyFromCamera).rotation, d);
+    const n = Math.hypot(r.x, r.y, r.z);
+    return { x: r.x / n, y: r.y / n, z: r.z / n };
+  }
+
+  // The canvas pixel where a world direction appears now (clamped into the image; a direction
+  // behind the camera goes to the nearer side), or null without the camera.
+  pixelOfDirection(dir) {
+    if (!this.calibration || !this.worldFromBody || !this.bodyFromCamera) return null;
+    const K = this.calibration.K;
+    const c = rotate(conjugate(compose(this.worldFromBody, this.bodyFromCamera).rotation), dir);
+    const { width, height } = this.canvas;
+    let x, y;
+    if (c.z > 1e-3) {
+      x = (K[0] * c.x) / c.z + K[2] + 0.5;
+      y = (K[4] * c.y) / c.z + K[5] + 0.5;
+    } else {
+      x = c.x >= 0 ? width : 0;
+      y = height / 2;
+    }
+    return { x: Math.min(width - 0.5, Math.max(0.5, x)), y: Math.min(height - 0.5, Math.max(0.5, y)) };
+  }
+
+  // Canvas pixels and the normalised image coordinates (0..1, origin top-left) of a pointer event.
+  eventPosition(e) {
+    const r = this.canvas.getBoundingClientRect();
+    // Clamped to the outer pixels' centres: the image's very edge (u = 0 or 1) lies outside its
+    // pixels, and the runtime reads a gaze there as off the image (it hovers).
+    const du = 0.5 / this.canvas.width, dv = 0.5 / this.canvas.height;
+    const u = Math.min(1 - du, Math.max(du, (e.clientX - r.left) / r.width));
+    const v = Math.min(1 - dv, Math.max(dv, (e.clientY - r.top) / r.height));
+    return { u, v, x: u * this.canvas.width, y: v * this.canvas.height };
+  }
+}
+
+export function frameAgeMs(stampNs, clockOffsetMs) {
+  // The client clock minus the frame's capture time, with the server clock's offset (from ping).
+  return Date.now() - clockOffsetMs - Number(stampNs / 1000000n);
+}
+
+export { base64Bytes };
