@@ -238,7 +238,13 @@ TEST(GpaServerLive, PilotFliesTheRacingCourseByGazeAndThrottleAndPassesRings) {
   while (pilot.passed() < 3 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(45)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  const session::SessionStatus s = app.session().status();
+  // The server's own count: its status is refreshed ten times a second, so it may trail the
+  // "passed" event the pilot has just read by a tick or so.
+  session::SessionStatus s = app.session().status();
+  for (int i = 0; i < 20 && s.passed < pilot.passed(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    s = app.session().status();
+  }
   std::printf("pilot: %d passed, %d missed, %d collisions in %.1f s of flight, %d replans, %ld overruns\n", pilot.passed(),
               pilot.missed(), pilot.collisions(), s.t, s.replans, s.overruns);
   EXPECT_GE(pilot.passed(), 3);
