@@ -269,4 +269,3 @@ export function frameAgeMs(stampNs, clockOffsetMs) {
   return Date.now() - clockOffsetMs - Number(stampNs / 1000000n);
 }
 
-export { base64Bytes };

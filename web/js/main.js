@@ -127,7 +127,6 @@ function onMessage({ topic, stampNs, payload }) {
   switch (topic) {
     case "/fpv/image":
       fpv.showImage(payload, stampNs);
-      state.lastFrameStamp = stampNs;
       state.fpsWindow.push(performance.now());
       $("age").textContent = `${Math.max(0, frameAgeMs(stampNs, state.clockOffsetMs)).toFixed(0)} ms`;
       break;

@@ -29,9 +29,7 @@ export class FoxgloveClient extends EventTarget {
     this.nextSub = 1;
     this.nextCall = 1;
     this.backoffMs = 500;
-    this.retryAt = 0;
     this.closedByUs = false;
-    this.bytesIn = 0;
   }
 
   get open() {
@@ -55,16 +53,14 @@ export class FoxgloveClient extends EventTarget {
       this.subscriptions.clear();
       this.clientIds.clear();
       if (this.closedByUs) return;
-      // Exponential backoff with full jitter (0.5 .. 1 of the step), at most 8 s.
+      // Exponential backoff with jitter (0.5 .. 1 of the step), at most 8 s.
       const wait = this.backoffMs * (0.5 + Math.random() * 0.5);
       this.backoffMs = Math.min(this.backoffMs * 2, 8000);
-      this.retryAt = performance.now() + wait;
       this.emit("close", { code: e.code, reason: e.reason, retryInMs: wait });
       setTimeout(() => this.connect(), wait);
     };
     ws.onmessage = (m) => {
       if (typeof m.data === "string") {
-        this.bytesIn += m.data.length;
         let msg;
         try {
           msg = JSON.parse(m.data);
@@ -74,7 +70,6 @@ export class FoxgloveClient extends EventTarget {
         }
         this.onText(msg);
       } else {
-        this.bytesIn += m.data.byteLength;
         this.onBinary(m.data);
       }
     };
