@@ -19,6 +19,9 @@ function(gpa_add_tests label)
 endfunction()
 
 add_subdirectory(unit)
+# Style (label `style`): the C++ sources as .clang-format formats them.
+add_test(NAME format_cpp COMMAND ${PROJECT_SOURCE_DIR}/tests/check-format)
+set_tests_properties(format_cpp PROPERTIES LABELS style TIMEOUT 120)
 add_subdirectory(api)
 option(GPA_BUILD_ORACLE "Build the oracle tests (label oracle)" ON)
 if(GPA_BUILD_ORACLE)
