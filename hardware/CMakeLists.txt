@@ -1,4 +1,5 @@
-# libgpa_hardware: everything that touches the world, behind the interfaces of link/ (DESIGN.md).
+# libgpa_hardware: everything that touches the world, behind the interfaces of link/
+# (hardware/README.md).
 # sim/ is the embedded CPU simulator. Depends on the planner's types only (geometry, intent,
 # traj); never on server/.
 file(GLOB hardware_sources CONFIGURE_DEPENDS

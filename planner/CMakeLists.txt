@@ -1,4 +1,5 @@
-# libgpa_planner: the paper as pure computation (no sockets, threads, files or clocks).
+# libgpa_planner: the paper as pure computation (no sockets, threads or files; time comes from the
+# caller: planner/README.md, Contracts).
 file(GLOB GPA_PLANNER_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/geometry/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/intent/*.cpp

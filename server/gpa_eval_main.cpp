@@ -1,7 +1,8 @@
 // gpa-eval: headless trials of a scenario with a simulated operator, as fast as the CPU allows
-// (README "gpa-eval"). Trials are spread over the cores (one thread each, --jobs; the last ones
-// borrow the idle cores for rendering and the ESDF); each is deterministic for its seed (seed +
-// trial index), so the table and the JSON are the same on every run but for the wall times.
+// (server/README.md, gpa-eval). Trials are spread over the cores (one thread each, --jobs; the last
+// ones borrow the idle cores for rendering and the ESDF); each is deterministic for its
+// seed (seed + trial index), so the table and the JSON are the same on every run but for the wall
+// times.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -205,7 +206,7 @@ nlohmann::json trialJson(const gpa::eval::TrialResult& r) {
       {"speed_std", optional(m.speed_std)},
       {"max_speed", m.max_speed},
       {"first_seen_m", first_seen},
-      // Beyond the keys: what a reader needs to interpret the above.
+      // Beyond the metrics: what a reader needs to interpret them.
       {"finished", r.finished},
       {"passed", m.passed},
       {"elements", m.total},

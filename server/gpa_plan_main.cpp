@@ -17,7 +17,7 @@ constexpr const char* kUsage =
     "  writes one JSON result to standard output. Modes: minco, optimize (on analytic\n"
     "  obstacles, depth frames or a .pcd/.bt map), intent (gaze or RC sticks on a depth\n"
     "  image: Algorithm 1's clusters, waypoints, local target, path) and replan (intent,\n"
-    "  then the optimiser at the throttle's speed); see README.\n";
+    "  then the optimiser at the throttle's speed); see server/README.md, gpa-plan.\n";
 
 }  // namespace
 

@@ -1,5 +1,5 @@
 // gpa-server: the onboard server. One live flight on the embedded simulator, the console (web/)
-// and the foxglove.websocket.v1 API on one port. See README "gpa-server" and "Protocol".
+// and the foxglove.websocket.v1 API on one port (server/README.md, gpa-server and The protocol).
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 

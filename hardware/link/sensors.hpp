@@ -1,9 +1,9 @@
-// The sensors and operator inputs as the runtime sees them (DESIGN.md, hardware/link): the depth
-// camera, the FPV camera, the gaze source, the throttle and (for the RC-only baseline) the
+// The sensors and operator inputs as the runtime sees them (hardware/README.md, The link): the
+// depth camera, the FPV camera, the gaze source, the throttle and (for the RC-only baseline) the
 // sticks. Each is polled by the runtime with the current time and hands over what arrived since
 // the last poll, stamped with its capture time (never the time it was read), so the runtime can
-// judge staleness honestly. The simulator's renderers and operators implement them; a RealSense,
-// an FPV link, Pupil Core and a radio later.
+// judge staleness honestly. The simulator's cameras and operators implement them, and so do
+// gpa-server's network inputs for the pilot's gaze, throttle and sticks (server/session).
 #pragma once
 
 #include <cstdint>

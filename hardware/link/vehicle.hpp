@@ -1,6 +1,7 @@
-// The vehicle as the runtime sees it (DESIGN.md, hardware/link): its estimated state in, the
-// trajectory setpoint to follow out. The simulator's quadrotor and, later, a PX4 flight controller
-// over MAVLink implement it. Units: SI, world frame z up; attitude body -> world.
+// The vehicle as the runtime sees it (hardware/README.md, The link): its estimated state in, the
+// trajectory setpoint to follow out. The simulator's quadrotor (sim::SimVehicle) implements it;
+// the setpoint carries what a PX4 offboard setpoint does. Units: SI, world frame z up; attitude
+// body -> world.
 #pragma once
 
 #include <Eigen/Core>
@@ -39,7 +40,7 @@ class Vehicle {
  public:
   virtual ~Vehicle() = default;
   virtual VehicleState state() const = 0;
-  // The setpoint to track from now on (held until the next one).
+  // The setpoint to track from this call on (held until the next one).
   virtual void command(const TrajectorySetpoint& setpoint) = 0;
 };
 

@@ -1,11 +1,12 @@
 // The simulated quadrotor: rigid-body Newton-Euler dynamics with four first-order motors, a
-// quadratic drag and a floor (DESIGN.md, hardware/sim). The parameters follow the authors'
-// simulator (uav_simulator/so3_quadrotor_simulator, Quadrotor.cpp; reference notes §10).
+// quadratic drag and a floor (hardware/README.md, The simulator). The parameters follow the
+// authors' simulator (uav_simulator/so3_quadrotor_simulator, Quadrotor.cpp).
 //
 // Written by hand: no Debian package provides a quadrotor simulator as a C++ library.
 //
-// Conventions (README.md): world z up; body x forward, y left, z up; the attitude quaternion maps
-// body to world; angular velocity in the body frame. SI units, rotor speeds in rpm.
+// Conventions (planner/README.md, Conventions): world z up; body x forward, y left, z up; the
+// attitude quaternion maps body to world; angular velocity in the body frame. SI units, rotor
+// speeds in rpm.
 //
 // Equations of motion (Lee, Leok, McClamroch 2010, eqs. 2-5, with z up instead of their z down):
 //   p' = v

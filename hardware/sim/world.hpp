@@ -1,11 +1,11 @@
 // The simulator's ground truth: a world of analytic primitives (the floor, vertical cylinders,
-// yawed boxes, rings as tori, rectangular gates) and the queries every later part of the
-// simulator needs: the exact signed distance with its gradient (collisions, clearance, metrics),
-// the first hit of a ray (depth and FPV rendering, "first fully in view" of surprise obstacles)
-// and the pass test of a course element (ring and gate passes). World coordinates: z up, floor at
-// z = 0 (README, Conventions). The world implements traj::DistanceField so ground truth can stand
-// in wherever the planner's interface is expected, in tests and metrics only: the planner itself
-// never sees it (DESIGN.md).
+// yawed boxes, rings as tori, rectangular gates) and the queries the rest of the simulator needs:
+// the exact signed distance with its gradient (collisions, clearance, metrics), the first hit of a
+// ray (depth and FPV rendering, "first fully in view" of surprise obstacles) and the pass test of a
+// course element (ring and gate passes). World coordinates: z up, floor at z = 0
+// (planner/README.md, Conventions). The world implements traj::DistanceField so ground truth can
+// stand in wherever the planner's interface is expected, in tests and metrics only: the planner
+// itself never sees it (hardware/README.md, The link).
 //
 // Speed: each primitive is compiled once, when added, into the numbers its queries use (sines and
 // cosines, half extents, torus radii, the gate's bars, a bounding sphere and box). Rays walk a

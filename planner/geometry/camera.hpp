@@ -1,4 +1,5 @@
-// Camera models and poses, with the conventions every part of the product uses (issue 3):
+// Camera models and poses, with the conventions every part of the product uses (planner/README.md,
+// Conventions):
 // - camera frame: z forward (the optical axis), x right, y down;
 // - body frame: x forward, y left, z up;
 // - the default camera-to-body rotation maps camera z to body x, camera x to -body y and camera y

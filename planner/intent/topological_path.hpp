@@ -22,7 +22,8 @@
 // Cost: the eps-graph (8-neighbour bit masks and the core test) is built once per frame in
 // vectorisable passes; the BFS walks square rings around g_D (the order in which a BFS on the
 // unobstructed 8-connected grid dequeues samples); each cluster's expansion visits only
-// neighbours still to claim. BM_TopologicalPath: 0.3-0.8 ms on 640 x 480 (README).
+// neighbours still to claim. BM_TopologicalPath measures it on 640 x 480 (planner/README.md,
+// Measured performance).
 #pragma once
 
 #include <Eigen/Core>

@@ -41,9 +41,9 @@
 
 namespace gpa::map {
 
-// Threads lent by the caller (the planner starts none, DESIGN.md): run(n, work) calls work(k) for
-// every k in [0, n), in any order and possibly at once, and returns when all have returned.
-// count <= 1 or no run: the caller's thread does everything.
+// Threads lent by the caller (the planner starts none: planner/README.md, Contracts): run(n, work)
+// calls work(k) for every k in [0, n), in any order and possibly at once, and returns when all
+// have returned. count <= 1 or no run: the caller's thread does everything.
 struct Workers {
   int count = 1;
   std::function<void(int, const std::function<void(int)>&)> run;

@@ -1,12 +1,13 @@
 // The rolling local occupancy grid: log-odds fusion of depth frames by raycasting, in a window
 // that moves with the vehicle (RingBuffer), with counting inflation and an optional virtual floor
 // and ceiling. It is what the ESDF is computed from; unknown space counts as free for planning
-// (as in EGO-Planner). Raycasting follows EGO-Planner's grid_map (reference/minco-ego-anchors.md
-// §3.3): each ray runs from its end back to the camera and stops early where other rays of the
+// (as in EGO-Planner). Raycasting follows EGO-Planner's grid_map (plan_env/src/grid_map.cpp):
+// each ray runs from its end back to the camera and stops early where other rays of the
 // same frame have been; a ray ending in a voxel another ray already ends in is not traversed; each
 // voxel gets one vote per frame, a hit if any ray of the frame ends in it. EGO-Planner stops at
 // the first visited voxel, which on one frame leaves nearly half of the free space unknown; we
-// stop after a short run of visited voxels (early_stop_run; the README has the measurements).
+// stop after a short run of visited voxels (early_stop_run; planner/README.md, The map, has the
+// measurements).
 #pragma once
 
 #include <Eigen/Core>
@@ -26,7 +27,7 @@ struct LocalGridConfig {
   // Window edge lengths (m), centred on the vehicle; rounded up to whole voxels. 10 x 10 x 4 m
   // covers a 5 m planning horizon and the 4.5 m visibility target in every horizontal direction.
   // (8 x 8 x 4 m holds 1.6 times fewer voxels, but forgets obstacles 1.75 m behind and 4 m aside:
-  // the RC pilot's wandering course then met gate posts the map had seen and dropped.)
+  // the RC pilot's wandering course then meets gate posts the map has seen and dropped.)
   Eigen::Vector3d size = Eigen::Vector3d(10.0, 10.0, 4.0);
   double resolution = 0.1;  // m per voxel edge
 

@@ -1,8 +1,8 @@
-// The planner facade (DESIGN.md): one replan = inputs -> Plan. It owns the local occupancy grid
-// (fused from every depth frame, the window following the drone) and the ESDF refreshed per
-// replan, and runs the gaze (or RC-only) intent, then the perception-aware optimiser from the
-// drone's state to the local target through the topological path at the throttle's speed, with
-// the local target as the visibility target. The runtime calls it on the vehicle; gpa-plan's
+// The planner facade (planner/README.md, One replan): one replan = inputs -> Plan. It owns the
+// local occupancy grid (fused from every depth frame, the window following the drone) and the ESDF
+// refreshed per replan, and runs the gaze (or RC-only) intent, then the perception-aware optimiser
+// from the drone's state to the local target through the topological path at the throttle's speed,
+// with the local target as the visibility target. The runtime calls it on the vehicle; gpa-plan's
 // replan mode calls the same code on a saved snapshot, so a replan can be reproduced offline.
 #pragma once
 

@@ -36,7 +36,7 @@ struct OptimizerConfig {
   lbfgs::Parameters solver = [] {
     lbfgs::Parameters p;
     p.memory = 16;
-    p.g_epsilon = 0.0;  // stop on relative decrease instead (reference note §9.5)
+    p.g_epsilon = 0.0;  // gradient test off (only a zero gradient stops): the decrease test below
     p.past = 3;
     p.delta = 1e-3;  // relative decrease over `past` iterations (EGO-Planner-v2 and the authors)
     p.max_iterations = 300;

@@ -67,7 +67,7 @@ double visibilityRatio(const DistanceField& field, const Eigen::Vector3d& p, dou
 // path, and so pulls against the desired speed; this form penalises only the unevenness.)
 double uniformityPenalty(ConstraintPoints& points, double weight);
 
-// J_s, the explicit speed-keeping term of DESIGN.md "Keeping the desired speed": trapezoidal sum
+// J_s, the explicit speed-keeping term (planner/README.md, The optimiser): trapezoidal sum
 // of the one-sided cubic hinge max(1 - |v|^2 / v_des^2, 0)^3 (normalised, so that its weight
 // means the same at every desired speed: 1 at rest, about 1e-3 at 5 % below v_des). With J_d's
 // max_v = v_des it holds the desired speed wherever the dynamics allow, which J_t alone does not

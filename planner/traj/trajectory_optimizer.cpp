@@ -220,8 +220,9 @@ std::string TrajectoryOptimizer::setup(const OptimizationProblem& problem, Eigen
 
   const WarmStart warm = warmStart(polyline, config_.piece_length, limits_.v);
   pieces_ = static_cast<int>(warm.T.size());
-  // Sample spacing v T / kappa at most half the clearance (DESIGN.md "Sampling"), with room for
-  // pieces that stretch by half during the solve.
+  // Sample spacing v T / kappa at most half the clearance, so that no obstacle slips between two
+  // constraint points (the fine post-check catches the rest), with room for pieces that stretch
+  // by half during the solve.
   const double clearance = config_.drone_radius + config_.safety_margin;
   const double longest = *std::max_element(warm.lengths.begin(), warm.lengths.end());
   kappa_ = std::clamp(static_cast<int>(std::ceil(1.5 * longest / (0.5 * clearance))),
@@ -315,7 +316,7 @@ OptimizationResult TrajectoryOptimizer::optimize(const OptimizationProblem& prob
     if (!result.check.within_limits) weights_.feasibility *= config_.restart_collision_gain;
     // A restart runs a fixed number of iterations: the violated term is a small part of the whole
     // cost, and the relative-decrease test would stop it within `past` iterations, before it has
-    // moved (seen: three restarts of 3 iterations each, the speed 5 % over its limit throughout).
+    // moved (three restarts of 3 iterations each leave the speed 5 % over its limit).
     solver.past = 0;
     solver.max_iterations = config_.restart_iterations;
   }
