@@ -1,12 +1,15 @@
-// The onboard runtime (DESIGN.md, "One tick of the pipeline"): one tick polls the sensors and the
+// The onboard runtime (server/README.md, The runtime): one tick polls the sensors and the
 // operator's inputs, fuses each new depth frame, filters the gaze, replans at every new depth frame
 // or new fixation (whichever comes first), checks the trajectory ahead against the newest map, and
 // streams the trajectory setpoint and the topology-facing yaw to the vehicle. Watchdogs: stale
-// gaze or throttle (> 300 ms), a failed plan, no plan for too long, or a predicted collision on
-// the current trajectory lead to a controlled brake and hover, never to flying on blind. A hover
+// gaze or throttle (> 300 ms), a failed plan (unless the current trajectory may fly on:
+// fliesOnAfterFailure), no plan for too long, or a predicted collision on the current trajectory
+// lead to a controlled brake and hover, never to flying on blind. A hover
 // the map puts within an obstacle's reach (where no plan can start) moves slowly out of it.
-// The clock is the caller's: gpa-eval and the tests tick it as fast as possible in a fixed order
-// (deterministic); the server will tick it in real time.
+// The clock and the thread are the caller's, and a replan runs inside the tick: gpa-eval's trials
+// (server/eval/trial.cpp) and the tests tick it as fast as possible in a fixed order
+// (deterministic); gpa-server's session (server/session/session.cpp) ticks it on its control
+// thread, paced to the wall clock (or as fast as possible with --fast).
 #pragma once
 
 #include <functional>
