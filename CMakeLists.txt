@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-# C is enabled as well as C++: PCL's VTK config (mapping issue) needs it.
+# C is enabled as well as C++: PCL's VTK config needs it (PCL: planner/map/global, server/mapio).
 project(gpa_console VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)

@@ -1,4 +1,4 @@
-// Simulated operators (issue 5): a person flying the scenario's course by gaze and throttle, and
+// Simulated operators: a person flying the scenario's course by gaze and throttle, and
 // the RC-only pilot of the paper's comparison (Sec. VI-B), both seeded and both seeing the true
 // world, as a person sees the FPV image.
 //

@@ -47,7 +47,7 @@ inline float offInteger(float g) {
   return std::abs(g - static_cast<float>(static_cast<std::int64_t>(g < 0.0f ? g - 0.5f : g + 0.5f)));
 }
 
-// The noise's Box-Muller transform through std::log and std::cos took a sixth of the frame pair;
+// The noise's Box-Muller transform through std::log and std::cos costs a sixth of the frame pair;
 // the functions below give the same values to a few ulp in a fraction of the time.
 // Taylor coefficients (-1)^i / (2i + odd)! of cos (odd = 0) and of sin(a) / a (odd = 1).
 constexpr auto kTaylor = [](int odd) {

@@ -1,4 +1,4 @@
-// CPU rendering of the simulator's world (issue 5): the depth camera (metric depth along the
+// CPU rendering of the simulator's world: the depth camera (metric depth along the
 // optical axis, an optional sensor noise model) and the FPV camera (RGB: Lambert shading of the
 // primitives' colours, a 1 m ground grid, a sky gradient and distance haze, so that a person can
 // judge distance and fly by it). One ray per pixel through a ViewRays built per frame

@@ -231,8 +231,9 @@ bool cylinderHit(const Compiled& c, const Vec3& o, const Vec3& d, double tmax, d
 template <class F>
 double bisect(const F& f, double lo, double hi, double flo) {
   // The Illinois variant of regula falsi: the bracket always holds the sign change, and halving
-  // the stale end's value keeps the convergence superlinear, where plain bisection to 1e-14 took
-  // 47 halvings (root finding was most of a ring's ray-casting cost: a third of racing's trials).
+  // the stale end's value keeps the convergence superlinear, where plain bisection to 1e-14 needs
+  // 47 halvings (with it, root finding is most of a ring's ray-casting cost: a third of a racing
+  // trial's time).
   double fhi = f(hi);
   if (fhi == 0.0) return hi;
   int side = 0;

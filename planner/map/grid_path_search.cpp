@@ -42,8 +42,8 @@ GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vecto
 
   // Dense per-window bookkeeping, indexed by the box-local linear index, kept per thread between
   // searches: a voxel's entries are valid only when its stamp is this search's, so a search
-  // touches only the voxels it visits (no clearing of the whole window, no fresh pages; a search
-  // of a few hundred voxels used to spend most of its time zeroing 3.6 MB).
+  // touches only the voxels it visits (no clearing of the whole window, no fresh pages: zeroing
+  // its 3.6 MB would take most of a search of a few hundred voxels).
   struct Workspace {
     std::vector<float> cost;
     std::vector<std::int32_t> parent;

@@ -1,7 +1,8 @@
 // The planner's view of obstacles: a signed distance to the nearest obstacle surface (positive
 // outside, negative inside) and its gradient. J_c (collision) and J_vis (visibility, where it is
-// the paper's Xi, Eqs. 4-5) read the world only through this interface; the mapping issue's ESDF
-// implements it, and analytic_obstacles.hpp gives exact fields for tests and hand-written cases.
+// the paper's Xi, Eqs. 4-5) read the world only through this interface; the map's ESDF
+// (map::Esdf) implements it, and analytic_obstacles.hpp gives exact fields for tests and
+// hand-written cases.
 #pragma once
 
 #include <Eigen/Core>

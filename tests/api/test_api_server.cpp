@@ -34,7 +34,8 @@ using test::Client;
 using test::Frame;
 using test::httpGet;
 
-// A web root of the test's own (the console's files arrive with the console issue).
+// A web root of the test's own: an index.html of known content, and a file beside the root that
+// no request may reach.
 std::filesystem::path makeWebRoot() {
   const std::filesystem::path root = std::filesystem::temp_directory_path() / ("gpa_api_web_" + std::to_string(::getpid()));
   std::filesystem::create_directories(root);

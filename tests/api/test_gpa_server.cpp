@@ -208,7 +208,7 @@ TEST_F(GpaAppTest, ObserverPublishIsRefusedAndTheFlightIgnoresIt) {
   const std::uint32_t th = observer.advertise("/operator/throttle");
   const auto warned = nextStatus(observer);
   ASSERT_TRUE(warned);
-  EXPECT_EQ((*warned)["level"], 1);  // a warning: advertising is allowed, publishing will be refused
+  EXPECT_EQ((*warned)["level"], 1);  // a warning: advertising is allowed, publishing is refused
   EXPECT_NE((*warned)["message"].get<std::string>().find("observer"), std::string::npos) << *warned;
   observer.publish(th, R"({"value":1.0})");
   const auto refused = nextStatus(observer);
@@ -339,7 +339,7 @@ TEST_F(GpaAppTest, ThirtyKindsOfBadMessageEachGetANamedErrorAndTheConnectionServ
       {"service: token not a string", call("take_pilot", R"({"token":5})"), "token: expected the pilot token", true},
       {"service: snapshot while nobody flies", call("save_snapshot", "{}"), "no replan within", true},
   };
-  ASSERT_GE(cases.size(), 30u);  // the issue's bar: at least 30 kinds
+  ASSERT_GE(cases.size(), 30u);  // at least 30 kinds of bad input (server/README.md counts them)
 
   FoxgloveClient pilot(app_->port(), pilotTarget());
   const std::uint32_t g = pilot.advertise("/operator/gaze");

@@ -1,7 +1,7 @@
 // Ground-truth depth images of analytic worlds (spheres, vertical cylinders, boxes), by exact
-// ray-primitive intersection per pixel: the independent truth for the mapping tests (and later
-// for the simulator's renderer). Depth is along the optical axis, 0 where the ray meets nothing
-// within max_depth.
+// ray-primitive intersection per pixel: the independent truth for the mapping, intent and runtime
+// tests and for the simulator's renderer. Depth is along the optical axis, 0 where the ray meets
+// nothing within max_depth.
 #pragma once
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 // gpa-eval as a user runs it: a small scenario file (two rings straight ahead, then a goal),
-// trials with each operator, the table and the JSON (the keys), the same numbers for the
+// trials with each operator, the table and the JSON (its metric keys), the same numbers for the
 // same seed, and a clear error for each bad argument.
 #include <gtest/gtest.h>
 
