@@ -18,6 +18,12 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 if(GPA_WERROR)
   add_compile_options(-Werror)
 endif()
+# LLVM's lld links each of the ~45 executables in well under a second where GNU ld takes about
+# five (tests/README.md, Build time); GNU ld remains when lld is not installed.
+find_program(GPA_LLD ld.lld)
+if(GPA_LLD)
+  add_link_options(-fuse-ld=lld)
+endif()
 if(GPA_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

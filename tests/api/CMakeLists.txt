@@ -5,6 +5,7 @@
 # and not under the sanitizers (tests/run), whose slowdown is not the server's.
 foreach(name test_api_server test_gpa_server test_gpa_server_training test_gpa_server_live)
   add_executable(${name} ${name}.cpp)
+  gpa_test_uses_pch(${name})
   target_link_libraries(${name} PRIVATE gpa_test_common gpa_server nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
   # GCC 12 at -O2 with the sanitizers reports a false -Wmaybe-uninitialized inside Beast's HTTP
   # response parser (boost/beast/http/impl/basic_parser.hpp, a boost::optional content length),

@@ -19,3 +19,11 @@ foreach(group minco map intent render stream)
   add_test(NAME ${group}_budgets COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/run --build ${CMAKE_BINARY_DIR} ${group})
   set_tests_properties(${group}_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 600)
 endforeach()
+
+# gpa-bench-check's own test on hand-written reports (label `unit`).
+add_executable(test_check_budgets test_check_budgets.cpp)
+gpa_test_uses_pch(test_check_budgets)
+target_link_libraries(test_check_budgets PRIVATE GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_check_budgets PRIVATE GPA_BENCH_CHECK="$<TARGET_FILE:gpa-bench-check>")
+add_dependencies(test_check_budgets gpa-bench-check)
+gtest_discover_tests(test_check_budgets PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

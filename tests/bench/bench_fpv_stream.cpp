@@ -1,5 +1,5 @@
-// gpa-server's FPV stream (DESIGN.md budget: 640 x 480 JPEG to 8 viewers at 30 fps within one
-// core in all). BM_FpvStream/<viewers>: one 640 x 480 FPV frame of the forest (rendered once,
+// gpa-server's FPV stream (budget, tests/README.md: 640 x 480 JPEG to 8 viewers at 30 fps within
+// one core in all). BM_FpvStream/<viewers>: one 640 x 480 FPV frame of the forest (rendered once,
 // before the loop: a real drone's camera hands the image over) encoded as JPEG (quality 80, as
 // gpa-server does), wrapped as a foxglove.CompressedImage message and published by an ApiServer
 // on a loopback port to <viewers> WebSocket clients, each reading on its own thread; an

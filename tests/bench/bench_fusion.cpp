@@ -1,7 +1,7 @@
 // Depth fusion of one 640 x 480 frame into the default local grid (10 x 10 x 4 m at 0.1 m):
 // BM_DepthFusion (the product's raycasting: early stop, shared end voxels skipped) against
-// BM_DepthFusionNaive (every ray marched to the camera), on the reference note's scene: a wall at
-// 4.5 m, pillars and a floor (reference/minco-ego-anchors.md §8.5). The same frame is fused again
+// BM_DepthFusionNaive (every ray marched to the camera), on a scene of a wall at 4.5 m, six pillars
+// and a floor (fusionScene below). The same frame is fused again
 // at every iteration, as a hovering drone would. Counters: rays, voxels traversed and updated.
 #include <benchmark/benchmark.h>
 
@@ -48,7 +48,7 @@ void BM_DepthFusionNaive(benchmark::State& state) {
 }
 
 // The early-stop run length (1: EGO-Planner's rule, stop at the first visited voxel), for the
-// README's comparison; the counters show how many voxels each clears.
+// comparison in planner/README.md (The map); the counters show how many voxels each clears.
 void BM_DepthFusionStopRun(benchmark::State& state) {
   map::LocalGridConfig c;
   c.early_stop_run = static_cast<int>(state.range(0));

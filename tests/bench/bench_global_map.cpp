@@ -1,7 +1,7 @@
 // The global map's insertion of one depth frame: back-projection (pixel skip 2 of 640 x 480),
 // PCL voxel-grid downsampling and OctoMap raycasting, into a map that already holds the scene
-// (steady state). The README's "about 22 ms" per scan comes from here; it is why the runtime
-// feeds the global map at a low rate, off the control loop.
+// (steady state). Its cost is why gpa-server feeds the global map at 2 Hz on its mapper thread,
+// off the control thread (planner/README.md, The map).
 #include <benchmark/benchmark.h>
 
 #include "common/depth_raycast.hpp"

@@ -5,7 +5,7 @@
 //   test scenes (tests/common/intent_scenes.hpp), ray cast, with 5 % holes, noise and speckle:
 //   0 gaze through the gap (stops at c_m2), 1 beside both pillars (no c_m2: the whole image is
 //   searched), 2 on a pillar, 3 through a ring before a wall, 4 a forest of 12 seeded pillars.
-//   Counters: clusters in C, samples visited. Budget (DESIGN.md): median <= 1 ms.
+//   Counters: clusters in C, samples visited. Budget: tests/README.md, Benchmark budgets.
 #include <benchmark/benchmark.h>
 
 #include <random>

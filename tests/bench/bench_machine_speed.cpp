@@ -1,12 +1,10 @@
 // BM_MachineSpeed: a fixed reference kernel that measures how fast this machine is right now, for
 // the budgets that have no natural peer (tests/README.md, Benchmark budgets). It shares no code
 // with the product. Per thread, one iteration is
-//   - 2^20 dependent gathers into a private 4 MiB table (seeded xorshift indices: memory latency
+//   - 2^15 dependent gathers into a private 4 MiB table (seeded xorshift indices: memory latency
 //     and cache misses, as in the map and the image passes), and
-//   - 2^19 steps of a 3 x 3 double rotation-and-normalise recurrence with a square root (scalar
+//   - 2^14 steps of a 3 x 3 double rotation-and-normalise recurrence with a square root (scalar
 //     floating point, as in the optimiser and the ray intersections).
-// ->Threads(n) runs n copies at once (real time), so a budget measured on n threads is scaled by
-// the kernel on n threads, which a busy machine slows the same way.
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -17,8 +15,8 @@
 namespace {
 
 constexpr std::size_t kTableWords = std::size_t{1} << 20;  // 4 MiB of uint32
-constexpr int kGathers = 1 << 20;
-constexpr int kFloatSteps = 1 << 19;
+constexpr int kGathers = 1 << 15;
+constexpr int kFloatSteps = 1 << 14;
 
 std::uint32_t xorshift(std::uint32_t& s) {
   s ^= s << 13;
@@ -29,7 +27,7 @@ std::uint32_t xorshift(std::uint32_t& s) {
 
 void BM_MachineSpeed(benchmark::State& state) {
   std::vector<std::uint32_t> table(kTableWords);
-  std::uint32_t seed = 2463534242u + static_cast<std::uint32_t>(state.thread_index());
+  std::uint32_t seed = 2463534242u;
   for (std::uint32_t& w : table) w = xorshift(seed);
   for (auto _ : state) {
     // Dependent gathers: each index comes from the word read before.
@@ -54,4 +52,4 @@ void BM_MachineSpeed(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_MachineSpeed)->Threads(1)->Threads(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MachineSpeed)->Unit(benchmark::kMillisecond);

@@ -4,10 +4,11 @@
 // What gates (exit status) holds on a busy machine: each figure is compared with one measured in
 // the same run, the same repetitions interleaved at random
 // (--benchmark_enable_random_interleaving), each benchmark's fastest repetition taken (load only
-// ever adds time). Either a natural peer (the dense MINCO solve, DynamicEDT3D, naive marching,
+// ever adds time), in CPU time (a busy machine's other processes take the CPU away from a
+// benchmark; CPU time does not count that wait, real time does). Either a natural peer (the dense MINCO solve, DynamicEDT3D, naive marching,
 // World::raycast against ViewRays), or, where there is none, BM_MachineSpeed: a fixed kernel
 // whose time on the reference machine (a quiet 2-core machine of the project's kind) is
-// kNominalMachineSpeedMs; an absolute budget is scaled by how much slower the kernel ran here.
+// kReferenceMachineSpeedMs; an absolute budget is scaled by how much slower the kernel ran here.
 // The absolute budgets are printed beside them and gate only with --strict.
 //
 // Prints one row per check and a closing "budgets: N passed, N failed" line (gating checks only);
@@ -24,8 +25,8 @@
 
 namespace {
 
-// BM_MachineSpeed's fastest repetition on the reference machine, by thread count (ms).
-const std::map<int, double> kNominalMachineSpeedMs = {{1, 0.0}, {2, 0.0}};
+// BM_MachineSpeed's fastest repetition on the reference machine (CPU time, ms).
+constexpr double kReferenceMachineSpeedMs = 1.0;
 
 struct Figure {
   double real_ns = -1.0;    // fastest repetition's real time per iteration
@@ -43,7 +44,7 @@ double toNs(double t, const std::string& unit) {
 }
 
 // "BM_X/40/real_time" and "BM_X/process_time/real_time" name the benchmark "BM_X/40"; thread
-// counts stay ("BM_MachineSpeed/threads:2").
+// counts stay ("BM_X/threads:2").
 std::string benchmarkName(std::string name) {
   for (const char* tag : {"/real_time", "/process_time"}) {
     for (std::size_t at; (at = name.find(tag)) != std::string::npos;) name.erase(at, std::strlen(tag));
@@ -86,15 +87,15 @@ class Checker {
   // An absolute budget: gates only in strict mode.
   void absolute(bool ok, const std::string& what) { row(strict_, ok, what + (strict_ ? "" : "  [gates with --strict]")); }
 
-  // How much slower than the reference machine this run's kernel on `threads` threads ran.
-  double machineFactor(int threads) {
-    const std::string name = "BM_MachineSpeed/threads:" + std::to_string(threads);
+  // How much slower than on the reference machine the kernel ran in this run.
+  double machineFactor() {
+    const std::string name = "BM_MachineSpeed";
     const Figure* k = need(name);
     if (!k) return -1.0;
-    const double nominal_ns = kNominalMachineSpeedMs.at(threads) * 1e6;
-    std::printf("      %-6s %s: %.2f ms, %.2fx the reference machine's %.2f ms\n", "info", name.c_str(),
-                k->real_ns * 1e-6, k->real_ns / nominal_ns, nominal_ns * 1e-6);
-    return k->real_ns / nominal_ns;
+    const double nominal_ns = kReferenceMachineSpeedMs * 1e6;
+    std::printf("%-5s %-6s %s: %.3f ms of CPU, %.2fx the reference machine's %.3f ms\n", "info", "", name.c_str(),
+                k->cpu_ns * 1e-6, k->cpu_ns / nominal_ns, nominal_ns * 1e-6);
+    return k->cpu_ns / nominal_ns;
   }
 
   int passed() const { return passed_; }
@@ -125,7 +126,7 @@ void checkMinco(Checker& c) {
   const Figure* p10 = c.need("BM_MincoEvalGrad/10");
   const Figure* p80 = c.need("BM_MincoEvalGrad/80");
   if (p10 && p80) {
-    const double r = p80->per_piece_s / p10->per_piece_s;
+    const double r = (p80->cpu_ns / 80.0) / (p10->cpu_ns / 10.0);
     c.gate(r <= 1.5, format("linear in M: per piece at M=80 is %.2fx that at M=10 (budget <= 1.5x)", r));
   }
   for (int M : {20, 40}) {
@@ -133,7 +134,7 @@ void checkMinco(Checker& c) {
     const Figure* dense = c.need("BM_MincoDenseReference/" + std::to_string(M));
     const double budget = M == 20 ? 4.0 : 10.0;
     if (band && dense) {
-      const double r = dense->real_ns / band->real_ns;
+      const double r = dense->cpu_ns / band->cpu_ns;
       c.gate(r >= budget, format("dense solve at M=%d is %.1fx slower than the band solve (budget >= %.0fx)", M, r, budget));
     }
   }
@@ -144,7 +145,7 @@ void checkEsdf(Checker& c) {
   const Figure* peer = c.need("BM_DynamicEdt3dReference");
   if (ours) c.absolute(ours->real_ns <= 10e6, format("BM_EsdfRefresh: %.2f ms per refresh of the window (budget 10)", ours->real_ns * 1e-6));
   if (ours && peer) {
-    const double r = peer->real_ns / ours->real_ns;
+    const double r = peer->cpu_ns / ours->cpu_ns;
     c.gate(r >= 3.0, format("DynamicEDT3D on the same grid is %.1fx slower (budget >= 3x)", r));
   }
   if (ours) c.gate(ours->max_abs_err_m >= 0 && ours->max_abs_err_m <= 1e-4,
@@ -156,22 +157,22 @@ void checkFusion(Checker& c) {
   const Figure* naive = c.need("BM_DepthFusionNaive");
   if (ours) c.absolute(ours->real_ns <= 3e6, format("BM_DepthFusion: %.2f ms per 640 x 480 frame (budget 3)", ours->real_ns * 1e-6));
   if (ours && naive) {
-    const double r = naive->real_ns / ours->real_ns;
+    const double r = naive->cpu_ns / ours->cpu_ns;
     c.gate(r >= 5.0, format("naive per-ray marching is %.1fx slower (budget >= 5x)", r));
   }
 }
 
 void checkTopology(Checker& c) {
   static const char* kScenes[] = {"gap", "beside", "on a pillar", "ring before a wall", "forest"};
-  const double factor = c.machineFactor(1);
+  const double factor = c.machineFactor();
   for (int scene = 0; scene < 5; ++scene) {
     const Figure* f = c.need("BM_TopologicalPath/" + std::to_string(scene));
     if (!f) continue;
-    const double ms = f->real_ns * 1e-6;
+    const double ms = f->real_ns * 1e-6, cpu_ms = f->cpu_ns * 1e-6;
     c.absolute(ms <= 1.0, format("BM_TopologicalPath/%d (%s): %.3f ms on 640 x 480 (budget 1)", scene, kScenes[scene], ms));
     if (factor > 0)
-      c.gate(ms <= 1.0 * factor, format("BM_TopologicalPath/%d (%s): %.3f ms against 1 ms x machine factor %.2f = %.3f ms", scene,
-                                        kScenes[scene], ms, factor, factor));
+      c.gate(cpu_ms <= 1.0 * factor, format("BM_TopologicalPath/%d (%s): %.3f ms of CPU, budget 1 ms x machine factor %.2f", scene,
+                                            kScenes[scene], cpu_ms, factor));
   }
 }
 
@@ -181,11 +182,11 @@ void checkRender(Checker& c) {
   const Figure* pair1 = c.need("BM_RenderFrames/1");
   const Figure* pair2 = c.need("BM_RenderFrames/2");
   if (naive && view) {
-    const double r = naive->real_ns / view->real_ns;
+    const double r = naive->cpu_ns / view->cpu_ns;
     c.gate(r >= 0.0, format("one frame's primary rays through World::raycast are %.1fx slower than through ViewRays (budget >= 0x)", r));
   }
   if (naive && pair1) {
-    const double r = pair1->real_ns / naive->real_ns;
+    const double r = pair1->cpu_ns / naive->cpu_ns;
     c.gate(r <= 0.0, format("a depth + FPV frame pair on one thread costs %.2fx one frame's primary rays through World::raycast (budget <= 0x)", r));
   }
   if (pair2) c.absolute(pair2->real_ns <= 28e6, format("BM_RenderFrames/2: %.2f ms per depth + FPV frame pair on two threads (budget 28)", pair2->real_ns * 1e-6));
@@ -193,12 +194,12 @@ void checkRender(Checker& c) {
 
 void checkStream(Checker& c) {
   const Figure* f = c.need("BM_FpvStream/8");
-  const double factor = c.machineFactor(1);
+  const double factor = c.machineFactor();
   if (!f) return;
   const double ms = f->cpu_ns * 1e-6;
   c.absolute(ms <= 33.3, format("BM_FpvStream/8: %.2f ms of CPU per 640 x 480 JPEG frame to 8 viewers (budget 33.3: one core at 30 fps)", ms));
   if (factor > 0)
-    c.gate(ms <= 33.3 * factor, format("BM_FpvStream/8: %.2f ms of CPU against 33.3 ms x machine factor %.2f = %.1f ms", ms, factor, 33.3 * factor));
+    c.gate(ms <= 33.3 * factor, format("BM_FpvStream/8: %.2f ms of CPU, budget 33.3 ms x machine factor %.2f", ms, factor));
 }
 
 }  // namespace
@@ -209,12 +210,15 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--strict") == 0) {
       strict = true;
+    } else if (std::strcmp(argv[i], "--print-reference") == 0) {  // the kernel's reference times
+      std::printf("BM_MachineSpeed %.6f\n", kReferenceMachineSpeedMs);
+      return 0;
     } else {
       paths.emplace_back(argv[i]);
     }
   }
   if (paths.empty()) {
-    std::cerr << "usage: gpa-bench-check [--strict] REPORT.json...\n";
+    std::cerr << "usage: gpa-bench-check [--strict] REPORT.json... | gpa-bench-check --print-reference\n";
     return 2;
   }
   std::map<std::string, Figure> figures;
