@@ -19,6 +19,7 @@ function(gpa_add_tests label)
 endfunction()
 
 add_subdirectory(unit)
+add_subdirectory(web)
 add_subdirectory(api)
 option(GPA_BUILD_ORACLE "Build the oracle tests (label oracle)" ON)
 if(GPA_BUILD_ORACLE)

@@ -4,8 +4,14 @@
 // client channels (advertise + binary 0x01), service calls (binary 0x02, answered by 0x03 or
 // serviceCallFailure) and parameters. It reconnects with exponential backoff and jitter, and tells
 // when the server's sessionId changed (a restarted server: the console reloads its state).
+// No DOM: the WebSocket class and the jitter's random source can be handed in (Node's tests do).
 
 export const SUBPROTOCOL = "foxglove.websocket.v1";
+// The reconnect's backoff: the first wait is 0.5 .. 1 of BACKOFF_FIRST_MS, each further one draws
+// from a step twice the last, up to BACKOFF_MAX_MS; an open link starts it again.
+export const BACKOFF_FIRST_MS = 500;
+export const BACKOFF_MAX_MS = 8000;
+const OPEN = 1;  // WebSocket.readyState of an open socket (the WebSocket standard)
 
 const encoder = new TextEncoder();
 const decoder = new TextDecoder();
@@ -13,9 +19,12 @@ const decoder = new TextDecoder();
 export class FoxgloveClient extends EventTarget {
   // url: the ws:// URL. topics: the server channels to subscribe to (whenever advertised).
   // clientChannels: [{topic, schemaName}] to advertise once connected (the pilot's inputs).
-  constructor(url, { topics = [], clientChannels = [] } = {}) {
+  // WebSocket: the socket class (the browser's by default); random: 0 <= x < 1 for the jitter.
+  constructor(url, { topics = [], clientChannels = [], WebSocket = globalThis.WebSocket, random = Math.random } = {}) {
     super();
     this.url = url;
+    this.WebSocket = WebSocket;
+    this.random = random;
     this.topics = new Set(topics);
     this.clientChannels = clientChannels;
     this.ws = null;
@@ -28,21 +37,25 @@ export class FoxgloveClient extends EventTarget {
     this.calls = new Map();         // call id -> {resolve, reject, timer}
     this.nextSub = 1;
     this.nextCall = 1;
-    this.backoffMs = 500;
+    this.backoffMs = BACKOFF_FIRST_MS;
     this.closedByUs = false;
+    this.retryTimer = null;  // the pending reconnect
   }
 
   get open() {
-    return this.ws !== null && this.ws.readyState === WebSocket.OPEN;
+    return this.ws !== null && this.ws.readyState === OPEN;
   }
 
   connect() {
     this.closedByUs = false;
-    const ws = new WebSocket(this.url, [SUBPROTOCOL]);
+    clearTimeout(this.retryTimer);
+    this.retryTimer = null;
+    const ws = new this.WebSocket(this.url, [SUBPROTOCOL]);
     ws.binaryType = "arraybuffer";
     this.ws = ws;
     ws.onopen = () => {
-      this.backoffMs = 500;
+      if (this.ws !== ws) return;
+      this.backoffMs = BACKOFF_FIRST_MS;
       this.emit("open", {});
     };
     ws.onclose = (e) => {
@@ -53,13 +66,14 @@ export class FoxgloveClient extends EventTarget {
       this.subscriptions.clear();
       this.clientIds.clear();
       if (this.closedByUs) return;
-      // Exponential backoff with jitter (0.5 .. 1 of the step), at most 8 s.
-      const wait = this.backoffMs * (0.5 + Math.random() * 0.5);
-      this.backoffMs = Math.min(this.backoffMs * 2, 8000);
+      // Exponential backoff with jitter (0.5 .. 1 of the step).
+      const wait = this.backoffMs * (0.5 + this.random() * 0.5);
+      this.backoffMs = Math.min(this.backoffMs * 2, BACKOFF_MAX_MS);
       this.emit("close", { code: e.code, reason: e.reason, retryInMs: wait });
-      setTimeout(() => this.connect(), wait);
+      this.retryTimer = setTimeout(() => this.connect(), wait);
     };
     ws.onmessage = (m) => {
+      if (this.ws !== ws) return;
       if (typeof m.data === "string") {
         let msg;
         try {
@@ -75,8 +89,11 @@ export class FoxgloveClient extends EventTarget {
     };
   }
 
+  // Closes the link for good: no reconnect, a pending one cancelled; pending calls fail.
   close() {
     this.closedByUs = true;
+    clearTimeout(this.retryTimer);
+    this.retryTimer = null;
     if (this.ws) this.ws.close();
   }
 
