@@ -4,8 +4,13 @@
 // course element projected from the scene (CameraCalibration + /tf), and the pilot's mouse gaze
 // while it is pressed. Frames are drawn once per animation frame, newest first: a frame decoded
 // after a newer one is dropped and counted.
+//
+// Its root is the FPV panel: the canvas, the layer toggles (data-layer) and the observer's hint.
+// From the store it reads fpvLayers (which layers show), token (the hint shows without one) and
+// nextElement (the next course element); a layer toggle writes fpvLayers.
 
-import { apply, compose, conjugate, inverse, project, rotate } from "./geometry.js";
+import { apply, compose, inverse, project } from "./geometry.js";
+import { cameraPose, directionAt, pixelOfDirection, pointerPosition } from "./look.js";
 
 const cameraPoint = (worldFromCamera, p) => apply(inverse(worldFromCamera), p);
 
@@ -30,7 +35,10 @@ async function decodeImage(bytes, type) {
 }
 
 export class FpvView {
-  constructor(canvas) {
+  constructor(root, store) {
+    this.root = root;
+    this.store = store;
+    const canvas = root.querySelector("canvas");
     this.canvas = canvas;
     // A canvas in main memory: without a GPU (SwiftShader) an accelerated 2D canvas costs a round
     // trip to the GPU process for every frame drawn (measured here: drawImage took 16 % of the main
@@ -52,11 +60,39 @@ export class FpvView {
     this.received = 0;
     this.nextMarker = null;     // where the next element's marker was drawn (canvas pixels)
     this.dirty = true;
+    this.listeners = new AbortController();
+    for (const box of root.querySelectorAll("[data-layer]")) {
+      box.addEventListener("change", () => {
+        const layers = this.store.get().fpvLayers;
+        this.store.set({ fpvLayers: { ...layers, [box.dataset.layer]: box.checked } });
+      }, { signal: this.listeners.signal });
+    }
+    this.unsubscribe = store.subscribe((s, changed) => this.fromState(s, changed), ["fpvLayers", "token", "nextElement"]);
+    this.fromState(store.get(), new Set(["fpvLayers", "token", "nextElement"]));
     const loop = () => {
       if (this.dirty) this.draw();
-      requestAnimationFrame(loop);
+      this.frame = requestAnimationFrame(loop);
     };
-    requestAnimationFrame(loop);
+    this.frame = requestAnimationFrame(loop);
+  }
+
+  fromState(s, changed) {
+    if (changed.has("fpvLayers")) {
+      Object.assign(this.layers, s.fpvLayers);
+      for (const box of this.root.querySelectorAll("[data-layer]")) box.checked = !!this.layers[box.dataset.layer];
+    }
+    if (changed.has("token")) this.root.querySelector("#fpv-hint").hidden = !!s.token;
+    if (changed.has("nextElement")) this.nextElement = s.nextElement;
+    this.dirty = true;
+  }
+
+  dispose() {
+    cancelAnimationFrame(this.frame);
+    this.listeners.abort();
+    this.unsubscribe();
+    this.pending = null;
+    if (this.image) this.image.close();
+    this.image = null;
   }
 
   // One decode at a time; a frame that arrives meanwhile waits, and a newer one replaces it
@@ -100,10 +136,18 @@ export class FpvView {
     this.dirty = true;
   }
 
+  // The FPV camera now (look.js's camera: calibration, pose, canvas size), or null while its
+  // calibration or pose is missing.
+  camera() {
+    const worldFromCamera = cameraPose(this.worldFromBody, this.bodyFromCamera);
+    if (!this.calibration || !worldFromCamera) return null;
+    return { calibration: this.calibration, worldFromCamera, width: this.canvas.width, height: this.canvas.height };
+  }
+
   // The canvas pixel of a world point in the FPV camera, or null (no calibration yet, behind).
   projectWorld(p) {
-    if (!this.calibration || !this.worldFromBody || !this.bodyFromCamera) return null;
-    return project(this.calibration, compose(this.worldFromBody, this.bodyFromCamera), p);
+    const camera = this.camera();
+    return camera && project(camera.calibration, camera.worldFromCamera, p);
   }
 
   draw() {
@@ -190,7 +234,7 @@ export class FpvView {
     if (!this.nextElement || !this.calibration || !this.worldFromBody || !this.bodyFromCamera) return;
     const { width, height } = this.canvas;
     let p = this.projectWorld(this.nextElement.center);
-    let inView = p !== null && p.x >= 0 && p.y >= 0 && p.x < width && p.y < height;
+    const inView = p !== null && p.x >= 0 && p.y >= 0 && p.x < width && p.y < height;
     if (p === null) {  // behind the camera: towards the nearer side
       const c = cameraPoint(compose(this.worldFromBody, this.bodyFromCamera), this.nextElement.center);
       p = { x: c.x >= 0 ? width : 0, y: height / 2, depth: Math.hypot(c.x, c.y, c.z) };
@@ -226,46 +270,18 @@ export class FpvView {
 
   // The world direction (unit) of the ray through canvas pixel (x, y), or null without the camera.
   worldDirectionAt(x, y) {
-    if (!this.calibration || !this.worldFromBody || !this.bodyFromCamera) return null;
-    const K = this.calibration.K;
-    const d = { x: (x - 0.5 - K[2]) / K[0], y: (y - 0.5 - K[5]) / K[4], z: 1 };
-    const r = rotate(compose(this.worldFromBody, this.bodyFromCamera).rotation, d);
-    const n = Math.hypot(r.x, r.y, r.z);
-    return { x: r.x / n, y: r.y / n, z: r.z / n };
+    const camera = this.camera();
+    return camera && directionAt(camera, x, y);
   }
 
-  // The canvas pixel where a world direction appears now (clamped into the image; a direction
-  // behind the camera goes to the nearer side), or null without the camera.
+  // The canvas pixel where a world direction appears now (look.js), or null without the camera.
   pixelOfDirection(dir) {
-    if (!this.calibration || !this.worldFromBody || !this.bodyFromCamera) return null;
-    const K = this.calibration.K;
-    const c = rotate(conjugate(compose(this.worldFromBody, this.bodyFromCamera).rotation), dir);
-    const { width, height } = this.canvas;
-    let x, y;
-    if (c.z > 1e-3) {
-      x = (K[0] * c.x) / c.z + K[2] + 0.5;
-      y = (K[4] * c.y) / c.z + K[5] + 0.5;
-    } else {
-      x = c.x >= 0 ? width : 0;
-      y = height / 2;
-    }
-    return { x: Math.min(width - 0.5, Math.max(0.5, x)), y: Math.min(height - 0.5, Math.max(0.5, y)) };
+    const camera = this.camera();
+    return camera && pixelOfDirection(camera, dir);
   }
 
   // Canvas pixels and the normalised image coordinates (0..1, origin top-left) of a pointer event.
   eventPosition(e) {
-    const r = this.canvas.getBoundingClientRect();
-    // Clamped to the outer pixels' centres: the image's very edge (u = 0 or 1) lies outside its
-    // pixels, and the runtime reads a gaze there as off the image (it hovers).
-    const du = 0.5 / this.canvas.width, dv = 0.5 / this.canvas.height;
-    const u = Math.min(1 - du, Math.max(du, (e.clientX - r.left) / r.width));
-    const v = Math.min(1 - dv, Math.max(dv, (e.clientY - r.top) / r.height));
-    return { u, v, x: u * this.canvas.width, y: v * this.canvas.height };
+    return pointerPosition(e.clientX, e.clientY, this.canvas.getBoundingClientRect(), this.canvas.width, this.canvas.height);
   }
 }
-
-export function frameAgeMs(stampNs, clockOffsetMs) {
-  // The client clock minus the frame's capture time, with the server clock's offset (from ping).
-  return Date.now() - clockOffsetMs - Number(stampNs / 1000000n);
-}
-

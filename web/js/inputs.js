@@ -41,13 +41,24 @@ export class PilotInputs extends EventTarget {
     this.gamepadIndex = null;
     this.calibrations = loadCalibrations();
     this.padThrottle = null;     // the radio's throttle (when it has a calibrated throttle channel)
-    window.addEventListener("gamepadconnected", (e) => this.onPad(e.gamepad, true));
-    window.addEventListener("gamepaddisconnected", (e) => this.onPad(e.gamepad, false));
+    this.listeners = new AbortController();
+    const signal = this.listeners.signal;
+    window.addEventListener("gamepadconnected", (e) => this.onPad(e.gamepad, true), { signal });
+    window.addEventListener("gamepaddisconnected", (e) => this.onPad(e.gamepad, false), { signal });
     const poll = () => {
       this.pollPad();
-      requestAnimationFrame(poll);
+      this.frame = requestAnimationFrame(poll);
     };
-    requestAnimationFrame(poll);
+    this.frame = requestAnimationFrame(poll);
+  }
+
+  dispose() {
+    cancelAnimationFrame(this.frame);
+    this.listeners.abort();
+  }
+
+  releaseKeys() {
+    for (const k of Object.keys(this.keySticks)) this.keySticks[k] = 0;
   }
 
   emit(type, detail = {}) {
@@ -140,17 +151,26 @@ export class CalibrationDialog {
     this.channel = "throttle";
     this.draft = {};
     this.recording = null;  // {channel, base: [...axes], min, max}
+    this.frame = null;      // the live view's animation frame while the dialog is open
     this.el = (sel) => dialog.querySelector(sel);
-    this.el("[name=channel]").addEventListener("change", (e) => this.pick(e.target.value));
-    this.el("[data-action=detect]").addEventListener("click", () => this.detect());
-    this.el("[data-action=save]").addEventListener("click", () => this.save());
+    this.listeners = new AbortController();
+    const signal = this.listeners.signal;
+    this.el("[name=channel]").addEventListener("change", (e) => this.pick(e.target.value), { signal });
+    this.el("[data-action=detect]").addEventListener("click", () => this.detect(), { signal });
+    this.el("[data-action=save]").addEventListener("click", () => this.save(), { signal });
     this.el("[data-action=clear]").addEventListener("click", () => {
       delete this.draft[this.channel];
       this.show();
-    });
+    }, { signal });
     this.el("[name=invert]").addEventListener("change", (e) => {
       if (this.draft[this.channel]) this.draft[this.channel].invert = e.target.checked;
-    });
+    }, { signal });
+  }
+
+  dispose() {
+    cancelAnimationFrame(this.frame);
+    this.listeners.abort();
+    if (this.dialog.open) this.dialog.close();
   }
 
   open() {
@@ -158,12 +178,14 @@ export class CalibrationDialog {
     this.draft = pad ? structuredClone(this.inputs.calibrations[pad.id] ?? {}) : {};
     this.pick("throttle");
     this.dialog.showModal();
+    cancelAnimationFrame(this.frame);
     const tick = () => {
+      this.frame = null;
       if (!this.dialog.open) return;
       this.live();
-      requestAnimationFrame(tick);
+      this.frame = requestAnimationFrame(tick);
     };
-    requestAnimationFrame(tick);
+    this.frame = requestAnimationFrame(tick);
   }
 
   pick(channel) {
@@ -236,5 +258,65 @@ export class CalibrationDialog {
     this.recording = null;
     this.show();
     this.el("[data-role=hint]").textContent = "Saved.";
+  }
+}
+
+// The pilot's controls under the HUD (root: #pilot-controls, shown with a pilot token): the
+// throttle slider and its reading, the "hold the look" box (the store's holdLook), the radio's
+// name and the calibration dialog's button.
+export class PilotControls {
+  constructor(root, store, inputs, calibration) {
+    this.root = root;
+    this.store = store;
+    this.inputs = inputs;
+    this.el = (sel) => root.querySelector(sel);
+    this.listeners = new AbortController();
+    const signal = this.listeners.signal;
+    inputs.addEventListener("throttle", (e) => {
+      this.el("#throttle").value = e.detail.value;
+      this.el("#throttle-value").textContent = e.detail.value.toFixed(2);
+      this.el("#throttle-source").textContent = e.detail.source === "console" ? "" : `(${e.detail.source})`;
+    }, { signal });
+    inputs.addEventListener("gamepad", (e) => {
+      this.el("#radio").textContent = e.detail.connected ? `radio: ${e.detail.id}` : "no radio";
+    }, { signal });
+    this.el("#throttle").addEventListener("input", (e) => inputs.setThrottle(Number(e.target.value), "console"), { signal });
+    this.el("#btn-calibrate").addEventListener("click", () => calibration.open(), { signal });
+    this.el("#hold-look").addEventListener("change", (e) => store.set({ holdLook: e.target.checked }), { signal });
+    this.unsubscribe = store.subscribe((s) => this.fromState(s), ["token", "holdLook"]);
+    this.fromState(store.get());
+  }
+
+  fromState(s) {
+    this.root.hidden = !s.token;
+    this.el("#hold-look").checked = !!s.holdLook;
+  }
+
+  dispose() {
+    this.listeners.abort();
+    this.unsubscribe();
+  }
+}
+
+// The pilot's inputs on their client channels while the console holds a pilot token. The
+// runtime brakes on inputs older than 300 ms: the gaze goes out at 60 Hz while pressed, the
+// throttle at 20 Hz always, the sticks at 50 Hz in an RC-only flight (the store's intent "rc").
+// publish(topic, payload) sends on a client channel; gaze() is the look to send now or null.
+export class PilotStreams {
+  constructor({ store, inputs, gaze, publish }) {
+    const pilot = () => !!store.get().token;
+    const now = () => performance.now() / 1000;
+    this.timers = [
+      setInterval(() => {
+        const g = pilot() ? gaze() : null;
+        if (g) publish("/operator/gaze", { u: g.u, v: g.v, confidence: 1, t: now(), source: "mouse" });
+      }, 1000 / 60),
+      setInterval(() => pilot() && publish("/operator/throttle", { value: inputs.throttle, t: now() }), 50),
+      setInterval(() => pilot() && store.get().intent === "rc" && publish("/operator/sticks", inputs.sticks()), 20),
+    ];
+  }
+
+  dispose() {
+    this.timers.forEach(clearInterval);
   }
 }

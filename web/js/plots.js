@@ -1,7 +1,8 @@
 // Strip charts (uPlot, served from web/node_modules) over the last minute of the flight's
 // simulation clock: speed against desired speed, clearance (the true one of the vehicle state and
 // the planner's own figure for its trajectory), and the replan's solve time. A flight that starts
-// again (its clock runs backwards) clears them.
+// again (its clock runs backwards) clears them. Its root is the plots' box; it reads vehicle and
+// planStats from the store.
 
 import uPlot from "uplot";
 
@@ -64,10 +65,16 @@ class Strip {
   resize() {
     this.plot.setSize({ width: Math.max(200, this.target.clientWidth), height: this.height() });
   }
+
+  dispose() {
+    this.plot.destroy();
+  }
 }
 
 export class Plots {
-  constructor(container) {
+  constructor(root, store) {
+    const container = root;
+    this.root = root;
     // Three strips share the panel's height; the bottom one also carries the time axis (22 px).
     // One time window for all three (the last minute of the flight's clock), so that they line up.
     const window = () => [Math.max(0, this.now - WINDOW_S), Math.max(this.now, 5)];
@@ -93,10 +100,27 @@ export class Plots {
       { label: "optimise", stroke: "#90caf9" },
     ], "ms", height, true, (min, max) => [0, Math.max(5, max * 1.1)], window);
     this.strips = [this.speed, this.clearance, this.solve];
-    new ResizeObserver(() => this.strips.forEach((s) => s.resize())).observe(container);
-    setInterval(() => this.strips.forEach((s) => s.flush()), 250);  // 4 Hz redraws are plenty
+    this.resizer = new ResizeObserver(() => this.strips.forEach((s) => s.resize()));
+    this.resizer.observe(container);
+    this.flusher = setInterval(() => this.strips.forEach((s) => s.flush()), 250);  // 4 Hz redraws are plenty
     this.lastStateT = -Infinity;
     this.planClearance = null;
+    this.unsubscribe = store.subscribe((s, changed) => {
+      if (changed.has("vehicle") && s.vehicle) this.vehicleState(s.vehicle);
+      if (changed.has("planStats") && s.planStats) this.planStats(s.planStats);
+    }, ["vehicle", "planStats"]);
+  }
+
+  clear() {
+    this.strips.forEach((s) => s.clear());
+  }
+
+  dispose() {
+    this.unsubscribe();
+    clearInterval(this.flusher);
+    this.resizer.disconnect();
+    this.strips.forEach((s) => s.dispose());
+    this.root.replaceChildren();
   }
 
   vehicleState(s) {

@@ -3,6 +3,9 @@
 // from /tf with its FPV camera frustum from the CameraCalibration, a ground grid; an orbit camera
 // (drag to turn, wheel to zoom, right-drag to pan) and a chase camera behind the drone. World
 // frame: z up, as the server's.
+//
+// Its root is the 3D panel: the canvas and the camera radios (name=camera). From the store it
+// reads cameraMode ("orbit" or "chase"); the radios write it.
 
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
@@ -72,7 +75,10 @@ function disposeTree(object) {
 }
 
 export class SceneView {
-  constructor(canvas) {
+  constructor(root, store) {
+    this.root = root;
+    this.store = store;
+    const canvas = root.querySelector("canvas");
     this.canvas = canvas;
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: false, preserveDrawingBuffer: false });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
@@ -103,7 +109,8 @@ export class SceneView {
     this.scene.add(this.drone);
     this.frustum = null;
 
-    new ResizeObserver(() => this.resize()).observe(canvas);
+    this.resizer = new ResizeObserver(() => this.resize());
+    this.resizer.observe(canvas);
     this.resize();
     // Drawn on demand (a scene update, a pose, the camera moved), at most once per animation
     // frame: software GL in a headless browser or a laptop on battery should not redraw a still view.
@@ -124,9 +131,34 @@ export class SceneView {
         this.lastRender = now;
         this.render();
       }
-      requestAnimationFrame(loop);
+      this.frame = requestAnimationFrame(loop);
     };
-    requestAnimationFrame(loop);
+    this.frame = requestAnimationFrame(loop);
+
+    this.listeners = new AbortController();
+    const signal = this.listeners.signal;
+    for (const radio of root.querySelectorAll("input[name=camera]")) {
+      radio.addEventListener("change", () => radio.checked && store.set({ cameraMode: radio.value }), { signal });
+    }
+    this.unsubscribe = store.subscribe((st, changed) => this.fromState(st, changed), ["cameraMode"]);
+    this.fromState(store.get(), new Set(["cameraMode"]));
+  }
+
+  fromState(s, changed) {
+    if (changed.has("cameraMode") && s.cameraMode !== this.mode) this.setMode(s.cameraMode);
+    if (changed.has("cameraMode")) {
+      for (const radio of this.root.querySelectorAll("input[name=camera]")) radio.checked = radio.value === s.cameraMode;
+    }
+  }
+
+  dispose() {
+    cancelAnimationFrame(this.frame);
+    this.listeners.abort();
+    this.unsubscribe();
+    this.resizer.disconnect();
+    this.controls.dispose();
+    this.clear();
+    this.renderer.dispose();
   }
 
   rendererName() {
@@ -167,18 +199,22 @@ export class SceneView {
       if (d.type === 1) this.clear();  // ALL
       else this.remove(d.id);
     }
-    for (const e of msg.entities ?? []) {
-      this.remove(e.id);
-      const g = new THREE.Group();
-      g.name = e.id;
-      if (e.cubes?.length) g.add(instanced(unitBox, e.cubes, e.id !== "map"));
-      if (e.cylinders?.length) g.add(instanced(unitCylinder, e.cylinders, true));
-      if (e.spheres?.length) g.add(instanced(unitSphere, e.spheres, true));
-      for (const l of e.lines ?? []) if (l.points.length > 1) g.add(lineObject(l));
-      this.entities.set(e.id, g);
-      this.scene.add(g);
-      if (e.id === "course" && !this.framed && g.children.length) this.frame(g);
-    }
+    for (const e of msg.entities ?? []) this.addEntity(e);
+    this.dirty = true;
+  }
+
+  // One entity, in place of the one of its id.
+  addEntity(e) {
+    this.remove(e.id);
+    const g = new THREE.Group();
+    g.name = e.id;
+    if (e.cubes?.length) g.add(instanced(unitBox, e.cubes, e.id !== "map"));
+    if (e.cylinders?.length) g.add(instanced(unitCylinder, e.cylinders, true));
+    if (e.spheres?.length) g.add(instanced(unitSphere, e.spheres, true));
+    for (const l of e.lines ?? []) if (l.points.length > 1) g.add(lineObject(l));
+    this.entities.set(e.id, g);
+    this.scene.add(g);
+    if (e.id === "course" && !this.framed && g.children.length) this.frame(g);
     this.dirty = true;
   }
 

@@ -4,6 +4,9 @@
 // (training-results.jsonl) and exports as CSV (/training/results.csv). Services: training_begin,
 // training_next, training_abort, training_end, training_status, training_results; the channel
 // /training/status tells every console of a change.
+//
+// Its root is the training tab. call(name, request) calls a service (a promise); onMessage(text,
+// bad) and onStatus(status) tell the console of its messages and of each status.
 
 function tableRow(cells, className = "") {
   const tr = document.createElement("tr");
@@ -15,25 +18,33 @@ function tableRow(cells, className = "") {
 const fmt = (v, digits = 2, unit = "") => (v === null || v === undefined ? "–" : `${Number(v).toFixed(digits)}${unit}`);
 
 export class TrainingPanel {
-  constructor(client, { onMessage, onStatus }) {
-    this.client = client;
+  constructor(root, { call, onMessage, onStatus }) {
+    this.root = root;
+    this.callService = call;
     this.onMessage = onMessage ?? (() => {});
     this.onStatus = onStatus ?? (() => {});
     this.status = null;
     this.rows = [];
     this.summary = [];
-    this.form = document.getElementById("training-form");
+    this.el = (selector) => root.querySelector(selector);
+    this.listeners = new AbortController();
+    const signal = this.listeners.signal;
+    this.form = this.el("#training-form");
     this.form.addEventListener("submit", (e) => {
       e.preventDefault();
       this.begin();
-    });
-    document.getElementById("training-next").addEventListener("click", () => this.next());
-    document.getElementById("training-abort").addEventListener("click", () => this.abort());
-    document.getElementById("training-end").addEventListener("click", () => this.end());
+    }, { signal });
+    this.el("#training-next").addEventListener("click", () => this.next(), { signal });
+    this.el("#training-abort").addEventListener("click", () => this.abort(), { signal });
+    this.el("#training-end").addEventListener("click", () => this.end(), { signal });
+  }
+
+  dispose() {
+    this.listeners.abort();
   }
 
   message(text, bad = false) {
-    const m = document.getElementById("training-message");
+    const m = this.el("#training-message");
     m.textContent = text;
     m.className = bad ? "bad" : "muted";
     this.onMessage(text, bad);
@@ -47,8 +58,7 @@ export class TrainingPanel {
 
   async call(name, request = {}) {
     try {
-      const reply = await this.client.call(name, request);
-      return reply;
+      return await this.callService(name, request);
     } catch (err) {
       this.message(err.message, true);
       return null;
@@ -103,9 +113,9 @@ export class TrainingPanel {
     const changed = JSON.stringify(s.last) !== JSON.stringify(this.status?.last);
     this.status = s;
     const active = !!s.active;
-    document.getElementById("training-progress").hidden = !active;
+    this.el("#training-progress").hidden = !active;
     this.form.querySelector("#training-begin").textContent = active ? "Begin a new program" : "Begin program";
-    const what = document.getElementById("training-what");
+    const what = this.el("#training-what");
     if (active) {
       const p = s.program;
       const mode = `${p.intent === "rc" ? "RC-only" : "gaze"} intent, perception-aware ${p.perception_aware ? "on" : "off"}` +
@@ -118,11 +128,11 @@ export class TrainingPanel {
             ? `next: ${s.next.phase} ${s.next.index} of ${s.next.phase === "practice" ? p.practice : p.trials}`
             : "";
       what.textContent = `${p.volunteer} · ${p.scenario} · ${mode} · practice ${s.practice_done}/${p.practice}, trials ${s.trials_done}/${p.trials} · ${now}`;
-      document.getElementById("training-next").disabled = s.running || s.complete;
-      document.getElementById("training-abort").disabled = !s.running;
+      this.el("#training-next").disabled = s.running || s.complete;
+      this.el("#training-abort").disabled = !s.running;
     }
     const volunteer = active ? s.program.volunteer : this.form.elements.volunteer.value.trim();
-    const link = document.getElementById("csv-volunteer");
+    const link = this.el("#csv-volunteer");
     link.href = volunteer ? `training/results.csv?volunteer=${encodeURIComponent(volunteer)}` : "training/results.csv";
     link.textContent = volunteer ? `CSV (${volunteer})` : "CSV";
     this.onStatus(s);
@@ -139,7 +149,7 @@ export class TrainingPanel {
   }
 
   renderResults() {
-    const body = document.querySelector("#results tbody");
+    const body = this.el("#results tbody");
     body.replaceChildren(...this.rows.slice().reverse().map((row) => tableRow([
       `${row.volunteer} ${row.phase} ${row.index}`,
       row.end,
@@ -149,7 +159,7 @@ export class TrainingPanel {
       String(row.collisions),
       fmt(row.first_seen_m, 2, " m"),
     ], row.phase === "trial" ? "trial" : "practice")));
-    document.querySelector("#summary tbody").replaceChildren(...this.summary.map((v) => tableRow([
+    this.el("#summary tbody").replaceChildren(...this.summary.map((v) => tableRow([
       v.volunteer,
       String(v.trials),
       fmt(v.success_rate_mean, 2),

@@ -1,0 +1,107 @@
+// The flight HUD (root: #hud, a grid of readings) and the header's status badges (root: the
+// header: link, role, gaze source, the trial's recording light, the scenario line), both drawn
+// from the store. What each shows is a pure function of the state (hudFields, statusFields).
+
+// The client clock minus a frame's capture time (ms), with the server clock's offset (from ping):
+// stampNs is the capture time in ns since the epoch (a BigInt), nowMs the client's clock.
+export function frameAgeMs(stampNs, clockOffsetMs, nowMs) {
+  return nowMs - clockOffsetMs - Number(stampNs / 1000000n);
+}
+
+// The HUD's readings (element id -> text) that depend on the changed keys of the state.
+export function hudFields(s, changed, nowMs) {
+  const out = {};
+  if (changed.has("vehicle") && s.vehicle) {
+    const v = s.vehicle;
+    out.speed = `${v.speed.toFixed(2)} m/s`;
+    out.desired = `${v.desired_speed.toFixed(2)} m/s`;
+    out["throttle-now"] = v.throttle.toFixed(2);
+    out.mode = v.mode + (v.mode === "flying" || !v.mode_reason ? "" : ` (${v.mode_reason})`);
+    out.intent = `${v.intent ?? "gaze"}${v.perception_aware === false ? ", J_vis off" : ""}`;
+  }
+  if (changed.has("metrics") && s.metrics) {
+    out.replans = `${s.metrics.replan_rate.toFixed(1)} Hz`;
+    out.course = `${s.metrics.passed} / ${s.metrics.total} passed`;
+    out.contacts = String(s.metrics.collisions);
+  }
+  if (changed.has("planStats") && s.planStats) {
+    const p = s.planStats;
+    const total = (p.esdf_ms ?? 0) + (p.intent_ms ?? 0) + (p.optimize_ms ?? 0);
+    out.solve = `${total.toFixed(1)} ms (${p.status})`;
+  }
+  if (changed.has("frameStampNs") && s.frameStampNs !== null) {
+    out.age = `${Math.max(0, frameAgeMs(s.frameStampNs, s.clockOffsetMs, nowMs)).toFixed(0)} ms`;
+  }
+  if (changed.has("rttMs")) out.rtt = s.rttMs === null ? "–" : `${s.rttMs} ms`;
+  if (changed.has("videoFps") || changed.has("videoDropped")) out.fps = `${s.videoFps} fps, ${s.videoDropped} dropped`;
+  return out;
+}
+
+const HUD_KEYS = ["vehicle", "metrics", "planStats", "frameStampNs", "rttMs", "videoFps", "videoDropped"];
+
+export class HudView {
+  constructor(root, store, { now = () => Date.now() } = {}) {
+    this.root = root;
+    this.now = now;
+    this.unsubscribe = store.subscribe((s, changed) => this.show(s, changed), HUD_KEYS);
+    this.show(store.get(), new Set(HUD_KEYS));
+  }
+
+  show(s, changed) {
+    for (const [id, text] of Object.entries(hudFields(s, changed, this.now()))) {
+      const el = this.root.querySelector(`#${id}`);
+      if (el.textContent !== text) el.textContent = text;
+    }
+  }
+
+  dispose() {
+    this.unsubscribe();
+  }
+}
+
+// The header's badges: element id -> {text, className, hidden} (only what the changed keys touch).
+export function statusFields(s, changed) {
+  const out = {};
+  if (changed.has("linkText") || changed.has("linkClass")) out.link = { text: s.linkText, className: `badge ${s.linkClass}` };
+  if (changed.has("token") || changed.has("pilot")) {
+    out.role = {
+      text: s.pilot ? "pilot" : s.token ? "pilot token (not holding the role)" : "observer",
+      className: "badge" + (s.pilot ? " pilot" : ""),
+    };
+    out["take-pilot"] = { hidden: s.pilot };
+  }
+  if (changed.has("status") && s.status) {
+    const src = s.status.gaze_source ?? "none";
+    const hardware = src !== "none" && src !== "mouse";
+    out["gaze-source"] = { text: `gaze: ${src}${hardware ? " (eye tracker)" : ""}`, className: "badge" + (hardware ? " hardware" : "") };
+  }
+  if (changed.has("training")) out.recording = { hidden: !(s.training?.running && s.training.phase === "trial") };
+  if (changed.has("vehicle") && s.vehicle) {
+    const v = s.vehicle;
+    out.scenario = { text: `${v.scenario} · flight ${v.flight} · ${v.run_state} · t = ${v.t.toFixed(1)} s` };
+  }
+  return out;
+}
+
+const STATUS_KEYS = ["linkText", "linkClass", "token", "pilot", "status", "training", "vehicle"];
+
+export class StatusBar {
+  constructor(root, store) {
+    this.root = root;
+    this.unsubscribe = store.subscribe((s, changed) => this.show(s, changed), STATUS_KEYS);
+    this.show(store.get(), new Set(["linkText", "linkClass", "token", "pilot"]));
+  }
+
+  show(s, changed) {
+    for (const [id, f] of Object.entries(statusFields(s, changed))) {
+      const el = this.root.querySelector(`#${id}`);
+      if (f.text !== undefined) el.textContent = f.text;
+      if (f.className !== undefined) el.className = f.className;
+      if (f.hidden !== undefined) el.hidden = f.hidden;
+    }
+  }
+
+  dispose() {
+    this.unsubscribe();
+  }
+}
