@@ -20,6 +20,7 @@ endfunction()
 
 add_subdirectory(unit)
 add_subdirectory(web)
+add_subdirectory(lint)
 add_subdirectory(api)
 option(GPA_BUILD_ORACLE "Build the oracle tests (label oracle)" ON)
 if(GPA_BUILD_ORACLE)

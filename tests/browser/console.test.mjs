@@ -152,7 +152,7 @@ test("the 3D view shows the map, the course, the paths and the drone, in orbit a
 // Flies the current run: looks at the next element and holds the throttle at 0.5 (0.95 m/s, a
 // trainee's pace) until the training status says the run is over.
 async function flyRun(page, field) {
-  const before = await page.evaluate((f) => window.gpaConsole.state.training?.[f] ?? 0, field);
+  const done = await page.evaluate((f) => window.gpaConsole.state.training?.[f] ?? 0, field);
   await page.keyboard.press("Enter");  // the next run
   await until("the run to start", () => page.evaluate(() => window.gpaConsole.state.training?.running === true), 10000);
   const eye = await lookAtNextElement(page);
@@ -161,7 +161,7 @@ async function flyRun(page, field) {
     await until(`the run to end (${field})`, () => page.evaluate(([f, n]) => {
       const s = window.gpaConsole.state.training;
       return s && !s.running && s[f] === n + 1;
-    }, [field, before]), 150000, 500);
+    }, [field, done]), 150000, 500);
   } finally {
     await eye.stop();
     await page.keyboard.press(" ");
@@ -227,7 +227,7 @@ test("a volunteer flies a practice run and a recorded trial of racing and sees t
   assert.equal(trialRow[5], String(trial.collisions), "its collisions");
   assert.ok(trial.sim_time_s <= 60 + 1e-6, `within the 60 s limit (${trial.sim_time_s} s)`);
   assert.ok(await page.evaluate(() => window.gpaConsole.state.training.complete), "the program is complete");
-  const summary = await page.$$eval("#summary tbody tr", (rows) => rows.map((r) => [...r.cells].map((c) => c.textContent)));
+  const summary = await page.$$eval("#summary tbody tr", (trs) => trs.map((r) => [...r.cells].map((c) => c.textContent)));
   const v01 = summary.find((r) => r[0] === "V01");
   assert.ok(v01, "the volunteer's summary row");
   assert.equal(v01[1], "1", "one recorded trial in the summary (the practice is not counted)");
