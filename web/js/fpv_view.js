@@ -71,9 +71,9 @@ export class FpvView {
     this.fromState(store.get(), new Set(["fpvLayers", "token", "nextElement"]));
     const loop = () => {
       if (this.dirty) this.draw();
-      this.frame = requestAnimationFrame(loop);
+      this.animationFrame = requestAnimationFrame(loop);
     };
-    this.frame = requestAnimationFrame(loop);
+    this.animationFrame = requestAnimationFrame(loop);
   }
 
   fromState(s, changed) {
@@ -87,7 +87,7 @@ export class FpvView {
   }
 
   dispose() {
-    cancelAnimationFrame(this.frame);
+    cancelAnimationFrame(this.animationFrame);
     this.listeners.abort();
     this.unsubscribe();
     this.pending = null;

@@ -47,13 +47,13 @@ export class PilotInputs extends EventTarget {
     window.addEventListener("gamepaddisconnected", (e) => this.onPad(e.gamepad, false), { signal });
     const poll = () => {
       this.pollPad();
-      this.frame = requestAnimationFrame(poll);
+      this.animationFrame = requestAnimationFrame(poll);
     };
-    this.frame = requestAnimationFrame(poll);
+    this.animationFrame = requestAnimationFrame(poll);
   }
 
   dispose() {
-    cancelAnimationFrame(this.frame);
+    cancelAnimationFrame(this.animationFrame);
     this.listeners.abort();
   }
 
@@ -151,7 +151,7 @@ export class CalibrationDialog {
     this.channel = "throttle";
     this.draft = {};
     this.recording = null;  // {channel, base: [...axes], min, max}
-    this.frame = null;      // the live view's animation frame while the dialog is open
+    this.animationFrame = null;  // the live view's animation frame while the dialog is open
     this.el = (sel) => dialog.querySelector(sel);
     this.listeners = new AbortController();
     const signal = this.listeners.signal;
@@ -168,7 +168,7 @@ export class CalibrationDialog {
   }
 
   dispose() {
-    cancelAnimationFrame(this.frame);
+    cancelAnimationFrame(this.animationFrame);
     this.listeners.abort();
     if (this.dialog.open) this.dialog.close();
   }
@@ -178,14 +178,14 @@ export class CalibrationDialog {
     this.draft = pad ? structuredClone(this.inputs.calibrations[pad.id] ?? {}) : {};
     this.pick("throttle");
     this.dialog.showModal();
-    cancelAnimationFrame(this.frame);
+    cancelAnimationFrame(this.animationFrame);
     const tick = () => {
-      this.frame = null;
+      this.animationFrame = null;
       if (!this.dialog.open) return;
       this.live();
-      this.frame = requestAnimationFrame(tick);
+      this.animationFrame = requestAnimationFrame(tick);
     };
-    this.frame = requestAnimationFrame(tick);
+    this.animationFrame = requestAnimationFrame(tick);
   }
 
   pick(channel) {

@@ -131,9 +131,9 @@ export class SceneView {
         this.lastRender = now;
         this.render();
       }
-      this.frame = requestAnimationFrame(loop);
+      this.animationFrame = requestAnimationFrame(loop);
     };
-    this.frame = requestAnimationFrame(loop);
+    this.animationFrame = requestAnimationFrame(loop);
 
     this.listeners = new AbortController();
     const signal = this.listeners.signal;
@@ -152,7 +152,7 @@ export class SceneView {
   }
 
   dispose() {
-    cancelAnimationFrame(this.frame);
+    cancelAnimationFrame(this.animationFrame);
     this.listeners.abort();
     this.unsubscribe();
     this.resizer.disconnect();
