@@ -1,7 +1,7 @@
 // The console in a real browser (label browser): Debian's Chromium, driven by playwright-core,
 // against gpa-server on an ephemeral loopback port. The tests run in order on one server and
 // one browser, as a person would use them: open the console as a new user, fly as the pilot
-// (keyboard throttle, mouse gaze), look at the 3D view, then run a volunteer's training program
+// (keyboard throttle, mouse gaze), look at the 3D view (and its floor toggle), then run a volunteer's training program
 // (a practice run and a recorded trial of racing) and read its result in the table. Screenshots
 // go to $GPA_ARTIFACTS.
 
@@ -132,11 +132,58 @@ test("the 3D view shows the map, the course, the paths and the drone, in orbit a
       s.entities.get(id)?.traverse((o) => (n += o.isInstancedMesh ? o.count : o.isLine ? 1 : 0));
       return n;
     };
-    const c = { voxels: count("map"), course: count("course"), paths: count("paths"), drone: s.drone.visible, frustum: s.frustum !== null };
+    const c = { voxels: s.mapEntity?.cubes?.length ?? 0, course: count("course"), paths: count("paths"), drone: s.drone.visible, frustum: s.frustum !== null };
     return c.voxels > 0 && c.course > 0 && c.paths > 0 ? c : null;
   }), 15000);
   assert.equal(content.course, 10, "racing's ten rings");
   assert.ok(content.drone && content.frustum, "the drone with its camera frustum");
+  // The map's voxels: the floor's left out until B (or the box) shows them; each height its own
+  // colour, lighter the higher (viridis).
+  const mapNow = () => page.evaluate(() => {
+    const s = window.gpaConsole.scene;
+    const mesh = s.entities.get("map")?.children.find((o) => o.isInstancedMesh) ?? null;
+    const byHeight = new Map();  // centre z (mm) -> the colours drawn at it
+    for (let i = 0; mesh && i < mesh.count; ++i) {
+      const z = Math.round(mesh.instanceMatrix.array[16 * i + 14] * 1000);
+      if (!byHeight.has(z)) byHeight.set(z, new Set());
+      byHeight.get(z).add(mesh.instanceColor.array.slice(3 * i, 3 * i + 3).join());
+    }
+    const heights = [...byHeight.keys()].sort((a, b) => a - b);
+    const lum = (z) => {
+      const [r, g, b] = [...byHeight.get(z)][0].split(",").map(Number);
+      return 0.2126 * r + 0.7152 * g + 0.0722 * b;
+    };
+    return {
+      received: s.mapEntity?.cubes?.length ?? 0, drawn: mesh?.count ?? 0, floor: s.mapStyle?.floor ?? 0,
+      heights: heights.length,
+      oneColourEach: heights.every((z) => byHeight.get(z).size === 1),
+      lighterHigher: heights.every((z, k) => k === 0 || lum(z) > lum(heights[k - 1])),
+      box: document.querySelector("[data-scene=floor]").checked, showFloor: window.gpaConsole.state.showFloor,
+      renders: s.renders,
+    };
+  });
+  // A software-GL view draws at most 4 times a second: wait for two more draws.
+  const drawn = (renders) => until("the 3D view to draw", () => page.evaluate((n) => window.gpaConsole.scene.renders > n + 1, renders), 5000);
+  const hidden = await until("the map's floor voxels", async () => {
+    const m = await mapNow();
+    return m.floor > 0 ? m : null;
+  }, 15000);
+  assert.ok(!hidden.box && !hidden.showFloor, "the floor is hidden at first");
+  assert.equal(hidden.drawn, hidden.received - hidden.floor, `the floor's ${hidden.floor} of ${hidden.received} voxels are left out`);
+  assert.ok(hidden.oneColourEach && hidden.lighterHigher, `coloured by height (${hidden.heights} heights drawn)`);
+  await page.keyboard.press("b");
+  const shown = await mapNow();
+  assert.ok(shown.box && shown.showFloor, "B shows the floor (and ticks its box)");
+  assert.equal(shown.drawn, shown.received, `with the floor: all ${shown.received} voxels`);
+  assert.ok(shown.heights >= 2 && shown.oneColourEach && shown.lighterHigher, `the floor's layers too, by height (${shown.heights} heights)`);
+  await drawn(shown.renders);
+  await page.locator("#scene").screenshot({ path: `${artifacts}/05b-3d-orbit-floor.png` });
+  await page.locator("[data-scene=floor]").click();
+  await page.evaluate(() => document.activeElement.blur());  // the keys below are the console's, not the box's
+  const again = await mapNow();
+  assert.ok(!again.box && !again.showFloor, "the box hides it again");
+  assert.equal(again.drawn, again.received - again.floor);
+  await drawn(again.renders);
   const orbit = await page.evaluate(() => window.gpaConsole.scene.drawnFraction());
   await page.locator("#scene").screenshot({ path: `${artifacts}/05-3d-orbit.png` });
   await page.keyboard.press("c");

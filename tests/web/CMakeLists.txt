@@ -1,5 +1,5 @@
 # The console's modules that need no browser (web/js: the protocol client against a fake
-# WebSocket, geometry, the store, the look maths, the HUD's and the link's
+# WebSocket, geometry, the store, the look maths, the map's colours, the HUD's and the link's
 # decisions), by node's own test runner: one ctest test per *.test.mjs file, label unit.
 find_program(NODE node REQUIRED)
 file(GLOB web_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.test.mjs)

@@ -152,7 +152,7 @@ test("shortcutAction: the console's keys", () => {
     [{ key: "R", shiftKey: true }, "reset"], [{ key: "r" }, null], [{ key: "R" }, null],
     [{ key: "Enter" }, "next"], [{ key: "Escape" }, "stop"],
     [{ key: "c" }, "camera"], [{ key: "C", shiftKey: true }, "camera"], [{ key: "g" }, "gaze"],
-    [{ key: "b" }, null], [{ key: "p" }, "pilot"], [{ key: "?", shiftKey: true }, "help"],
+    [{ key: "b" }, "floor"], [{ key: "B" }, "floor"], [{ key: "p" }, "pilot"], [{ key: "?", shiftKey: true }, "help"],
     [{ key: "w" }, null], [{ key: " " }, null], [{ key: "ArrowUp" }, null], [{ key: "f" }, null],
   ];
   for (const [e, want] of cases) assert.equal(shortcutAction(e), want, JSON.stringify(e));

@@ -55,6 +55,7 @@ export function initialState(token) {
     holdLook: true,            // the mouse gaze holds its look while the drone turns
     fpvLayers: { gaze: true, topology: true, trajectory: true, next: true },
     cameraMode: "orbit",       // the 3D view's camera: "orbit" or "chase"
+    showFloor: false,          // the 3D view draws the map's floor voxels
   };
 }
 
@@ -102,6 +103,7 @@ export class ConsoleApp {
       next: () => this.training.next(),
       camera: () => store.update((s) => ({ cameraMode: s.cameraMode === "orbit" ? "chase" : "orbit" })),
       gaze: () => store.update((s) => ({ fpvLayers: { ...s.fpvLayers, gaze: !s.fpvLayers.gaze } })),
+      floor: () => store.update((s) => ({ showFloor: !s.showFloor })),
       pilot: () => this.takePilot(),
       help: () => help.showModal(),
     };

@@ -17,7 +17,8 @@ export async function runCommand(call, log, name, request = {}) {
 
 // The console's action for a key press ({key, shiftKey}) that the pilot's inputs did not take:
 // "reset" (Shift+R), "next" (Enter: the next training run), "stop" (Esc), "camera" (C: orbit /
-// chase), "gaze" (G: the gaze overlay), "pilot" (P: take the pilot role), "help" (?), or null. Shift+R is "reset" whoever holds the keys: the Shortcuts ask
+// chase), "gaze" (G: the gaze overlay), "floor" (B: the 3D view's floor), "pilot" (P: take the
+// pilot role), "help" (?), or null. Shift+R is "reset" whoever holds the keys: the Shortcuts ask
 // for it before the pilot's R (climb).
 export function shortcutAction({ key, shiftKey = false }) {
   if (key === "R" && shiftKey) return "reset";
@@ -26,6 +27,7 @@ export function shortcutAction({ key, shiftKey = false }) {
     case "Escape": return "stop";
     case "c": case "C": return "camera";
     case "g": case "G": return "gaze";
+    case "b": case "B": return "floor";
     case "p": case "P": return "pilot";
     case "?": return "help";
     default: return null;

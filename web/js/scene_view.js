@@ -2,13 +2,16 @@
 // (obstacles, course, the global map's voxels, the planned, flown and topology paths), the drone
 // from /tf with its FPV camera frustum from the CameraCalibration, a ground grid; an orbit camera
 // (drag to turn, wheel to zoom, right-drag to pan) and a chase camera behind the drone. World
-// frame: z up, as the server's.
+// frame: z up, as the server's. The map's voxels are coloured by height, the floor's left out
+// unless asked (map_style.js).
 //
-// Its root is the 3D panel: the canvas and the camera radios (name=camera). From the store it
-// reads cameraMode ("orbit" or "chase"); the radios write it.
+// Its root is the 3D panel: the canvas, the camera radios (name=camera) and the floor toggle
+// (data-scene=floor). From the store it reads cameraMode ("orbit" or "chase") and showFloor;
+// its controls write them.
 
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+import { styleMapVoxels } from "./map_style.js";
 
 function color(c) {
   return new THREE.Color(c.r, c.g, c.b);
@@ -40,7 +43,9 @@ function sharedMaterial(type, options) {
 }
 
 // Instanced meshes for a list of primitives that share a shape (cubes, cylinders, spheres).
-function instanced(geometry, list, opaque) {
+// colorSpace: the space the colours are given in (none: taken as they are, as the scene's other
+// colours).
+function instanced(geometry, list, opaque, colorSpace = null) {
   const transparent = !opaque && list.some((p) => p.color.a < 0.999);
   const material = sharedMaterial(THREE.MeshLambertMaterial, { transparent, opacity: transparent ? list[0].color.a : 1 });
   const mesh = new THREE.InstancedMesh(geometry, material, list.length);
@@ -50,7 +55,7 @@ function instanced(geometry, list, opaque) {
     q.set(p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z, p.pose.orientation.w);
     s.set(p.size.x, p.size.y, p.size.z);
     mesh.setMatrixAt(i, m.compose(t, q, s));
-    mesh.setColorAt(i, color(p.color));
+    mesh.setColorAt(i, colorSpace ? new THREE.Color().setRGB(p.color.r, p.color.g, p.color.b, colorSpace) : color(p.color));
   });
   mesh.instanceMatrix.needsUpdate = true;
   if (mesh.instanceColor) mesh.instanceColor.needsUpdate = true;
@@ -94,6 +99,9 @@ export class SceneView {
     this.entities = new Map();  // id -> Object3D
     this.renders = 0;
     this.sceneUpdates = 0;
+    this.mapEntity = null;      // the newest "map" entity as received (redrawn when the floor is toggled)
+    this.showFloor = false;
+    this.mapStyle = null;       // what the map's drawing holds: {drawn, floor, zRange}
 
     this.scene.add(new THREE.HemisphereLight(0xffffff, 0x303040, 2.2));
     const sun = new THREE.DirectionalLight(0xffffff, 1.4);
@@ -140,14 +148,21 @@ export class SceneView {
     for (const radio of root.querySelectorAll("input[name=camera]")) {
       radio.addEventListener("change", () => radio.checked && store.set({ cameraMode: radio.value }), { signal });
     }
-    this.unsubscribe = store.subscribe((st, changed) => this.fromState(st, changed), ["cameraMode"]);
-    this.fromState(store.get(), new Set(["cameraMode"]));
+    const floorBox = root.querySelector("[data-scene=floor]");
+    floorBox.addEventListener("change", () => store.set({ showFloor: floorBox.checked }), { signal });
+    this.unsubscribe = store.subscribe((st, changed) => this.fromState(st, changed), ["cameraMode", "showFloor"]);
+    this.fromState(store.get(), new Set(["cameraMode", "showFloor"]));
   }
 
   fromState(s, changed) {
     if (changed.has("cameraMode") && s.cameraMode !== this.mode) this.setMode(s.cameraMode);
     if (changed.has("cameraMode")) {
       for (const radio of this.root.querySelectorAll("input[name=camera]")) radio.checked = radio.value === s.cameraMode;
+    }
+    if (changed.has("showFloor")) {
+      this.showFloor = !!s.showFloor;
+      this.root.querySelector("[data-scene=floor]").checked = this.showFloor;
+      if (this.mapEntity) this.addEntity(this.mapEntity);
     }
   }
 
@@ -203,12 +218,20 @@ export class SceneView {
     this.dirty = true;
   }
 
-  // One entity, in place of the one of its id.
+  // One entity, in place of the one of its id. The map's cubes go through styleMapVoxels.
   addEntity(e) {
     this.remove(e.id);
     const g = new THREE.Group();
     g.name = e.id;
-    if (e.cubes?.length) g.add(instanced(unitBox, e.cubes, e.id !== "map"));
+    if (e.id === "map") {
+      // Viridis is defined in sRGB: converted, it looks as designed (dark violet to yellow).
+      this.mapEntity = e;
+      const styled = styleMapVoxels(e.cubes, { showFloor: this.showFloor });
+      this.mapStyle = { drawn: styled.cubes.length, floor: styled.floor, zRange: styled.zRange };
+      if (styled.cubes.length) g.add(instanced(unitBox, styled.cubes, true, THREE.SRGBColorSpace));
+    } else if (e.cubes?.length) {
+      g.add(instanced(unitBox, e.cubes, true));
+    }
     if (e.cylinders?.length) g.add(instanced(unitCylinder, e.cylinders, true));
     if (e.spheres?.length) g.add(instanced(unitSphere, e.spheres, true));
     for (const l of e.lines ?? []) if (l.points.length > 1) g.add(lineObject(l));
@@ -232,6 +255,10 @@ export class SceneView {
   }
 
   remove(id) {
+    if (id === "map") {
+      this.mapEntity = null;
+      this.mapStyle = null;
+    }
     const old = this.entities.get(id);
     if (!old) return;
     this.scene.remove(old);
