@@ -1,9 +1,9 @@
 // The console in a real browser (label browser): Debian's Chromium, driven by playwright-core,
 // against gpa-server on an ephemeral loopback port. The tests run in order on one server and
 // one browser, as a person would use them: open the console as a new user, fly as the pilot
-// (keyboard throttle, mouse gaze), look at the 3D view (and its floor toggle), then run a volunteer's training program
-// (a practice run and a recorded trial of racing) and read its result in the table. Screenshots
-// go to $GPA_ARTIFACTS.
+// (keyboard throttle, mouse gaze), look at the 3D view (and its floor toggle), then run a
+// volunteer's training program (a practice run and a recorded trial of racing) and read its
+// result in the table; last, stop a console with its dispose(). Screenshots go to $GPA_ARTIFACTS.
 
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
@@ -288,6 +288,27 @@ test("a volunteer flies a practice run and a recorded trial of racing and sees t
   assert.equal(lines.length, 3, "a header and the two runs");
   assert.ok(lines[1].includes("practice") && lines[2].includes("trial"), "the practice run, then the trial");
   noErrors(watch, "the pilot's page");
+});
+
+test("dispose() stops a console: its link, its drawing loops and its listeners", async () => {
+  const { page } = pages.find((p) => p.what === "observer");
+  const probe = () => page.evaluate(() => {
+    const g = window.gpaConsole;
+    return { renders: g.scene.renders, received: g.fpv.received, open: g.client().open, mode: g.state.cameraMode };
+  });
+  const live = await probe();
+  assert.ok(live.open, "the observer's link is up before");
+  await page.evaluate(() => window.gpaConsole.dispose());
+  await page.waitForTimeout(300);  // the socket's closing handshake
+  const stopped = await probe();
+  await page.keyboard.press("c");
+  await page.waitForTimeout(1500);
+  const later = await probe();
+  assert.equal(stopped.open, false, "the link is closed");
+  assert.equal(later.open, false, "and not reopened");
+  assert.equal(later.received, stopped.received, "no frame arrives after it");
+  assert.equal(later.renders, stopped.renders, "the 3D view no longer draws");
+  assert.equal(later.mode, live.mode, "the keys no longer reach it");
 });
 
 test("every page stayed free of errors and off-machine requests", () => {

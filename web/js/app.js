@@ -260,7 +260,8 @@ export class ConsoleApp {
     }
   }
 
-  // For the browser tests and for people at the devtools console: the panels and the state.
+  // For the browser tests and for people at the devtools console: the panels, the state, and
+  // dispose() to stop the console.
   handle() {
     const app = this;
     return {
@@ -271,6 +272,7 @@ export class ConsoleApp {
       inputs: app.inputs,
       training: app.training,
       store: app.store,
+      dispose: () => app.dispose(),
       get state() {
         return app.store.get();
       },
