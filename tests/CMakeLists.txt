@@ -32,9 +32,15 @@ function(gpa_add_tests label)
 endfunction()
 
 add_subdirectory(unit)
-# Style (label `style`): the C++ sources as .clang-format formats them.
-add_test(NAME format_cpp COMMAND ${PROJECT_SOURCE_DIR}/tests/check-format)
-set_tests_properties(format_cpp PROPERTIES LABELS style TIMEOUT 120)
+# Style (label `style`): the C++ sources as .clang-format formats them, and ESLint over the
+# JavaScript (tests/lint); the console's modules that need no browser (tests/web, label `unit`).
+# None of them is C++, so the sanitizer build leaves them out.
+if(NOT GPA_SANITIZE)
+  add_test(NAME format_cpp COMMAND ${PROJECT_SOURCE_DIR}/tests/check-format)
+  set_tests_properties(format_cpp PROPERTIES LABELS style TIMEOUT 120)
+  add_subdirectory(lint)
+  add_subdirectory(web)
+endif()
 add_subdirectory(api)
 option(GPA_BUILD_ORACLE "Build the oracle tests (label oracle)" ON)
 if(GPA_BUILD_ORACLE)
