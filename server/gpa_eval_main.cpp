@@ -29,14 +29,19 @@ constexpr const char* kUsage =
     "                [--desired-speed V] [--no-visibility] [--json FILE] [--jobs J]\n"
     "                [--config FILE] [--world-seed W] [--time-limit S] [--depth-rate HZ]\n"
     "                [--trace-dir DIR] [--quiet]\n"
-    "Flies N trials of the scenario (a name from assets/scenarios or a .json file) with a simulated\n"
-    "operator through the whole onboard pipeline, headless and faster than real time, and prints the\n"
-    "ground-truth metrics per trial and averaged. Trial k uses seed S + k (the operator, the depth\n"
+    "Flies N trials of the scenario (a name from assets/scenarios or a .json file) with a "
+    "simulated\n"
+    "operator through the whole onboard pipeline, headless and faster than real time, and prints "
+    "the\n"
+    "ground-truth metrics per trial and averaged. Trial k uses seed S + k (the operator, the "
+    "depth\n"
     "noise); --world-seed reseeds the scenario's generators (forest). --config: a planner config\n"
     "(assets/config/planner.json's format). --no-visibility turns J_vis off. --depth-rate: the\n"
     "simulated depth camera's frame rate (default 10 Hz). --jobs: trials run\n"
-    "side by side (default: the number of cores). --trace-dir: one CSV per trial (trial-<seed>.csv) of\n"
-    "the 100 Hz trace: time, position, velocity, speed, desired speed, flying, yaw, true clearance;\n"
+    "side by side (default: the number of cores). --trace-dir: one CSV per trial "
+    "(trial-<seed>.csv) of\n"
+    "the 100 Hz trace: time, position, velocity, speed, desired speed, flying, yaw, true "
+    "clearance;\n"
     "and replans-<seed>.csv, one line per replan: time, status, reason, milliseconds, iterations,\n"
     "the local target's range, the desired speed and the warm-start legs replaced by A*.\n";
 
@@ -70,14 +75,16 @@ double parseNumber(const std::string& flag, const std::string& text) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != text.size() || !std::isfinite(v)) usageError(flag + ": expected a number, got \"" + text + "\"");
+  if (used != text.size() || !std::isfinite(v))
+    usageError(flag + ": expected a number, got \"" + text + "\"");
   return v;
 }
 
 long parseInteger(const std::string& flag, const std::string& text, long min, long max) {
   const double v = parseNumber(flag, text);
   if (v != std::floor(v) || v < static_cast<double>(min) || v > static_cast<double>(max)) {
-    usageError(flag + ": expected a whole number in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + text);
+    usageError(flag + ": expected a whole number in [" + std::to_string(min) + ", " +
+               std::to_string(max) + "], got " + text);
   }
   return static_cast<long>(v);
 }
@@ -123,7 +130,8 @@ Options parse(int argc, char** argv) {
       if (!(*o.time_limit > 0.0)) usageError("--time-limit: must be positive");
     } else if (a == "--depth-rate") {
       o.depth_rate = parseNumber(a, value());
-      if (!(*o.depth_rate > 0.0 && *o.depth_rate <= 100.0)) usageError("--depth-rate: must lie in (0, 100] Hz");
+      if (!(*o.depth_rate > 0.0 && *o.depth_rate <= 100.0))
+        usageError("--depth-rate: must lie in (0, 100] Hz");
     } else if (a == "--trace-dir") {
       o.trace_dir = value();
     } else if (a == "--quiet") {
@@ -136,7 +144,9 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-nlohmann::json optional(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+nlohmann::json optional(const std::optional<double>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
 
 std::optional<double> mean(const std::vector<std::optional<double>>& values) {
   double sum = 0.0;
@@ -158,15 +168,17 @@ std::string cell(const std::optional<double>& v, const char* format) {
 }
 
 // The trace as CSV, with the true clearance (surface to surface, m) at every sample.
-bool writeTrace(const std::string& path, const gpa::eval::TrialResult& r, const gpa::sim::World& world, double radius) {
+bool writeTrace(const std::string& path, const gpa::eval::TrialResult& r,
+                const gpa::sim::World& world, double radius) {
   std::ofstream out(path);
   out << "t,x,y,z,vx,vy,vz,speed,desired_speed,flying,yaw,clearance\n";
   char line[256];
   for (const gpa::eval::TraceSample& s : r.trace.samples) {
     const double clearance = world.signedDistance(s.position).distance - radius;
-    std::snprintf(line, sizeof line, "%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%.4f,%.4f\n", s.t, s.position.x(),
-                  s.position.y(), s.position.z(), s.velocity.x(), s.velocity.y(), s.velocity.z(), s.velocity.norm(),
-                  s.desired_speed, s.flying ? 1 : 0, s.yaw, clearance);
+    std::snprintf(line, sizeof line, "%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%.4f,%.4f\n",
+                  s.t, s.position.x(), s.position.y(), s.position.z(), s.velocity.x(),
+                  s.velocity.y(), s.velocity.z(), s.velocity.norm(), s.desired_speed,
+                  s.flying ? 1 : 0, s.yaw, clearance);
     out << line;
   }
   return static_cast<bool>(out);
@@ -174,7 +186,8 @@ bool writeTrace(const std::string& path, const gpa::eval::TrialResult& r, const 
 
 bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
   std::ofstream out(path);
-  out << "t,status,reason,esdf_ms,intent_ms,optimize_ms,iterations,restarts,target_range,desired_speed,searched_legs,"
+  out << "t,status,reason,esdf_ms,intent_ms,optimize_ms,iterations,restarts,target_range,desired_"
+         "speed,searched_legs,"
          "target_moved,target_passed,head_clearance,min_clearance\n";
   char line[192];
   for (const gpa::runtime::ReplanRecord& p : r.stats.history) {
@@ -183,9 +196,10 @@ bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
     std::replace(reason.begin(), reason.end(), '\n', ' ');
     std::snprintf(line, sizeof line, "%.2f,%s,", p.t, gpa::planner::toString(p.status));
     out << line << reason;
-    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%d,%.3f,%.3f,%d,%d,%d,%.3f,%.3f\n", p.esdf_ms, p.intent_ms,
-                  p.optimize_ms, p.iterations, p.restarts, p.target_range, p.desired_speed, p.searched_legs, p.target_moved ? 1 : 0,
-                  p.target_passed, p.head_clearance, p.min_clearance);
+    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%d,%.3f,%.3f,%d,%d,%d,%.3f,%.3f\n",
+                  p.esdf_ms, p.intent_ms, p.optimize_ms, p.iterations, p.restarts, p.target_range,
+                  p.desired_speed, p.searched_legs, p.target_moved ? 1 : 0, p.target_passed,
+                  p.head_clearance, p.min_clearance);
     out << line;
   }
   return static_cast<bool>(out);
@@ -238,7 +252,8 @@ int main(int argc, char** argv) {
   gpa::eval::TrialConfig base;
   gpa::sim::Scenario scenario;
   try {
-    if (!o.config.empty()) base.runtime.planner.optimizer = gpa::server::loadOptimizerConfig(o.config);
+    if (!o.config.empty())
+      base.runtime.planner.optimizer = gpa::server::loadOptimizerConfig(o.config);
     scenario = gpa::sim::loadScenario(o.scenario, o.world_seed);
   } catch (const std::exception& e) {
     std::cerr << "gpa-eval: " << e.what() << "\n";
@@ -254,7 +269,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (o.desired_speed && *o.desired_speed > base.runtime.planner.intent.throttle.max_speed) {
-    std::cerr << "gpa-eval: --desired-speed " << *o.desired_speed << " m/s is above the throttle's maximum of "
+    std::cerr << "gpa-eval: --desired-speed " << *o.desired_speed
+              << " m/s is above the throttle's maximum of "
               << base.runtime.planner.intent.throttle.max_speed << " m/s\n";
     return 2;
   }
@@ -294,15 +310,16 @@ int main(int argc, char** argv) {
       if (!o.quiet) {
         std::lock_guard lock(print);
         const gpa::eval::TrialResult& r = results[static_cast<std::size_t>(k)];
-        std::fprintf(stderr, "gpa-eval: trial %d (seed %u) done: %.1f s simulated in %.1f s\n", k, c.seed, r.sim_time_s,
-                     r.wall_time_s);
+        std::fprintf(stderr, "gpa-eval: trial %d (seed %u) done: %.1f s simulated in %.1f s\n", k,
+                     c.seed, r.sim_time_s, r.wall_time_s);
       }
     }
   };
   std::vector<std::thread> pool;
   for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
   for (std::thread& t : pool) t.join();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   for (int k = 0; k < o.trials; ++k) {
     if (!errors[static_cast<std::size_t>(k)].empty()) {
       std::cerr << "gpa-eval: trial " << k << ": " << errors[static_cast<std::size_t>(k)] << "\n";
@@ -312,10 +329,11 @@ int main(int argc, char** argv) {
 
   // The table.
   double sim_total = 0.0;
-  std::printf("%s, %s operator, %d trial%s, J_vis %s\n", scenario.name.c_str(), gpa::sim::toString(o.kind), o.trials,
-              o.trials == 1 ? "" : "s", o.visibility ? "on" : "off");
-  std::printf("%6s %8s %9s %6s %5s %9s %11s %9s %9s %s\n", "seed", "success", "finish_s", "T_s", "coll", "clear_m",
-              "speed", "max_v", "end", "first_seen_m");
+  std::printf("%s, %s operator, %d trial%s, J_vis %s\n", scenario.name.c_str(),
+              gpa::sim::toString(o.kind), o.trials, o.trials == 1 ? "" : "s",
+              o.visibility ? "on" : "off");
+  std::printf("%6s %8s %9s %6s %5s %9s %11s %9s %9s %s\n", "seed", "success", "finish_s", "T_s",
+              "coll", "clear_m", "speed", "max_v", "end", "first_seen_m");
   for (const gpa::eval::TrialResult& r : results) {
     const gpa::eval::TrialMetrics& m = r.metrics;
     sim_total += r.sim_time_s;
@@ -326,8 +344,10 @@ int main(int argc, char** argv) {
     }
     const std::string speed = cell(m.mean_speed, "%.2f") + "+-" + cell(m.speed_std, "%.2f");
     const std::string success = std::to_string(m.passed) + "/" + std::to_string(m.total);
-    std::printf("%6u %8s %9s %6s %5d %9s %11s %9.2f %9s %s\n", r.seed, success.c_str(), cell(m.finish_time_s, "%.1f").c_str(),
-                m.topological_stability ? cell(m.topological_stability, "%.2f").c_str() : (m.total > 0 ? "inf" : "-"),
+    std::printf("%6u %8s %9s %6s %5d %9s %11s %9.2f %9s %s\n", r.seed, success.c_str(),
+                cell(m.finish_time_s, "%.1f").c_str(),
+                m.topological_stability ? cell(m.topological_stability, "%.2f").c_str()
+                                        : (m.total > 0 ? "inf" : "-"),
                 m.collisions, cell(m.min_clearance_m, "%.3f").c_str(), speed.c_str(), m.max_speed,
                 r.finished ? "finished" : "timeout", seen.empty() ? "-" : seen.c_str());
   }
@@ -346,21 +366,30 @@ int main(int argc, char** argv) {
     collisions += r.metrics.collisions;
     finished += r.finished ? 1 : 0;
   }
-  const std::optional<double> pooled_ts = switches > 0 ? std::optional<double>(static_cast<double>(elements) / switches) : std::nullopt;
+  const std::optional<double> pooled_ts =
+      switches > 0 ? std::optional<double>(static_cast<double>(elements) / switches) : std::nullopt;
   std::size_t surprises = results.front().metrics.first_seen_m.size();
   nlohmann::json first_seen = nlohmann::json::array();
   for (std::size_t i = 0; i < surprises; ++i) {
-    first_seen.push_back(optional(collect([&](const gpa::eval::TrialMetrics& m) { return m.first_seen_m[i]; })));
+    first_seen.push_back(
+        optional(collect([&](const gpa::eval::TrialMetrics& m) { return m.first_seen_m[i]; })));
   }
   nlohmann::json summary = {
-      {"success_rate", optional(collect([](const gpa::eval::TrialMetrics& m) { return m.success_rate; }))},
-      {"finish_time_s", optional(collect([](const gpa::eval::TrialMetrics& m) { return m.finish_time_s; }))},
+      {"success_rate",
+       optional(collect([](const gpa::eval::TrialMetrics& m) { return m.success_rate; }))},
+      {"finish_time_s",
+       optional(collect([](const gpa::eval::TrialMetrics& m) { return m.finish_time_s; }))},
       {"topological_stability", optional(pooled_ts)},
       {"collisions", static_cast<double>(collisions) / o.trials},
-      {"min_clearance_m", optional(collect([](const gpa::eval::TrialMetrics& m) { return m.min_clearance_m; }))},
-      {"mean_speed", optional(collect([](const gpa::eval::TrialMetrics& m) { return m.mean_speed; }))},
-      {"speed_std", optional(collect([](const gpa::eval::TrialMetrics& m) { return m.speed_std; }))},
-      {"max_speed", *collect([](const gpa::eval::TrialMetrics& m) { return std::optional<double>(m.max_speed); })},
+      {"min_clearance_m",
+       optional(collect([](const gpa::eval::TrialMetrics& m) { return m.min_clearance_m; }))},
+      {"mean_speed",
+       optional(collect([](const gpa::eval::TrialMetrics& m) { return m.mean_speed; }))},
+      {"speed_std",
+       optional(collect([](const gpa::eval::TrialMetrics& m) { return m.speed_std; }))},
+      {"max_speed", *collect([](const gpa::eval::TrialMetrics& m) {
+         return std::optional<double>(m.max_speed);
+       })},
       {"first_seen_m", first_seen},
       {"finished", static_cast<double>(finished) / o.trials},
       {"topology_switches", switches},
@@ -368,16 +397,21 @@ int main(int argc, char** argv) {
   const double realtime_factor = sim_total / wall;
   const std::optional<double> success = collect([](const auto& m) { return m.success_rate; });
   const std::string success_text = success ? cell(*success * 100.0, "%.0f%%") : std::string("-");
-  const std::string ts_text = pooled_ts ? cell(pooled_ts, "%.2f") : std::string(elements > 0 ? "inf" : "-");
-  std::printf("summary: success %s, finish %s s, T_s %s, collisions %d, min clearance %s m, speed %s+-%s m/s (desired %.2f), "
-              "max %.2f m/s, %d/%d finished\n",
-              success_text.c_str(), cell(collect([](const auto& m) { return m.finish_time_s; }), "%.1f").c_str(), ts_text.c_str(),
-              collisions, cell(collect([](const auto& m) { return m.min_clearance_m; }), "%.3f").c_str(),
-              cell(collect([](const auto& m) { return m.mean_speed; }), "%.2f").c_str(),
-              cell(collect([](const auto& m) { return m.speed_std; }), "%.2f").c_str(), results.front().desired_speed,
-              summary["max_speed"].get<double>(), finished, o.trials);
-  std::printf("%.1f s simulated in %.1f s, %d trial%s at a time on %d core%s: %.1fx real time\n", sim_total, wall, jobs,
-              jobs == 1 ? "" : "s", cores, cores == 1 ? "" : "s", realtime_factor);
+  const std::string ts_text =
+      pooled_ts ? cell(pooled_ts, "%.2f") : std::string(elements > 0 ? "inf" : "-");
+  std::printf(
+      "summary: success %s, finish %s s, T_s %s, collisions %d, min clearance %s m, speed %s+-%s "
+      "m/s (desired %.2f), "
+      "max %.2f m/s, %d/%d finished\n",
+      success_text.c_str(),
+      cell(collect([](const auto& m) { return m.finish_time_s; }), "%.1f").c_str(), ts_text.c_str(),
+      collisions, cell(collect([](const auto& m) { return m.min_clearance_m; }), "%.3f").c_str(),
+      cell(collect([](const auto& m) { return m.mean_speed; }), "%.2f").c_str(),
+      cell(collect([](const auto& m) { return m.speed_std; }), "%.2f").c_str(),
+      results.front().desired_speed, summary["max_speed"].get<double>(), finished, o.trials);
+  std::printf("%.1f s simulated in %.1f s, %d trial%s at a time on %d core%s: %.1fx real time\n",
+              sim_total, wall, jobs, jobs == 1 ? "" : "s", cores, cores == 1 ? "" : "s",
+              realtime_factor);
 
   if (!o.trace_dir.empty()) {
     for (const gpa::eval::TrialResult& r : results) {
@@ -389,7 +423,8 @@ int main(int argc, char** argv) {
       replans += "/replans-";
       replans += std::to_string(r.seed);
       replans += ".csv";
-      if (!writeTrace(path, r, scenario.world, base.runtime.planner.optimizer.drone_radius) || !writeReplans(replans, r)) {
+      if (!writeTrace(path, r, scenario.world, base.runtime.planner.optimizer.drone_radius) ||
+          !writeReplans(replans, r)) {
         std::cerr << "gpa-eval: cannot write " << path << " or " << replans << "\n";
         return 1;
       }

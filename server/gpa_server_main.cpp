@@ -3,8 +3,8 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -18,21 +18,28 @@ namespace {
 
 const char* const kUsage =
     "usage: gpa-server [--config FILE] [--scenario NAME|FILE] [--bind ADDR] [--port N]\n"
-    "                  [--pilot-token T] [--realtime|--fast] [--web-root DIR] [--snapshot-dir DIR]\n"
+    "                  [--pilot-token T] [--realtime|--fast] [--web-root DIR] [--snapshot-dir "
+    "DIR]\n"
     "                  [--results-dir DIR] [--log-level LEVEL]\n"
     "\n"
-    "Runs one live flight of the scenario (default racing) on the embedded simulator and serves the\n"
-    "console and the foxglove.websocket.v1 API on http://ADDR:PORT (default 127.0.0.1:8080; --port 0\n"
-    "picks a free port). Prints \"listening on http://ADDR:PORT\" and the pilot token (random unless\n"
+    "Runs one live flight of the scenario (default racing) on the embedded simulator and serves "
+    "the\n"
+    "console and the foxglove.websocket.v1 API on http://ADDR:PORT (default 127.0.0.1:8080; --port "
+    "0\n"
+    "picks a free port). Prints \"listening on http://ADDR:PORT\" and the pilot token (random "
+    "unless\n"
     "given): the connection whose URL carries ?token=<T> flies the drone by /operator/gaze (or\n"
     "/operator/sticks in an rc flight) and /operator/throttle. --realtime (default) paces the\n"
-    "simulation to the wall clock; --fast runs it as fast as the CPU allows. --config: a planner config (assets/config/planner.json's format).\n"
+    "simulation to the wall clock; --fast runs it as fast as the CPU allows. --config: a planner "
+    "config (assets/config/planner.json's format).\n"
     "--snapshot-dir: where the save_snapshot service writes replans as gpa-plan problems\n"
     "(default: <temp>/gpa-snapshots).\n"
     "--results-dir: where volunteer training results are kept (training-results.jsonl, appended;\n"
-    "GET /training/results.csv exports them); created if missing (default: $XDG_DATA_HOME/gpa-console\n"
+    "GET /training/results.csv exports them); created if missing (default: "
+    "$XDG_DATA_HOME/gpa-console\n"
     "or ~/.local/share/gpa-console).\n"
-    "--log-level: trace, debug, info (default), warn, error, off. SIGINT/SIGTERM stop it cleanly.\n";
+    "--log-level: trace, debug, info (default), warn, error, off. SIGINT/SIGTERM stop it "
+    "cleanly.\n";
 
 [[noreturn]] void usageError(const std::string& message) {
   std::cerr << "gpa-server: " << message << "\n" << kUsage;
@@ -50,8 +57,10 @@ std::string defaultWebRoot() {
 
 // $XDG_DATA_HOME/gpa-console, else ~/.local/share/gpa-console ("" when neither is set).
 std::filesystem::path defaultResultsDir() {
-  if (const char* x = std::getenv("XDG_DATA_HOME"); x != nullptr && *x == '/') return std::filesystem::path(x) / "gpa-console";
-  if (const char* h = std::getenv("HOME"); h != nullptr && *h != '\0') return std::filesystem::path(h) / ".local" / "share" / "gpa-console";
+  if (const char* x = std::getenv("XDG_DATA_HOME"); x != nullptr && *x == '/')
+    return std::filesystem::path(x) / "gpa-console";
+  if (const char* h = std::getenv("HOME"); h != nullptr && *h != '\0')
+    return std::filesystem::path(h) / ".local" / "share" / "gpa-console";
   return {};
 }
 
@@ -88,7 +97,8 @@ int main(int argc, char** argv) {
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used != v.size() || port < 0 || port > 65535) usageError("--port: expected 0..65535, got \"" + v + "\"");
+      if (used != v.size() || port < 0 || port > 65535)
+        usageError("--port: expected 0..65535, got \"" + v + "\"");
       config.api.port = static_cast<unsigned short>(port);
     } else if (a == "--pilot-token") {
       config.pilot_token = value();
@@ -107,7 +117,9 @@ int main(int argc, char** argv) {
     } else if (a == "--log-level") {
       const std::string v = value();
       const auto level = spdlog::level::from_str(v);
-      if (level == spdlog::level::off && v != "off") usageError("--log-level: expected trace, debug, info, warn, error or off, got \"" + v + "\"");
+      if (level == spdlog::level::off && v != "off")
+        usageError("--log-level: expected trace, debug, info, warn, error or off, got \"" + v +
+                   "\"");
       spdlog::set_level(level);
     } else {
       usageError("unknown argument \"" + a + "\"");
@@ -120,23 +132,27 @@ int main(int argc, char** argv) {
   if (config.results_dir.empty()) {
     config.results_dir = defaultResultsDir();
     if (config.results_dir.empty()) {
-      std::cerr << "gpa-server: --results-dir: no default (neither XDG_DATA_HOME nor HOME is set): give one\n";
+      std::cerr << "gpa-server: --results-dir: no default (neither XDG_DATA_HOME nor HOME is set): "
+                   "give one\n";
       return 2;
     }
   }
-  // SIGINT and SIGTERM are waited for below, by this thread alone: block them before any thread starts.
+  // SIGINT and SIGTERM are waited for below, by this thread alone: block them before any thread
+  // starts.
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   try {
-    if (!planner_config.empty()) config.session.runtime.planner.optimizer = gpa::server::loadOptimizerConfig(planner_config);
+    if (!planner_config.empty())
+      config.session.runtime.planner.optimizer = gpa::server::loadOptimizerConfig(planner_config);
     gpa::app::GpaApp app(config);
     app.start();
     std::cout << "listening on http://" << config.api.bind << ":" << app.port() << "\n"
               << "pilot token: " << app.pilotToken() << "\n"
-              << "pilot URL: http://" << config.api.bind << ":" << app.port() << "/?token=" << app.pilotToken() << std::endl;
+              << "pilot URL: http://" << config.api.bind << ":" << app.port()
+              << "/?token=" << app.pilotToken() << std::endl;
     int received = 0;
     sigwait(&signals, &received);
     spdlog::info("{}: shutting down", received == SIGINT ? "SIGINT" : "SIGTERM");

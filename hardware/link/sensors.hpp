@@ -18,9 +18,9 @@
 namespace gpa::link {
 
 struct DepthFrame {
-  double t = 0.0;                   // capture time, s
-  geometry::DepthImage image;       // metric, along the optical axis, 0 = no return
-  geometry::Pose pose;              // the body pose at capture (from the state estimate)
+  double t = 0.0;              // capture time, s
+  geometry::DepthImage image;  // metric, along the optical axis, 0 = no return
+  geometry::Pose pose;         // the body pose at capture (from the state estimate)
 };
 
 // An 8-bit RGB image, row-major, 3 bytes a pixel.

@@ -9,7 +9,8 @@ std::string validate(const VehicleState& s) {
   if (!s.position.allFinite()) return "position: not finite";
   if (!s.velocity.allFinite()) return "velocity: not finite";
   if (!s.acceleration.allFinite()) return "acceleration: not finite";
-  if (!s.attitude.coeffs().allFinite() || std::abs(s.attitude.norm() - 1.0) > 1e-6) return "attitude: not a unit quaternion";
+  if (!s.attitude.coeffs().allFinite() || std::abs(s.attitude.norm() - 1.0) > 1e-6)
+    return "attitude: not a unit quaternion";
   if (!s.angular_velocity.allFinite()) return "angular_velocity: not finite";
   return {};
 }

@@ -21,7 +21,8 @@ struct VehicleState {
 };
 
 // One point of the trajectory to track, with its feed-forward terms: what the runtime streams at
-// the control rate (100 Hz), and what a PX4 offboard position/velocity/acceleration/yaw setpoint holds.
+// the control rate (100 Hz), and what a PX4 offboard position/velocity/acceleration/yaw setpoint
+// holds.
 struct TrajectorySetpoint {
   double t = 0.0;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();

@@ -22,16 +22,16 @@ double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 
 // The free length (m, at most `length`) of the fat probe along unit `d` from `eye`: the centre ray
 // and parallel rays half_width / 2 and half_width to either side and half_width above and below.
-double freeLength(const World& world, const Eigen::Vector3d& eye, const Eigen::Vector3d& d, double length,
-                  double half_width) {
+double freeLength(const World& world, const Eigen::Vector3d& eye, const Eigen::Vector3d& d,
+                  double length, double half_width) {
   Eigen::Vector3d side = d.cross(Eigen::Vector3d::UnitZ());
   if (side.norm() < 1e-6) side = Eigen::Vector3d::UnitY();
   side.normalize();
   const Eigen::Vector3d up = side.cross(d).normalized();
   // Sideways the rays lie half_width / 2 apart: a tree 0.2 m thick cannot hide between two of them.
-  const Eigen::Vector3d offsets[7] = {Eigen::Vector3d::Zero(),   half_width * side,        -half_width * side,
-                                      0.5 * half_width * side, -0.5 * half_width * side, half_width * up,
-                                      -half_width * up};
+  const Eigen::Vector3d offsets[7] = {
+      Eigen::Vector3d::Zero(),  half_width * side, -half_width * side, 0.5 * half_width * side,
+      -0.5 * half_width * side, half_width * up,   -half_width * up};
   double free = length;
   for (const Eigen::Vector3d& o : offsets) {
     const RayHit h = world.raycast(eye + o, d, free);
@@ -56,45 +56,67 @@ std::string validate(const OperatorConfig& c) {
     const char* name;
   };
   const Positive positives[] = {
-      {c.reach_radius, "reach_radius"},       {c.pass_radius, "pass_radius"},
-      {c.look_distance, "look_distance"},     {c.probe_half_width, "probe_half_width"},
-      {c.search_step_deg, "search_step_deg"}, {c.fixation_min_s, "fixation_min_s"},
-      {c.stuck_after_s, "stuck_after_s"},     {c.stuck_distance, "stuck_distance"},
-      {c.avoid_deg, "avoid_deg"},             {c.avoid_for_s, "avoid_for_s"},
-      {c.gaze_rate, "gaze_rate"},             {c.saccade_duration_s, "saccade_duration_s"},
-      {c.blink_duration_s, "blink_duration_s"}, {c.glance_interval_s, "glance_interval_s"},
-      {c.glance_min_s, "glance_min_s"},       {c.throttle_rate, "throttle_rate"},
-      {c.throttle_ramp_s, "throttle_ramp_s"}, {c.sticks_rate, "sticks_rate"},
-      {c.rc_lag_s, "rc_lag_s"},               {c.rc_wander_s, "rc_wander_s"},
+      {c.reach_radius, "reach_radius"},
+      {c.pass_radius, "pass_radius"},
+      {c.look_distance, "look_distance"},
+      {c.probe_half_width, "probe_half_width"},
+      {c.search_step_deg, "search_step_deg"},
+      {c.fixation_min_s, "fixation_min_s"},
+      {c.stuck_after_s, "stuck_after_s"},
+      {c.stuck_distance, "stuck_distance"},
+      {c.avoid_deg, "avoid_deg"},
+      {c.avoid_for_s, "avoid_for_s"},
+      {c.gaze_rate, "gaze_rate"},
+      {c.saccade_duration_s, "saccade_duration_s"},
+      {c.blink_duration_s, "blink_duration_s"},
+      {c.glance_interval_s, "glance_interval_s"},
+      {c.glance_min_s, "glance_min_s"},
+      {c.throttle_rate, "throttle_rate"},
+      {c.throttle_ramp_s, "throttle_ramp_s"},
+      {c.sticks_rate, "sticks_rate"},
+      {c.rc_lag_s, "rc_lag_s"},
+      {c.rc_wander_s, "rc_wander_s"},
   };
   for (const Positive& p : positives) {
-    if (!(std::isfinite(p.value) && p.value > 0.0)) return std::string(p.name) + ": must be positive";
+    if (!(std::isfinite(p.value) && p.value > 0.0))
+      return std::string(p.name) + ": must be positive";
   }
   struct NonNegative {
     double value;
     const char* name;
   };
   const NonNegative non_negatives[] = {
-      {c.search_max_yaw_deg, "search_max_yaw_deg"}, {c.search_max_pitch_deg, "search_max_pitch_deg"},
+      {c.search_max_yaw_deg, "search_max_yaw_deg"},
+      {c.search_max_pitch_deg, "search_max_pitch_deg"},
       {c.look_height_band, "look_height_band"},
-      {c.noise_deg, "noise_deg"},                   {c.saccade_latency_s, "saccade_latency_s"},
-      {c.saccade_min_deg, "saccade_min_deg"},       {c.blinks_per_minute, "blinks_per_minute"},
-      {c.glance_min_deg, "glance_min_deg"},         {c.glance_quiet_distance, "glance_quiet_distance"},
-      {c.desired_speed, "desired_speed"},           {c.throttle_noise, "throttle_noise"},
-      {c.start_time, "start_time"},                 {c.rc_reaction_s, "rc_reaction_s"},
-      {c.rc_wander, "rc_wander"},                   {c.rc_jitter, "rc_jitter"},
+      {c.noise_deg, "noise_deg"},
+      {c.saccade_latency_s, "saccade_latency_s"},
+      {c.saccade_min_deg, "saccade_min_deg"},
+      {c.blinks_per_minute, "blinks_per_minute"},
+      {c.glance_min_deg, "glance_min_deg"},
+      {c.glance_quiet_distance, "glance_quiet_distance"},
+      {c.desired_speed, "desired_speed"},
+      {c.throttle_noise, "throttle_noise"},
+      {c.start_time, "start_time"},
+      {c.rc_reaction_s, "rc_reaction_s"},
+      {c.rc_wander, "rc_wander"},
+      {c.rc_jitter, "rc_jitter"},
   };
   for (const NonNegative& p : non_negatives) {
-    if (!(std::isfinite(p.value) && p.value >= 0.0)) return std::string(p.name) + ": must not be negative";
+    if (!(std::isfinite(p.value) && p.value >= 0.0))
+      return std::string(p.name) + ": must not be negative";
   }
-  if (!(c.fixation_max_s >= c.fixation_min_s)) return "fixation_max_s: must not be below fixation_min_s";
+  if (!(c.fixation_max_s >= c.fixation_min_s))
+    return "fixation_max_s: must not be below fixation_min_s";
   if (!(c.glance_max_s >= c.glance_min_s)) return "glance_max_s: must not be below glance_min_s";
-  if (!(c.glance_max_deg >= c.glance_min_deg)) return "glance_max_deg: must not be below glance_min_deg";
+  if (!(c.glance_max_deg >= c.glance_min_deg))
+    return "glance_max_deg: must not be below glance_min_deg";
   if (!(c.edge_margin >= 0.0 && c.edge_margin < 0.5)) return "edge_margin: must be in [0, 0.5)";
   if (std::string e = intent::validate(c.throttle); !e.empty()) return "throttle." + e;
   if (c.desired_speed > c.throttle.max_speed) {
-    return "desired_speed: " + std::to_string(c.desired_speed) + " m/s is above the throttle's maximum of " +
-           std::to_string(c.throttle.max_speed) + " m/s";
+    return "desired_speed: " + std::to_string(c.desired_speed) +
+           " m/s is above the throttle's maximum of " + std::to_string(c.throttle.max_speed) +
+           " m/s";
   }
   return {};
 }
@@ -114,19 +136,23 @@ CourseFollower::CourseFollower(const Scenario& scenario, const OperatorConfig& c
   };
   if (!scenario.task.route.empty()) {
     for (const Eigen::Vector3d& p : scenario.task.route) {
-      if (aims_.empty() && (p - scenario.start.position).norm() <= config.reach_radius) continue;  // the start
+      if (aims_.empty() && (p - scenario.start.position).norm() <= config.reach_radius)
+        continue;  // the start
       Aim a;
       a.point = p;
       for (int k = 0; k < static_cast<int>(scenario.course.size()); ++k) {
-        if ((elementAim(k).point - p).norm() <= 0.5) a = elementAim(k);  // a route point at an opening
+        if ((elementAim(k).point - p).norm() <= 0.5)
+          a = elementAim(k);  // a route point at an opening
       }
       aims_.push_back(a);
     }
   } else {
-    for (int k = 0; k < static_cast<int>(scenario.course.size()); ++k) aims_.push_back(elementAim(k));
+    for (int k = 0; k < static_cast<int>(scenario.course.size()); ++k)
+      aims_.push_back(elementAim(k));
   }
   if (const std::optional<Goal>& goal = scenario.task.goal) {
-    if (!aims_.empty() && aims_.back().element < 0 && (aims_.back().point - goal->position).norm() <= goal->radius) {
+    if (!aims_.empty() && aims_.back().element < 0 &&
+        (aims_.back().point - goal->position).norm() <= goal->radius) {
       aims_.back().goal = true;
       aims_.back().point = goal->position;
     } else {
@@ -145,7 +171,8 @@ int CourseFollower::nextElement() const {
   return -1;
 }
 
-bool CourseFollower::reached(const Aim& aim, std::size_t i, const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+bool CourseFollower::reached(const Aim& aim, std::size_t i, const Eigen::Vector3d& a,
+                             const Eigen::Vector3d& b) const {
   if (aim.element >= 0) {
     const Pass pass = scenario_.world.passes(aim.primitive, a, b);
     return pass.direction == 1 && (pass.point - aim.point).norm() <= config_.pass_radius;
@@ -157,7 +184,8 @@ bool CourseFollower::reached(const Aim& aim, std::size_t i, const Eigen::Vector3
   const Eigen::Vector3d leg = aim.point - from;
   if (leg.norm() < 1e-9) return true;
   const Eigen::Vector3d n = leg.normalized();
-  return n.dot(a - aim.point) < 0.0 && n.dot(b - aim.point) >= 0.0 && (b - aim.point).norm() <= config_.pass_radius;
+  return n.dot(a - aim.point) < 0.0 && n.dot(b - aim.point) >= 0.0 &&
+         (b - aim.point).norm() <= config_.pass_radius;
 }
 
 bool CourseFollower::update(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -200,27 +228,35 @@ Eigen::Vector3d chooseLook(const World& world, const Aim& aim, const Eigen::Vect
   const int np = static_cast<int>(c.search_max_pitch_deg / c.search_step_deg);
   for (int ip = -np; ip <= np; ++ip) {
     for (int iy = -ny; iy <= ny; ++iy) {
-      const double yaw = yaw0 + iy * c.search_step_deg * kDeg, pitch = pitch0 + ip * c.search_step_deg * kDeg;
-      const Eigen::Vector3d d(std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw), std::sin(pitch));
-      if (ip != 0 && std::abs(eye.z() + length * d.z() - aim.point.z()) > c.look_height_band) continue;
+      const double yaw = yaw0 + iy * c.search_step_deg * kDeg,
+                   pitch = pitch0 + ip * c.search_step_deg * kDeg;
+      const Eigen::Vector3d d(std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw),
+                              std::sin(pitch));
+      if (ip != 0 && std::abs(eye.z() + length * d.z() - aim.point.z()) > c.look_height_band)
+        continue;
       if (avoided(d)) continue;
       candidates.push_back({d, angleBetween(d, d0), 0.0});
     }
   }
-  std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.angle < b.angle; });
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.angle < b.angle; });
   // Tiers of how free the probe must be: all the way, then three quarters, half, a quarter.
-  const double prev_free = previous ? freeLength(world, eye, *previous, length, c.probe_half_width) : 0.0;
-  const bool prev_near = previous && !avoided(*previous) && angleBetween(*previous, d0) <= c.search_max_yaw_deg * kDeg;
+  const double prev_free =
+      previous ? freeLength(world, eye, *previous, length, c.probe_half_width) : 0.0;
+  const bool prev_near =
+      previous && !avoided(*previous) && angleBetween(*previous, d0) <= c.search_max_yaw_deg * kDeg;
   const bool direct_ok = !avoided(d0);
   for (const double tier : {1.0, 0.75, 0.5, 0.25}) {
     const double need = tier * length - 1e-9;
     if (prev_near && prev_free >= need) {
       // Keep the committed gap unless the direct line is as free.
-      if (direct_ok && freeLength(world, eye, d0, length, c.probe_half_width) >= need) return eye + d0 * length;
+      if (direct_ok && freeLength(world, eye, d0, length, c.probe_half_width) >= need)
+        return eye + d0 * length;
       return eye + *previous * length;
     }
     for (Candidate& cand : candidates) {
-      if (cand.free == 0.0) cand.free = freeLength(world, eye, cand.d, length, c.probe_half_width) + 1e-12;
+      if (cand.free == 0.0)
+        cand.free = freeLength(world, eye, cand.d, length, c.probe_half_width) + 1e-12;
       if (cand.free >= need) return eye + cand.d * length;
     }
   }
@@ -230,8 +266,9 @@ Eigen::Vector3d chooseLook(const World& world, const Aim& aim, const Eigen::Vect
 // ---------------------------------------------------------------------------------------------
 // The operator
 
-SimOperator::SimOperator(const Scenario& scenario, const link::Vehicle& vehicle, const geometry::CameraModel& fpv,
-                         OperatorKind kind, std::uint64_t seed, const OperatorConfig& config)
+SimOperator::SimOperator(const Scenario& scenario, const link::Vehicle& vehicle,
+                         const geometry::CameraModel& fpv, OperatorKind kind, std::uint64_t seed,
+                         const OperatorConfig& config)
     : scenario_(scenario),
       vehicle_(vehicle),
       fpv_(fpv),
@@ -239,14 +276,17 @@ SimOperator::SimOperator(const Scenario& scenario, const link::Vehicle& vehicle,
       config_(config),
       follower_(scenario, config),
       rng_(seed) {
-  if (const std::string e = validate(config); !e.empty()) throw std::invalid_argument("operator config: " + e);
+  if (const std::string e = validate(config); !e.empty())
+    throw std::invalid_argument("operator config: " + e);
   gaze_.self = this;
   throttle_.self = this;
   sticks_.self = this;
   last_position_ = vehicle.state().position;
   next_sample_t_ = next_throttle_t_ = next_sticks_t_ = config.start_time;
   next_decision_t_ = config.start_time;
-  next_blink_t_ = config.start_time + (config.blinks_per_minute > 0.0 ? exponential(60.0 / config.blinks_per_minute) : 1e18);
+  next_blink_t_ =
+      config.start_time +
+      (config.blinks_per_minute > 0.0 ? exponential(60.0 / config.blinks_per_minute) : 1e18);
   next_glance_t_ = config.start_time + exponential(config.glance_interval_s);
 }
 
@@ -258,7 +298,9 @@ geometry::Pose SimOperator::pose() const {
   return p;
 }
 
-Eigen::Vector3d SimOperator::eyePosition() const { return (pose().worldFromBody() * fpv_.body_from_camera).translation(); }
+Eigen::Vector3d SimOperator::eyePosition() const {
+  return (pose().worldFromBody() * fpv_.body_from_camera).translation();
+}
 
 void SimOperator::observe(double now) {
   if (now <= observed_t_) return;
@@ -286,17 +328,20 @@ void SimOperator::observe(double now) {
   std::erase_if(avoid_, [&](const auto& a) { return a.first < now; });
   if (!aim_changed && !stuck && look_ && now < next_decision_t_) return;
   const Eigen::Vector3d eye = eyePosition();
-  const std::optional<Eigen::Vector3d> previous = aim_changed || stuck ? std::nullopt : look_direction_;
+  const std::optional<Eigen::Vector3d> previous =
+      aim_changed || stuck ? std::nullopt : look_direction_;
   std::vector<Eigen::Vector3d> avoid;
   for (const auto& a : avoid_) avoid.push_back(a.second);
-  const Eigen::Vector3d look = chooseLook(scenario_.world, *follower_.current(), eye, previous, config_, avoid);
+  const Eigen::Vector3d look =
+      chooseLook(scenario_.world, *follower_.current(), eye, previous, config_, avoid);
   look_ = look;
   look_direction_ = (look - eye).normalized();
   next_decision_t_ = now + uniform(config_.fixation_min_s, config_.fixation_max_s);
   if (!fixated_) {
     fixated_ = look;  // the first look: already there when the eyes start
   } else if (angleBetween(*fixated_ - eye, look - eye) > config_.saccade_min_deg * kDeg) {
-    if (!pending_ || aim_changed || stuck) pending_t_ = now + config_.saccade_latency_s + uniform(-0.05, 0.05);
+    if (!pending_ || aim_changed || stuck)
+      pending_t_ = now + config_.saccade_latency_s + uniform(-0.05, 0.05);
     pending_ = look;
   } else if (!pending_) {
     fixated_ = look;  // a small correction: followed smoothly
@@ -304,7 +349,8 @@ void SimOperator::observe(double now) {
 }
 
 Eigen::Vector2d SimOperator::pixelOf(const Eigen::Vector3d& world_point) const {
-  const Eigen::Vector3d q = (pose().worldFromBody() * fpv_.body_from_camera).inverse() * world_point;
+  const Eigen::Vector3d q =
+      (pose().worldFromBody() * fpv_.body_from_camera).inverse() * world_point;
   const auto& in = fpv_.intrinsics;
   const Eigen::Vector2d centre(in.cx, in.cy);
   Eigen::Vector2d v;
@@ -317,8 +363,10 @@ Eigen::Vector2d SimOperator::pixelOf(const Eigen::Vector3d& world_point) const {
     if (v.norm() < 1e-9) v = Eigen::Vector2d(1.0, 0.0);
     v *= 1e6 / v.norm();
   }
-  const double hx = 0.5 * in.width * (1.0 - 2.0 * config_.edge_margin), hy = 0.5 * in.height * (1.0 - 2.0 * config_.edge_margin);
-  const double s = std::min({1.0, std::abs(v.x()) > 0.0 ? hx / std::abs(v.x()) : 1.0, std::abs(v.y()) > 0.0 ? hy / std::abs(v.y()) : 1.0});
+  const double hx = 0.5 * in.width * (1.0 - 2.0 * config_.edge_margin),
+               hy = 0.5 * in.height * (1.0 - 2.0 * config_.edge_margin);
+  const double s = std::min({1.0, std::abs(v.x()) > 0.0 ? hx / std::abs(v.x()) : 1.0,
+                             std::abs(v.y()) > 0.0 ? hy / std::abs(v.y()) : 1.0});
   return centre + s * v;
 }
 
@@ -345,22 +393,25 @@ intent::GazeSample SimOperator::eyeSample(double t) {
     px = saccade_from_ + (t - saccade_t0_) / config_.saccade_duration_s * (px - saccade_from_);
   } else if (t >= next_glance_t_) {
     const Aim* aim = follower_.current();
-    const bool quiet = aim && aim->element >= 0 &&
-                       (aim->point - vehicle_.state().position).norm() < config_.glance_quiet_distance;
+    const bool quiet =
+        aim && aim->element >= 0 &&
+        (aim->point - vehicle_.state().position).norm() < config_.glance_quiet_distance;
     if (quiet) {
       next_glance_t_ = t + 1.0;  // not now: a course element is near
     } else {
       glance_end_t_ = t + uniform(config_.glance_min_s, config_.glance_max_s);
       next_glance_t_ = glance_end_t_ + exponential(config_.glance_interval_s);
       const double angle = uniform(0.0, 2.0 * std::numbers::pi);
-      const double size = in.fx * std::tan(uniform(config_.glance_min_deg, config_.glance_max_deg) * kDeg);
+      const double size =
+          in.fx * std::tan(uniform(config_.glance_min_deg, config_.glance_max_deg) * kDeg);
       glance_offset_ = size * Eigen::Vector2d(std::cos(angle), std::sin(angle));
       ++glances_;
     }
   }
   if (!in_saccade && t < glance_end_t_) {
     const Eigen::Vector2d g = px + glance_offset_;
-    px = Eigen::Vector2d(std::clamp(g.x(), 0.0, in.width - 1.0), std::clamp(g.y(), 0.0, in.height - 1.0));
+    px = Eigen::Vector2d(std::clamp(g.x(), 0.0, in.width - 1.0),
+                         std::clamp(g.y(), 0.0, in.height - 1.0));
   }
   last_pixel_ = px;
   std::normal_distribution<double> noise(0.0, in.fx * std::tan(config_.noise_deg * kDeg));
@@ -393,7 +444,8 @@ std::optional<link::ThrottleSample> SimOperator::Thumb::poll(double now) {
   double value = 0.0;
   if (!o.done() && o.config_.desired_speed > 0.0) {
     const double full = tc.deadzone + o.config_.desired_speed / tc.max_speed * (1.0 - tc.deadzone);
-    const double ramp = std::clamp((t - o.config_.start_time) / o.config_.throttle_ramp_s, 0.0, 1.0);
+    const double ramp =
+        std::clamp((t - o.config_.start_time) / o.config_.throttle_ramp_s, 0.0, 1.0);
     value = full * ramp + std::normal_distribution<double>(0.0, o.config_.throttle_noise)(o.rng_);
   }
   return link::ThrottleSample{t, std::clamp(value, 0.0, 1.0)};
@@ -415,7 +467,8 @@ intent::RcSticks SimOperator::desiredSticks() const {
   if (horizontal > 1e-3) s.z() = std::clamp(s.z(), -0.5 * horizontal, 0.5 * horizontal);
   const double m = s.cwiseAbs().maxCoeff();
   if (m < 1e-9) return {};
-  s /= m;  // full deflection on the main axis: the sticks give the direction, the throttle the speed
+  s /=
+      m;  // full deflection on the main axis: the sticks give the direction, the throttle the speed
   return {s.x(), s.y(), s.z()};
 }
 
@@ -437,7 +490,8 @@ std::optional<intent::RcSticks> SimOperator::Sticks::poll(double now) {
     }
     // The reaction delay: the thumb acts on what the eyes saw rc_reaction_s ago.
     while (o.seen_.size() > 1 && o.seen_[1].first <= t - c.rc_reaction_s) o.seen_.pop_front();
-    const intent::RcSticks& target = o.seen_.front().second;  // the oldest kept: rc_reaction_s ago (or the first)
+    const intent::RcSticks& target =
+        o.seen_.front().second;  // the oldest kept: rc_reaction_s ago (or the first)
     const Eigen::Vector3d goal(target.roll, target.pitch, target.climb);
     o.stick_ += (goal - o.stick_) * (1.0 - std::exp(-dt / c.rc_lag_s));
     std::normal_distribution<double> unit(0.0, 1.0);

@@ -55,48 +55,48 @@ OperatorKind operatorKindFromString(const std::string& name);
 
 struct OperatorConfig {
   // Course following.
-  double reach_radius = 1.0;        // m: a route point within this is reached
-  double pass_radius = 3.0;         // m: plane crossings farther from an element do not count
+  double reach_radius = 1.0;  // m: a route point within this is reached
+  double pass_radius = 3.0;   // m: plane crossings farther from an element do not count
   // Looking.
-  double look_distance = 6.0;       // m the fat probe must be free (or to the aim, if nearer)
-  double probe_half_width = 0.35;   // m: the probe's outer rays, either side and above/below
-  double search_step_deg = 2.0;     // yaw (and pitch) step of the free-direction search
+  double look_distance = 6.0;      // m the fat probe must be free (or to the aim, if nearer)
+  double probe_half_width = 0.35;  // m: the probe's outer rays, either side and above/below
+  double search_step_deg = 2.0;    // yaw (and pitch) step of the free-direction search
   double search_max_yaw_deg = 60.0;
   double search_max_pitch_deg = 12.0;
-  double look_height_band = 0.5;    // m: a look point stays this near the aim's height (the
-                                    // operator flies through the forest, not over it)
+  double look_height_band = 0.5;  // m: a look point stays this near the aim's height (the
+                                  // operator flies through the forest, not over it)
   double fixation_min_s = 0.25, fixation_max_s = 0.5;  // between look decisions
-  double stuck_after_s = 2.0;       // no progress (less than stuck_distance) this long with the
-  double stuck_distance = 0.3;      // throttle up: that gap does not work, look for another one
-  double avoid_deg = 10.0;          // ... away from the directions that did not work
-  double avoid_for_s = 6.0;         // ... for this long
+  double stuck_after_s = 2.0;   // no progress (less than stuck_distance) this long with the
+  double stuck_distance = 0.3;  // throttle up: that gap does not work, look for another one
+  double avoid_deg = 10.0;      // ... away from the directions that did not work
+  double avoid_for_s = 6.0;     // ... for this long
   // The eye.
-  double gaze_rate = 120.0;         // Hz
-  double noise_deg = 1.0;           // fixation noise, per image axis (1 sigma)
-  double saccade_latency_s = 0.2;   // mean; uniform within +-0.05 s
+  double gaze_rate = 120.0;        // Hz
+  double noise_deg = 1.0;          // fixation noise, per image axis (1 sigma)
+  double saccade_latency_s = 0.2;  // mean; uniform within +-0.05 s
   double saccade_duration_s = 0.04;
-  double saccade_min_deg = 2.0;     // smaller look changes are followed without a saccade
+  double saccade_min_deg = 2.0;  // smaller look changes are followed without a saccade
   double blinks_per_minute = 15.0;
   double blink_duration_s = 0.15;
-  double glance_interval_s = 8.0;   // mean, exponential
+  double glance_interval_s = 8.0;  // mean, exponential
   double glance_min_s = 0.1, glance_max_s = 0.2;
   double glance_min_deg = 10.0, glance_max_deg = 20.0;
   double glance_quiet_distance = 4.0;  // m: no glance with a course element this near
-  double edge_margin = 0.05;        // of the image size: where an off-image look point is put
+  double edge_margin = 0.05;           // of the image size: where an off-image look point is put
   // The throttle.
   double desired_speed = 1.5;       // m/s asked for (gpa-eval: the task's or --desired-speed)
   intent::ThrottleConfig throttle;  // the mapping the runtime applies (to invert it)
   double throttle_rate = 50.0;      // Hz
   double throttle_ramp_s = 1.0;
-  double throttle_noise = 0.005;    // 1 sigma, of the full range
-  double start_time = 0.5;          // s: hands and eyes start here (the drone hovers before)
+  double throttle_noise = 0.005;  // 1 sigma, of the full range
+  double start_time = 0.5;        // s: hands and eyes start here (the drone hovers before)
   // The RC pilot.
-  double sticks_rate = 50.0;        // Hz
-  double rc_reaction_s = 0.25;      // delay from seeing to moving the stick
-  double rc_lag_s = 0.3;            // first-order lag of the thumb
-  double rc_wander = 0.06;          // stationary 1 sigma of the slowly wandering error, per axis
-  double rc_wander_s = 0.8;         // its correlation time
-  double rc_jitter = 0.03;          // 1 sigma white jitter, per axis
+  double sticks_rate = 50.0;    // Hz
+  double rc_reaction_s = 0.25;  // delay from seeing to moving the stick
+  double rc_lag_s = 0.3;        // first-order lag of the thumb
+  double rc_wander = 0.06;      // stationary 1 sigma of the slowly wandering error, per axis
+  double rc_wander_s = 0.8;     // its correlation time
+  double rc_jitter = 0.03;      // 1 sigma white jitter, per axis
 };
 // Empty when valid, else what is wrong ("gaze_rate: must be positive").
 std::string validate(const OperatorConfig& config);
@@ -123,7 +123,8 @@ class CourseFollower {
   int nextElement() const;
 
  private:
-  bool reached(const Aim& aim, std::size_t i, const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
+  bool reached(const Aim& aim, std::size_t i, const Eigen::Vector3d& a,
+               const Eigen::Vector3d& b) const;
 
   const Scenario& scenario_;
   OperatorConfig config_;
@@ -136,21 +137,23 @@ class CourseFollower {
 // `avoid`: unit directions that did not work (the drone made no progress): candidates within
 // avoid_deg of them are not taken.
 Eigen::Vector3d chooseLook(const World& world, const Aim& aim, const Eigen::Vector3d& eye,
-                           const std::optional<Eigen::Vector3d>& previous, const OperatorConfig& config,
+                           const std::optional<Eigen::Vector3d>& previous,
+                           const OperatorConfig& config,
                            const std::vector<Eigen::Vector3d>& avoid = {});
 
 // Both operators; one object serves the interfaces of its kind (gaze and throttle, or sticks and
 // throttle). It observes the vehicle's true state at each poll.
 class SimOperator {
  public:
-  SimOperator(const Scenario& scenario, const link::Vehicle& vehicle, const geometry::CameraModel& fpv,
-              OperatorKind kind, std::uint64_t seed, const OperatorConfig& config = {});
+  SimOperator(const Scenario& scenario, const link::Vehicle& vehicle,
+              const geometry::CameraModel& fpv, OperatorKind kind, std::uint64_t seed,
+              const OperatorConfig& config = {});
   SimOperator(const SimOperator&) = delete;
   SimOperator& operator=(const SimOperator&) = delete;
 
   OperatorKind kind() const { return kind_; }
-  link::GazeSource& gaze() { return gaze_; }          // the gaze operator's eye
-  link::SticksSource& sticks() { return sticks_; }    // the RC pilot's sticks
+  link::GazeSource& gaze() { return gaze_; }        // the gaze operator's eye
+  link::SticksSource& sticks() { return sticks_; }  // the RC pilot's sticks
   link::ThrottleSource& throttle() { return throttle_; }
 
   const CourseFollower& follower() const { return follower_; }
@@ -182,8 +185,12 @@ class SimOperator {
   Eigen::Vector2d pixelOf(const Eigen::Vector3d& world_point) const;  // clamped into the image
   intent::GazeSample eyeSample(double t);
   intent::RcSticks desiredSticks() const;
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
-  double exponential(double mean) { return std::exponential_distribution<double>(1.0 / mean)(rng_); }
+  double uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng_);
+  }
+  double exponential(double mean) {
+    return std::exponential_distribution<double>(1.0 / mean)(rng_);
+  }
 
   const Scenario& scenario_;
   const link::Vehicle& vehicle_;
@@ -200,8 +207,8 @@ class SimOperator {
   Eigen::Vector3d last_position_ = Eigen::Vector3d::Zero();
   std::optional<double> done_t_;
   // Looking.
-  std::optional<Eigen::Vector3d> look_;           // the world point the mind looks at now
-  std::optional<Eigen::Vector3d> look_direction_; // from the eye, when decided (for hysteresis)
+  std::optional<Eigen::Vector3d> look_;            // the world point the mind looks at now
+  std::optional<Eigen::Vector3d> look_direction_;  // from the eye, when decided (for hysteresis)
   double next_decision_t_ = 0.0;
   // Progress: where the drone was when last seen to make headway, and the directions to avoid.
   Eigen::Vector3d progress_position_ = Eigen::Vector3d::Zero();

@@ -39,12 +39,15 @@ inline std::uint64_t mix(std::uint64_t x) {
   x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
   return x ^ (x >> 31);
 }
-inline double uniform01(std::uint64_t x) { return (static_cast<double>(mix(x) >> 11) + 0.5) * 0x1.0p-53; }
+inline double uniform01(std::uint64_t x) {
+  return (static_cast<double>(mix(x) >> 11) + 0.5) * 0x1.0p-53;
+}
 
 // |g - round(g)| without the libm call (no SSE4.1 rounding in the portable build).
 inline float offInteger(float g) {
   if (!(std::abs(g) < 1e9f)) return std::abs(g - std::round(g));
-  return std::abs(g - static_cast<float>(static_cast<std::int64_t>(g < 0.0f ? g - 0.5f : g + 0.5f)));
+  return std::abs(g -
+                  static_cast<float>(static_cast<std::int64_t>(g < 0.0f ? g - 0.5f : g + 0.5f)));
 }
 
 // The noise's Box-Muller transform through std::log and std::cos costs a sixth of the frame pair;
@@ -75,7 +78,7 @@ inline double cos2pi(double u) {
   const double c = poly8(kCos, a2), s = a * poly8(kSin, a2);
   const std::uint64_t odd = 0 - static_cast<std::uint64_t>(q & 1);
   const double r = std::bit_cast<double>((std::bit_cast<std::uint64_t>(s) & odd) |
-                                          (std::bit_cast<std::uint64_t>(c) & ~odd));
+                                         (std::bit_cast<std::uint64_t>(c) & ~odd));
   static constexpr double kSign[5] = {1.0, -1.0, -1.0, 1.0, 1.0};  // cos(pi/2 + a) = -sin a, ...
   return kSign[q] * r;
 }
@@ -101,8 +104,9 @@ inline double logPositive(double u) {
 
 }  // namespace
 
-geometry::DepthImage renderDepth(const World& world, const geometry::CameraModel& camera, const geometry::Pose& pose,
-                                 const DepthNoise& noise, std::uint64_t seed, const RenderConfig& config) {
+geometry::DepthImage renderDepth(const World& world, const geometry::CameraModel& camera,
+                                 const geometry::Pose& pose, const DepthNoise& noise,
+                                 std::uint64_t seed, const RenderConfig& config) {
   const auto& k = camera.intrinsics;
   geometry::DepthImage image(k.width, k.height);
   const Eigen::Isometry3d world_from_camera = pose.worldFromBody() * camera.body_from_camera;
@@ -129,17 +133,20 @@ geometry::DepthImage renderDepth(const World& world, const geometry::CameraModel
       const Eigen::Vector3d d = R * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
       const double n = d.norm();
       const RayHit hit = rays.raycast(d, noise.max_range * n);  // (normalised there)
-      row[static_cast<std::size_t>(u)] = hit.hit && hit.range >= noise.min_range * n ? hit.range / n : 0.0;
+      row[static_cast<std::size_t>(u)] =
+          hit.hit && hit.range >= noise.min_range * n ? hit.range / n : 0.0;
     }
     for (int u = 0; u < k.width; ++u) {
       double depth = row[static_cast<std::size_t>(u)];
       if (noisy && depth > 0.0) {
-        const std::uint64_t key = seed * 0x100000001b3ull + static_cast<std::uint64_t>(v) * 65536u + static_cast<std::uint64_t>(u);
+        const std::uint64_t key = seed * 0x100000001b3ull + static_cast<std::uint64_t>(v) * 65536u +
+                                  static_cast<std::uint64_t>(u);
         if (noise.dropout > 0.0 && uniform01(key * 2) < noise.dropout) {
           depth = 0.0;
         } else if (noise.sigma_1m > 0.0) {
           // Box-Muller from two per-pixel uniforms
-          const double g = std::sqrt(-2.0 * logPositive(uniform01(key * 2 + 1))) * cos2pi(uniform01(key * 2 + 7));
+          const double g = std::sqrt(-2.0 * logPositive(uniform01(key * 2 + 1))) *
+                           cos2pi(uniform01(key * 2 + 7));
           depth += noise.sigma_1m * depth * depth * g;
           if (depth < noise.min_range) depth = 0.0;
         }
@@ -150,8 +157,9 @@ geometry::DepthImage renderDepth(const World& world, const geometry::CameraModel
   return image;
 }
 
-link::RgbImage renderFpv(const World& world, const geometry::CameraModel& camera, const geometry::Pose& pose,
-                         const FpvStyle& style, const RenderConfig& config) {
+link::RgbImage renderFpv(const World& world, const geometry::CameraModel& camera,
+                         const geometry::Pose& pose, const FpvStyle& style,
+                         const RenderConfig& config) {
   const auto& k = camera.intrinsics;
   link::RgbImage image;
   image.width = k.width;
@@ -168,13 +176,18 @@ link::RgbImage renderFpv(const World& world, const geometry::CameraModel& camera
   static const std::vector<std::uint8_t> kGamma = [] {
     std::vector<std::uint8_t> t(4096);
     for (std::size_t i = 0; i < t.size(); ++i) {
-      t[i] = static_cast<std::uint8_t>(std::lround(255.0 * std::pow(static_cast<double>(i) / 4095.0, 1.0 / 2.2)));
+      t[i] = static_cast<std::uint8_t>(
+          std::lround(255.0 * std::pow(static_cast<double>(i) / 4095.0, 1.0 / 2.2)));
     }
     return t;
   }();
   auto store = [&](int u, int v, const Eigen::Vector3f& c) {
-    std::uint8_t* px = image.rgb.data() + (static_cast<std::size_t>(v) * static_cast<std::size_t>(k.width) + static_cast<std::size_t>(u)) * 3u;
-    for (int i = 0; i < 3; ++i) px[i] = kGamma[static_cast<std::size_t>(std::clamp(c(i), 0.0f, 1.0f) * 4095.0f + 0.5f)];
+    std::uint8_t* px =
+        image.rgb.data() + (static_cast<std::size_t>(v) * static_cast<std::size_t>(k.width) +
+                            static_cast<std::size_t>(u)) *
+                               3u;
+    for (int i = 0; i < 3; ++i)
+      px[i] = kGamma[static_cast<std::size_t>(std::clamp(c(i), 0.0f, 1.0f) * 4095.0f + 0.5f)];
   };
   forEachRow(k.height, config.threads, [&](int v) {
     for (int u = 0; u < k.width; ++u) {
@@ -189,14 +202,17 @@ link::RgbImage renderFpv(const World& world, const geometry::CameraModel& camera
       Eigen::Vector3f albedo = prim.color;
       if (prim.kind() == PrimitiveKind::kFloor && hit.normal.z() > 0.5) {
         // the ground grid: darker lines every grid_spacing metres
-        const float gx = static_cast<float>(hit.point.x()) / style.grid_spacing, gy = static_cast<float>(hit.point.y()) / style.grid_spacing;
-        const float fx = offInteger(gx) * style.grid_spacing, fy = offInteger(gy) * style.grid_spacing;
+        const float gx = static_cast<float>(hit.point.x()) / style.grid_spacing,
+                    gy = static_cast<float>(hit.point.y()) / style.grid_spacing;
+        const float fx = offInteger(gx) * style.grid_spacing,
+                    fy = offInteger(gy) * style.grid_spacing;
         if (std::min(fx, fy) < 0.5f * style.grid_line_width) albedo *= 0.55f;
       }
       const float lambert = std::max(0.0f, hit.normal.cast<float>().dot(light));
       Eigen::Vector3f c = albedo * (style.ambient + (1.0f - style.ambient) * lambert);
       // haze toward the horizon's colour with distance
-      const float h = static_cast<float>(hit.range) / (static_cast<float>(hit.range) + style.haze_distance);
+      const float h =
+          static_cast<float>(hit.range) / (static_cast<float>(hit.range) + style.haze_distance);
       c = c * (1.0f - h) + style.sky_horizon * h;
       store(u, v, c);
     }

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
-#include <numbers>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <random>
 #include <sstream>
 
@@ -19,8 +19,8 @@ using Vec2 = Eigen::Vector2d;
 using Vec3 = Eigen::Vector3d;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-const std::vector<std::string> kTopLevel = {"$schema", "name",     "description", "bounds",
-                                            "floor",   "start",    "task",        "obstacles",
+const std::vector<std::string> kTopLevel = {"$schema",    "name",  "description", "bounds",
+                                            "floor",      "start", "task",        "obstacles",
                                             "generators", "course"};
 
 // A JSON value with its field path, for messages of the form "<file>: <path>: <problem>".
@@ -83,8 +83,8 @@ class Node {
     return j_.get<std::string>();
   }
   std::uint64_t unsignedInteger(std::uint64_t max) const {
-    if (!j_.is_number_integer() || (j_.is_number_integer() && !j_.is_number_unsigned() &&
-                                    j_.get<std::int64_t>() < 0))
+    if (!j_.is_number_integer() ||
+        (j_.is_number_integer() && !j_.is_number_unsigned() && j_.get<std::int64_t>() < 0))
       fail("must be a non-negative integer");
     const std::uint64_t v = j_.get<std::uint64_t>();
     if (v > max) fail("must be at most " + std::to_string(max));
@@ -113,7 +113,9 @@ class Node {
   }
 
   // Optional fields with their defaults.
-  double number(const char* key, double def) const { return has(key) ? (*this)[key].number() : def; }
+  double number(const char* key, double def) const {
+    return has(key) ? (*this)[key].number() : def;
+  }
   double positive(const char* key, double def) const {
     return has(key) ? (*this)[key].positive() : def;
   }
@@ -132,21 +134,26 @@ class Node {
 
 Eigen::Vector3f defaultColor(PrimitiveKind kind) {
   switch (kind) {
-    case PrimitiveKind::kFloor: return {0.45f, 0.45f, 0.42f};
-    case PrimitiveKind::kCylinder: return {0.42f, 0.30f, 0.18f};
-    case PrimitiveKind::kBox: return {0.65f, 0.65f, 0.68f};
-    case PrimitiveKind::kRing: return {1.0f, 0.55f, 0.0f};
-    case PrimitiveKind::kGate: return {0.85f, 0.10f, 0.10f};
+    case PrimitiveKind::kFloor:
+      return {0.45f, 0.45f, 0.42f};
+    case PrimitiveKind::kCylinder:
+      return {0.42f, 0.30f, 0.18f};
+    case PrimitiveKind::kBox:
+      return {0.65f, 0.65f, 0.68f};
+    case PrimitiveKind::kRing:
+      return {1.0f, 0.55f, 0.0f};
+    case PrimitiveKind::kGate:
+      return {0.85f, 0.10f, 0.10f};
   }
   return {0.6f, 0.6f, 0.6f};
 }
 
 Primitive parseObstacle(const Node& o, std::size_t index, const Aabb& bounds) {
-  const std::string kind = o.object({"id", "kind", "color", "surprise", "center", "radius", "z",
-                                     "size", "yaw_deg", "pitch_deg", "normal", "inner_radius",
-                                     "thickness", "inner_width", "inner_height", "bar_thickness",
-                                     "bar_depth", "posts"})["kind"]
-                               .string();
+  const std::string kind =
+      o.object({"id", "kind", "color", "surprise", "center", "radius", "z", "size", "yaw_deg",
+                "pitch_deg", "normal", "inner_radius", "thickness", "inner_width", "inner_height",
+                "bar_thickness", "bar_depth", "posts"})["kind"]
+          .string();
   // Each kind's own fields; the common ones are id, kind, color, surprise.
   const auto only = [&o, &kind](std::initializer_list<const char*> own) {
     for (const auto& [key, v] : o.value().items()) {
@@ -195,7 +202,8 @@ Primitive parseObstacle(const Node& o, std::size_t index, const Aabb& bounds) {
       if (!(n > 1e-9)) o["normal"].fail("must not be zero");
       r.normal /= n;
     } else {
-      r.normal = axisFromYawPitch(o.number("yaw_deg", 0.0) * kDeg, o.number("pitch_deg", 0.0) * kDeg);
+      r.normal =
+          axisFromYawPitch(o.number("yaw_deg", 0.0) * kDeg, o.number("pitch_deg", 0.0) * kDeg);
     }
     p.shape = r;
   } else if (kind == "gate") {
@@ -232,8 +240,8 @@ Corridor parseCorridor(const Node& c) {
 }
 
 ForestGenerator parseForest(const Node& g) {
-  g.object({"kind", "seed", "area", "density", "radius", "height", "min_gap",
-            "start_clear_radius", "corridor", "color", "id_prefix", "max_attempts_per_obstacle"});
+  g.object({"kind", "seed", "area", "density", "radius", "height", "min_gap", "start_clear_radius",
+            "corridor", "color", "id_prefix", "max_attempts_per_obstacle"});
   ForestGenerator f;
   f.seed = static_cast<std::uint32_t>(g["seed"].unsignedInteger(0xffffffffull));
   const Node area = g["area"];
@@ -380,7 +388,8 @@ std::vector<std::string> availableScenarios() {
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     const std::string file = entry.path().filename().string();
     const std::string suffix = ".json";
-    if (file.size() <= suffix.size() || file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0)
+    if (file.size() <= suffix.size() ||
+        file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0)
       continue;
     if (file.find(".schema.") != std::string::npos) continue;
     names.push_back(file.substr(0, file.size() - suffix.size()));
@@ -509,9 +518,9 @@ Scenario parseScenario(const std::string& json_text, const std::string& source_n
 }
 
 Scenario loadScenario(const std::string& name_or_path, std::optional<std::uint32_t> seed_override) {
-  const bool is_path = name_or_path.find('/') != std::string::npos ||
-                       (name_or_path.size() >= 5 &&
-                        name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0);
+  const bool is_path =
+      name_or_path.find('/') != std::string::npos ||
+      (name_or_path.size() >= 5 && name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0);
   if (is_path) return parseScenario(readFile(name_or_path), name_or_path, seed_override);
   const std::filesystem::path file =
       std::filesystem::path(assetsDir()) / "scenarios" / (name_or_path + ".json");
@@ -519,8 +528,11 @@ Scenario loadScenario(const std::string& name_or_path, std::optional<std::uint32
   if (name_or_path.empty() || !std::filesystem::is_regular_file(file, ec)) {
     std::string list;
     for (const std::string& n : availableScenarios()) list += (list.empty() ? "" : ", ") + n;
-    throw ScenarioError("unknown scenario '" + name_or_path + "' (available: " +
-                        (list.empty() ? "none in " + (std::filesystem::path(assetsDir()) / "scenarios").string() : list) + ")");
+    throw ScenarioError(
+        "unknown scenario '" + name_or_path + "' (available: " +
+        (list.empty() ? "none in " + (std::filesystem::path(assetsDir()) / "scenarios").string()
+                      : list) +
+        ")");
   }
   return parseScenario(readFile(file.string()), name_or_path + ".json", seed_override);
 }

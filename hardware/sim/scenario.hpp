@@ -41,7 +41,8 @@ struct Task {
   // Waypoints a (simulated) operator follows, in order; empty: the course elements' centres.
   std::vector<Eigen::Vector3d> route;
   // The flight ceiling (world z, m; a geofence altitude): the planner's virtual ceiling, so that
-  // the drone keeps below it (the forest: 2.5 m over its 2 m trees, so through them, not over). None: none.
+  // the drone keeps below it (the forest: 2.5 m over its 2 m trees, so through them, not over).
+  // None: none.
   std::optional<double> ceiling;
 };
 

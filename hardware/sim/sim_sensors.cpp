@@ -15,8 +15,10 @@ geometry::Pose poseOf(const link::Vehicle& vehicle) {
 }
 
 void check(const SimCameraConfig& c, const geometry::CameraModel& camera) {
-  if (!(std::isfinite(c.rate) && c.rate > 0.0)) throw std::invalid_argument("camera rate: must be positive");
-  if (const std::string e = geometry::validate(camera.intrinsics); !e.empty()) throw std::invalid_argument("camera: " + e);
+  if (!(std::isfinite(c.rate) && c.rate > 0.0))
+    throw std::invalid_argument("camera rate: must be positive");
+  if (const std::string e = geometry::validate(camera.intrinsics); !e.empty())
+    throw std::invalid_argument("camera: " + e);
 }
 
 // Advances the schedule past `now`; true when a frame fell due.
@@ -29,9 +31,16 @@ bool due(double& next, double now, double rate) {
 
 }  // namespace
 
-SimDepthCamera::SimDepthCamera(const World& world, const link::Vehicle& vehicle, const geometry::CameraModel& camera,
-                               const DepthNoise& noise, std::uint64_t seed, const SimCameraConfig& config)
-    : world_(world), vehicle_(vehicle), camera_(camera), noise_(noise), seed_(seed), config_(config), next_(config.start_time) {
+SimDepthCamera::SimDepthCamera(const World& world, const link::Vehicle& vehicle,
+                               const geometry::CameraModel& camera, const DepthNoise& noise,
+                               std::uint64_t seed, const SimCameraConfig& config)
+    : world_(world),
+      vehicle_(vehicle),
+      camera_(camera),
+      noise_(noise),
+      seed_(seed),
+      config_(config),
+      next_(config.start_time) {
   check(config, camera);
 }
 
@@ -40,14 +49,21 @@ std::optional<link::DepthFrame> SimDepthCamera::poll(double now) {
   link::DepthFrame f;
   f.t = now;
   f.pose = poseOf(vehicle_);
-  f.image = renderDepth(world_, camera_, f.pose, noise_, seed_ * 1000003ull + static_cast<std::uint64_t>(frames_), config_.render);
+  f.image = renderDepth(world_, camera_, f.pose, noise_,
+                        seed_ * 1000003ull + static_cast<std::uint64_t>(frames_), config_.render);
   ++frames_;
   return f;
 }
 
-SimFpvCamera::SimFpvCamera(const World& world, const link::Vehicle& vehicle, const geometry::CameraModel& camera,
-                           const FpvStyle& style, const SimCameraConfig& config)
-    : world_(world), vehicle_(vehicle), camera_(camera), style_(style), config_(config), next_(config.start_time) {
+SimFpvCamera::SimFpvCamera(const World& world, const link::Vehicle& vehicle,
+                           const geometry::CameraModel& camera, const FpvStyle& style,
+                           const SimCameraConfig& config)
+    : world_(world),
+      vehicle_(vehicle),
+      camera_(camera),
+      style_(style),
+      config_(config),
+      next_(config.start_time) {
   check(config, camera);
 }
 

@@ -14,15 +14,16 @@
 namespace gpa::sim {
 
 struct SimCameraConfig {
-  double rate = 30.0;         // Hz
-  double start_time = 0.0;    // s, time of the first frame
+  double rate = 30.0;       // Hz
+  double start_time = 0.0;  // s, time of the first frame
   RenderConfig render;
 };
 
 class SimDepthCamera final : public link::DepthCamera {
  public:
-  SimDepthCamera(const World& world, const link::Vehicle& vehicle, const geometry::CameraModel& camera,
-                 const DepthNoise& noise = {}, std::uint64_t seed = 0, const SimCameraConfig& config = {});
+  SimDepthCamera(const World& world, const link::Vehicle& vehicle,
+                 const geometry::CameraModel& camera, const DepthNoise& noise = {},
+                 std::uint64_t seed = 0, const SimCameraConfig& config = {});
   const geometry::CameraModel& model() const override { return camera_; }
   // The frame due at `now`, if one is (frames that fell due between polls are skipped: the newest
   // one wins, as with a real camera driver).
@@ -44,8 +45,9 @@ class SimDepthCamera final : public link::DepthCamera {
 
 class SimFpvCamera final : public link::FpvCamera {
  public:
-  SimFpvCamera(const World& world, const link::Vehicle& vehicle, const geometry::CameraModel& camera,
-               const FpvStyle& style = {}, const SimCameraConfig& config = {});
+  SimFpvCamera(const World& world, const link::Vehicle& vehicle,
+               const geometry::CameraModel& camera, const FpvStyle& style = {},
+               const SimCameraConfig& config = {});
   const geometry::CameraModel& model() const override { return camera_; }
   std::optional<link::FpvFrame> poll(double now) override;
 

@@ -5,9 +5,11 @@
 
 namespace gpa::sim {
 
-SimVehicle::SimVehicle(const QuadrotorParams& params, const So3ControllerConfig& control, const SimVehicleConfig& config)
+SimVehicle::SimVehicle(const QuadrotorParams& params, const So3ControllerConfig& control,
+                       const SimVehicleConfig& config)
     : config_(config), quad_(params), controller_(params, control) {
-  if (!(config.physics_dt > 0.0 && std::isfinite(config.physics_dt))) throw std::invalid_argument("physics_dt: must be positive");
+  if (!(config.physics_dt > 0.0 && std::isfinite(config.physics_dt)))
+    throw std::invalid_argument("physics_dt: must be positive");
   if (config.position_every < 1) throw std::invalid_argument("position_every: must be at least 1");
   reset(Eigen::Vector3d::Zero(), 0.0);
 }
@@ -30,7 +32,8 @@ link::VehicleState SimVehicle::state() const {
 }
 
 void SimVehicle::command(const link::TrajectorySetpoint& setpoint) {
-  if (const std::string e = link::validate(setpoint); !e.empty()) throw std::invalid_argument("setpoint." + e);
+  if (const std::string e = link::validate(setpoint); !e.empty())
+    throw std::invalid_argument("setpoint." + e);
   setpoint_ = setpoint;
 }
 

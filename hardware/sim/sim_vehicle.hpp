@@ -10,8 +10,8 @@
 namespace gpa::sim {
 
 struct SimVehicleConfig {
-  double physics_dt = 0.001;   // s, one RK4 step and one attitude-loop update
-  int position_every = 10;     // physics steps per position-loop update (100 Hz)
+  double physics_dt = 0.001;  // s, one RK4 step and one attitude-loop update
+  int position_every = 10;    // physics steps per position-loop update (100 Hz)
 };
 
 class SimVehicle final : public link::Vehicle {

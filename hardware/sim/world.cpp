@@ -122,9 +122,12 @@ double compiledSdf(const Compiled& c, const Vec3& p, Vec3& g) {
       g = toWorld(c, gl);
       return d;
     }
-    case PrimitiveKind::kCylinder: return cylinderSdf(c, p, g);
-    case PrimitiveKind::kRing: return torusSdf(c, p, g);
-    case PrimitiveKind::kGate: return gateSdf(c, p, g);
+    case PrimitiveKind::kCylinder:
+      return cylinderSdf(c, p, g);
+    case PrimitiveKind::kRing:
+      return torusSdf(c, p, g);
+    case PrimitiveKind::kGate:
+      return gateSdf(c, p, g);
   }
   return kInf;
 }
@@ -181,8 +184,8 @@ bool boxHit(const Vec3& o, const Vec3& d, const Aabb& b, double tmax, double& t,
   return true;
 }
 
-bool cylinderHit(const Compiled& c, const Vec3& o, const Vec3& d, double tmax, double& t,
-                 Vec3& n, bool& inside) {
+bool cylinderHit(const Compiled& c, const Vec3& o, const Vec3& d, double tmax, double& t, Vec3& n,
+                 bool& inside) {
   const double ox = o.x() - c.center.x(), oy = o.y() - c.center.y();
   double t0 = -kInf, t1 = kInf;
   bool cap = false;
@@ -323,7 +326,8 @@ bool torusHit(const Compiled& c, const Vec3& o, const Vec3& d, double tmax, doub
     knots[static_cast<std::size_t>(nk++)] = U;
     double fl = f0;
     for (int k = 0; k + 1 < nk; ++k) {
-      const double l = knots[static_cast<std::size_t>(k)], r = knots[static_cast<std::size_t>(k + 1)];
+      const double l = knots[static_cast<std::size_t>(k)],
+                   r = knots[static_cast<std::size_t>(k + 1)];
       const double fr = F(r);
       if (fr <= 0.0) {
         u_hit = fr == 0.0 ? r : bisect(F, l, r, fl);
@@ -340,8 +344,7 @@ bool torusHit(const Compiled& c, const Vec3& o, const Vec3& d, double tmax, doub
 }
 
 // Exact first hit of compiled primitive c on [0, tmax] (d unit).
-bool compiledHit(const Compiled& c, const Vec3& o, const Vec3& d, double tmax, double& t,
-                 Vec3& n) {
+bool compiledHit(const Compiled& c, const Vec3& o, const Vec3& d, double tmax, double& t, Vec3& n) {
   bool inside = false;
   bool hit = false;
   switch (c.kind) {
@@ -360,8 +363,12 @@ bool compiledHit(const Compiled& c, const Vec3& o, const Vec3& d, double tmax, d
       n = toWorld(c, n);
       break;
     }
-    case PrimitiveKind::kCylinder: hit = cylinderHit(c, o, d, tmax, t, n, inside); break;
-    case PrimitiveKind::kRing: hit = torusHit(c, o, d, tmax, t, n, inside); break;
+    case PrimitiveKind::kCylinder:
+      hit = cylinderHit(c, o, d, tmax, t, n, inside);
+      break;
+    case PrimitiveKind::kRing:
+      hit = torusHit(c, o, d, tmax, t, n, inside);
+      break;
     case PrimitiveKind::kGate: {
       const Vec3 ol = toLocal(c, o - c.center), dl = toLocal(c, d);
       double best = kInf;
@@ -408,10 +415,10 @@ Compiled compile(Primitive& p) {
           !(f.max.y() > f.min.y()))
         invalid(p, "max must exceed min");
       positive(p, f.thickness, "thickness");
-      c.center = Vec3(0.5 * (f.min.x() + f.max.x()), 0.5 * (f.min.y() + f.max.y()),
-                      -0.5 * f.thickness);
-      c.half = Vec3(0.5 * (f.max.x() - f.min.x()), 0.5 * (f.max.y() - f.min.y()),
-                    0.5 * f.thickness);
+      c.center =
+          Vec3(0.5 * (f.min.x() + f.max.x()), 0.5 * (f.min.y() + f.max.y()), -0.5 * f.thickness);
+      c.half =
+          Vec3(0.5 * (f.max.x() - f.min.x()), 0.5 * (f.max.y() - f.min.y()), 0.5 * f.thickness);
       c.box.min = c.center - c.half;
       c.box.max = c.center + c.half;
       break;
@@ -482,10 +489,10 @@ Compiled compile(Primitive& p) {
         c.bar[static_cast<std::size_t>(k)].min = Vec3(-c.hd, y0, z0);
         c.bar[static_cast<std::size_t>(k)].max = Vec3(c.hd, y1, z1);
       };
-      bar(0, -c.wo, c.wo, c.hi, c.ho);     // top
-      bar(1, -c.wo, c.wo, -c.ho, -c.hi);   // bottom
-      bar(2, c.wi, c.wo, -c.hi, c.hi);     // left
-      bar(3, -c.wo, -c.wi, -c.hi, c.hi);   // right
+      bar(0, -c.wo, c.wo, c.hi, c.ho);    // top
+      bar(1, -c.wo, c.wo, -c.ho, -c.hi);  // bottom
+      bar(2, c.wi, c.wo, -c.hi, c.hi);    // left
+      bar(3, -c.wo, -c.wi, -c.hi, c.hi);  // right
       c.bars = 4;
       const double floor_local = -g.center.z();
       if (g.posts && floor_local < -c.ho - 1e-9) {
@@ -514,11 +521,16 @@ Eigen::Vector3d axisFromYawPitch(double yaw, double pitch) {
 
 const char* kindName(PrimitiveKind kind) {
   switch (kind) {
-    case PrimitiveKind::kFloor: return "floor";
-    case PrimitiveKind::kCylinder: return "cylinder";
-    case PrimitiveKind::kBox: return "box";
-    case PrimitiveKind::kRing: return "ring";
-    case PrimitiveKind::kGate: return "gate";
+    case PrimitiveKind::kFloor:
+      return "floor";
+    case PrimitiveKind::kCylinder:
+      return "cylinder";
+    case PrimitiveKind::kBox:
+      return "box";
+    case PrimitiveKind::kRing:
+      return "ring";
+    case PrimitiveKind::kGate:
+      return "gate";
   }
   return "?";
 }
@@ -615,8 +627,10 @@ WorldDistance World::signedDistance(const Eigen::Vector3d& p) const {
   // Rings of cells about p's cell, nearest first: a primitive first met in ring k lies at least
   // (k - 1) cells away in x or y, which bounds its distance from below.
   const double cell = config_.grid_cell;
-  const int cx = std::clamp(static_cast<int>(std::floor((p.x() - bounds_.min.x()) / cell)), 0, nx_ - 1);
-  const int cy = std::clamp(static_cast<int>(std::floor((p.y() - bounds_.min.y()) / cell)), 0, ny_ - 1);
+  const int cx =
+      std::clamp(static_cast<int>(std::floor((p.x() - bounds_.min.x()) / cell)), 0, nx_ - 1);
+  const int cy =
+      std::clamp(static_cast<int>(std::floor((p.y() - bounds_.min.y()) / cell)), 0, ny_ - 1);
   const int kmax = std::max({cx, nx_ - 1 - cx, cy, ny_ - 1 - cy});
   const auto visit = [&](int x, int y) {
     if (x < 0 || y < 0 || x >= nx_ || y >= ny_) return;
@@ -730,8 +744,8 @@ RayHit World::raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
 }
 
 void ViewRays::build(const World& world, const Eigen::Vector3d& origin,
-                     const Eigen::Matrix3d& world_from_camera,
-                     const geometry::PinholeIntrinsics& k, double max_range) {
+                     const Eigen::Matrix3d& world_from_camera, const geometry::PinholeIntrinsics& k,
+                     double max_range) {
   world_ = &world;
   origin_ = origin;
   camera_from_world_ = world_from_camera.transpose();
@@ -808,7 +822,8 @@ void ViewRays::build(const World& world, const Eigen::Vector3d& origin,
   const auto each = [&](const Span& s, auto&& f) {
     for (int y = s.y0; y <= s.y1; ++y)
       for (int x = s.x0; x <= s.x1; ++x)
-        f(static_cast<std::size_t>(y) * static_cast<std::size_t>(tx_) + static_cast<std::size_t>(x));
+        f(static_cast<std::size_t>(y) * static_cast<std::size_t>(tx_) +
+          static_cast<std::size_t>(x));
   };
   for (const Span& s : spans_) each(s, [&](std::size_t t) { ++start_[t + 1]; });
   for (std::size_t t = 0; t < tiles; ++t) start_[t + 1] += start_[t];
@@ -822,7 +837,8 @@ void ViewRays::build(const World& world, const Eigen::Vector3d& origin,
 RayHit ViewRays::raycast(const Eigen::Vector3d& dir, double max_range) const {
   if (world_ == nullptr) return {};
   const Vec3 cam = camera_from_world_ * dir;
-  if (!(cam.z() > 0.0) || !(max_range <= max_range_)) return world_->raycast(origin_, dir, max_range);
+  if (!(cam.z() > 0.0) || !(max_range <= max_range_))
+    return world_->raycast(origin_, dir, max_range);
   const double iz = 1.0 / cam.z();
   const double u = k_.fx * cam.x() * iz + k_.cx + 0.5, v = k_.fy * cam.y() * iz + k_.cy + 0.5;
   if (!(u >= 0.0 && v >= 0.0 && u < k_.width && v < k_.height))
@@ -833,9 +849,9 @@ RayHit ViewRays::raycast(const Eigen::Vector3d& dir, double max_range) const {
   const Vec3 d = dir * (1.0 / len);
   Vec3 inv;
   bool have_inv = false;
-  const std::size_t tile = static_cast<std::size_t>(static_cast<int>(v) / kTile) *
-                               static_cast<std::size_t>(tx_) +
-                           static_cast<std::size_t>(static_cast<int>(u) / kTile);
+  const std::size_t tile =
+      static_cast<std::size_t>(static_cast<int>(v) / kTile) * static_cast<std::size_t>(tx_) +
+      static_cast<std::size_t>(static_cast<int>(u) / kTile);
   const double a2 = d.x() * d.x() + d.y() * d.y();  // the cylinders' quadratic term
   double best = max_range;
   int best_i = -1;
@@ -903,8 +919,7 @@ Eigen::Vector3d World::forwardNormal(int i) const {
                               "' is not a ring or a gate");
 }
 
-Pass World::passes(int i, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                   double margin) const {
+Pass World::passes(int i, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double margin) const {
   const Vec3 n = forwardNormal(i);  // throws for anything else
   const Compiled& c = compiled_[static_cast<std::size_t>(i)];
   Pass out;

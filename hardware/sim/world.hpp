@@ -107,23 +107,23 @@ struct Primitive {
 };
 
 struct WorldDistance {
-  double distance = traj::kFreeSpaceDistance;              // signed, m (negative inside)
-  Eigen::Vector3d gradient = Eigen::Vector3d::Zero();      // unit, d distance / d p
-  int primitive = -1;                                      // nearest primitive, -1: none
+  double distance = traj::kFreeSpaceDistance;          // signed, m (negative inside)
+  Eigen::Vector3d gradient = Eigen::Vector3d::Zero();  // unit, d distance / d p
+  int primitive = -1;                                  // nearest primitive, -1: none
 };
 
 struct RayHit {
   bool hit = false;
-  double range = 0.0;                                  // m along the unit direction
+  double range = 0.0;  // m along the unit direction
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
-  Eigen::Vector3d normal = Eigen::Vector3d::Zero();    // outward unit surface normal at point
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // outward unit surface normal at point
   int primitive = -1;
 };
 
 // A segment's crossing of a course element's plane (a ring's mid-plane, a gate's bar mid-plane).
 struct Pass {
-  bool through = false;  // crossed inside the opening by at least the margin
-  int direction = 0;     // +1 along the forward normal, -1 against it, 0 no plane crossing
+  bool through = false;    // crossed inside the opening by at least the margin
+  int direction = 0;       // +1 along the forward normal, -1 against it, 0 no plane crossing
   double clearance = 0.0;  // at the crossing: how far inside the opening edge (m, < 0 outside)
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // the crossing point (when direction != 0)
 };
@@ -163,8 +163,7 @@ class World final : public traj::DistanceField {
   // are metres along it). An origin inside a primitive hits it at range 0. Analytic for the
   // floor, cylinders, boxes and gates; the torus as the quartic's first root, isolated through
   // its derivatives' roots and refined by bisection.
-  RayHit raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
-                 double max_range) const;
+  RayHit raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double max_range) const;
   RayHit primitiveRaycast(int i, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                           double max_range) const;
 
@@ -172,8 +171,7 @@ class World final : public traj::DistanceField {
   // throws std::invalid_argument)? Crossing the plane counts from the side s(a) < 0 to s(b) >= 0
   // as forward (and s(a) >= 0 to s(b) < 0 as backward), so consecutive segments count a crossing
   // once; `through` needs the crossing point at least `margin` inside the opening.
-  Pass passes(int i, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-              double margin = 0.0) const;
+  Pass passes(int i, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double margin = 0.0) const;
   // A ring's normal or a gate's local x: the direction of a forward pass.
   Eigen::Vector3d forwardNormal(int i) const;
 
@@ -184,18 +182,18 @@ class World final : public traj::DistanceField {
   struct Compiled {
     PrimitiveKind kind = PrimitiveKind::kBox;
     Eigen::Vector3d center = Eigen::Vector3d::Zero();  // local frame origin
-    double c = 1.0, s = 0.0;                            // yaw cosine and sine (box, gate)
-    Eigen::Vector3d half = Eigen::Vector3d::Zero();     // box half extents (floor, box)
-    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();    // torus axis
-    double major = 0.0, minor = 0.0;                    // torus radii; cylinder radius = major
-    double z_lo = 0.0, z_hi = 0.0;                      // cylinder caps
+    double c = 1.0, s = 0.0;                           // yaw cosine and sine (box, gate)
+    Eigen::Vector3d half = Eigen::Vector3d::Zero();    // box half extents (floor, box)
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();   // torus axis
+    double major = 0.0, minor = 0.0;                   // torus radii; cylinder radius = major
+    double z_lo = 0.0, z_hi = 0.0;                     // cylinder caps
     // Gate in its local frame: opening half width/height, outer half width/height, half depth.
     double wi = 0.0, hi = 0.0, wo = 0.0, ho = 0.0, hd = 0.0;
-    int bars = 0;                                       // 4 frame bars (+ 2 posts)
-    std::array<Aabb, 6> bar{};                          // local boxes of the bars
+    int bars = 0;               // 4 frame bars (+ 2 posts)
+    std::array<Aabb, 6> bar{};  // local boxes of the bars
     Eigen::Vector3d sphere_center = Eigen::Vector3d::Zero();
     double sphere_radius = 0.0;
-    Aabb box;                                           // world-frame bounds
+    Aabb box;  // world-frame bounds
   };
 
  private:
@@ -210,7 +208,7 @@ class World final : public traj::DistanceField {
   // Ray grid over the bounds' xy: per cell the indices of the primitives whose box overlaps it.
   int nx_ = 0, ny_ = 0;
   std::vector<std::vector<int>> cells_;
-  std::vector<int> global_;        // primitives tested by every ray (large or outside the grid)
+  std::vector<int> global_;         // primitives tested by every ray (large or outside the grid)
   double z_lo_ = 0.0, z_hi_ = 0.0;  // z range of the grid's primitives (rays clip to it)
 };
 
@@ -259,9 +257,9 @@ class ViewRays {
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d camera_from_world_ = Eigen::Matrix3d::Identity();
   geometry::PinholeIntrinsics k_;
-  double max_range_ = -1.0;  // < 0: every query falls back
-  int tx_ = 0, ty_ = 0;      // tiles across and down
-  std::vector<int> start_;   // tile t's entries: [start_[t], start_[t + 1])
+  double max_range_ = -1.0;     // < 0: every query falls back
+  int tx_ = 0, ty_ = 0;         // tiles across and down
+  std::vector<int> start_;      // tile t's entries: [start_[t], start_[t + 1])
   std::vector<Entry> entries_;  // by near bound within a tile
   std::vector<Probe> probe_;    // per primitive
   std::vector<Span> spans_;     // scratch of build()

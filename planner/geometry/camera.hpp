@@ -29,8 +29,8 @@ struct PinholeIntrinsics {
 inline Eigen::Isometry3d defaultBodyFromCamera() {
   Eigen::Matrix3d r;
   // columns: camera x, y, z axes expressed in the body frame
-  r << 0.0, 0.0, 1.0,   //
-      -1.0, 0.0, 0.0,   //
+  r << 0.0, 0.0, 1.0,  //
+      -1.0, 0.0, 0.0,  //
       0.0, -1.0, 0.0;
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.linear() = r;
@@ -51,7 +51,8 @@ struct CameraModel {
   }
   // The camera-frame point at pixel (u, v) and optical-axis depth z.
   Eigen::Vector3d backProject(double u, double v, double depth) const {
-    return {(u - intrinsics.cx) / intrinsics.fx * depth, (v - intrinsics.cy) / intrinsics.fy * depth, depth};
+    return {(u - intrinsics.cx) / intrinsics.fx * depth,
+            (v - intrinsics.cy) / intrinsics.fy * depth, depth};
   }
   bool inImage(const Eigen::Vector2d& pixel) const {
     return pixel.x() > -0.5 && pixel.y() > -0.5 && pixel.x() < intrinsics.width - 0.5 &&

@@ -8,25 +8,33 @@ namespace gpa::intent {
 
 std::string validate(const GazeFilterConfig& c) {
   if (c.window < 2) return "window: must be at least 2";
-  if (!(c.min_confidence >= 0.0 && c.min_confidence <= 1.0)) return "min_confidence: must lie in [0, 1]";
-  if (!(std::isfinite(c.fixation_radius_px) && c.fixation_radius_px > 0.0)) return "fixation_radius_px: must be positive";
-  if (c.shift_min_samples < 1 || c.shift_min_samples > c.window) return "shift_min_samples: must lie in [1, window]";
-  if (!(std::isfinite(c.shift_min_duration) && c.shift_min_duration >= 0.0)) return "shift_min_duration: must not be negative";
+  if (!(c.min_confidence >= 0.0 && c.min_confidence <= 1.0))
+    return "min_confidence: must lie in [0, 1]";
+  if (!(std::isfinite(c.fixation_radius_px) && c.fixation_radius_px > 0.0))
+    return "fixation_radius_px: must be positive";
+  if (c.shift_min_samples < 1 || c.shift_min_samples > c.window)
+    return "shift_min_samples: must lie in [1, window]";
+  if (!(std::isfinite(c.shift_min_duration) && c.shift_min_duration >= 0.0))
+    return "shift_min_duration: must not be negative";
   if (!(std::isfinite(c.max_age) && c.max_age > 0.0)) return "max_age: must be positive";
   return {};
 }
 
 const char* toString(GazeState s) {
   switch (s) {
-    case GazeState::kFixating: return "fixating";
-    case GazeState::kShifting: return "shifting";
-    case GazeState::kLost: return "lost";
+    case GazeState::kFixating:
+      return "fixating";
+    case GazeState::kShifting:
+      return "shifting";
+    case GazeState::kLost:
+      return "lost";
   }
   return "unknown";
 }
 
 GazeFilter::GazeFilter(const GazeFilterConfig& config) : config_(config) {
-  if (const std::string e = validate(config); !e.empty()) throw std::invalid_argument("gaze filter config: " + e);
+  if (const std::string e = validate(config); !e.empty())
+    throw std::invalid_argument("gaze filter config: " + e);
 }
 
 void GazeFilter::reset() {
@@ -46,7 +54,8 @@ bool GazeFilter::add(const GazeSample& s) {
     ++out_of_order_;
     return false;
   }
-  if (!s.pixel.allFinite() || !std::isfinite(s.confidence) || s.confidence < config_.min_confidence) {
+  if (!s.pixel.allFinite() || !std::isfinite(s.confidence) ||
+      s.confidence < config_.min_confidence) {
     ++blinks_;  // a blink (or a lost pupil): it carries no gaze, and must not move the fixation
     return false;
   }
@@ -70,7 +79,8 @@ void GazeFilter::update() {
   }
   const GazeSample& newest = window_.back();
   const GazeSample& run_first = window_[window_.size() - static_cast<std::size_t>(run)];
-  const bool run_holds = run >= config_.shift_min_samples && newest.t - run_first.t >= config_.shift_min_duration;
+  const bool run_holds =
+      run >= config_.shift_min_samples && newest.t - run_first.t >= config_.shift_min_duration;
   const bool away = !fixation_ || (run_mean - *fixation_).squaredNorm() > r2;
   if (away && run_holds) {  // a real shift: follow it
     fixation_ = run_mean;

@@ -15,17 +15,18 @@
 namespace gpa::intent {
 
 struct GazeSample {
-  double t = 0.0;                                    // capture time, s
-  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();   // FPV image pixel (u right, v down)
-  double confidence = 1.0;                           // 0..1 (Pupil Core's convention)
+  double t = 0.0;                                   // capture time, s
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // FPV image pixel (u right, v down)
+  double confidence = 1.0;                          // 0..1 (Pupil Core's convention)
 };
 
 struct GazeFilterConfig {
-  int window = 10;                   // samples kept (paper: the last 10)
-  double min_confidence = 0.6;       // below: a blink or a lost pupil (Pupil Core's threshold)
-  double fixation_radius_px = 30.0;  // samples within this of a fixation's centre belong to it
-                                     // (about 4.5 deg at 387 px focal length; fixation noise ~1 deg)
-  int shift_min_samples = 4;         // a new fixation needs this many consecutive samples ...
+  int window = 10;              // samples kept (paper: the last 10)
+  double min_confidence = 0.6;  // below: a blink or a lost pupil (Pupil Core's threshold)
+  double fixation_radius_px =
+      30.0;                   // samples within this of a fixation's centre belong to it
+                              // (about 4.5 deg at 387 px focal length; fixation noise ~1 deg)
+  int shift_min_samples = 4;  // a new fixation needs this many consecutive samples ...
   double shift_min_duration = 0.04;  // ... spanning at least this long (s); shorter is a glance
   double max_age = 0.3;              // s; no accepted sample this recent -> lost
 };
@@ -66,7 +67,8 @@ class GazeFilter {
   std::deque<GazeSample> window_;
   std::optional<Eigen::Vector2d> fixation_;
   bool shifting_ = false;  // the fixation moved within the window's time span
-  double shift_t_ = -std::numeric_limits<double>::infinity();  // first sample of the newest fixation
+  double shift_t_ =
+      -std::numeric_limits<double>::infinity();  // first sample of the newest fixation
   double fixation_t_ = 0.0;
   int support_ = 0;
   std::size_t blinks_ = 0, out_of_order_ = 0;

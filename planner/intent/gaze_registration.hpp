@@ -24,9 +24,9 @@ struct RegistrationConfig {
 struct GazeRegistration {
   Eigen::Vector2d depth_pixel = Eigen::Vector2d::Zero();  // g_D
   Eigen::Vector3d point_world = Eigen::Vector3d::Zero();  // where the gaze ray ends
-  double range = 0.0;            // m along the FPV gaze ray
-  bool hit_surface = false;      // false: no measured surface before max_range
-  bool in_depth_image = false;   // false: g_D falls outside the depth image
+  double range = 0.0;                                     // m along the FPV gaze ray
+  bool hit_surface = false;     // false: no measured surface before max_range
+  bool in_depth_image = false;  // false: g_D falls outside the depth image
 };
 
 // The gaze ray in the world: origin (the FPV camera centre) and unit direction.
@@ -34,7 +34,8 @@ struct Ray3 {
   Eigen::Vector3d origin;
   Eigen::Vector3d direction;
 };
-Ray3 gazeRay(const Eigen::Vector2d& fpv_pixel, const geometry::CameraModel& fpv, const geometry::Pose& pose);
+Ray3 gazeRay(const Eigen::Vector2d& fpv_pixel, const geometry::CameraModel& fpv,
+             const geometry::Pose& pose);
 
 // Range along `ray` (from config.min_range up to config.max_range) where it meets the surface the
 // depth camera measured; nothing when it meets none. Used for the gaze ray and the RC direction.
@@ -45,6 +46,7 @@ std::optional<double> surfaceAlongRay(const Ray3& ray, const geometry::CameraMod
 
 GazeRegistration registerGaze(const Eigen::Vector2d& fpv_pixel, const geometry::CameraModel& fpv,
                               const geometry::CameraModel& depth_camera, const geometry::Pose& pose,
-                              const geometry::DepthImage& depth, const RegistrationConfig& config = {});
+                              const geometry::DepthImage& depth,
+                              const RegistrationConfig& config = {});
 
 }  // namespace gpa::intent

@@ -13,10 +13,13 @@ void IntentConfig::setPerceptionRange(double min_range, double max_range) {
 }
 
 std::string validate(const IntentConfig& c) {
-  auto prefixed = [](const char* part, const std::string& e) { return e.empty() ? e : std::string(part) + "." + e; };
+  auto prefixed = [](const char* part, const std::string& e) {
+    return e.empty() ? e : std::string(part) + "." + e;
+  };
   if (std::string e = prefixed("filter", validate(c.filter)); !e.empty()) return e;
   const RegistrationConfig& r = c.registration;
-  if (!(r.min_range >= 0.0 && r.max_range > r.min_range)) return "registration.max_range: must exceed min_range";
+  if (!(r.min_range >= 0.0 && r.max_range > r.min_range))
+    return "registration.max_range: must exceed min_range";
   if (!(r.step > 0.0)) return "registration.step: must be positive";
   if (!(r.surface_tolerance >= 0.0)) return "registration.surface_tolerance: must not be negative";
   if (std::string e = prefixed("topology", validate(c.topology)); !e.empty()) return e;
@@ -27,16 +30,19 @@ std::string validate(const IntentConfig& c) {
 
 namespace {
 IntentConfig validated(const IntentConfig& c) {
-  if (const std::string e = validate(c); !e.empty()) throw std::invalid_argument("intent config: " + e);
+  if (const std::string e = validate(c); !e.empty())
+    throw std::invalid_argument("intent config: " + e);
   return c;
 }
 }  // namespace
 
-IntentEstimator::IntentEstimator(const IntentConfig& config) : config_(validated(config)), generator_(config.topology) {}
+IntentEstimator::IntentEstimator(const IntentConfig& config)
+    : config_(validated(config)), generator_(config.topology) {}
 
 Intent IntentEstimator::fromGaze(const FilteredGaze& gaze, const geometry::CameraModel& fpv,
-                                 const geometry::CameraModel& depth_camera, const geometry::Pose& pose,
-                                 const geometry::DepthImage& depth, const traj::DistanceField* field) {
+                                 const geometry::CameraModel& depth_camera,
+                                 const geometry::Pose& pose, const geometry::DepthImage& depth,
+                                 const traj::DistanceField* field) {
   Intent out;
   if (gaze.state == GazeState::kLost) {
     out.reason = "gaze lost";
@@ -50,7 +56,8 @@ Intent IntentEstimator::fromGaze(const FilteredGaze& gaze, const geometry::Camer
   out.ray = gazeRay(gaze.pixel, fpv, pose);
   out.registration = registerGaze(gaze.pixel, fpv, depth_camera, pose, depth, config_.registration);
   const GazeRegistration& r = out.registration;
-  const std::optional<double> surface = r.hit_surface ? std::optional<double>(r.range) : std::nullopt;
+  const std::optional<double> surface =
+      r.hit_surface ? std::optional<double>(r.range) : std::nullopt;
   out.target = localTarget(out.ray, surface, config_.target, field);
   if (r.in_depth_image) {
     out.topology = generator_.generate(depth, depth_camera, pose, r.depth_pixel);
@@ -73,7 +80,8 @@ Intent IntentEstimator::fromRc(const RcSticks& sticks, const geometry::CameraMod
   }
   out.valid = true;
   out.ray = {pose.position, *direction};
-  const std::optional<double> surface = surfaceAlongRay(out.ray, depth_camera, pose, depth, config_.registration);
+  const std::optional<double> surface =
+      surfaceAlongRay(out.ray, depth_camera, pose, depth, config_.registration);
   // No pass_shift for the sticks: it answers the eye's fixation noise (a gaze meant for the gap
   // lands on the thin tree in front of it); the stick points the drone, and what it points at
   // stops it, as in the baseline the paper compares with. (Seen: an RC target let through a

@@ -32,18 +32,20 @@ struct IntentConfig {
   void setPerceptionRange(double min_range, double max_range);
 };
 
-// Empty when valid, else the first problem, prefixed by its part ("topology.eps: must be positive").
+// Empty when valid, else the first problem, prefixed by its part ("topology.eps: must be
+// positive").
 std::string validate(const IntentConfig& config);
 
 struct Intent {
-  bool valid = false;   // false: no direction (gaze lost or off the FPV image, sticks centred); see reason
-  std::string reason;   // why not valid
+  bool valid =
+      false;  // false: no direction (gaze lost or off the FPV image, sticks centred); see reason
+  std::string reason;                                           // why not valid
   Ray3 ray{Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX()};  // the intent ray in the world
-  GazeRegistration registration;  // gaze only
-  TopologyClusters topology;      // gaze only: Algorithm 1's cluster set C
-  bool topology_ran = false;      // false when g_D fell outside the depth image
+  GazeRegistration registration;                                // gaze only
+  TopologyClusters topology;  // gaze only: Algorithm 1's cluster set C
+  bool topology_ran = false;  // false when g_D fell outside the depth image
   LocalTarget target;
-  TopologicalPath path;           // start -> waypoints -> local target
+  TopologicalPath path;  // start -> waypoints -> local target
 };
 
 class IntentEstimator {
@@ -54,13 +56,15 @@ class IntentEstimator {
   // The gaze intent from the filtered gaze at the drone's pose. `field` (the map) moves the local
   // target off obstacles it knows of; none: only the depth image does. Throws std::invalid_argument
   // when the depth image does not match the depth camera.
-  Intent fromGaze(const FilteredGaze& gaze, const geometry::CameraModel& fpv, const geometry::CameraModel& depth_camera,
-                  const geometry::Pose& pose, const geometry::DepthImage& depth, const traj::DistanceField* field = nullptr);
+  Intent fromGaze(const FilteredGaze& gaze, const geometry::CameraModel& fpv,
+                  const geometry::CameraModel& depth_camera, const geometry::Pose& pose,
+                  const geometry::DepthImage& depth, const traj::DistanceField* field = nullptr);
 
   // The RC-only baseline: the stick direction from the drone's position, the same local target,
   // a straight path (no gaze, no Algorithm 1).
-  Intent fromRc(const RcSticks& sticks, const geometry::CameraModel& depth_camera, const geometry::Pose& pose,
-                const geometry::DepthImage& depth, const traj::DistanceField* field = nullptr) const;
+  Intent fromRc(const RcSticks& sticks, const geometry::CameraModel& depth_camera,
+                const geometry::Pose& pose, const geometry::DepthImage& depth,
+                const traj::DistanceField* field = nullptr) const;
 
  private:
   IntentConfig config_;

@@ -6,17 +6,21 @@
 namespace gpa::intent {
 
 std::string validate(const LocalTargetConfig& c) {
-  if (!(std::isfinite(c.perception_range) && c.perception_range > 0.0)) return "perception_range: must be positive";
+  if (!(std::isfinite(c.perception_range) && c.perception_range > 0.0))
+    return "perception_range: must be positive";
   if (!(std::isfinite(c.standoff) && c.standoff >= 0.0)) return "standoff: must not be negative";
   if (!(std::isfinite(c.min_range) && c.min_range >= 0.0 && c.min_range <= c.perception_range)) {
     return "min_range: must lie in [0, perception_range]";
   }
   if (!(std::isfinite(c.clearance) && c.clearance >= 0.0)) return "clearance: must not be negative";
-  if (!(std::isfinite(c.surface_distance) && c.surface_distance >= 0.0)) return "surface_distance: must not be negative";
+  if (!(std::isfinite(c.surface_distance) && c.surface_distance >= 0.0))
+    return "surface_distance: must not be negative";
   if (!(std::isfinite(c.step) && c.step > 0.0)) return "step: must be positive";
   if (!(std::isfinite(c.max_shift) && c.max_shift >= 0.0)) return "max_shift: must not be negative";
-  if (!(std::isfinite(c.pass_shift) && c.pass_shift >= 0.0)) return "pass_shift: must not be negative";
-  if (!(std::isfinite(c.pass_clearance) && c.pass_clearance >= 0.0)) return "pass_clearance: must not be negative";
+  if (!(std::isfinite(c.pass_shift) && c.pass_shift >= 0.0))
+    return "pass_shift: must not be negative";
+  if (!(std::isfinite(c.pass_clearance) && c.pass_clearance >= 0.0))
+    return "pass_clearance: must not be negative";
   return {};
 }
 
@@ -25,7 +29,8 @@ namespace {
 // Whether the obstacle the ray meets at range r ends within pass_shift to the left or right of
 // the ray: some point that far aside, at the same range, keeps pass_clearance. Only sideways (a
 // floor or a ceiling met by the ray is never passed; neither is a wall).
-bool passable(const Ray3& ray, double r, const LocalTargetConfig& c, const traj::DistanceField& field) {
+bool passable(const Ray3& ray, double r, const LocalTargetConfig& c,
+              const traj::DistanceField& field) {
   if (c.pass_shift <= 0.0) return false;
   Eigen::Vector3d side = ray.direction.cross(Eigen::Vector3d::UnitZ());
   if (side.norm() < 1e-6) return false;  // looking straight up or down: no left or right
@@ -40,8 +45,8 @@ bool passable(const Ray3& ray, double r, const LocalTargetConfig& c, const traj:
 
 }  // namespace
 
-LocalTarget localTarget(const Ray3& ray, std::optional<double> surface_range, const LocalTargetConfig& c,
-                        const traj::DistanceField* field) {
+LocalTarget localTarget(const Ray3& ray, std::optional<double> surface_range,
+                        const LocalTargetConfig& c, const traj::DistanceField* field) {
   LocalTarget t;
   double range = c.perception_range;
   if (surface_range && *surface_range - c.standoff < range) {
@@ -56,10 +61,13 @@ LocalTarget localTarget(const Ray3& ray, std::optional<double> surface_range, co
     // The first surface of the map along the ray that stops it, if it comes before the depth
     // image's (a narrow obstacle is passed: the march goes on behind it).
     for (double r = c.min_range; r <= range; r += c.step) {
-      if (field->evaluate(ray.origin + r * ray.direction, 0.0).distance >= c.surface_distance) continue;
+      if (field->evaluate(ray.origin + r * ray.direction, 0.0).distance >= c.surface_distance)
+        continue;
       if (passable(ray, r, c, *field)) {
         ++t.passed;
-        while (r <= range && field->evaluate(ray.origin + r * ray.direction, 0.0).distance < c.surface_distance) r += c.step;
+        while (r <= range &&
+               field->evaluate(ray.origin + r * ray.direction, 0.0).distance < c.surface_distance)
+          r += c.step;
         continue;
       }
       range = std::max(c.min_range, r - c.standoff);

@@ -5,10 +5,10 @@
 // and stops short of it, on the same side of everything else. (The authors' code searches a
 // 5 x 5 x 5 fan of other directions instead, which can change the intended topology.)
 // Except a narrow obstacle: with a map, a surface whose obstacle ends within pass_shift to the
-// left or right of the ray, with room for the drone (a pillar, a tree, a ring's rim) does not stop the ray. The paper's
-// target always lies at the perception range, and its topological path takes the drone past what
-// the gaze rests on; a gaze about 1 degree off a far gap lands on the thin tree in front of it
-// as often as not, and stopping there would halt the drone in every forest.
+// left or right of the ray, with room for the drone (a pillar, a tree, a ring's rim) does not stop
+// the ray. The paper's target always lies at the perception range, and its topological path takes
+// the drone past what the gaze rests on; a gaze about 1 degree off a far gap lands on the thin tree
+// in front of it as often as not, and stopping there would halt the drone in every forest.
 #pragma once
 
 #include <Eigen/Core>
@@ -45,18 +45,19 @@ std::string validate(const LocalTargetConfig& config);
 
 struct LocalTarget {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // world frame
-  double range = 0.0;        // m along the ray
-  bool moved = false;        // moved back from the perception range (the ray was blocked)
-  bool clear = true;         // false: no point of the ray beyond min_range, and none within
-                             // max_shift of it, keeps the clearance
-  bool shifted = false;      // moved off the ray to a clear point (the ray grazes an obstacle)
-  int passed = 0;            // narrow obstacles the ray met and was let through (pass_shift)
+  double range = 0.0;                               // m along the ray
+  bool moved = false;    // moved back from the perception range (the ray was blocked)
+  bool clear = true;     // false: no point of the ray beyond min_range, and none within
+                         // max_shift of it, keeps the clearance
+  bool shifted = false;  // moved off the ray to a clear point (the ray grazes an obstacle)
+  int passed = 0;        // narrow obstacles the ray met and was let through (pass_shift)
 };
 
 // `surface_range`: where the ray meets the measured surface (surfaceAlongRay), if it does.
 // `field`: the map's distance field, or none; where the ray meets a surface of the map first,
 // that surface stops it the same way.
-LocalTarget localTarget(const Ray3& ray, std::optional<double> surface_range, const LocalTargetConfig& config,
+LocalTarget localTarget(const Ray3& ray, std::optional<double> surface_range,
+                        const LocalTargetConfig& config,
                         const traj::DistanceField* field = nullptr);
 
 }  // namespace gpa::intent

@@ -3,19 +3,23 @@
 #include <algorithm>
 #include <array>
 #include <bit>
-#include <limits>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace gpa::intent {
 std::string validate(const TopologicalPathConfig& c) {
   if (!(std::isfinite(c.min_depth) && c.min_depth >= 0.0)) return "min_depth: must not be negative";
-  if (!(std::isfinite(c.max_depth) && c.max_depth > c.min_depth)) return "max_depth: must exceed min_depth";
+  if (!(std::isfinite(c.max_depth) && c.max_depth > c.min_depth))
+    return "max_depth: must exceed min_depth";
   if (c.pixel_stride < 1 || c.pixel_stride > 16) return "pixel_stride: must lie in [1, 16]";
   if (!(std::isfinite(c.eps) && c.eps > 0.0)) return "eps: must be positive";
-  if (c.min_points < 1 || c.min_points > 9) return "min_points: must lie in [1, 9] (a sample and its 8 neighbours)";
-  if (!(std::isfinite(c.min_cluster_area) && c.min_cluster_area >= 0.0)) return "min_cluster_area: must not be negative";
-  if (c.ground_height && !std::isfinite(*c.ground_height)) return "ground_height: not a finite number";
+  if (c.min_points < 1 || c.min_points > 9)
+    return "min_points: must lie in [1, 9] (a sample and its 8 neighbours)";
+  if (!(std::isfinite(c.min_cluster_area) && c.min_cluster_area >= 0.0))
+    return "min_cluster_area: must not be negative";
+  if (c.ground_height && !std::isfinite(*c.ground_height))
+    return "ground_height: not a finite number";
   if (!(std::isfinite(c.min_waypoint_spacing) && c.min_waypoint_spacing > 0.0)) {
     return "min_waypoint_spacing: must be positive";
   }
@@ -24,18 +28,24 @@ std::string validate(const TopologicalPathConfig& c) {
 
 const char* toString(ClusterRole role) {
   switch (role) {
-    case ClusterRole::kHit: return "hit";
-    case ClusterRole::kMargin1: return "margin1";
-    case ClusterRole::kMargin2: return "margin2";
+    case ClusterRole::kHit:
+      return "hit";
+    case ClusterRole::kMargin1:
+      return "margin1";
+    case ClusterRole::kMargin2:
+      return "margin2";
   }
   return "unknown";
 }
 
-TopologicalPathGenerator::TopologicalPathGenerator(const TopologicalPathConfig& config) : config_(config) {
-  if (const std::string e = validate(config); !e.empty()) throw std::invalid_argument("topological path config: " + e);
+TopologicalPathGenerator::TopologicalPathGenerator(const TopologicalPathConfig& config)
+    : config_(config) {
+  if (const std::string e = validate(config); !e.empty())
+    throw std::invalid_argument("topological path config: " + e);
 }
 
-void TopologicalPathGenerator::prepare(const geometry::DepthImage& depth, const geometry::CameraModel& camera,
+void TopologicalPathGenerator::prepare(const geometry::DepthImage& depth,
+                                       const geometry::CameraModel& camera,
                                        const geometry::Pose& pose) {
   const int s = config_.pixel_stride;
   const int gw = (depth.width + s - 1) / s, gh = (depth.height + s - 1) / s;
@@ -59,8 +69,10 @@ void TopologicalPathGenerator::prepare(const geometry::DepthImage& depth, const 
   const auto& k = camera.intrinsics;
   ray_x_.assign(static_cast<std::size_t>(pw), 0.0f);
   ray_y_.assign(static_cast<std::size_t>(ph), 0.0f);
-  for (int u = 0; u < gw; ++u) ray_x_[static_cast<std::size_t>(u + 1)] = static_cast<float>((u * s - k.cx) / k.fx);
-  for (int v = 0; v < gh; ++v) ray_y_[static_cast<std::size_t>(v + 1)] = static_cast<float>((v * s - k.cy) / k.fy);
+  for (int u = 0; u < gw; ++u)
+    ray_x_[static_cast<std::size_t>(u + 1)] = static_cast<float>((u * s - k.cx) / k.fx);
+  for (int v = 0; v < gh; ++v)
+    ray_y_[static_cast<std::size_t>(v + 1)] = static_cast<float>((v * s - k.cy) / k.fy);
   world_from_camera_ = pose.worldFromBody() * camera.body_from_camera;
   fx_ = k.fx;
   fy_ = k.fy;
@@ -70,11 +82,14 @@ void TopologicalPathGenerator::prepare(const geometry::DepthImage& depth, const 
   const float ground_z0 = static_cast<float>(world_from_camera_.translation().z());
   const bool ground = config_.ground_height.has_value();
   const float ground_height = ground ? static_cast<float>(*config_.ground_height) : 0.0f;
-  const float lo = static_cast<float>(config_.min_depth), hi = static_cast<float>(config_.max_depth);
+  const float lo = static_cast<float>(config_.min_depth),
+              hi = static_cast<float>(config_.max_depth);
   const float gx = ground_row.x(), gy = ground_row.y(), gz = ground_row.z();
   const float* RX = ray_x_.data() + 1;
   for (int v = 0; v < gh; ++v) {
-    const float* drow = depth.depth.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(s) * static_cast<std::size_t>(depth.width);
+    const float* drow = depth.depth.data() + static_cast<std::size_t>(v) *
+                                                 static_cast<std::size_t>(s) *
+                                                 static_cast<std::size_t>(depth.width);
     float* zs = z_.data() + static_cast<std::size_t>(v + 1) * static_cast<std::size_t>(pw) + 1;
     const float ry = ray_y_[static_cast<std::size_t>(v + 1)];
     for (int u = 0; u < gw; ++u) {
@@ -102,11 +117,14 @@ void TopologicalPathGenerator::prepare(const geometry::DepthImage& depth, const 
       const float* __restrict z = Z + row;
       const float* __restrict zq = Z + row + static_cast<std::size_t>(dv * pw) + du;
       const float* __restrict rq = R + du;
-      const float ry = ray_y_[static_cast<std::size_t>(v)], ryq = ray_y_[static_cast<std::size_t>(v + dv)];
+      const float ry = ray_y_[static_cast<std::size_t>(v)],
+                  ryq = ray_y_[static_cast<std::size_t>(v + dv)];
       const auto b = static_cast<std::uint8_t>(1u << bit);
       for (int u = 1; u <= gw; ++u) {
-        const float dx = R[u] * z[u] - rq[u] * zq[u], dy = ry * z[u] - ryq * zq[u], dz = z[u] - zq[u];
-        f[u] = static_cast<std::uint8_t>(f[u] | (dx * dx + dy * dy + dz * dz <= eps2 ? b : 0));  // false with NaN
+        const float dx = R[u] * z[u] - rq[u] * zq[u], dy = ry * z[u] - ryq * zq[u],
+                    dz = z[u] - zq[u];
+        f[u] = static_cast<std::uint8_t>(
+            f[u] | (dx * dx + dy * dy + dz * dz <= eps2 ? b : 0));  // false with NaN
       }
     }
   }
@@ -123,14 +141,15 @@ void TopologicalPathGenerator::prepare(const geometry::DepthImage& depth, const 
     const std::uint8_t* up = f - pw;
     const float* z = Z + row;
     for (int u = 1; u <= gw; ++u) {
-      const unsigned m = f[u] | (f[u - 1] & 1u) << 4 | (up[u] >> 1 & 1u) << 5 | (up[u - 1] >> 2 & 1u) << 6 |
-                         (up[u + 1] >> 3 & 1u) << 7;
+      const unsigned m = f[u] | (f[u - 1] & 1u) << 4 | (up[u] >> 1 & 1u) << 5 |
+                         (up[u - 1] >> 2 & 1u) << 6 | (up[u + 1] >> 3 & 1u) << 7;
       // popcount of a byte, branch- and table-free so the loop vectorises
       unsigned c = m - (m >> 1 & 0x55u);
       c = (c & 0x33u) + (c >> 2 & 0x33u);
       c = (c + (c >> 4)) & 0x0fu;
       M[row + static_cast<std::size_t>(u)] = static_cast<std::uint8_t>(m);
-      C[row + static_cast<std::size_t>(u)] = static_cast<std::uint8_t>((z[u] == z[u]) & (static_cast<int>(c) >= min_neighbours));
+      C[row + static_cast<std::size_t>(u)] =
+          static_cast<std::uint8_t>((z[u] == z[u]) & (static_cast<int>(c) >= min_neighbours));
     }
   }
 }
@@ -171,8 +190,8 @@ void TopologicalPathGenerator::cluster(int anchor, Cluster& out) {
     // loop below runs only over eps-neighbours still to claim (noise from an earlier non-core
     // anchor included): usually none or one.
     const std::uint8_t* c = clustered + i;
-    const unsigned done = c[1] | c[pw] << 1 | c[pw + 1] << 2 | c[pw - 1] << 3 | c[-1] << 4 | c[-pw] << 5 |
-                          c[-pw - 1] << 6 | c[-pw + 1] << 7;
+    const unsigned done = c[1] | c[pw] << 1 | c[pw + 1] << 2 | c[pw - 1] << 3 | c[-1] << 4 |
+                          c[-pw] << 5 | c[-pw - 1] << 6 | c[-pw + 1] << 7;
     for (unsigned m = mask[i] & ~done; m != 0; m &= m - 1) {
       const int k = std::countr_zero(m);
       clustered[static_cast<std::ptrdiff_t>(i) + offsets[k]] = 1;
@@ -182,26 +201,30 @@ void TopologicalPathGenerator::cluster(int anchor, Cluster& out) {
   out.points = count;
   out.area = sz2 * static_cast<double>(s) * s / (fx_ * fy_);  // each sample covers (s z / f)^2
   out.center = world_from_camera_ * (Eigen::Vector3d(sx, sy, sz) / count);
-  out.bbox = Eigen::Vector4i((u0 - 1) * s, (v0 - 1) * s, (u1 - 1) * s + s - 1, (v1 - 1) * s + s - 1);
+  out.bbox =
+      Eigen::Vector4i((u0 - 1) * s, (v0 - 1) * s, (u1 - 1) * s + s - 1, (v1 - 1) * s + s - 1);
 }
 
-const TopologyClusters& TopologicalPathGenerator::generate(const geometry::DepthImage& depth,
-                                                           const geometry::CameraModel& depth_camera,
-                                                           const geometry::Pose& pose, const Eigen::Vector2d& g_D) {
+const TopologyClusters& TopologicalPathGenerator::generate(
+    const geometry::DepthImage& depth, const geometry::CameraModel& depth_camera,
+    const geometry::Pose& pose, const Eigen::Vector2d& g_D) {
   const auto& k = depth_camera.intrinsics;
   if (depth.width != k.width || depth.height != k.height ||
-      depth.depth.size() != static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height)) {
-    throw std::invalid_argument("depth image is " + std::to_string(depth.width) + " x " + std::to_string(depth.height) +
-                                ", the depth camera is " + std::to_string(k.width) + " x " + std::to_string(k.height));
+      depth.depth.size() !=
+          static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height)) {
+    throw std::invalid_argument("depth image is " + std::to_string(depth.width) + " x " +
+                                std::to_string(depth.height) + ", the depth camera is " +
+                                std::to_string(k.width) + " x " + std::to_string(k.height));
   }
-  if (!g_D.allFinite() || !depth_camera.inImage(g_D)) throw std::invalid_argument("g_D: outside the depth image");
+  if (!g_D.allFinite() || !depth_camera.inImage(g_D))
+    throw std::invalid_argument("g_D: outside the depth image");
   prepare(depth, depth_camera, pose);
   result_ = {};
   const int W = k.width, H = k.height;
   // The bounding-box test in image space, on the pixels the member samples stand for.
   auto contains = [&](const Eigen::Vector4i& b) {
-    return g_D.x() >= b(0) - 0.5 && g_D.x() <= std::min(b(2), W - 1) + 0.5 && g_D.y() >= b(1) - 0.5 &&
-           g_D.y() <= std::min(b(3), H - 1) + 0.5;
+    return g_D.x() >= b(0) - 0.5 && g_D.x() <= std::min(b(2), W - 1) + 0.5 &&
+           g_D.y() >= b(1) - 0.5 && g_D.y() <= std::min(b(3), H - 1) + 0.5;
   };
   const int s = config_.pixel_stride;
   const int seed_u = std::clamp(static_cast<int>(std::lround(g_D.x() / s)), 0, grid_w_ - 1);
@@ -228,8 +251,8 @@ const TopologyClusters& TopologicalPathGenerator::generate(const geometry::Depth
     }
     // M = Merge(c_m1, c_temp): the union of the two boxes.
     const Eigen::Vector4i& b = *margin1_box;
-    const Eigen::Vector4i m(std::min(b(0), c_temp.bbox(0)), std::min(b(1), c_temp.bbox(1)), std::max(b(2), c_temp.bbox(2)),
-                            std::max(b(3), c_temp.bbox(3)));
+    const Eigen::Vector4i m(std::min(b(0), c_temp.bbox(0)), std::min(b(1), c_temp.bbox(1)),
+                            std::max(b(2), c_temp.bbox(2)), std::max(b(3), c_temp.bbox(3)));
     if (!contains(m)) return false;
     c_temp.role = ClusterRole::kMargin2;
     result_.clusters.push_back(c_temp);
@@ -263,15 +286,16 @@ const TopologyClusters& TopologicalPathGenerator::generate(const geometry::Depth
     const int vlo = std::max(0, seed_v - r + 1), vhi = std::min(grid_h_ - 1, seed_v + r - 1);
     if (r > 0 && vhi >= vlo) {
       if (seed_u - r >= 0 && scan(at(seed_u - r, vlo), padded_w_, vhi - vlo + 1)) return result_;
-      if (seed_u + r < grid_w_ && scan(at(seed_u + r, vlo), padded_w_, vhi - vlo + 1)) return result_;
+      if (seed_u + r < grid_w_ && scan(at(seed_u + r, vlo), padded_w_, vhi - vlo + 1))
+        return result_;
     }
   }
   return result_;
 }
 
 TopologicalPath topologicalPath(const std::vector<Cluster>& clusters, const Eigen::Vector3d& start,
-                                const Eigen::Vector3d& gaze_point, const Eigen::Vector3d& local_target,
-                                double min_waypoint_spacing) {
+                                const Eigen::Vector3d& gaze_point,
+                                const Eigen::Vector3d& local_target, double min_waypoint_spacing) {
   TopologicalPath out;
   out.path.push_back(start);
   const Eigen::Vector3d line = gaze_point - start;

@@ -38,13 +38,13 @@
 namespace gpa::intent {
 
 struct TopologicalPathConfig {
-  double min_depth = 0.2;         // m: the perception range [min_depth, max_depth]; pixels outside
-  double max_depth = 4.5;         //    it are not obstacles (the paper's "maximum reliable range")
-  int pixel_stride = 2;           // Algorithm 1 samples every stride-th pixel in u and v (1: all)
-  double eps = 0.2;               // m, DBSCAN's eps between back-projected points
-  int min_points = 5;             // DBSCAN's minPts: a core point has this many neighbours (itself
-                                  // included; an interior sample has 9, an edge 6, a corner 4)
-  double min_cluster_area = 0.02; // m^2 of surface; smaller clusters are noise (speckle, dust)
+  double min_depth = 0.2;          // m: the perception range [min_depth, max_depth]; pixels outside
+  double max_depth = 4.5;          //    it are not obstacles (the paper's "maximum reliable range")
+  int pixel_stride = 2;            // Algorithm 1 samples every stride-th pixel in u and v (1: all)
+  double eps = 0.2;                // m, DBSCAN's eps between back-projected points
+  int min_points = 5;              // DBSCAN's minPts: a core point has this many neighbours (itself
+                                   // included; an interior sample has 9, an edge 6, a corner 4)
+  double min_cluster_area = 0.02;  // m^2 of surface; smaller clusters are noise (speckle, dust)
   // Points whose world z lies below this are ground, not obstacles: a floor would otherwise join
   // every pillar standing on it into one cluster. Empty: no ground removal.
   std::optional<double> ground_height = 0.1;
@@ -62,8 +62,8 @@ struct Cluster {
   ClusterRole role = ClusterRole::kHit;
   Eigen::Vector4i bbox = Eigen::Vector4i::Zero();  // u0, v0, u1, v1: depth-image pixels, inclusive
   Eigen::Vector3d center = Eigen::Vector3d::Zero();  // world frame: the centroid of its points
-  int points = 0;       // member samples (every stride-th pixel)
-  double area = 0.0;    // m^2 of surface the members cover
+  int points = 0;                                    // member samples (every stride-th pixel)
+  double area = 0.0;                                 // m^2 of surface the members cover
 };
 
 // The result of Algorithm 1: the cluster set C in the order found, and how the search ended.
@@ -77,33 +77,37 @@ struct TopologyClusters {
 // Algorithm 1 with its buffers preallocated for one image size (reallocated when it changes).
 class TopologicalPathGenerator {
  public:
-  explicit TopologicalPathGenerator(const TopologicalPathConfig& config = {});  // throws std::invalid_argument
+  explicit TopologicalPathGenerator(
+      const TopologicalPathConfig& config = {});  // throws std::invalid_argument
   const TopologicalPathConfig& config() const { return config_; }
 
-  // Algorithm 1 on `depth` (seen by `depth_camera` at `pose`) from g_D. Throws std::invalid_argument
-  // when the image does not match the camera or g_D lies outside the image.
-  const TopologyClusters& generate(const geometry::DepthImage& depth, const geometry::CameraModel& depth_camera,
+  // Algorithm 1 on `depth` (seen by `depth_camera` at `pose`) from g_D. Throws
+  // std::invalid_argument when the image does not match the camera or g_D lies outside the image.
+  const TopologyClusters& generate(const geometry::DepthImage& depth,
+                                   const geometry::CameraModel& depth_camera,
                                    const geometry::Pose& pose, const Eigen::Vector2d& g_D);
 
  private:
   // One frame's samples on a grid padded by one sample on every side (padding and samples that
   // are not obstacle points hold NaN, so every distance test with them fails), in plain arrays so
   // the per-sample passes vectorise.
-  void prepare(const geometry::DepthImage& depth, const geometry::CameraModel& camera, const geometry::Pose& pose);
+  void prepare(const geometry::DepthImage& depth, const geometry::CameraModel& camera,
+               const geometry::Pose& pose);
   // DBSCAN from a core anchor over the precomputed neighbour masks (one cluster).
   void cluster(int anchor, Cluster& out);
 
   TopologicalPathConfig config_;
   TopologyClusters result_;
   int grid_w_ = 0, grid_h_ = 0, padded_w_ = 0;
-  std::vector<float> z_;                // depth per padded sample (NaN: not an obstacle point)
-  std::vector<std::uint8_t> forward_;   // eps-edges to the E, S, SE, SW neighbours (bits 0-3)
-  std::vector<std::uint8_t> mask_;      // eps-edges to all 8 neighbours (bit k: offsets_[k])
-  std::vector<std::uint8_t> core_;      // 1: a core point
-  std::vector<std::uint8_t> clustered_; // 1: a member of a cluster ("labelled clustered")
-  std::vector<std::int32_t> stack_;     // DBSCAN expansion
-  std::vector<float> ray_x_, ray_y_;    // (u - cx) / fx per padded column, (v - cy) / fy per padded row
-  int offsets_[8] = {};                 // E, S, SE, SW, W, N, NW, NE in padded linear units
+  std::vector<float> z_;                 // depth per padded sample (NaN: not an obstacle point)
+  std::vector<std::uint8_t> forward_;    // eps-edges to the E, S, SE, SW neighbours (bits 0-3)
+  std::vector<std::uint8_t> mask_;       // eps-edges to all 8 neighbours (bit k: offsets_[k])
+  std::vector<std::uint8_t> core_;       // 1: a core point
+  std::vector<std::uint8_t> clustered_;  // 1: a member of a cluster ("labelled clustered")
+  std::vector<std::int32_t> stack_;      // DBSCAN expansion
+  std::vector<float> ray_x_,
+      ray_y_;            // (u - cx) / fx per padded column, (v - cy) / fy per padded row
+  int offsets_[8] = {};  // E, S, SE, SW, W, N, NW, NE in padded linear units
   Eigen::Isometry3d world_from_camera_ = Eigen::Isometry3d::Identity();
   double fx_ = 1.0, fy_ = 1.0;
 };
@@ -116,7 +120,7 @@ struct TopologicalPath {
   std::vector<Eigen::Vector3d> path;  // start, waypoints..., local target
 };
 TopologicalPath topologicalPath(const std::vector<Cluster>& clusters, const Eigen::Vector3d& start,
-                                const Eigen::Vector3d& gaze_point, const Eigen::Vector3d& local_target,
-                                double min_waypoint_spacing);
+                                const Eigen::Vector3d& gaze_point,
+                                const Eigen::Vector3d& local_target, double min_waypoint_spacing);
 
 }  // namespace gpa::intent

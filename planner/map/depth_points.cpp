@@ -4,12 +4,15 @@
 
 namespace gpa::map {
 
-std::vector<Eigen::Vector3f> depthToWorldPoints(const geometry::DepthImage& depth, const geometry::CameraModel& camera,
-                                                const geometry::Pose& pose, const DepthPointsConfig& config) {
+std::vector<Eigen::Vector3f> depthToWorldPoints(const geometry::DepthImage& depth,
+                                                const geometry::CameraModel& camera,
+                                                const geometry::Pose& pose,
+                                                const DepthPointsConfig& config) {
   const Eigen::Isometry3d world_from_camera = pose.worldFromBody() * camera.body_from_camera;
   const int step = config.pixel_skip < 1 ? 1 : config.pixel_skip;
   std::vector<Eigen::Vector3f> points;
-  points.reserve(static_cast<size_t>(depth.width / step + 1) * static_cast<size_t>(depth.height / step + 1));
+  points.reserve(static_cast<size_t>(depth.width / step + 1) *
+                 static_cast<size_t>(depth.height / step + 1));
   for (int v = 0; v < depth.height; v += step) {
     for (int u = 0; u < depth.width; u += step) {
       const double z = depth.at(u, v);

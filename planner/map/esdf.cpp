@@ -3,8 +3,8 @@
 // for both signs (squared distance to the nearest occupied voxel, "pos", and to the nearest free
 // voxel, "neg") and combined into the signed field of esdf.hpp.
 //
-// Passes, all on exact integer squared distances in voxel units; split into shares (Workers) the slabs
-// (passes 1-2) and then the column blocks (passes 3-4) are dealt out in turn, each share with
+// Passes, all on exact integer squared distances in voxel units; split into shares (Workers) the
+// slabs (passes 1-2) and then the column blocks (passes 3-4) are dealt out in turn, each share with
 // its own line scratch (every line is transformed exactly, so the field does not depend on it):
 //   1. y, per z-slab: a forward and a backward scan give the 1-D distance along y to the nearest
 //      site (binary input needs no envelope); rows of x are the inner loop, so it vectorises.
@@ -115,7 +115,8 @@ bool Esdf::searchLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch
 // Search first, the envelope when the search would go past kMaxRho; after a fallback the next
 // lines of the same pass and sign go straight to the envelope, 8 of them, doubling (to 256) while
 // the searches keep failing.
-void Esdf::transformLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s, Backoff& b) {
+void Esdf::transformLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s,
+                         Backoff& b) {
   if (b.wait > 0) {
     --b.wait;
   } else if (searchLine(f, stride, n, s)) {

@@ -66,7 +66,7 @@ class Esdf final : public traj::DistanceField {
 
  private:
   VoxelBox box_;
-  std::vector<float> distance_;  // metres, x fastest (VoxelBox::linear)
+  std::vector<float> distance_;                      // metres, x fastest (VoxelBox::linear)
   std::optional<double> solid_below_, solid_above_;  // from the occupancy (see above)
   // for evaluate(): the box's faces, 1 / resolution, the last centre and cell per axis, and the
   // step to the next voxel per axis (0 on an axis one voxel thick)
@@ -94,7 +94,8 @@ class Esdf final : public traj::DistanceField {
 
   static void envelopeLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s);
   static bool searchLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s);
-  static void transformLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s, Backoff& backoff);
+  static void transformLine(std::int32_t* f, std::ptrdiff_t stride, int n, LineScratch& s,
+                            Backoff& backoff);
   void slabPasses(const std::uint8_t* occupied, int z, LineScratch& s);
   void finish(const std::uint8_t* occupied, std::ptrdiff_t begin, std::ptrdiff_t n);
   void interpolate(const Eigen::Vector3d& c, double& value, Eigen::Vector3d& gradient) const;

@@ -10,18 +10,25 @@ namespace gpa::map {
 
 const char* toString(GridPathStatus s) {
   switch (s) {
-    case GridPathStatus::kFound: return "found";
-    case GridPathStatus::kStartOutsideWindow: return "start_outside_window";
-    case GridPathStatus::kGoalOutsideWindow: return "goal_outside_window";
-    case GridPathStatus::kGoalBlocked: return "goal_blocked";
-    case GridPathStatus::kNoPath: return "no_path";
-    case GridPathStatus::kBudgetExceeded: return "budget_exceeded";
+    case GridPathStatus::kFound:
+      return "found";
+    case GridPathStatus::kStartOutsideWindow:
+      return "start_outside_window";
+    case GridPathStatus::kGoalOutsideWindow:
+      return "goal_outside_window";
+    case GridPathStatus::kGoalBlocked:
+      return "goal_blocked";
+    case GridPathStatus::kNoPath:
+      return "no_path";
+    case GridPathStatus::kBudgetExceeded:
+      return "budget_exceeded";
   }
   return "unknown";
 }
 
 // Samples a -> b at a quarter voxel.
-bool segmentFree(const LocalOccupancyGrid& grid, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+bool segmentFree(const LocalOccupancyGrid& grid, const Eigen::Vector3d& a,
+                 const Eigen::Vector3d& b) {
   const double step = 0.25 * grid.resolution();
   const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
   for (int i = 0; i <= n; ++i) {
@@ -30,8 +37,8 @@ bool segmentFree(const LocalOccupancyGrid& grid, const Eigen::Vector3d& a, const
   return true;
 }
 
-GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
-                              const GridPathSearchConfig& config) {
+GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vector3d& start,
+                              const Eigen::Vector3d& goal, const GridPathSearchConfig& config) {
   GridPathResult result;
   const VoxelBox& w = grid.window();
   const double res = grid.resolution();
@@ -62,7 +69,9 @@ GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vecto
   struct CostView {
     Workspace& ws;
     std::uint32_t seen;
-    float get(std::size_t i) const { return ws.stamp[i] >= seen ? ws.cost[i] : std::numeric_limits<float>::infinity(); }
+    float get(std::size_t i) const {
+      return ws.stamp[i] >= seen ? ws.cost[i] : std::numeric_limits<float>::infinity();
+    }
   };
   const CostView cost_of{ws, seen};
   auto closedAt = [&](std::size_t i) { return ws.stamp[i] == done; };
@@ -75,7 +84,8 @@ GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vecto
   auto local = [&](const Eigen::Vector3i& v) { return w.linear(v - w.min_index); };
   auto globalOf = [&](std::size_t i) -> Eigen::Vector3i {
     const auto nx = static_cast<std::size_t>(w.size.x()), ny = static_cast<std::size_t>(w.size.y());
-    return Eigen::Vector3i(static_cast<int>(i % nx), static_cast<int>((i / nx) % ny), static_cast<int>(i / (nx * ny))) +
+    return Eigen::Vector3i(static_cast<int>(i % nx), static_cast<int>((i / nx) % ny),
+                           static_cast<int>(i / (nx * ny))) +
            w.min_index;
   };
   auto heuristic = [&](const Eigen::Vector3i& v) {
@@ -97,7 +107,8 @@ GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vecto
     const float cost_i = ws.cost[i];
     ws.stamp[i] = done;
     if (i == gi) break;
-    if (++result.expansions > config.max_expansions) return {GridPathStatus::kBudgetExceeded, {}, result.expansions};
+    if (++result.expansions > config.max_expansions)
+      return {GridPathStatus::kBudgetExceeded, {}, result.expansions};
     const Eigen::Vector3i v = globalOf(i);
     const bool here_inflated = grid.inflated(v);
     for (int dz = -1; dz <= 1; ++dz)
@@ -121,7 +132,8 @@ GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vecto
   if (!closedAt(gi)) return {GridPathStatus::kNoPath, {}, result.expansions};
 
   std::vector<Eigen::Vector3d> raw;
-  for (std::int64_t i = static_cast<std::int64_t>(gi); i >= 0; i = parent[static_cast<std::size_t>(i)]) {
+  for (std::int64_t i = static_cast<std::int64_t>(gi); i >= 0;
+       i = parent[static_cast<std::size_t>(i)]) {
     raw.push_back(voxelCenter(globalOf(static_cast<std::size_t>(i)), res));
     if (static_cast<std::size_t>(i) == si) break;
   }

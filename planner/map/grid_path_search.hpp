@@ -20,11 +20,18 @@ struct GridPathSearchConfig {
   // A step into unknown space costs this many times a step into space seen free: unknown counts
   // as free, but a path the camera has seen is preferred (not one over a pillar's unseen top).
   double unknown_cost_factor = 2.0;
-  double min_vertex_spacing = 0.5;      // m; closer corners are merged where the shortcut stays
-                                        // clear of the inflated map
+  double min_vertex_spacing = 0.5;  // m; closer corners are merged where the shortcut stays
+                                    // clear of the inflated map
 };
 
-enum class GridPathStatus { kFound, kStartOutsideWindow, kGoalOutsideWindow, kGoalBlocked, kNoPath, kBudgetExceeded };
+enum class GridPathStatus {
+  kFound,
+  kStartOutsideWindow,
+  kGoalOutsideWindow,
+  kGoalBlocked,
+  kNoPath,
+  kBudgetExceeded
+};
 const char* toString(GridPathStatus status);
 
 struct GridPathResult {
@@ -34,11 +41,12 @@ struct GridPathResult {
 };
 
 // True if the straight segment a -> b crosses no inflated voxel (sampled at a quarter voxel).
-bool segmentFree(const LocalOccupancyGrid& grid, const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+bool segmentFree(const LocalOccupancyGrid& grid, const Eigen::Vector3d& a,
+                 const Eigen::Vector3d& b);
 
 // A* from start to goal on the inflated grid. The start voxel may itself be inflated (a vehicle
 // close to a wall); the search then first leaves the inflated zone. The goal must not be.
-GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
-                              const GridPathSearchConfig& config = {});
+GridPathResult searchGridPath(const LocalOccupancyGrid& grid, const Eigen::Vector3d& start,
+                              const Eigen::Vector3d& goal, const GridPathSearchConfig& config = {});
 
 }  // namespace gpa::map

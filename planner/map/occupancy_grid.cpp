@@ -18,9 +18,11 @@ bool inOpenUnit(double p) { return std::isfinite(p) && p > 0.0 && p < 1.0; }
 std::string validate(const LocalGridConfig& c) {
   if (!(std::isfinite(c.resolution) && c.resolution > 0.0)) return "resolution: must be positive";
   for (int a = 0; a < 3; ++a) {
-    if (!(std::isfinite(c.size(a)) && c.size(a) >= c.resolution)) return "size: every edge must be at least one voxel";
+    if (!(std::isfinite(c.size(a)) && c.size(a) >= c.resolution))
+      return "size: every edge must be at least one voxel";
   }
-  if (!(c.size.array() / c.resolution).allFinite() || (c.size.array() / c.resolution).prod() > 2e8) {
+  if (!(c.size.array() / c.resolution).allFinite() ||
+      (c.size.array() / c.resolution).prod() > 2e8) {
     return "size: more than 2e8 voxels";
   }
   if (!inOpenUnit(c.prob_hit) || c.prob_hit <= 0.5) return "prob_hit: must lie in (0.5, 1)";
@@ -33,14 +35,19 @@ std::string validate(const LocalGridConfig& c) {
   if (c.pixel_skip < 1) return "pixel_skip: must be at least 1";
   if (c.early_stop_run < 0) return "early_stop_run: must not be negative";
   if (!(std::isfinite(c.min_range) && c.min_range >= 0.0)) return "min_range: must not be negative";
-  if (!(std::isfinite(c.max_range) && c.max_range > c.min_range)) return "max_range: must exceed min_range";
-  if (!(std::isfinite(c.inflation_radius) && c.inflation_radius >= 0.0)) return "inflation_radius: must not be negative";
-  if (!(std::isfinite(c.surface_thickness) && c.surface_thickness >= 0.0 && c.surface_thickness <= 2.0)) {
+  if (!(std::isfinite(c.max_range) && c.max_range > c.min_range))
+    return "max_range: must exceed min_range";
+  if (!(std::isfinite(c.inflation_radius) && c.inflation_radius >= 0.0))
+    return "inflation_radius: must not be negative";
+  if (!(std::isfinite(c.surface_thickness) && c.surface_thickness >= 0.0 &&
+        c.surface_thickness <= 2.0)) {
     return "surface_thickness: must lie in [0, 2] m";
   }
   if (c.inflation_radius > 16.0 * c.resolution) return "inflation_radius: at most 16 voxels";
-  if (c.virtual_floor && !std::isfinite(*c.virtual_floor)) return "virtual_floor: not a finite number";
-  if (c.virtual_ceiling && !std::isfinite(*c.virtual_ceiling)) return "virtual_ceiling: not a finite number";
+  if (c.virtual_floor && !std::isfinite(*c.virtual_floor))
+    return "virtual_floor: not a finite number";
+  if (c.virtual_ceiling && !std::isfinite(*c.virtual_ceiling))
+    return "virtual_ceiling: not a finite number";
   if (c.virtual_floor && c.virtual_ceiling && !(*c.virtual_ceiling > *c.virtual_floor)) {
     return "virtual_ceiling: must lie above virtual_floor";
   }
@@ -48,9 +55,11 @@ std::string validate(const LocalGridConfig& c) {
 }
 
 LocalOccupancyGrid::LocalOccupancyGrid(const LocalGridConfig& config) : config_(config) {
-  if (const std::string e = validate(config); !e.empty()) throw std::invalid_argument("local grid config: " + e);
+  if (const std::string e = validate(config); !e.empty())
+    throw std::invalid_argument("local grid config: " + e);
   Eigen::Vector3i n;
-  for (int a = 0; a < 3; ++a) n(a) = std::max(1, static_cast<int>(std::ceil(config.size(a) / config.resolution - 1e-9)));
+  for (int a = 0; a < 3; ++a)
+    n(a) = std::max(1, static_cast<int>(std::ceil(config.size(a) / config.resolution - 1e-9)));
   ring_ = RingBuffer(n, config.resolution);
   log_hit_ = logit(config.prob_hit);
   log_miss_ = logit(config.prob_miss);
@@ -64,7 +73,9 @@ LocalOccupancyGrid::LocalOccupancyGrid(const LocalGridConfig& config) : config_(
   known_.assign(count, 0);
   frame_ = 0;
   const int r = static_cast<int>(std::floor(config.inflation_radius / config.resolution + 1e-9));
-  const double r2 = (config.inflation_radius / config.resolution) * (config.inflation_radius / config.resolution) + 1e-9;
+  const double r2 = (config.inflation_radius / config.resolution) *
+                        (config.inflation_radius / config.resolution) +
+                    1e-9;
   for (int z = -r; z <= r; ++z)
     for (int y = -r; y <= r; ++y)
       for (int x = -r; x <= r; ++x)
@@ -182,20 +193,24 @@ inline int floorToInt(double x) {
   return i - (x < i ? 1 : 0);
 }
 
-inline Eigen::Vector3i floorVoxel(const Eigen::Vector3d& p) { return {floorToInt(p.x()), floorToInt(p.y()), floorToInt(p.z())}; }
+inline Eigen::Vector3i floorVoxel(const Eigen::Vector3d& p) {
+  return {floorToInt(p.x()), floorToInt(p.y()), floorToInt(p.z())};
+}
 
 // Amanatides-Woo traversal of the voxels the segment a -> b (voxel coordinates) crosses after the
 // one a lies in, specialised for the ring: the linear slot moves by a fixed stride per step, and
 // the ring's wrap and the window's face are count-downs per axis, set up once per segment.
 // visit(slot) returns false to stop; returns the voxels visited. (The hot path of raycasting.)
 template <typename Visit>
-std::size_t marchRing(const RingBuffer& ring, const Eigen::Vector3d& a, const Eigen::Vector3d& b, Visit visit) {
+std::size_t marchRing(const RingBuffer& ring, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                      Visit visit) {
   const VoxelBox& w = ring.window();
   const Eigen::Vector3d dir = b - a;
   const Eigen::Vector3i v = floorVoxel(a);
   if (!w.contains(v)) return 0;
   int steps_left = (floorVoxel(b) - v).cwiseAbs().sum();
-  const std::ptrdiff_t stride[3] = {1, w.size.x(), static_cast<std::ptrdiff_t>(w.size.x()) * w.size.y()};
+  const std::ptrdiff_t stride[3] = {1, w.size.x(),
+                                    static_cast<std::ptrdiff_t>(w.size.x()) * w.size.y()};
   std::ptrdiff_t delta[3], wrap_jump[3];
   int to_face[3], to_wrap[3];
   double t_max[3], t_delta[3];
@@ -235,21 +250,23 @@ std::size_t marchRing(const RingBuffer& ring, const Eigen::Vector3d& a, const Ei
 
 }  // namespace
 
-void LocalOccupancyGrid::castRay(const Ray& ray, const Eigen::Vector3d& camera, IntegrationStats& stats) {
+void LocalOccupancyGrid::castRay(const Ray& ray, const Eigen::Vector3d& camera,
+                                 IntegrationStats& stats) {
   // The ray's own end voxel already has its vote (integrate); each voxel after it gets a miss,
   // and a run of early_stop_run voxels that other rays of the frame visited stops the ray.
   const int stop_run = config_.early_stop_run;
   int run = 0;
   stats.voxels_traversed += 1 + marchRing(ring_, ray.end, camera, [&](std::size_t slot) {
-    if (vote(slot, false)) {
-      run = 0;
-      return true;
-    }
-    return !(stop_run > 0 && ++run >= stop_run);
-  });
+                              if (vote(slot, false)) {
+                                run = 0;
+                                return true;
+                              }
+                              return !(stop_run > 0 && ++run >= stop_run);
+                            });
 }
 
-void LocalOccupancyGrid::thickenSurface(const Ray& ray, const Eigen::Vector3d& camera, double thickness) {
+void LocalOccupancyGrid::thickenSurface(const Ray& ray, const Eigen::Vector3d& camera,
+                                        double thickness) {
   const Eigen::Vector3d beyond = ray.end + (ray.end - camera).normalized() * thickness;
   marchRing(ring_, ray.end, beyond, [&](std::size_t slot) {
     vote(slot, true);  // no effect where this frame already voted
@@ -257,9 +274,11 @@ void LocalOccupancyGrid::thickenSurface(const Ray& ray, const Eigen::Vector3d& c
   });
 }
 
-const std::vector<Eigen::Vector4d>& LocalOccupancyGrid::pixelRays(const geometry::PinholeIntrinsics& k) {
-  const bool same = pixel_rays_key_.width == k.width && pixel_rays_key_.height == k.height && pixel_rays_key_.fx == k.fx &&
-                    pixel_rays_key_.fy == k.fy && pixel_rays_key_.cx == k.cx && pixel_rays_key_.cy == k.cy &&
+const std::vector<Eigen::Vector4d>& LocalOccupancyGrid::pixelRays(
+    const geometry::PinholeIntrinsics& k) {
+  const bool same = pixel_rays_key_.width == k.width && pixel_rays_key_.height == k.height &&
+                    pixel_rays_key_.fx == k.fx && pixel_rays_key_.fy == k.fy &&
+                    pixel_rays_key_.cx == k.cx && pixel_rays_key_.cy == k.cy &&
                     pixel_rays_skip_ == config_.pixel_skip && !pixel_rays_.empty();
   if (!same) {
     pixel_rays_.clear();
@@ -275,15 +294,21 @@ const std::vector<Eigen::Vector4d>& LocalOccupancyGrid::pixelRays(const geometry
   return pixel_rays_;
 }
 
-IntegrationStats LocalOccupancyGrid::integrate(const geometry::DepthImage& depth, const geometry::CameraModel& camera,
+IntegrationStats LocalOccupancyGrid::integrate(const geometry::DepthImage& depth,
+                                               const geometry::CameraModel& camera,
                                                const geometry::Pose& pose) {
-  if (const std::string e = geometry::validate(camera.intrinsics); !e.empty()) throw std::invalid_argument("camera." + e);
-  if (const std::string e = geometry::validate(pose); !e.empty()) throw std::invalid_argument("pose." + e);
-  if (!camera.body_from_camera.matrix().allFinite()) throw std::invalid_argument("camera.T_body_camera: not finite");
+  if (const std::string e = geometry::validate(camera.intrinsics); !e.empty())
+    throw std::invalid_argument("camera." + e);
+  if (const std::string e = geometry::validate(pose); !e.empty())
+    throw std::invalid_argument("pose." + e);
+  if (!camera.body_from_camera.matrix().allFinite())
+    throw std::invalid_argument("camera.T_body_camera: not finite");
   if (depth.width != camera.intrinsics.width || depth.height != camera.intrinsics.height ||
-      depth.depth.size() != static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height)) {
-    throw std::invalid_argument("depth image is " + std::to_string(depth.width) + " x " + std::to_string(depth.height) +
-                                ", the camera is " + std::to_string(camera.intrinsics.width) + " x " +
+      depth.depth.size() !=
+          static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height)) {
+    throw std::invalid_argument("depth image is " + std::to_string(depth.width) + " x " +
+                                std::to_string(depth.height) + ", the camera is " +
+                                std::to_string(camera.intrinsics.width) + " x " +
                                 std::to_string(camera.intrinsics.height));
   }
   IntegrationStats stats;
@@ -300,7 +325,8 @@ IntegrationStats LocalOccupancyGrid::integrate(const geometry::DepthImage& depth
   const double inv_res = 1.0 / config_.resolution;
   // The window in voxel coordinates, shrunk by a hair so that clipped ends floor inside it.
   const Eigen::Vector3d lo = ring_.window().min_index.cast<double>().array() + 1e-6;
-  const Eigen::Vector3d hi = (ring_.window().min_index + ring_.window().size).cast<double>().array() - 1e-6;
+  const Eigen::Vector3d hi =
+      (ring_.window().min_index + ring_.window().size).cast<double>().array() - 1e-6;
   const Eigen::Vector3d o = origin * inv_res;
   // Rays in voxel units: end = o + z * (R d) / resolution for the unit-depth pixel ray d.
   const Eigen::Matrix3d rotation = world_from_camera.linear() * inv_res;
@@ -308,7 +334,8 @@ IntegrationStats LocalOccupancyGrid::integrate(const geometry::DepthImage& depth
   const int skip = config_.pixel_skip;
   std::size_t ray_index = 0;
   for (int v = 0; v < depth.height; v += skip) {
-    const float* row = depth.depth.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(depth.width);
+    const float* row =
+        depth.depth.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(depth.width);
     for (int u = 0; u < depth.width; u += skip, ++ray_index) {
       double z = row[u];
       if (!(z > 0.0) || !std::isfinite(z)) continue;  // no return: no information
@@ -344,7 +371,8 @@ IntegrationStats LocalOccupancyGrid::integrate(const geometry::DepthImage& depth
       // ends in; a hit ray whose end voxel another ray already claimed is not kept for
       // traversal (EGO-Planner's skip).
       if (hit) {
-        if (!vote(ring_.linearSlot(floorVoxel(e)), true) && config_.skip_shared_end_voxels) continue;
+        if (!vote(ring_.linearSlot(floorVoxel(e)), true) && config_.skip_shared_end_voxels)
+          continue;
       }
       rays_.push_back({e, hit, true});
     }
@@ -353,7 +381,8 @@ IntegrationStats LocalOccupancyGrid::integrate(const geometry::DepthImage& depth
   // one per end voxel, like the surface rays. Every kept ray's end voxel then has its vote.
   for (Ray& r : rays_) {
     if (r.hit) continue;
-    r.traverse = vote(ring_.linearSlot(floorVoxel(r.end)), false) || !config_.skip_shared_end_voxels;
+    r.traverse =
+        vote(ring_.linearSlot(floorVoxel(r.end)), false) || !config_.skip_shared_end_voxels;
   }
   for (const Ray& r : rays_) {
     if (r.traverse) castRay(r, o, stats);
@@ -413,8 +442,9 @@ std::size_t LocalOccupancyGrid::markFree(const std::vector<Eigen::Vector3i>& vox
 std::vector<Eigen::Vector3i> LocalOccupancyGrid::voxels(VoxelState state) const {
   std::vector<Eigen::Vector3i> out;
   for (std::size_t s = 0; s < log_odds_.size(); ++s) {
-    const VoxelState here = !known_[s] ? VoxelState::kUnknown
-                                       : (occupiedLogOdds(log_odds_[s]) ? VoxelState::kOccupied : VoxelState::kFree);
+    const VoxelState here =
+        !known_[s] ? VoxelState::kUnknown
+                   : (occupiedLogOdds(log_odds_[s]) ? VoxelState::kOccupied : VoxelState::kFree);
     if (here == state) out.push_back(ring_.globalOf(s));
   }
   return out;
@@ -422,7 +452,8 @@ std::vector<Eigen::Vector3i> LocalOccupancyGrid::voxels(VoxelState state) const 
 
 bool LocalOccupancyGrid::virtualSolid(int z_index) const {
   const double zc = (z_index + 0.5) * config_.resolution;
-  return (config_.virtual_floor && zc < *config_.virtual_floor) || (config_.virtual_ceiling && zc > *config_.virtual_ceiling);
+  return (config_.virtual_floor && zc < *config_.virtual_floor) ||
+         (config_.virtual_ceiling && zc > *config_.virtual_ceiling);
 }
 
 VoxelState LocalOccupancyGrid::state(const Eigen::Vector3i& voxel) const {
@@ -476,9 +507,12 @@ void LocalOccupancyGrid::extractOccupancy(BinaryOccupancy& out, int solid_layers
   out.box.min_index.z() = z0;
   out.box.size.z() = z1 - z0;
   out.occupied.resize(out.box.count());
-  std::vector<std::size_t> sx(static_cast<std::size_t>(w.size.x())), sy(static_cast<std::size_t>(w.size.y()));
-  for (int x = 0; x < w.size.x(); ++x) sx[static_cast<std::size_t>(x)] = static_cast<std::size_t>(ring_.slot(w.min_index.x() + x, 0));
-  for (int y = 0; y < w.size.y(); ++y) sy[static_cast<std::size_t>(y)] = static_cast<std::size_t>(ring_.slot(w.min_index.y() + y, 1));
+  std::vector<std::size_t> sx(static_cast<std::size_t>(w.size.x())),
+      sy(static_cast<std::size_t>(w.size.y()));
+  for (int x = 0; x < w.size.x(); ++x)
+    sx[static_cast<std::size_t>(x)] = static_cast<std::size_t>(ring_.slot(w.min_index.x() + x, 0));
+  for (int y = 0; y < w.size.y(); ++y)
+    sy[static_cast<std::size_t>(y)] = static_cast<std::size_t>(ring_.slot(w.min_index.y() + y, 1));
   const auto nx = static_cast<std::size_t>(w.size.x()), ny = static_cast<std::size_t>(w.size.y());
   std::size_t i = 0;
   for (int z = z0; z < z1; ++z) {
@@ -487,7 +521,8 @@ void LocalOccupancyGrid::extractOccupancy(BinaryOccupancy& out, int solid_layers
     for (int y = 0; y < w.size.y(); ++y) {
       const std::size_t row = nx * (sy[static_cast<std::size_t>(y)] + zbase);
       for (int x = 0; x < w.size.x(); ++x, ++i) {
-        out.occupied[i] = (solid || occupiedLogOdds(log_odds_[row + sx[static_cast<std::size_t>(x)]])) ? 1 : 0;
+        out.occupied[i] =
+            (solid || occupiedLogOdds(log_odds_[row + sx[static_cast<std::size_t>(x)]])) ? 1 : 0;
       }
     }
   }
@@ -496,7 +531,8 @@ void LocalOccupancyGrid::extractOccupancy(BinaryOccupancy& out, int solid_layers
 std::vector<Eigen::Vector3f> LocalOccupancyGrid::occupiedVoxelCenters() const {
   std::vector<Eigen::Vector3f> out;
   for (std::size_t s = 0; s < log_odds_.size(); ++s) {
-    if (occupiedLogOdds(log_odds_[s])) out.push_back(voxelCenter(ring_.globalOf(s), config_.resolution).cast<float>());
+    if (occupiedLogOdds(log_odds_[s]))
+      out.push_back(voxelCenter(ring_.globalOf(s), config_.resolution).cast<float>());
   }
   return out;
 }

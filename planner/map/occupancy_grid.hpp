@@ -44,9 +44,9 @@ struct LocalGridConfig {
   double occupied_threshold = 0.6;
 
   // Raycasting.
-  int pixel_skip = 2;       // every pixel_skip-th pixel in u and v (2: 76.8 k rays of 640 x 480)
-  double min_range = 0.1;   // m; nearer returns are ignored (blind zone)
-  double max_range = 4.5;   // m; farther returns clear free space up to max_range only
+  int pixel_skip = 2;      // every pixel_skip-th pixel in u and v (2: 76.8 k rays of 640 x 480)
+  double min_range = 0.1;  // m; nearer returns are ignored (blind zone)
+  double max_range = 4.5;  // m; farther returns clear free space up to max_range only
   // A ray stops after this many consecutive voxels already visited in the frame (1: EGO-Planner's
   // rule; 0: never, every ray marches to the camera).
   int early_stop_run = 3;
@@ -76,7 +76,7 @@ std::string validate(const LocalGridConfig& config);
 enum class VoxelState : std::uint8_t { kUnknown, kFree, kOccupied };
 
 struct IntegrationStats {
-  std::size_t rays = 0;            // rays cast (valid pixels after skipping and range checks)
+  std::size_t rays = 0;  // rays cast (valid pixels after skipping and range checks)
   std::size_t voxels_traversed = 0;
   std::size_t voxels_updated = 0;  // voxels that got this frame's vote
   std::size_t newly_occupied = 0;
@@ -108,9 +108,14 @@ class LocalOccupancyGrid {
   // Queries by global voxel index or world point; outside the window: unknown / not occupied.
   VoxelState state(const Eigen::Vector3i& voxel) const;
   bool occupied(const Eigen::Vector3i& voxel) const;  // log-odds, floor and ceiling
-  bool occupied(const Eigen::Vector3d& p) const { return occupied(voxelIndex(p, config_.resolution)); }
-  bool inflated(const Eigen::Vector3i& voxel) const;  // within inflation_radius of an occupied voxel
-  bool inflated(const Eigen::Vector3d& p) const { return inflated(voxelIndex(p, config_.resolution)); }
+  bool occupied(const Eigen::Vector3d& p) const {
+    return occupied(voxelIndex(p, config_.resolution));
+  }
+  bool inflated(
+      const Eigen::Vector3i& voxel) const;  // within inflation_radius of an occupied voxel
+  bool inflated(const Eigen::Vector3d& p) const {
+    return inflated(voxelIndex(p, config_.resolution));
+  }
   float logOdds(const Eigen::Vector3i& voxel) const;
 
   // The window as a dense binary occupancy (floor and ceiling included): the ESDF's input. With
@@ -131,8 +136,8 @@ class LocalOccupancyGrid {
  private:
   struct Ray {
     Eigen::Vector3d end;  // voxel coordinates (world / resolution), inside the window
-    bool hit;             // the ray ends on a surface (else it ends free, at max range or the window)
-    bool traverse;        // false: another ray already ends in the same voxel (EGO's skip)
+    bool hit;       // the ray ends on a surface (else it ends free, at max range or the window)
+    bool traverse;  // false: another ray already ends in the same voxel (EGO's skip)
   };
 
   bool occupiedLogOdds(float l) const { return l > occupied_log_odds_; }

@@ -44,12 +44,15 @@ class RingBuffer {
     return static_cast<std::size_t>(slotInWindow(global.x(), 0)) +
            static_cast<std::size_t>(window_.size.x()) *
                (static_cast<std::size_t>(slotInWindow(global.y(), 1)) +
-                static_cast<std::size_t>(window_.size.y()) * static_cast<std::size_t>(slotInWindow(global.z(), 2)));
+                static_cast<std::size_t>(window_.size.y()) *
+                    static_cast<std::size_t>(slotInWindow(global.z(), 2)));
   }
   // The global index that a linear slot holds in the current window (inverse of linearSlot).
   Eigen::Vector3i globalOf(std::size_t linear_slot) const {
-    const auto nx = static_cast<std::size_t>(window_.size.x()), ny = static_cast<std::size_t>(window_.size.y());
-    const Eigen::Vector3i s(static_cast<int>(linear_slot % nx), static_cast<int>((linear_slot / nx) % ny),
+    const auto nx = static_cast<std::size_t>(window_.size.x()),
+               ny = static_cast<std::size_t>(window_.size.y());
+    const Eigen::Vector3i s(static_cast<int>(linear_slot % nx),
+                            static_cast<int>((linear_slot / nx) % ny),
                             static_cast<int>(linear_slot / (nx * ny)));
     Eigen::Vector3i g;
     for (int a = 0; a < 3; ++a) {

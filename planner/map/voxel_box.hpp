@@ -14,7 +14,8 @@
 namespace gpa::map {
 
 inline Eigen::Vector3i voxelIndex(const Eigen::Vector3d& p, double resolution) {
-  return {static_cast<int>(std::floor(p.x() / resolution)), static_cast<int>(std::floor(p.y() / resolution)),
+  return {static_cast<int>(std::floor(p.x() / resolution)),
+          static_cast<int>(std::floor(p.y() / resolution)),
           static_cast<int>(std::floor(p.z() / resolution))};
 }
 
@@ -29,7 +30,8 @@ struct VoxelBox {
   double resolution = 0.1;
 
   std::size_t count() const {
-    return static_cast<std::size_t>(size.x()) * static_cast<std::size_t>(size.y()) * static_cast<std::size_t>(size.z());
+    return static_cast<std::size_t>(size.x()) * static_cast<std::size_t>(size.y()) *
+           static_cast<std::size_t>(size.z());
   }
   bool contains(const Eigen::Vector3i& i) const {
     return (i.array() >= min_index.array()).all() && (i.array() < (min_index + size).array()).all();
@@ -38,7 +40,8 @@ struct VoxelBox {
   std::size_t linear(const Eigen::Vector3i& local) const {
     return static_cast<std::size_t>(local.x()) +
            static_cast<std::size_t>(size.x()) *
-               (static_cast<std::size_t>(local.y()) + static_cast<std::size_t>(size.y()) * static_cast<std::size_t>(local.z()));
+               (static_cast<std::size_t>(local.y()) +
+                static_cast<std::size_t>(size.y()) * static_cast<std::size_t>(local.z()));
   }
   // World coordinates of the box's outer faces.
   Eigen::Vector3d minCorner() const { return min_index.cast<double>() * resolution; }

@@ -10,7 +10,8 @@ namespace gpa::planner {
 namespace {
 
 PlannerConfig prepared(PlannerConfig c) {
-  if (const std::string e = validate(c); !e.empty()) throw std::invalid_argument("planner config: " + e);
+  if (const std::string e = validate(c); !e.empty())
+    throw std::invalid_argument("planner config: " + e);
   c.optimizer.drone_radius += c.voxel_allowance;
   c.grid.inflation_radius = c.optimizer.drone_radius + c.optimizer.safety_margin;
   return c;
@@ -25,16 +26,21 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 std::string validate(const PlannerConfig& c) {
   if (std::string e = intent::validate(c.intent); !e.empty()) return "intent." + e;
   if (std::string e = map::validate(c.grid); !e.empty()) return "grid." + e;
-  if (!(std::isfinite(c.window_lead) && c.window_lead >= 0.0 && c.window_lead <= 1.0)) return "window_lead: must lie in [0, 1]";
-  if (!(std::isfinite(c.voxel_allowance) && c.voxel_allowance >= 0.0)) return "voxel_allowance: must not be negative";
+  if (!(std::isfinite(c.window_lead) && c.window_lead >= 0.0 && c.window_lead <= 1.0))
+    return "window_lead: must lie in [0, 1]";
+  if (!(std::isfinite(c.voxel_allowance) && c.voxel_allowance >= 0.0))
+    return "voxel_allowance: must not be negative";
   return {};
 }
 
 const char* toString(PlanStatus s) {
   switch (s) {
-    case PlanStatus::kPlanned: return "planned";
-    case PlanStatus::kHover: return "hover";
-    case PlanStatus::kFailed: return "failed";
+    case PlanStatus::kPlanned:
+      return "planned";
+    case PlanStatus::kHover:
+      return "hover";
+    case PlanStatus::kFailed:
+      return "failed";
   }
   return "unknown";
 }
@@ -47,15 +53,18 @@ Planner::Planner(const PlannerConfig& config, const geometry::CameraModel& depth
       grid_(config_.grid),
       estimator_(config_.intent),
       optimizer_(config_.optimizer) {
-  if (const std::string e = geometry::validate(depth_camera.intrinsics); !e.empty()) throw std::invalid_argument("depth camera: " + e);
-  if (const std::string e = geometry::validate(fpv_camera.intrinsics); !e.empty()) throw std::invalid_argument("fpv camera: " + e);
+  if (const std::string e = geometry::validate(depth_camera.intrinsics); !e.empty())
+    throw std::invalid_argument("depth camera: " + e);
+  if (const std::string e = geometry::validate(fpv_camera.intrinsics); !e.empty())
+    throw std::invalid_argument("fpv camera: " + e);
 }
 
 Eigen::Vector3d Planner::windowCenter(const geometry::Pose& pose) const {
   Eigen::Vector3d heading = pose.orientation * Eigen::Vector3d::UnitX();
   heading.z() = 0.0;
   if (heading.norm() < 1e-6) return pose.position;
-  return pose.position + config_.window_lead * config_.intent.target.perception_range * heading.normalized();
+  return pose.position +
+         config_.window_lead * config_.intent.target.perception_range * heading.normalized();
 }
 
 void Planner::moveWindow(const Eigen::Vector3d& center, bool lock) {
@@ -64,7 +73,8 @@ void Planner::moveWindow(const Eigen::Vector3d& center, bool lock) {
   esdf_stale_ = true;
 }
 
-map::IntegrationStats Planner::integrateDepth(const geometry::DepthImage& depth, const geometry::Pose& pose) {
+map::IntegrationStats Planner::integrateDepth(const geometry::DepthImage& depth,
+                                              const geometry::Pose& pose) {
   if (!window_locked_) grid_.moveTo(windowCenter(pose));
   esdf_stale_ = true;
   return grid_.integrate(depth, depth_camera_, pose);
@@ -82,10 +92,12 @@ std::size_t Planner::markFree(const std::vector<Eigen::Vector3i>& voxels) {
 
 Plan Planner::replan(const ReplanRequest& r) {
   if (!r.depth) throw std::invalid_argument("replan: no depth frame");
-  if (r.gaze.has_value() == r.rc.has_value()) throw std::invalid_argument("replan: give either gaze or rc");
+  if (r.gaze.has_value() == r.rc.has_value())
+    throw std::invalid_argument("replan: give either gaze or rc");
   if (!r.start.allFinite()) throw std::invalid_argument("replan: start state not finite");
   Plan plan;
-  plan.desired_speed = intent::desiredSpeed(r.throttle, config_.intent.throttle);  // throws outside [0, 1]
+  plan.desired_speed =
+      intent::desiredSpeed(r.throttle, config_.intent.throttle);  // throws outside [0, 1]
 
   auto t0 = std::chrono::steady_clock::now();
   if (esdf_stale_) {
@@ -99,7 +111,8 @@ Plan Planner::replan(const ReplanRequest& r) {
 
   // The intent rays leave the drone as it is now; Algorithm 1 reads the frame where it was taken.
   t0 = std::chrono::steady_clock::now();
-  plan.intent = r.gaze ? estimator_.fromGaze(*r.gaze, fpv_camera_, depth_camera_, r.depth_pose, *r.depth, &esdf_)
+  plan.intent = r.gaze ? estimator_.fromGaze(*r.gaze, fpv_camera_, depth_camera_, r.depth_pose,
+                                             *r.depth, &esdf_)
                        : estimator_.fromRc(*r.rc, depth_camera_, r.depth_pose, *r.depth, &esdf_);
   plan.intent_ms = msSince(t0);
   if (!plan.intent.valid) {
@@ -124,7 +137,8 @@ Plan Planner::replan(const ReplanRequest& r) {
   for (std::size_t i = 0; i + 1 < path.size(); ++i) {
     warm.push_back(path[i]);
     if (map::segmentFree(grid_, path[i], path[i + 1])) continue;
-    const map::GridPathResult search = map::searchGridPath(grid_, path[i], path[i + 1], config_.search);
+    const map::GridPathResult search =
+        map::searchGridPath(grid_, path[i], path[i + 1], config_.search);
     if (search.status != map::GridPathStatus::kFound) continue;
     warm.insert(warm.end(), search.path.begin() + 1, search.path.end() - 1);
     ++plan.searched_legs;
@@ -138,7 +152,8 @@ Plan Planner::replan(const ReplanRequest& r) {
   plan.result = optimizer_.optimize(problem);
   plan.optimize_ms = msSince(t0);
   plan.optimized = true;
-  if (plan.result.status == traj::OptimizerStatus::kInvalidInput) throw std::invalid_argument("replan: " + plan.result.message);
+  if (plan.result.status == traj::OptimizerStatus::kInvalidInput)
+    throw std::invalid_argument("replan: " + plan.result.message);
   if (plan.result.status == traj::OptimizerStatus::kInfeasible) {
     plan.status = PlanStatus::kFailed;
     plan.reason = plan.result.message.empty() ? "no safe trajectory" : plan.result.message;

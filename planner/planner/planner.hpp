@@ -50,16 +50,16 @@ const char* toString(PlanStatus status);
 // frame was taken.
 struct ReplanRequest {
   traj::BoundaryState start = traj::BoundaryState::Zero();  // p, v, a
-  std::optional<intent::FilteredGaze> gaze;                  // the gaze intent, or ...
-  std::optional<intent::RcSticks> rc;                        // ... the RC-only baseline
-  double throttle = 0.0;                                     // 0..1
-  const geometry::DepthImage* depth = nullptr;               // the frame for Algorithm 1 ...
-  geometry::Pose depth_pose;                                 // ... and the body pose it was taken at
+  std::optional<intent::FilteredGaze> gaze;                 // the gaze intent, or ...
+  std::optional<intent::RcSticks> rc;                       // ... the RC-only baseline
+  double throttle = 0.0;                                    // 0..1
+  const geometry::DepthImage* depth = nullptr;              // the frame for Algorithm 1 ...
+  geometry::Pose depth_pose;                                // ... and the body pose it was taken at
 };
 
 struct Plan {
   PlanStatus status = PlanStatus::kHover;
-  std::string reason;            // why hover or failed
+  std::string reason;  // why hover or failed
   intent::Intent intent;
   double desired_speed = 0.0;
   traj::OptimizationResult result;  // valid when the optimiser ran
@@ -71,7 +71,8 @@ struct Plan {
 class Planner {
  public:
   // Throws std::invalid_argument on an invalid config or camera.
-  Planner(const PlannerConfig& config, const geometry::CameraModel& depth_camera, const geometry::CameraModel& fpv_camera);
+  Planner(const PlannerConfig& config, const geometry::CameraModel& depth_camera,
+          const geometry::CameraModel& fpv_camera);
   const PlannerConfig& config() const { return config_; }
 
   // The window's centre for a body pose (see window_lead).
@@ -80,15 +81,17 @@ class Planner {
   void moveWindow(const Eigen::Vector3d& center, bool lock = false);
   // Fuses one depth frame taken at `pose` (the window follows the pose unless locked). Throws
   // std::invalid_argument when the image does not match the depth camera.
-  map::IntegrationStats integrateDepth(const geometry::DepthImage& depth, const geometry::Pose& pose);
+  map::IntegrationStats integrateDepth(const geometry::DepthImage& depth,
+                                       const geometry::Pose& pose);
   // Prior map points (world frame), marked occupied; returns how many fell in the window.
   std::size_t markOccupied(const std::vector<Eigen::Vector3f>& points);
-  // Voxels (global indices) marked seen free, as a saved grid had them; returns how many fell in the window.
+  // Voxels (global indices) marked seen free, as a saved grid had them; returns how many fell in
+  // the window.
   std::size_t markFree(const std::vector<Eigen::Vector3i>& voxels);
 
   // One replan (refreshes the ESDF first, when the grid changed since the last refresh: a replan
-  // on a new fixation between depth frames reuses it). Throws std::invalid_argument on malformed input
-  // (no depth frame, no intent input, throttle outside [0, 1]).
+  // on a new fixation between depth frames reuses it). Throws std::invalid_argument on malformed
+  // input (no depth frame, no intent input, throttle outside [0, 1]).
   Plan replan(const ReplanRequest& request);
 
   // Threads the caller lends to the ESDF refresh (the field is the same with or without them).

@@ -4,8 +4,7 @@
 
 namespace gpa::traj {
 
-void ConstraintPoints::sample(const Eigen::MatrixX3d& coeffs, const Eigen::VectorXd& T,
-                              int kappa) {
+void ConstraintPoints::sample(const Eigen::MatrixX3d& coeffs, const Eigen::VectorXd& T, int kappa) {
   kappa_ = kappa;
   pieces_ = static_cast<int>(T.size());
   const size_t count = static_cast<size_t>(pieces_) * static_cast<size_t>(kappa + 1);
@@ -44,7 +43,8 @@ void ConstraintPoints::propagate(Eigen::MatrixX3d& gradC, Eigen::VectorXd& gradT
   double later_time_grad = 0.0;
   for (int i = pieces_ - 1; i >= 0; --i) {
     double piece_time_grad = 0.0;
-    Eigen::Matrix<double, kCoeffsPerPiece, 3> gc = Eigen::Matrix<double, kCoeffsPerPiece, 3>::Zero();
+    Eigen::Matrix<double, kCoeffsPerPiece, 3> gc =
+        Eigen::Matrix<double, kCoeffsPerPiece, 3>::Zero();
     double gT = 0.0;
     for (int j = 0; j <= kappa_; ++j) {
       const size_t k = static_cast<size_t>(index(i, j));
@@ -55,9 +55,9 @@ void ConstraintPoints::propagate(Eigen::MatrixX3d& gradC, Eigen::VectorXd& gradT
       gc.noalias() += B.col(0) * g.pos.transpose() + B.col(1) * g.vel.transpose() +
                       B.col(2) * g.acc.transpose() + B.col(3) * g.jerk.transpose();
       // Eq. 12 / 17: the sample moves with T_i (t = alpha T_i) and the weight scales with T_i.
-      gT += p.alpha * (g.pos.dot(p.vel) + g.vel.dot(p.acc) + g.acc.dot(p.jerk) +
-                       g.jerk.dot(p.snap)) +
-            g.weight * p.weight_per_T + g.t_abs * p.alpha;
+      gT +=
+          p.alpha * (g.pos.dot(p.vel) + g.vel.dot(p.acc) + g.acc.dot(p.jerk) + g.jerk.dot(p.snap)) +
+          g.weight * p.weight_per_T + g.t_abs * p.alpha;
       piece_time_grad += g.t_abs;
     }
     gradC.block<kCoeffsPerPiece, 3>(kCoeffsPerPiece * i, 0) += gc;

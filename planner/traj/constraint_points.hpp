@@ -14,10 +14,10 @@ namespace gpa::traj {
 struct ConstraintPoint {
   int piece = 0;
   int j = 0;
-  double alpha = 0.0;     // j / kappa: local time is alpha * T_i
-  double t_local = 0.0;   // alpha * T_i
-  double t_abs = 0.0;     // sum_{k<i} T_k + t_local
-  double weight = 0.0;    // omega_j T_i / kappa, omega = (1/2, 1, ..., 1, 1/2)
+  double alpha = 0.0;         // j / kappa: local time is alpha * T_i
+  double t_local = 0.0;       // alpha * T_i
+  double t_abs = 0.0;         // sum_{k<i} T_k + t_local
+  double weight = 0.0;        // omega_j T_i / kappa, omega = (1/2, 1, ..., 1, 1/2)
   double weight_per_T = 0.0;  // d weight / d T_i = omega_j / kappa
   Eigen::Vector3d pos, vel, acc, jerk, snap;
 };

@@ -15,9 +15,9 @@ inline constexpr double kFreeSpaceDistance = 1e3;
 struct DistanceSample {
   double distance = 0.0;                               // signed, metres
   Eigen::Vector3d gradient = Eigen::Vector3d::Zero();  // d distance / d p
-  double rate = 0.0;        // d distance / d t at fixed p (moving obstacles), 1/s * m
-  bool in_domain = true;    // false: p lies outside the field's window; distance is then the
-                            // field's documented out-of-domain value, never a stale number
+  double rate = 0.0;      // d distance / d t at fixed p (moving obstacles), 1/s * m
+  bool in_domain = true;  // false: p lies outside the field's window; distance is then the
+                          // field's documented out-of-domain value, never a stale number
 };
 
 class DistanceField {

@@ -18,8 +18,7 @@ inline double cubicHinge(double x, double& slope) {
 
 // Adds w * P at a constraint point with the quadrature weight: the cost, dK/dweight and the
 // scaling of the point-wise gradient all follow from K = w * weight_ij * P.
-inline double quadrature(const ConstraintPoint& p, ConstraintPointGradient& g, double w,
-                         double P) {
+inline double quadrature(const ConstraintPoint& p, ConstraintPointGradient& g, double w, double P) {
   g.weight += w * P;
   return w * p.weight * P;
 }
@@ -93,7 +92,7 @@ double visibilityCost(const DistanceField& field, const Eigen::Vector3d& p, doub
     Eigen::Vector3d df_dp;
     double df_dt;
     if (params.form == VisibilityForm::kRatio) {
-      const double l = psi * D;  // Eq. 5
+      const double l = psi * D;          // Eq. 5
       f = params.rho - xi.distance / l;  // Eq. 16
       // Eq. 17: dXi(v_k)/dp = (1 - psi) grad Xi; dl/dp = psi dD/dp.
       df_dp = (xi.distance / (l * l)) * psi * dD_dp - ((1.0 - psi) / l) * xi.gradient;
@@ -156,13 +155,15 @@ double visibilityPenalty(ConstraintPoints& points, const DistanceField& field,
   double gt;
   bool first_done = false;  // j = 0 of this piece was done with j = kappa of the previous one
   for (int i = 0; i < M; ++i) {
-    for (int j = first_done ? stride : 0; j <= kappa; j = j == kappa ? kappa + 1 : std::min(j + stride, kappa)) {
+    for (int j = first_done ? stride : 0; j <= kappa;
+         j = j == kappa ? kappa + 1 : std::min(j + stride, kappa)) {
       const int k = points.index(i, j);
       const ConstraintPoint& p = pts[static_cast<size_t>(k)];
       // A continuous trajectory's last point of a piece is the next piece's first (to rounding):
       // one evaluation serves both.
       const int next = j == kappa && i + 1 < M ? points.index(i + 1, 0) : -1;
-      const bool twin = next >= 0 && (pts[static_cast<size_t>(next)].pos - p.pos).squaredNorm() < 1e-18 &&
+      const bool twin = next >= 0 &&
+                        (pts[static_cast<size_t>(next)].pos - p.pos).squaredNorm() < 1e-18 &&
                         std::abs(pts[static_cast<size_t>(next)].t_abs - p.t_abs) < 1e-9;
       if (j == kappa) first_done = twin;
       const double F = visibilityCost(field, p.pos, p.t_abs, target, params, gp, gt);
@@ -209,7 +210,8 @@ double uniformityPenalty(ConstraintPoints& points, double weight) {
   // dJ/ds_k = 2 u_k / (n m) - 2 sum_l(u_l s_l) / (n^2 m^2).
   const double common = 2.0 * sum_us / (static_cast<double>(n) * n * mean * mean);
   for (int m = 0; m < n; ++m) {
-    const size_t a = static_cast<size_t>(point_index(m)), b = static_cast<size_t>(point_index(m + 1));
+    const size_t a = static_cast<size_t>(point_index(m)),
+                 b = static_cast<size_t>(point_index(m + 1));
     const Eigen::Vector3d delta = pts[b].pos - pts[a].pos;
     const double u = delta.squaredNorm() / mean - 1.0;
     const double dJ_ds = 2.0 * u / (n * mean) - common;

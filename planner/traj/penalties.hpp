@@ -22,8 +22,8 @@ enum class VisibilityForm {
 };
 
 struct VisibilityParams {
-  int balls = 20;      // N of Eq. 3: balls v_k, k = 1..N-1 (k = N sits on the target: skipped)
-  double rho = 0.8;    // rho of Eqs. 3-5: size of the confident field of view
+  int balls = 20;    // N of Eq. 3: balls v_k, k = 1..N-1 (k = N sits on the target: skipped)
+  double rho = 0.8;  // rho of Eqs. 3-5: size of the confident field of view
   VisibilityForm form = VisibilityForm::kRatio;
   // J_vis is a time integral like the other sampled terms, but its integrand (19 distance queries
   // along a sightline of metres) varies slowly along the trajectory: its trapezoidal rule uses

@@ -11,7 +11,7 @@
 
 namespace gpa::traj {
 
-inline constexpr int kPolyOrder = 5;                 // quintic pieces
+inline constexpr int kPolyOrder = 5;  // quintic pieces
 inline constexpr int kCoeffsPerPiece = kPolyOrder + 1;
 using CoeffBlock = Eigen::Matrix<double, kCoeffsPerPiece, 3>;  // rows: t^0..t^5; cols: x, y, z
 using PowerBasis = Eigen::Matrix<double, kCoeffsPerPiece, 1>;

@@ -19,15 +19,16 @@ std::string limitsMessage(const TrajectoryCheck& c, const DynamicLimits& limits,
     double value, limit;
     const char* unit;
   };
-  const Entry entries[] = {{"speed", c.max_v, limits.v, "m/s"}, {"acceleration", c.max_a, limits.a, "m/s^2"},
+  const Entry entries[] = {{"speed", c.max_v, limits.v, "m/s"},
+                           {"acceleration", c.max_a, limits.a, "m/s^2"},
                            {"jerk", c.max_j, limits.j, "m/s^3"}};
   std::string out = "post-check: dynamic limits exceeded";
   const char* separator = ":";
   for (const Entry& e : entries) {
     if (e.value <= (1.0 + tolerance) * e.limit) continue;
     char text[160];
-    std::snprintf(text, sizeof text, "%s %s %.3g %s over the limit %.3g (+%.0f%%)", separator, e.name, e.value, e.unit,
-                  e.limit, 100.0 * tolerance);
+    std::snprintf(text, sizeof text, "%s %s %.3g %s over the limit %.3g (+%.0f%%)", separator,
+                  e.name, e.value, e.unit, e.limit, 100.0 * tolerance);
     out += text;
     separator = ",";
   }
@@ -73,7 +74,8 @@ WarmStart warmStart(const std::vector<Eigen::Vector3d>& polyline_in, double piec
   w.q.resize(3, M - 1);
   w.T.resize(M);
   for (int i = 0; i < M; ++i) {
-    const double len = (waypoints[static_cast<size_t>(i + 1)] - waypoints[static_cast<size_t>(i)]).norm();
+    const double len =
+        (waypoints[static_cast<size_t>(i + 1)] - waypoints[static_cast<size_t>(i)]).norm();
     w.lengths.push_back(len);
     // Accelerating from and braking to rest take longer than cruising.
     const double slow = (i == 0 || i == M - 1) ? 1.5 : 1.0;
@@ -87,11 +89,16 @@ WarmStart warmStart(const std::vector<Eigen::Vector3d>& polyline_in, double piec
 
 const char* toString(OptimizerStatus s) {
   switch (s) {
-    case OptimizerStatus::kConverged: return "converged";
-    case OptimizerStatus::kMaxIterations: return "max_iterations";
-    case OptimizerStatus::kLineSearchFailed: return "line_search_failed";
-    case OptimizerStatus::kInfeasible: return "infeasible";
-    case OptimizerStatus::kInvalidInput: return "invalid_input";
+    case OptimizerStatus::kConverged:
+      return "converged";
+    case OptimizerStatus::kMaxIterations:
+      return "max_iterations";
+    case OptimizerStatus::kLineSearchFailed:
+      return "line_search_failed";
+    case OptimizerStatus::kInfeasible:
+      return "infeasible";
+    case OptimizerStatus::kInvalidInput:
+      return "invalid_input";
   }
   return "unknown";
 }
@@ -170,17 +177,21 @@ TrajectoryCheck TrajectoryOptimizer::check(const Trajectory& trajectory, const D
   // A head already nearer than the radius (the map grew a voxel towards a drone that was clear):
   // the trajectory must not come nearer than it starts (less 1 cm for the interpolation's
   // ripple), so that the way out is a valid plan and the drone is never trapped in a hover.
-  out.head_clearance = field && !trajectory.empty() ? field->evaluate(trajectory.position(0.0), 0.0).distance
-                                                    : kFreeSpaceDistance;
+  out.head_clearance = field && !trajectory.empty()
+                           ? field->evaluate(trajectory.position(0.0), 0.0).distance
+                           : kFreeSpaceDistance;
   out.required_clearance = std::min(config_.drone_radius, out.head_clearance - 0.01);
   out.collision_free = out.min_clearance >= out.required_clearance;
   const double tol = 1.0 + config_.check.limit_tolerance;
   // The head state may itself exceed the limits (a throttle cut at speed); what the trajectory
   // must not do is go beyond max(limit, head value).
-  const Eigen::Vector3d v0 = trajectory.empty() ? Eigen::Vector3d::Zero() : trajectory.velocity(0.0);
-  const Eigen::Vector3d a0 = trajectory.empty() ? Eigen::Vector3d::Zero() : trajectory.acceleration(0.0);
+  const Eigen::Vector3d v0 =
+      trajectory.empty() ? Eigen::Vector3d::Zero() : trajectory.velocity(0.0);
+  const Eigen::Vector3d a0 =
+      trajectory.empty() ? Eigen::Vector3d::Zero() : trajectory.acceleration(0.0);
   out.within_limits = out.max_v <= tol * std::max(limits.v, v0.norm()) &&
-                      out.max_a <= tol * std::max(limits.a, a0.norm()) && out.max_j <= tol * limits.j;
+                      out.max_a <= tol * std::max(limits.a, a0.norm()) &&
+                      out.max_j <= tol * limits.j;
   return out;
 }
 
@@ -225,8 +236,8 @@ std::string TrajectoryOptimizer::setup(const OptimizationProblem& problem, Eigen
   // by half during the solve.
   const double clearance = config_.drone_radius + config_.safety_margin;
   const double longest = *std::max_element(warm.lengths.begin(), warm.lengths.end());
-  kappa_ = std::clamp(static_cast<int>(std::ceil(1.5 * longest / (0.5 * clearance))),
-                      config_.kappa, std::max(config_.kappa, config_.max_kappa));
+  kappa_ = std::clamp(static_cast<int>(std::ceil(1.5 * longest / (0.5 * clearance))), config_.kappa,
+                      std::max(config_.kappa, config_.max_kappa));
 
   BoundaryState tail = BoundaryState::Zero();
   tail.col(0) = problem.target;
@@ -255,8 +266,9 @@ double TrajectoryOptimizer::objective(const OptimizationProblem& problem, Eigen:
   }
   if (x.size() == 0) x = warm;
   if (x.size() != warm.size()) {
-    if (message) *message = "x has " + std::to_string(x.size()) + " entries, expected " +
-                            std::to_string(warm.size());
+    if (message)
+      *message =
+          "x has " + std::to_string(x.size()) + " entries, expected " + std::to_string(warm.size());
     return std::numeric_limits<double>::quiet_NaN();
   }
   grad.resize(x.size());
@@ -288,7 +300,8 @@ OptimizationResult TrajectoryOptimizer::optimize(const OptimizationProblem& prob
       CostBreakdown c;
       evaluate(x, g, &c);
       if (std::isfinite(c.feasibility) && c.feasibility <= kWarmStartFeasibilityCeiling) break;
-      for (int i = 0; i < pieces_; ++i) x(nq + i) = tauFromDuration(1.5 * durationFromTau(x(nq + i)));
+      for (int i = 0; i < pieces_; ++i)
+        x(nq + i) = tauFromDuration(1.5 * durationFromTau(x(nq + i)));
     }
   }
   lbfgs::Result solve{};

@@ -17,7 +17,7 @@
 namespace gpa::traj {
 
 struct OptimizationProblem {
-  BoundaryState start = BoundaryState::Zero();  // columns p, v, a
+  BoundaryState start = BoundaryState::Zero();       // columns p, v, a
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // reached at rest
   std::vector<Eigen::Vector3d> path;  // warm-start polyline between start and target (may be empty)
   double desired_speed = 1.0;         // m/s, from the throttle
@@ -51,7 +51,7 @@ struct TrajectoryCheck {
   // min_clearance >= required_clearance = min(drone radius, head_clearance - 0.01): a trajectory
   // that starts within the radius (the map moved) may leave, never come nearer.
   bool collision_free = false;
-  bool within_limits = false;   // max_* <= (1 + tolerance) limit_*
+  bool within_limits = false;  // max_* <= (1 + tolerance) limit_*
 };
 
 struct OptimizationResult {

@@ -9,7 +9,8 @@ namespace gpa::traj {
 std::string validate(const YawConfig& c) {
   if (!(std::isfinite(c.max_rate) && c.max_rate > 0.0)) return "max_rate: must be positive";
   if (!(std::isfinite(c.max_accel) && c.max_accel > 0.0)) return "max_accel: must be positive";
-  if (!(std::isfinite(c.min_distance) && c.min_distance >= 0.0)) return "min_distance: must not be negative";
+  if (!(std::isfinite(c.min_distance) && c.min_distance >= 0.0))
+    return "min_distance: must not be negative";
   return {};
 }
 
@@ -19,7 +20,8 @@ double angleDifference(double a, double b) {
   return d;
 }
 
-double topologyYaw(const Eigen::Vector3d& p, const Eigen::Vector3d& focus, double hold, const YawConfig& c) {
+double topologyYaw(const Eigen::Vector3d& p, const Eigen::Vector3d& focus, double hold,
+                   const YawConfig& c) {
   const Eigen::Vector2d d = (focus - p).head<2>();
   if (!(d.norm() > c.min_distance)) return hold;
   return std::atan2(d.y(), d.x());

@@ -11,14 +11,15 @@
 namespace gpa::traj {
 
 struct YawConfig {
-  double max_rate = 2.0;       // rad/s (the authors' alternative mode: 2 pi)
-  double max_accel = 6.0;      // rad/s^2 (theirs: 5 pi)
-  double min_distance = 0.3;   // m; nearer the focus than this, the yaw holds
+  double max_rate = 2.0;      // rad/s (the authors' alternative mode: 2 pi)
+  double max_accel = 6.0;     // rad/s^2 (theirs: 5 pi)
+  double min_distance = 0.3;  // m; nearer the focus than this, the yaw holds
 };
 std::string validate(const YawConfig& config);
 
 // The yaw that looks from p at the focus (horizontal bearing); `hold` when they nearly coincide.
-double topologyYaw(const Eigen::Vector3d& p, const Eigen::Vector3d& focus, double hold, const YawConfig& config = {});
+double topologyYaw(const Eigen::Vector3d& p, const Eigen::Vector3d& focus, double hold,
+                   const YawConfig& config = {});
 
 // The shortest signed angle a - b, in (-pi, pi].
 double angleDifference(double a, double b);
@@ -27,7 +28,8 @@ double angleDifference(double a, double b);
 // time (the largest rate from which the acceleration limit still stops at the desired yaw).
 class YawTracker {
  public:
-  explicit YawTracker(const YawConfig& config = {}, double yaw = 0.0) : config_(config), yaw_(yaw) {}
+  explicit YawTracker(const YawConfig& config = {}, double yaw = 0.0)
+      : config_(config), yaw_(yaw) {}
   void reset(double yaw, double rate = 0.0) {
     yaw_ = yaw;
     rate_ = rate;

@@ -17,11 +17,11 @@
 #include <deque>
 #include <future>
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 #include <stdexcept>
 #include <thread>
-#include <optional>
 #include <utility>
 #include <variant>
 
@@ -42,8 +42,10 @@ std::string randomSessionId() {
   std::random_device rd;
   const auto now = std::chrono::system_clock::now().time_since_epoch();
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%lld-%08x", static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(now).count()),
-                rd());
+  std::snprintf(
+      buf, sizeof buf, "%lld-%08x",
+      static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(now).count()),
+      rd());
   return buf;
 }
 
@@ -105,7 +107,9 @@ HttpQuery parseQuery(beast::string_view target) {
     rest = amp == beast::string_view::npos ? beast::string_view() : rest.substr(amp + 1);
     if (pair.empty()) continue;
     const std::size_t eq = pair.find('=');
-    out.emplace(percentDecode(pair.substr(0, eq)), eq == beast::string_view::npos ? std::string() : percentDecode(pair.substr(eq + 1)));
+    out.emplace(percentDecode(pair.substr(0, eq)), eq == beast::string_view::npos
+                                                       ? std::string()
+                                                       : percentDecode(pair.substr(eq + 1)));
   }
   return out;
 }
@@ -129,10 +133,11 @@ struct ApiServer::Impl {
   std::vector<ServiceEntry> services;
   std::map<std::string, HttpRouteHandler> routes;
   std::set<std::uint32_t> latched;  // channel ids
-  std::map<std::uint32_t, std::pair<std::uint64_t, std::string>> latched_last;  // newest message (I/O thread)
+  std::map<std::uint32_t, std::pair<std::uint64_t, std::string>>
+      latched_last;  // newest message (I/O thread)
   std::uint64_t next_client_id = 1;
   std::unique_ptr<std::atomic<long>[]> subscribers;  // per channel id (sized at start)
-  std::weak_ptr<Impl> self;  // for the sessions' service replies
+  std::weak_ptr<Impl> self;                          // for the sessions' service replies
   std::set<std::shared_ptr<WsSession>> sessions;
   std::atomic<bool> started{false}, stopped{false};
   unsigned short bound_port = 0;
@@ -166,13 +171,18 @@ struct ApiServer::Impl {
   }
 };
 
-// ---- WebSocket ------------------------------------------------------------------------------------
+// ---- WebSocket
+// ------------------------------------------------------------------------------------
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket&& socket, ApiServer::Impl& server, std::weak_ptr<ApiServer::Impl> server_ref)
-      : ws_(std::move(socket)), server_(server), server_ref_(std::move(server_ref)),
-        tokens_(server.config.message_burst), last_refill_(std::chrono::steady_clock::now()) {}
+  WsSession(tcp::socket&& socket, ApiServer::Impl& server,
+            std::weak_ptr<ApiServer::Impl> server_ref)
+      : ws_(std::move(socket)),
+        server_(server),
+        server_ref_(std::move(server_ref)),
+        tokens_(server.config.message_burst),
+        last_refill_(std::chrono::steady_clock::now()) {}
 
   void run(http::request<http::string_body> req) {
     context_.id = server_.next_client_id++;
@@ -230,7 +240,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   struct Frame {
     std::string bytes;
     bool binary = false;
-    bool data = false;   // a channel's message data (may be replaced or dropped)
+    bool data = false;  // a channel's message data (may be replaced or dropped)
     std::uint32_t channel = 0;
   };
 
@@ -290,8 +300,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     ++dropped_since_notice_;
     if (now - last_rate_notice_ >= std::chrono::seconds(1)) {
       last_rate_notice_ = now;
-      error("rate limit: more than " + std::to_string(static_cast<long>(rate)) + " messages a second; " +
-            std::to_string(dropped_since_notice_) + " dropped");
+      error("rate limit: more than " + std::to_string(static_cast<long>(rate)) +
+            " messages a second; " + std::to_string(dropped_since_notice_) + " dropped");
       dropped_since_notice_ = 0;
     }
     return false;
@@ -311,14 +321,17 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       } else if (subs_.count(s.id) != 0) {
         error(at + ".id: subscription " + std::to_string(s.id) + " is already in use");
       } else if (sub_of_channel_.count(s.channel_id) != 0) {
-        error(at + ".channelId: channel " + std::to_string(s.channel_id) + " is already subscribed (subscription " +
+        error(at + ".channelId: channel " + std::to_string(s.channel_id) +
+              " is already subscribed (subscription " +
               std::to_string(sub_of_channel_[s.channel_id]) + ")");
       } else {
         subs_[s.id] = s.channel_id;
         sub_of_channel_[s.channel_id] = s.id;
         ++server_.subscribers[s.channel_id];
-        if (const auto last = server_.latched_last.find(s.channel_id); last != server_.latched_last.end()) {
-          enqueueData(s.channel_id, messageDataFrame(s.id, last->second.first, last->second.second));
+        if (const auto last = server_.latched_last.find(s.channel_id);
+            last != server_.latched_last.end()) {
+          enqueueData(s.channel_id,
+                      messageDataFrame(s.id, last->second.first, last->second.second));
         }
       }
     }
@@ -337,7 +350,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
   }
   void on(const ClientAdvertiseOp& op) {
-    if (!server_.handlers.client_message) return error("advertise: this server does not offer clientPublish");
+    if (!server_.handlers.client_message)
+      return error("advertise: this server does not offer clientPublish");
     for (std::size_t i = 0; i < op.channels.size(); ++i) {
       const ClientChannel& c = op.channels[i];
       const std::string at = "advertise: channels[" + std::to_string(i) + "]";
@@ -346,7 +360,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       } else if (c.encoding != "json") {
         error(at + ".encoding: \"" + c.encoding + "\" is not supported (only json)");
       } else if (client_channels_.size() >= server_.config.limits.max_items) {
-        error(at + ": more than " + std::to_string(server_.config.limits.max_items) + " client channels");
+        error(at + ": more than " + std::to_string(server_.config.limits.max_items) +
+              " client channels");
       } else {
         if (server_.handlers.client_advertise) {
           if (const auto refusal = server_.handlers.client_advertise(context_, c)) {
@@ -359,27 +374,33 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
   }
   void on(const ClientUnadvertiseOp& op) {
-    if (!server_.handlers.client_message) return error("unadvertise: this server does not offer clientPublish");
+    if (!server_.handlers.client_message)
+      return error("unadvertise: this server does not offer clientPublish");
     for (std::size_t i = 0; i < op.channel_ids.size(); ++i) {
       if (client_channels_.erase(op.channel_ids[i]) == 0) {
-        error("unadvertise: channelIds[" + std::to_string(i) + "]: client channel " + std::to_string(op.channel_ids[i]) +
-              " is not advertised");
+        error("unadvertise: channelIds[" + std::to_string(i) + "]: client channel " +
+              std::to_string(op.channel_ids[i]) + " is not advertised");
       }
     }
   }
   void on(const ClientMessageData& m) {
-    if (!server_.handlers.client_message) return error("client message data: this server does not offer clientPublish");
+    if (!server_.handlers.client_message)
+      return error("client message data: this server does not offer clientPublish");
     const auto it = client_channels_.find(m.channel_id);
     if (it == client_channels_.end()) {
-      return error("client message data: channel " + std::to_string(m.channel_id) + " is not advertised by this client");
+      return error("client message data: channel " + std::to_string(m.channel_id) +
+                   " is not advertised by this client");
     }
-    if (const auto answer = server_.handlers.client_message(context_, it->second, m.payload)) status(*answer);
+    if (const auto answer = server_.handlers.client_message(context_, it->second, m.payload))
+      status(*answer);
   }
   void on(const GetParametersOp& op) {
-    if (!server_.handlers.get_parameters) return error("getParameters: this server does not offer parameters");
+    if (!server_.handlers.get_parameters)
+      return error("getParameters: this server does not offer parameters");
     const std::vector<Parameter> values = server_.handlers.get_parameters(op.names);
     for (const std::string& name : op.names) {
-      const bool known = std::any_of(values.begin(), values.end(), [&](const Parameter& p) { return p.name == name; });
+      const bool known = std::any_of(values.begin(), values.end(),
+                                     [&](const Parameter& p) { return p.name == name; });
       if (!known) error("getParameters: parameterNames: no parameter \"" + name + "\"");
     }
     sendText(parameterValuesMessage(values, op.id));
@@ -402,30 +423,34 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     const auto* service = server_.service(call.service_id);
     if (service == nullptr) {
       ++server_.errors_sent;
-      return sendText(serviceCallFailureMessage(call.service_id, call.call_id,
-                                                "service call request: no service " + std::to_string(call.service_id)));
+      return sendText(serviceCallFailureMessage(
+          call.service_id, call.call_id,
+          "service call request: no service " + std::to_string(call.service_id)));
     }
     if (call.encoding != "json") {
       ++server_.errors_sent;
       return sendText(serviceCallFailureMessage(call.service_id, call.call_id,
-                                                service->description.name + ": encoding \"" + call.encoding +
+                                                service->description.name + ": encoding \"" +
+                                                    call.encoding +
                                                     "\" is not supported (only json)"));
     }
     // The reply comes back onto the I/O thread, to this connection if it is still open.
-    auto reply = [weak_server = server_ref_, weak_self = weak_from_this(), service_id = call.service_id,
-                  call_id = call.call_id, name = service->description.name](bool ok, std::string payload) {
+    auto reply = [weak_server = server_ref_, weak_self = weak_from_this(),
+                  service_id = call.service_id, call_id = call.call_id,
+                  name = service->description.name](bool ok, std::string payload) {
       const auto server = weak_server.lock();
       if (!server) return;
-      net::post(server->ioc, [weak_self, service_id, call_id, name, ok, payload = std::move(payload)] {
-        const auto self = weak_self.lock();
-        if (!self) return;
-        if (ok) {
-          self->sendBinary(serviceCallResponseFrame(service_id, call_id, "json", payload));
-        } else {
-          ++self->server_.errors_sent;
-          self->sendText(serviceCallFailureMessage(service_id, call_id, name + ": " + payload));
-        }
-      });
+      net::post(
+          server->ioc, [weak_self, service_id, call_id, name, ok, payload = std::move(payload)] {
+            const auto self = weak_self.lock();
+            if (!self) return;
+            if (ok) {
+              self->sendBinary(serviceCallResponseFrame(service_id, call_id, "json", payload));
+            } else {
+              ++self->server_.errors_sent;
+              self->sendText(serviceCallFailureMessage(service_id, call_id, name + ": " + payload));
+            }
+          });
     };
     service->handler(context_, call.payload, std::move(reply));
   }
@@ -485,11 +510,13 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::map<std::uint32_t, std::uint32_t> sub_of_channel_;  // channel id -> subscription id
 };
 
-// ---- HTTP -----------------------------------------------------------------------------------------
+// ---- HTTP
+// -----------------------------------------------------------------------------------------
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, ApiServer::Impl& server, std::weak_ptr<ApiServer::Impl> server_ref)
+  HttpSession(tcp::socket&& socket, ApiServer::Impl& server,
+              std::weak_ptr<ApiServer::Impl> server_ref)
       : stream_(std::move(socket)), server_(server), server_ref_(std::move(server_ref)) {}
 
   void run() { read(); }
@@ -499,7 +526,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     parser_.emplace();
     parser_->body_limit(64 * 1024);
     stream_.expires_after(std::chrono::seconds(30));
-    http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::onRead, shared_from_this()));
+    http::async_read(stream_, buffer_, *parser_,
+                     beast::bind_front_handler(&HttpSession::onRead, shared_from_this()));
   }
 
   void onRead(beast::error_code ec, std::size_t) {
@@ -507,9 +535,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     http::request<http::string_body> req = parser_->release();
     if (websocket::is_upgrade(req)) {
       if (!offersSubprotocol(req[http::field::sec_websocket_protocol])) {
-        return reply(plain(req, http::status::bad_request, "WebSocket upgrade without the subprotocol foxglove.websocket.v1\n"));
+        return reply(plain(req, http::status::bad_request,
+                           "WebSocket upgrade without the subprotocol foxglove.websocket.v1\n"));
       }
-      if (!server_.originAllowed(req)) return reply(plain(req, http::status::forbidden, "Origin not allowed\n"));
+      if (!server_.originAllowed(req))
+        return reply(plain(req, http::status::forbidden, "Origin not allowed\n"));
       stream_.expires_never();
       auto ws = std::make_shared<WsSession>(stream_.release_socket(), server_, server_ref_);
       server_.sessions.insert(ws);
@@ -523,7 +553,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
     const std::string target(req.target());
     if (target == "/healthz" || target.rfind("/healthz?", 0) == 0) {
-      auto res = plain(req, http::status::ok, "{\"status\":\"ok\",\"sessionId\":\"" + server_.session_id + "\"}\n");
+      auto res = plain(req, http::status::ok,
+                       "{\"status\":\"ok\",\"sessionId\":\"" + server_.session_id + "\"}\n");
       res.set(http::field::content_type, "application/json");
       return reply(std::move(res));
     }
@@ -533,7 +564,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       try {
         out = route->second(parseQuery(req.target()));
       } catch (const std::exception& e) {
-        out = HttpRouteResponse{500, "text/plain; charset=utf-8", {}, std::string("internal error: ") + e.what() + "\n"};
+        out = HttpRouteResponse{500,
+                                "text/plain; charset=utf-8",
+                                {},
+                                std::string("internal error: ") + e.what() + "\n"};
       }
       http::response<http::string_body> res{static_cast<http::status>(out.status), req.version()};
       res.set(http::field::server, "gpa-server");
@@ -547,7 +581,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return reply(std::move(res));
     }
     const StaticFile file = resolveStaticFile(server_.config.web_root, target);
-    if (!file.error.empty()) return reply(plain(req, static_cast<http::status>(file.status), file.error + "\n"));
+    if (!file.error.empty())
+      return reply(plain(req, static_cast<http::status>(file.status), file.error + "\n"));
     http::file_body::value_type body;
     body.open(file.path.c_str(), beast::file_mode::scan, ec);
     if (ec) return reply(plain(req, http::status::not_found, "cannot open " + target + "\n"));
@@ -570,8 +605,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     reply(std::move(res));
   }
 
-  static http::response<http::string_body> plain(const http::request<http::string_body>& req, http::status status,
-                                                 std::string body) {
+  static http::response<http::string_body> plain(const http::request<http::string_body>& req,
+                                                 http::status status, std::string body) {
     http::response<http::string_body> res{status, req.version()};
     res.set(http::field::server, "gpa-server");
     res.set(http::field::content_type, "text/plain; charset=utf-8");
@@ -585,10 +620,12 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void reply(http::response<Body>&& res) {
     auto sp = std::make_shared<http::response<Body>>(std::move(res));
     const bool close_after = sp->need_eof();
-    http::async_write(stream_, *sp, [self = shared_from_this(), sp, close_after](beast::error_code ec, std::size_t) {
-      if (ec || close_after) return self->close();
-      self->read();
-    });
+    http::async_write(
+        stream_, *sp,
+        [self = shared_from_this(), sp, close_after](beast::error_code ec, std::size_t) {
+          if (ec || close_after) return self->close();
+          self->read();
+        });
   }
 
   void close() {
@@ -603,7 +640,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::optional<http::request_parser<http::string_body>> parser_;
 };
 
-// ---- The server ------------------------------------------------------------------------------------
+// ---- The server
+// ------------------------------------------------------------------------------------
 
 bool ApiServer::Impl::originAllowed(const http::request<http::string_body>& req) const {
   const auto origin = req.find(http::field::origin);
@@ -611,7 +649,8 @@ bool ApiServer::Impl::originAllowed(const http::request<http::string_body>& req)
   const std::string o(origin->value());
   const std::string host(req[http::field::host]);
   if (o == "http://" + host || o == "https://" + host) return true;
-  return std::find(config.allowed_origins.begin(), config.allowed_origins.end(), o) != config.allowed_origins.end();
+  return std::find(config.allowed_origins.begin(), config.allowed_origins.end(), o) !=
+         config.allowed_origins.end();
 }
 
 void ApiServer::Impl::accept() {
@@ -625,25 +664,30 @@ void ApiServer::Impl::accept() {
   });
 }
 
-ApiServer::ApiServer(ApiServerConfig config) : impl_(std::make_shared<Impl>(std::move(config))) { impl_->self = impl_; }
+ApiServer::ApiServer(ApiServerConfig config) : impl_(std::make_shared<Impl>(std::move(config))) {
+  impl_->self = impl_;
+}
 
 void ApiServer::setHandlers(ApiHandlers handlers) {
   if (impl_->started) throw std::logic_error("ApiServer::setHandlers after start()");
   impl_->handlers = std::move(handlers);
 }
 
-std::uint32_t ApiServer::addService(const std::string& name, const std::string& type, const std::string& request_schema,
+std::uint32_t ApiServer::addService(const std::string& name, const std::string& type,
+                                    const std::string& request_schema,
                                     const std::string& response_schema, ServiceHandler handler) {
   if (impl_->started) throw std::logic_error("ApiServer::addService after start()");
   const auto id = static_cast<std::uint32_t>(impl_->services.size() + 1);
-  impl_->services.push_back({{id, name, type, request_schema, response_schema}, std::move(handler)});
+  impl_->services.push_back(
+      {{id, name, type, request_schema, response_schema}, std::move(handler)});
   return id;
 }
 
 ApiServer::~ApiServer() { stop(); }
 
-std::uint32_t ApiServer::addChannel(const std::string& topic, const std::string& encoding, const std::string& schema_name,
-                                    const std::string& schema, bool latched) {
+std::uint32_t ApiServer::addChannel(const std::string& topic, const std::string& encoding,
+                                    const std::string& schema_name, const std::string& schema,
+                                    bool latched) {
   if (impl_->started) throw std::logic_error("ApiServer::addChannel after start()");
   const auto id = static_cast<std::uint32_t>(impl_->channels.size() + 1);
   impl_->channels.push_back({id, topic, encoding, schema_name, schema});
@@ -653,7 +697,8 @@ std::uint32_t ApiServer::addChannel(const std::string& topic, const std::string&
 
 void ApiServer::addHttpRoute(const std::string& path, HttpRouteHandler handler) {
   if (impl_->started) throw std::logic_error("ApiServer::addHttpRoute after start()");
-  if (path.empty() || path.front() != '/') throw std::invalid_argument("ApiServer::addHttpRoute: a path begins with /");
+  if (path.empty() || path.front() != '/')
+    throw std::invalid_argument("ApiServer::addHttpRoute: a path begins with /");
   impl_->routes[path] = std::move(handler);
 }
 
@@ -661,7 +706,8 @@ void ApiServer::start() {
   if (impl_->started.exchange(true)) throw std::logic_error("ApiServer::start called twice");
   beast::error_code ec;
   const auto address = net::ip::make_address(impl_->config.bind, ec);
-  if (ec) throw std::runtime_error("bad --bind address \"" + impl_->config.bind + "\": " + ec.message());
+  if (ec)
+    throw std::runtime_error("bad --bind address \"" + impl_->config.bind + "\": " + ec.message());
   const tcp::endpoint endpoint(address, impl_->config.port);
   auto& a = impl_->acceptor;
   a.open(endpoint.protocol(), ec);
@@ -669,8 +715,8 @@ void ApiServer::start() {
   if (!ec) a.bind(endpoint, ec);
   if (!ec) a.listen(net::socket_base::max_listen_connections, ec);
   if (ec) {
-    throw std::runtime_error("cannot listen on " + impl_->config.bind + ":" + std::to_string(impl_->config.port) + ": " +
-                             ec.message());
+    throw std::runtime_error("cannot listen on " + impl_->config.bind + ":" +
+                             std::to_string(impl_->config.port) + ": " + ec.message());
   }
   impl_->bound_port = a.local_endpoint().port();
   impl_->subscribers = std::make_unique<std::atomic<long>[]>(impl_->channels.size() + 1);
@@ -688,10 +734,12 @@ const std::string& ApiServer::sessionId() const { return impl_->session_id; }
 
 void ApiServer::publish(std::uint32_t channel_id, std::uint64_t timestamp_ns, std::string payload) {
   if (!impl_->started || impl_->stopped) return;  // nobody to send it to (and nothing would run it)
-  net::post(impl_->ioc, [impl = impl_.get(), channel_id, timestamp_ns, payload = std::move(payload)] {
-    for (const auto& s : impl->sessions) s->publish(channel_id, timestamp_ns, payload);
-    if (impl->latched.count(channel_id) != 0) impl->latched_last[channel_id] = {timestamp_ns, payload};
-  });
+  net::post(impl_->ioc,
+            [impl = impl_.get(), channel_id, timestamp_ns, payload = std::move(payload)] {
+              for (const auto& s : impl->sessions) s->publish(channel_id, timestamp_ns, payload);
+              if (impl->latched.count(channel_id) != 0)
+                impl->latched_last[channel_id] = {timestamp_ns, payload};
+            });
 }
 
 ApiServerStats ApiServer::stats() const {

@@ -49,7 +49,8 @@ struct ApiServerConfig {
   ProtocolLimits limits;
   std::size_t max_queued_frames = 64;  // per client
   // Origins a browser page may connect from besides the server's own (Foxglove's web app).
-  std::vector<std::string> allowed_origins = {"https://app.foxglove.dev", "https://studio.foxglove.dev"};
+  std::vector<std::string> allowed_origins = {"https://app.foxglove.dev",
+                                              "https://studio.foxglove.dev"};
   double max_messages_per_s = 400.0;  // incoming frames per connection, sustained
   double message_burst = 800.0;       // ... and in one burst
 };
@@ -67,10 +68,12 @@ struct HandlerStatus {
 
 struct ApiHandlers {
   // A message on one of the client's advertised channels (clientPublish).
-  std::function<std::optional<HandlerStatus>(const ClientContext&, const ClientChannel&, std::string_view payload)>
+  std::function<std::optional<HandlerStatus>(const ClientContext&, const ClientChannel&,
+                                             std::string_view payload)>
       client_message;
   // A client channel advertised (return an error to refuse it).
-  std::function<std::optional<HandlerStatus>(const ClientContext&, const ClientChannel&)> client_advertise;
+  std::function<std::optional<HandlerStatus>(const ClientContext&, const ClientChannel&)>
+      client_advertise;
   // The connection closed (after its last message).
   std::function<void(const ClientContext&)> client_closed;
   // The current values of the named parameters (all when names is empty); unknown names are left
@@ -83,24 +86,27 @@ struct ApiHandlers {
 // A service's answer: ok with the response payload (JSON), or the reason it failed. Callable once,
 // from any thread, also after the client went away (then it is dropped).
 using ServiceReply = std::function<void(bool ok, std::string payload_or_error)>;
-using ServiceHandler = std::function<void(const ClientContext&, std::string_view request, ServiceReply reply)>;
+using ServiceHandler =
+    std::function<void(const ClientContext&, std::string_view request, ServiceReply reply)>;
 
 // An HTTP route of the application (GET and HEAD): the query's parameters, percent-decoded, in;
 // the response out. Runs on the I/O thread: it must be quick.
 struct HttpRouteResponse {
   int status = 200;
   std::string content_type = "text/plain; charset=utf-8";
-  std::vector<std::pair<std::string, std::string>> headers;  // e.g. {"Content-Disposition", "attachment; ..."}
+  std::vector<std::pair<std::string, std::string>>
+      headers;  // e.g. {"Content-Disposition", "attachment; ..."}
   std::string body;
 };
 using HttpQuery = std::map<std::string, std::string>;  // a name given twice: the first value
 using HttpRouteHandler = std::function<HttpRouteResponse(const HttpQuery& query)>;
 
 struct ApiServerStats {
-  std::size_t clients = 0;          // WebSocket connections open now
-  std::size_t frames_dropped = 0;   // outgoing data frames dropped (replaced or over the queue bound)
-  std::size_t errors_sent = 0;      // status errors answered to bad messages
-  std::size_t rate_limited = 0;     // incoming messages dropped by the rate limit
+  std::size_t clients = 0;  // WebSocket connections open now
+  std::size_t frames_dropped =
+      0;                         // outgoing data frames dropped (replaced or over the queue bound)
+  std::size_t errors_sent = 0;   // status errors answered to bad messages
+  std::size_t rate_limited = 0;  // incoming messages dropped by the rate limit
 };
 
 class ApiServer {
@@ -113,15 +119,17 @@ class ApiServer {
   // A server channel, advertised to every client that connects after start(). Before start() only.
   // Latched: the newest message is kept and sent at once to every new subscriber (a status that
   // changes seldom).
-  std::uint32_t addChannel(const std::string& topic, const std::string& encoding, const std::string& schema_name,
-                           const std::string& schema, bool latched = false);
+  std::uint32_t addChannel(const std::string& topic, const std::string& encoding,
+                           const std::string& schema_name, const std::string& schema,
+                           bool latched = false);
   // An HTTP route for GET and HEAD of `path` (exactly, with any query). Before start() only.
   void addHttpRoute(const std::string& path, HttpRouteHandler handler);
   // Handlers of client channels and parameters (before start() only).
   void setHandlers(ApiHandlers handlers);
   // A service (JSON request and response), advertised on connect. Before start() only.
-  std::uint32_t addService(const std::string& name, const std::string& type, const std::string& request_schema,
-                           const std::string& response_schema, ServiceHandler handler);
+  std::uint32_t addService(const std::string& name, const std::string& type,
+                           const std::string& request_schema, const std::string& response_schema,
+                           ServiceHandler handler);
   // Binds and listens (throws std::runtime_error naming the address and the reason), then serves
   // on its own thread.
   void start();

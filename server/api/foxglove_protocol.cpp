@@ -12,7 +12,9 @@ namespace {
 using nlohmann::json;
 
 // Client input may hold invalid UTF-8; what we echo of it must not make dump() throw.
-std::string dumpJson(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+std::string dumpJson(const json& j) {
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
+}
 
 // A short, printable rendering of a JSON value for error messages.
 std::string shown(const json& v) {
@@ -23,15 +25,22 @@ std::string shown(const json& v) {
 
 const char* typeName(const json& v) {
   switch (v.type()) {
-    case json::value_t::null: return "null";
-    case json::value_t::object: return "an object";
-    case json::value_t::array: return "an array";
-    case json::value_t::string: return "a string";
-    case json::value_t::boolean: return "a boolean";
+    case json::value_t::null:
+      return "null";
+    case json::value_t::object:
+      return "an object";
+    case json::value_t::array:
+      return "an array";
+    case json::value_t::string:
+      return "a string";
+    case json::value_t::boolean:
+      return "a boolean";
     case json::value_t::number_integer:
     case json::value_t::number_unsigned:
-    case json::value_t::number_float: return "a number";
-    default: return "something else";
+    case json::value_t::number_float:
+      return "a number";
+    default:
+      return "something else";
   }
 }
 
@@ -53,13 +62,16 @@ class Reader {
     if (it == obj.end()) fail(path.empty() ? key : path + "." + key, "missing");
     return *it;
   }
-  static std::string at(const std::string& path, const char* key) { return path.empty() ? key : path + "." + key; }
+  static std::string at(const std::string& path, const char* key) {
+    return path.empty() ? key : path + "." + key;
+  }
 
   const json& array(const json& obj, const char* key, const std::string& path = {}) const {
     const json& v = field(obj, key, path);
     if (!v.is_array()) fail(at(path, key), std::string("must be an array, not ") + typeName(v));
     if (v.size() > limits_.max_items) {
-      fail(at(path, key), std::to_string(v.size()) + " entries, over the limit of " + std::to_string(limits_.max_items));
+      fail(at(path, key), std::to_string(v.size()) + " entries, over the limit of " +
+                              std::to_string(limits_.max_items));
     }
     return v;
   }
@@ -67,7 +79,8 @@ class Reader {
   std::uint32_t uint32(const json& v, const std::string& path) const {
     if (v.is_number_unsigned()) {
       const auto u = v.get<std::uint64_t>();
-      if (u > std::numeric_limits<std::uint32_t>::max()) fail(path, "must fit in 32 bits, got " + shown(v));
+      if (u > std::numeric_limits<std::uint32_t>::max())
+        fail(path, "must fit in 32 bits, got " + shown(v));
       return static_cast<std::uint32_t>(u);
     }
     if (v.is_number_integer()) fail(path, "must not be negative, got " + shown(v));
@@ -80,7 +93,8 @@ class Reader {
     const auto& s = v.get_ref<const std::string&>();
     if (non_empty && s.empty()) fail(path, "must not be empty");
     if (s.size() > limits_.max_string_bytes) {
-      fail(path, std::to_string(s.size()) + " bytes, over the limit of " + std::to_string(limits_.max_string_bytes));
+      fail(path, std::to_string(s.size()) + " bytes, over the limit of " +
+                     std::to_string(limits_.max_string_bytes));
     }
     return s;
   }
@@ -109,7 +123,8 @@ SubscribeOp parseSubscribe(const json& j, const Reader& r) {
     sub.channel_id = r.uint32(r.field(s, "channelId", path), path + ".channelId");
     if (!ids.insert(sub.id).second) r.fail(path + ".id", std::to_string(sub.id) + " is used twice");
     if (!channels.insert(sub.channel_id).second) {
-      r.fail(path + ".channelId", "channel " + std::to_string(sub.channel_id) + " is subscribed twice");
+      r.fail(path + ".channelId",
+             "channel " + std::to_string(sub.channel_id) + " is subscribed twice");
     }
     op.subscriptions.push_back(sub);
   }
@@ -168,7 +183,8 @@ SetParametersOp parseSetParameters(const json& j, const Reader& r) {
     if (!p.is_object()) r.fail(path, std::string("must be an object, not ") + typeName(p));
     Parameter param;
     param.name = r.string(r.field(p, "name", path), path + ".name", true);
-    if (!names.insert(param.name).second) r.fail(path + ".name", "\"" + param.name + "\" is set twice");
+    if (!names.insert(param.name).second)
+      r.fail(path + ".name", "\"" + param.name + "\" is set twice");
     if (const auto t = p.find("type"); t != p.end() && !(t->is_string() && *t == "float64")) {
       r.fail(path + ".type", "only float64 is supported, got " + shown(*t));
     }
@@ -185,7 +201,8 @@ SetParametersOp parseSetParameters(const json& j, const Reader& r) {
     } else if (v->is_string()) {
       param.value = r.string(*v, path + ".value", false);
     } else {
-      r.fail(path + ".value", std::string("must be a number, a boolean or a string, not ") + typeName(*v));
+      r.fail(path + ".value",
+             std::string("must be a number, a boolean or a string, not ") + typeName(*v));
     }
     op.parameters.push_back(std::move(param));
   }
@@ -195,7 +212,8 @@ SetParametersOp parseSetParameters(const json& j, const Reader& r) {
 
 std::uint32_t readU32(std::string_view b, std::size_t at) {
   std::uint32_t v = 0;
-  for (int k = 3; k >= 0; --k) v = (v << 8) | static_cast<std::uint8_t>(b[at + static_cast<std::size_t>(k)]);
+  for (int k = 3; k >= 0; --k)
+    v = (v << 8) | static_cast<std::uint8_t>(b[at + static_cast<std::size_t>(k)]);
   return v;
 }
 
@@ -305,8 +323,8 @@ Parsed parseBinaryFrame(std::string_view b, const ProtocolLimits& limits) {
     }
     const std::uint32_t length = readU32(b, 9);
     if (length > b.size() - 13) {
-      out.error = "service call request: encoding length " + std::to_string(length) + " runs past the frame's " +
-                  std::to_string(b.size() - 13) + " remaining bytes";
+      out.error = "service call request: encoding length " + std::to_string(length) +
+                  " runs past the frame's " + std::to_string(b.size() - 13) + " remaining bytes";
       return out;
     }
     ServiceCallRequest req;
@@ -319,7 +337,8 @@ Parsed parseBinaryFrame(std::string_view b, const ProtocolLimits& limits) {
   }
   char hex[8];
   std::snprintf(hex, sizeof hex, "0x%02x", opcode);
-  out.error = std::string("binary frame: unknown opcode ") + hex + " (0x01 message data, 0x02 service call)";
+  out.error = std::string("binary frame: unknown opcode ") + hex +
+              " (0x01 message data, 0x02 service call)";
   return out;
 }
 
@@ -333,13 +352,17 @@ std::string serverInfoMessage(const ServerInfo& info) {
 }
 
 std::string statusMessage(StatusLevel level, std::string_view message) {
-  return dumpJson(json{{"op", "status"}, {"level", static_cast<int>(level)}, {"message", std::string(message)}});
+  return dumpJson(json{
+      {"op", "status"}, {"level", static_cast<int>(level)}, {"message", std::string(message)}});
 }
 
 std::string advertiseMessage(const std::vector<Channel>& channels) {
   json list = json::array();
   for (const Channel& c : channels) {
-    list.push_back({{"id", c.id}, {"topic", c.topic}, {"encoding", c.encoding}, {"schemaName", c.schema_name},
+    list.push_back({{"id", c.id},
+                    {"topic", c.topic},
+                    {"encoding", c.encoding},
+                    {"schemaName", c.schema_name},
                     {"schema", c.schema}});
   }
   return dumpJson(json{{"op", "advertise"}, {"channels", list}});
@@ -352,13 +375,17 @@ std::string unadvertiseMessage(const std::vector<std::uint32_t>& channel_ids) {
 std::string advertiseServicesMessage(const std::vector<Service>& services) {
   json list = json::array();
   for (const Service& s : services) {
-    list.push_back({{"id", s.id}, {"name", s.name}, {"type", s.type}, {"requestSchema", s.request_schema},
+    list.push_back({{"id", s.id},
+                    {"name", s.name},
+                    {"type", s.type},
+                    {"requestSchema", s.request_schema},
                     {"responseSchema", s.response_schema}});
   }
   return dumpJson(json{{"op", "advertiseServices"}, {"services", list}});
 }
 
-std::string parameterValuesMessage(const std::vector<Parameter>& parameters, const std::optional<std::string>& id) {
+std::string parameterValuesMessage(const std::vector<Parameter>& parameters,
+                                   const std::optional<std::string>& id) {
   json list = json::array();
   for (const Parameter& p : parameters) list.push_back(parameterJson(p));
   json j{{"op", "parameterValues"}, {"parameters", list}};
@@ -366,14 +393,16 @@ std::string parameterValuesMessage(const std::vector<Parameter>& parameters, con
   return dumpJson(j);
 }
 
-std::string serviceCallFailureMessage(std::uint32_t service_id, std::uint32_t call_id, std::string_view message) {
+std::string serviceCallFailureMessage(std::uint32_t service_id, std::uint32_t call_id,
+                                      std::string_view message) {
   return dumpJson(json{{"op", "serviceCallFailure"},
                        {"serviceId", service_id},
                        {"callId", call_id},
                        {"message", std::string(message)}});
 }
 
-std::string messageDataFrame(std::uint32_t subscription_id, std::uint64_t timestamp_ns, std::string_view payload) {
+std::string messageDataFrame(std::uint32_t subscription_id, std::uint64_t timestamp_ns,
+                             std::string_view payload) {
   std::string out;
   out.reserve(13 + payload.size());
   out.push_back(static_cast<char>(0x01));
@@ -389,8 +418,8 @@ std::string timeFrame(std::uint64_t timestamp_ns) {
   return out;
 }
 
-std::string serviceCallResponseFrame(std::uint32_t service_id, std::uint32_t call_id, std::string_view encoding,
-                                     std::string_view payload) {
+std::string serviceCallResponseFrame(std::uint32_t service_id, std::uint32_t call_id,
+                                     std::string_view encoding, std::string_view payload) {
   std::string out(1, static_cast<char>(0x03));
   putU32(out, service_id);
   putU32(out, call_id);

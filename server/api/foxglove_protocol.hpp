@@ -25,10 +25,10 @@ namespace gpa::api {
 inline constexpr const char* kSubprotocol = "foxglove.websocket.v1";
 
 struct ProtocolLimits {
-  std::size_t max_text_bytes = 64 * 1024;       // a control message larger than this is refused
-  std::size_t max_binary_bytes = 1024 * 1024;   // a client message data or service call frame
-  std::size_t max_items = 256;                  // entries of one subscribe / advertise / ... list
-  std::size_t max_string_bytes = 4096;          // a topic, a schema name, a parameter name
+  std::size_t max_text_bytes = 64 * 1024;      // a control message larger than this is refused
+  std::size_t max_binary_bytes = 1024 * 1024;  // a client message data or service call frame
+  std::size_t max_items = 256;                 // entries of one subscribe / advertise / ... list
+  std::size_t max_string_bytes = 4096;         // a topic, a schema name, a parameter name
 };
 
 // ---- What a client sends ----------------------------------------------------------------------
@@ -77,8 +77,9 @@ struct ServiceCallRequest {  // binary 0x02
   std::string encoding, payload;
 };
 
-using ClientMessage = std::variant<SubscribeOp, UnsubscribeOp, ClientAdvertiseOp, ClientUnadvertiseOp, GetParametersOp,
-                                   SetParametersOp, ClientMessageData, ServiceCallRequest>;
+using ClientMessage =
+    std::variant<SubscribeOp, UnsubscribeOp, ClientAdvertiseOp, ClientUnadvertiseOp,
+                 GetParametersOp, SetParametersOp, ClientMessageData, ServiceCallRequest>;
 
 // One parsed frame: the message, or (message empty) what was wrong with it.
 struct Parsed {
@@ -94,9 +95,9 @@ enum class StatusLevel { kInfo = 0, kWarning = 1, kError = 2 };
 
 struct ServerInfo {
   std::string name;
-  std::vector<std::string> capabilities;        // e.g. clientPublish, services, parameters, time
-  std::vector<std::string> supported_encodings; // for client publishing and services ("json")
-  std::string session_id;                       // changes on every server start
+  std::vector<std::string> capabilities;         // e.g. clientPublish, services, parameters, time
+  std::vector<std::string> supported_encodings;  // for client publishing and services ("json")
+  std::string session_id;                        // changes on every server start
 };
 struct Channel {
   std::uint32_t id = 0;
@@ -112,12 +113,15 @@ std::string statusMessage(StatusLevel level, std::string_view message);
 std::string advertiseMessage(const std::vector<Channel>& channels);
 std::string unadvertiseMessage(const std::vector<std::uint32_t>& channel_ids);
 std::string advertiseServicesMessage(const std::vector<Service>& services);
-std::string parameterValuesMessage(const std::vector<Parameter>& parameters, const std::optional<std::string>& id);
-std::string serviceCallFailureMessage(std::uint32_t service_id, std::uint32_t call_id, std::string_view message);
+std::string parameterValuesMessage(const std::vector<Parameter>& parameters,
+                                   const std::optional<std::string>& id);
+std::string serviceCallFailureMessage(std::uint32_t service_id, std::uint32_t call_id,
+                                      std::string_view message);
 // Binary frames.
-std::string messageDataFrame(std::uint32_t subscription_id, std::uint64_t timestamp_ns, std::string_view payload);
+std::string messageDataFrame(std::uint32_t subscription_id, std::uint64_t timestamp_ns,
+                             std::string_view payload);
 std::string timeFrame(std::uint64_t timestamp_ns);
-std::string serviceCallResponseFrame(std::uint32_t service_id, std::uint32_t call_id, std::string_view encoding,
-                                     std::string_view payload);
+std::string serviceCallResponseFrame(std::uint32_t service_id, std::uint32_t call_id,
+                                     std::string_view encoding, std::string_view payload);
 
 }  // namespace gpa::api

@@ -1,7 +1,8 @@
 // gpa-server's application: one live flight (session/) behind the API server (api/). It
 // advertises the session's channels, accepts the pilot's gaze, throttle and RC sticks on the client
-// channels /operator/gaze, /operator/throttle and /operator/sticks, offers the session's services and the tunable planner
-// settings as parameters, and logs (spdlog, with levels) what a person running it needs to know.
+// channels /operator/gaze, /operator/throttle and /operator/sticks, offers the session's services
+// and the tunable planner settings as parameters, and logs (spdlog, with levels) what a person
+// running it needs to know.
 //
 // The pilot: the connection whose upgrade URL carries ?token=<pilot token> becomes the pilot when
 // it first advertises or publishes, if no other connection holds the role; the take_pilot service
@@ -29,8 +30,9 @@ struct GpaAppConfig {
   session::SessionConfig session;
   std::string scenario = "racing";  // a name (assets/scenarios) or a file
   std::string pilot_token;          // "": a random one
-  bool autostart = true;            // run the clock from the start (the drone hovers until a pilot flies)
-  std::filesystem::path results_dir;  // training results (training-results.jsonl); "": <temp>/gpa-training
+  bool autostart = true;  // run the clock from the start (the drone hovers until a pilot flies)
+  std::filesystem::path
+      results_dir;  // training results (training-results.jsonl); "": <temp>/gpa-training
 };
 
 class GpaApp {

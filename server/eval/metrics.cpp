@@ -29,19 +29,23 @@ bool attempt(const sim::Pass& p, const Vector3d& center, double radius) {
 }
 
 void check(const MetricsConfig& config) {
-  if (std::string e = validate(config); !e.empty()) throw std::invalid_argument(e.insert(0, "metrics: "));
+  if (std::string e = validate(config); !e.empty())
+    throw std::invalid_argument(e.insert(0, "metrics: "));
 }
 
 }  // namespace
 
 std::string validate(const MetricsConfig& c) {
-  if (!(c.drone_radius >= 0.0) || !std::isfinite(c.drone_radius)) return "drone_radius: must be >= 0";
+  if (!(c.drone_radius >= 0.0) || !std::isfinite(c.drone_radius))
+    return "drone_radius: must be >= 0";
   if (!(c.pass_search_radius > 0.0)) return "pass_search_radius: must be positive";
-  if (!(std::isfinite(c.visibility_band) && c.visibility_band >= 0.0)) return "visibility_band: must not be negative";
+  if (!(std::isfinite(c.visibility_band) && c.visibility_band >= 0.0))
+    return "visibility_band: must not be negative";
   if (!(c.fully_visible_fraction > 0.0 && c.fully_visible_fraction <= 1.0))
     return "fully_visible_fraction: must be in (0, 1]";
   if (c.visibility_grid < 1) return "visibility_grid: must be >= 1";
-  if (!(c.cruise_fraction >= 0.0 && c.cruise_fraction <= 1.0)) return "cruise_fraction: must be in [0, 1]";
+  if (!(c.cruise_fraction >= 0.0 && c.cruise_fraction <= 1.0))
+    return "cruise_fraction: must be in [0, 1]";
   return "";
 }
 
@@ -91,14 +95,17 @@ std::optional<double> finishTime(const CourseResult& course, const std::optional
     if (course.elements.empty()) return std::nullopt;
     return course.elements.back().time;
   }
-  const std::size_t from = course.elements.empty() ? 0 : static_cast<std::size_t>(course.elements.back().sample);
+  const std::size_t from =
+      course.elements.empty() ? 0 : static_cast<std::size_t>(course.elements.back().sample);
   for (std::size_t k = from; k < samples.size(); ++k)
-    if ((samples[k].position - goal->position).norm() <= goal->radius) return samples[k].t - samples.front().t;
+    if ((samples[k].position - goal->position).norm() <= goal->radius)
+      return samples[k].t - samples.front().t;
   return std::nullopt;
 }
 
 StabilityResult topologicalStability(const sim::World& world, const std::vector<int>& course,
-                                     const std::vector<PlannedPath>& plans, const MetricsConfig& config) {
+                                     const std::vector<PlannedPath>& plans,
+                                     const MetricsConfig& config) {
   check(config);
   const std::size_t n = course.size();
   StabilityResult r;
@@ -186,8 +193,10 @@ namespace {
 struct RayCount {
   int hits = 0, first = 0;
 };
-std::optional<RayCount> gridRays(const sim::World& world, int i, const Eigen::Isometry3d& world_from_camera,
-                                 const geometry::CameraModel& fpv, int grid, double max_blocked, double band) {
+std::optional<RayCount> gridRays(const sim::World& world, int i,
+                                 const Eigen::Isometry3d& world_from_camera,
+                                 const geometry::CameraModel& fpv, int grid, double max_blocked,
+                                 double band) {
   sim::Aabb b = world.primitiveBounds(i);
   const Eigen::Isometry3d camera_from_world = world_from_camera.inverse(Eigen::Isometry);
   const Vector3d origin = world_from_camera.translation();
@@ -230,9 +239,11 @@ std::optional<RayCount> gridRays(const sim::World& world, int i, const Eigen::Is
 
 }  // namespace
 
-std::optional<double> visibleFraction(const sim::World& world, int i, const Eigen::Isometry3d& world_from_camera,
+std::optional<double> visibleFraction(const sim::World& world, int i,
+                                      const Eigen::Isometry3d& world_from_camera,
                                       const geometry::CameraModel& fpv, int grid, double band) {
-  const std::optional<RayCount> n = gridRays(world, i, world_from_camera, fpv, grid, grid * grid, band);
+  const std::optional<RayCount> n =
+      gridRays(world, i, world_from_camera, fpv, grid, grid * grid, band);
   if (!n || n->hits == 0) return std::nullopt;
   return static_cast<double>(n->first) / n->hits;
 }
@@ -242,7 +253,8 @@ std::vector<FirstSeen> firstSeen(const sim::World& world, const std::vector<FpvV
   check(config);
   std::vector<FirstSeen> out;
   for (int i = 0; i < world.size(); ++i)
-    if (world.primitive(i).surprise) out.push_back({i, world.primitive(i).id, std::nullopt, std::nullopt});
+    if (world.primitive(i).surprise)
+      out.push_back({i, world.primitive(i).id, std::nullopt, std::nullopt});
   std::size_t unseen = out.size();
   for (const FpvView& view : views) {
     if (unseen == 0) break;
@@ -252,9 +264,11 @@ std::vector<FirstSeen> firstSeen(const sim::World& world, const std::vector<FpvV
       // first / hits >= fraction needs blocked <= (1 - fraction) hits <= (1 - fraction) grid^2.
       const int g = config.visibility_grid;
       const std::optional<RayCount> n =
-          gridRays(world, f.primitive, world_from_camera, fpv, g, (1.0 - config.fully_visible_fraction) * g * g,
-                   config.visibility_band);
-      if (!n || n->hits == 0 || static_cast<double>(n->first) / n->hits < config.fully_visible_fraction) continue;
+          gridRays(world, f.primitive, world_from_camera, fpv, g,
+                   (1.0 - config.fully_visible_fraction) * g * g, config.visibility_band);
+      if (!n || n->hits == 0 ||
+          static_cast<double>(n->first) / n->hits < config.fully_visible_fraction)
+        continue;
       f.distance = world.primitiveDistance(f.primitive, world_from_camera.translation()).distance;
       f.time = view.t - views.front().t;
       --unseen;

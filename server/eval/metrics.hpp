@@ -17,20 +17,27 @@
 
 namespace gpa::eval {
 
-struct TraceSample {            // one control tick (100 Hz)
+struct TraceSample {  // one control tick (100 Hz)
   double t = 0.0;
   Eigen::Vector3d position = Eigen::Vector3d::Zero(), velocity = Eigen::Vector3d::Zero();
-  double desired_speed = 0.0;   // m/s the throttle asks for at this tick
-  bool flying = false;          // the runtime was following a plan (not hover, not braking)
-  double yaw = 0.0;             // rad, the body's heading (where the cameras look)
+  double desired_speed = 0.0;  // m/s the throttle asks for at this tick
+  bool flying = false;         // the runtime was following a plan (not hover, not braking)
+  double yaw = 0.0;            // rad, the body's heading (where the cameras look)
 };
-struct PlannedPath {            // one successful replan
+struct PlannedPath {  // one successful replan
   double t = 0.0;
-  int target = -1;              // index into the course (0..N-1) the operator meant to take then; -1 none
+  int target = -1;  // index into the course (0..N-1) the operator meant to take then; -1 none
   std::vector<Eigen::Vector3d> points;  // the planned trajectory sampled every ~0.05 s
 };
-struct FpvView { double t = 0.0; geometry::Pose pose; };  // the body pose at each FPV frame
-struct Trace { std::vector<TraceSample> samples; std::vector<PlannedPath> plans; std::vector<FpvView> views; };
+struct FpvView {
+  double t = 0.0;
+  geometry::Pose pose;
+};  // the body pose at each FPV frame
+struct Trace {
+  std::vector<TraceSample> samples;
+  std::vector<PlannedPath> plans;
+  std::vector<FpvView> views;
+};
 
 struct MetricsConfig {
   double drone_radius = 0.2;            // m: contact when the centre is nearer a surface
@@ -54,17 +61,17 @@ std::string validate(const MetricsConfig& config);  // empty when valid, else wh
 // element i + 1 becomes current (tested on the rest of the same segment). Crossing an element
 // that is not current counts for nothing.
 struct ElementResult {
-  int primitive = -1;       // world index
+  int primitive = -1;  // world index
   bool resolved = false, success = false;
-  double time = 0.0;        // s, the crossing, interpolated within the segment
-  int sample = -1;          // index of the segment's end sample
-  double clearance = 0.0;   // m inside the opening's edge at the crossing (< 0: outside)
+  double time = 0.0;       // s, the crossing, interpolated within the segment
+  int sample = -1;         // index of the segment's end sample
+  double clearance = 0.0;  // m inside the opening's edge at the crossing (< 0: outside)
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // the crossing point
 };
 struct CourseResult {
   std::vector<ElementResult> elements;  // one per course element, in course order
   int resolved = 0, passed = 0, total = 0;
-  std::optional<double> success_rate;   // passed / total; nullopt for an empty course
+  std::optional<double> success_rate;  // passed / total; nullopt for an empty course
   bool complete() const { return resolved == total; }
 };
 CourseResult course(const sim::World& world, const std::vector<int>& course,
@@ -95,10 +102,11 @@ StabilityResult topologicalStability(const sim::World& world, const std::vector<
                                      const std::vector<PlannedPath>& plans,
                                      const MetricsConfig& config = {});
 
-// ---- 4. Collisions and clearance -----------------------------------------------------------------
-// Contact: the true signed distance of the drone's centre below drone_radius (the floor counts);
-// a run of consecutive contact samples is one episode. Clearance: signed distance - drone_radius,
-// surface to surface (negative: penetration), its minimum over the samples with the primitive.
+// ---- 4. Collisions and clearance
+// ----------------------------------------------------------------- Contact: the true signed
+// distance of the drone's centre below drone_radius (the floor counts); a run of consecutive
+// contact samples is one episode. Clearance: signed distance - drone_radius, surface to surface
+// (negative: penetration), its minimum over the samples with the primitive.
 struct CollisionResult {
   int episodes = 0;
   std::optional<double> min_clearance;  // m; nullopt without samples
@@ -108,11 +116,12 @@ struct CollisionResult {
 CollisionResult collisions(const sim::World& world, const std::vector<TraceSample>& samples,
                            const MetricsConfig& config = {});
 
-// ---- 5. Speed -------------------------------------------------------------------------------------
-// The cruise samples: the flying samples from the first flying sample with a positive desired
-// speed and |v| >= cruise_fraction * desired_speed onwards (the acceleration from rest is not the
-// speed the operator asked for). Over them: the mean and the population standard deviation of |v|
-// and the mean desired speed (nullopt when there is none). max_speed: over all samples.
+// ---- 5. Speed
+// ------------------------------------------------------------------------------------- The cruise
+// samples: the flying samples from the first flying sample with a positive desired speed and |v| >=
+// cruise_fraction * desired_speed onwards (the acceleration from rest is not the speed the operator
+// asked for). Over them: the mean and the population standard deviation of |v| and the mean desired
+// speed (nullopt when there is none). max_speed: over all samples.
 struct SpeedResult {
   std::optional<double> mean, stddev, mean_desired;
   double max = 0.0;
@@ -121,16 +130,17 @@ struct SpeedResult {
 };
 SpeedResult speed(const std::vector<TraceSample>& samples, const MetricsConfig& config = {});
 
-// ---- 6. First seen (surprise obstacles, Sec. VI-C) -------------------------------------------------
-// For each surprise obstacle of the world, in world index order: the distance from the FPV camera
-// centre to its surface (World::primitiveDistance) at the first view where it is fully in view.
-// Fully in view: the 8 corners of its tight bounds (World::primitiveBounds; with a
-// visibility_band, cut to the camera's height +- the band) project in front of the camera and
-// inside the image, and of the rays through the centres of a visibility_grid x
-// visibility_grid grid of cells over the projected corners' bounding rectangle that hit the
-// obstacle cast against it alone (primitiveRaycast), at least fully_visible_fraction reach it first
-// in the whole world (World::raycast hits that primitive, or another surface within 1e-6 m of the
-// same range). Camera pose: view.pose.worldFromBody() * fpv.body_from_camera.
+// ---- 6. First seen (surprise obstacles, Sec. VI-C)
+// ------------------------------------------------- For each surprise obstacle of the world, in
+// world index order: the distance from the FPV camera centre to its surface
+// (World::primitiveDistance) at the first view where it is fully in view. Fully in view: the 8
+// corners of its tight bounds (World::primitiveBounds; with a visibility_band, cut to the camera's
+// height +- the band) project in front of the camera and inside the image, and of the rays through
+// the centres of a visibility_grid x visibility_grid grid of cells over the projected corners'
+// bounding rectangle that hit the obstacle cast against it alone (primitiveRaycast), at least
+// fully_visible_fraction reach it first in the whole world (World::raycast hits that primitive, or
+// another surface within 1e-6 m of the same range). Camera pose: view.pose.worldFromBody() *
+// fpv.body_from_camera.
 struct FirstSeen {
   int primitive = -1;
   std::string id;
@@ -138,23 +148,27 @@ struct FirstSeen {
   std::optional<double> time;      // s, the view's t relative to the first view's t
 };
 std::vector<FirstSeen> firstSeen(const sim::World& world, const std::vector<FpvView>& views,
-                                 const geometry::CameraModel& fpv, const MetricsConfig& config = {});
+                                 const geometry::CameraModel& fpv,
+                                 const MetricsConfig& config = {});
 // The fraction of the grid rays that hit primitive i alone and reach it first (nullopt when the
 // corners do not all project into the image or no ray hits it); firstSeen's test, for one view.
-std::optional<double> visibleFraction(const sim::World& world, int i, const Eigen::Isometry3d& world_from_camera,
-                                      const geometry::CameraModel& fpv, int grid, double band = 0.0);
+std::optional<double> visibleFraction(const sim::World& world, int i,
+                                      const Eigen::Isometry3d& world_from_camera,
+                                      const geometry::CameraModel& fpv, int grid,
+                                      double band = 0.0);
 
-// ---- 7. Everything for one trial -----------------------------------------------------------------
+// ---- 7. Everything for one trial
+// -----------------------------------------------------------------
 struct TrialMetrics {
   std::optional<double> success_rate;
   int passed = 0, resolved = 0, total = 0;
   std::optional<double> finish_time_s;
   std::optional<double> topological_stability;
-  int switches = 0;                       // sum_i (N_switch)_i
+  int switches = 0;  // sum_i (N_switch)_i
   std::vector<int> switches_per_element;
   int collisions = 0;
   std::optional<double> min_clearance_m;
-  std::string min_clearance_id;           // the primitive at the minimum ("" none)
+  std::string min_clearance_id;  // the primitive at the minimum ("" none)
   std::optional<double> mean_speed, speed_std, mean_desired_speed;
   double max_speed = 0.0;
   std::vector<std::optional<double>> first_seen_m;  // per surprise obstacle, world index order

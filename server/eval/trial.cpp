@@ -38,7 +38,8 @@ geometry::CameraModel defaultDepthCamera(int width, int height) {
 geometry::CameraModel defaultFpvCamera() {
   geometry::CameraModel c;
   c.intrinsics.fx = c.intrinsics.fy = 380.0;  // a little wider than the depth camera
-  c.body_from_camera.translation() = Eigen::Vector3d(0.0, 0.02, 0.03);  // body x forward, y left, z up
+  c.body_from_camera.translation() =
+      Eigen::Vector3d(0.0, 0.02, 0.03);  // body x forward, y left, z up
   return c;
 }
 
@@ -49,12 +50,15 @@ sim::DepthNoise defaultDepthNoise() {
   return n;
 }
 
-runtime::RuntimeConfig scenarioRuntimeConfig(const sim::Scenario& scenario, runtime::RuntimeConfig c) {
+runtime::RuntimeConfig scenarioRuntimeConfig(const sim::Scenario& scenario,
+                                             runtime::RuntimeConfig c) {
   // No plan dives into ground the camera has not seen: the floor is known from the altitude.
-  const bool has_floor = std::any_of(scenario.world.primitives().begin(), scenario.world.primitives().end(),
-                                     [](const sim::Primitive& p) { return p.kind() == sim::PrimitiveKind::kFloor; });
+  const bool has_floor =
+      std::any_of(scenario.world.primitives().begin(), scenario.world.primitives().end(),
+                  [](const sim::Primitive& p) { return p.kind() == sim::PrimitiveKind::kFloor; });
   if (has_floor && !c.planner.grid.virtual_floor) c.planner.grid.virtual_floor = 0.0;
-  if (scenario.task.ceiling && !c.planner.grid.virtual_ceiling) c.planner.grid.virtual_ceiling = scenario.task.ceiling;
+  if (scenario.task.ceiling && !c.planner.grid.virtual_ceiling)
+    c.planner.grid.virtual_ceiling = scenario.task.ceiling;
   return c;
 }
 
@@ -74,7 +78,8 @@ std::string validate(const TrialConfig& c) {
 }
 
 TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
-  if (const std::string e = validate(config); !e.empty()) throw std::invalid_argument("trial config: " + e);
+  if (const std::string e = validate(config); !e.empty())
+    throw std::invalid_argument("trial config: " + e);
   const auto wall0 = std::chrono::steady_clock::now();
   TrialResult result;
   result.seed = config.seed;
@@ -85,7 +90,8 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   sim::OperatorConfig operator_config = config.operator_config;
   operator_config.desired_speed = result.desired_speed;
   operator_config.throttle = runtime_config.planner.intent.throttle;
-  if (const std::string e = sim::validate(operator_config); !e.empty()) throw std::invalid_argument("operator: " + e);
+  if (const std::string e = sim::validate(operator_config); !e.empty())
+    throw std::invalid_argument("operator: " + e);
 
   sim::SimVehicle vehicle;
   vehicle.reset(scenario.start.position, scenario.start.yaw, 0.0);
@@ -94,8 +100,10 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   camera_config.render.threads = 1;  // trials run side by side, one per core (see config.threads)
   // Seeds: the operator from the trial's seed, the depth noise from a stream of its own.
   sim::SimDepthCamera depth(scenario.world, vehicle, config.depth_camera, config.depth_noise,
-                            (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull, camera_config);
-  sim::SimOperator person(scenario, vehicle, config.fpv_camera, config.operator_kind, config.seed, operator_config);
+                            (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull,
+                            camera_config);
+  sim::SimOperator person(scenario, vehicle, config.fpv_camera, config.operator_kind, config.seed,
+                          operator_config);
   const bool gaze = config.operator_kind == sim::OperatorKind::kGaze;
   runtime::Runtime runtime(runtime_config, vehicle, depth, config.fpv_camera, person.throttle(),
                            gaze ? &person.gaze() : nullptr, gaze ? nullptr : &person.sticks());
@@ -127,7 +135,8 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
     sample.t = t;
     sample.position = s.position;
     sample.velocity = s.velocity;
-    if (const auto& th = runtime.throttleSample()) sample.desired_speed = intent::desiredSpeed(std::clamp(th->value, 0.0, 1.0), throttle);
+    if (const auto& th = runtime.throttleSample())
+      sample.desired_speed = intent::desiredSpeed(std::clamp(th->value, 0.0, 1.0), throttle);
     sample.flying = runtime.mode() == runtime::Mode::kFlying;
     const Eigen::Vector3d forward = s.attitude * Eigen::Vector3d::UnitX();
     sample.yaw = std::atan2(forward.y(), forward.x());
@@ -163,14 +172,16 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
     replan_ms_sum += ms;
     result.max_replan_ms = std::max(result.max_replan_ms, ms);
   }
-  if (!result.stats.history.empty()) result.mean_replan_ms = replan_ms_sum / static_cast<double>(result.stats.history.size());
+  if (!result.stats.history.empty())
+    result.mean_replan_ms = replan_ms_sum / static_cast<double>(result.stats.history.size());
   result.blinks = person.blinks();
   result.glances = person.glances();
   result.saccades = person.saccades();
   MetricsConfig metrics = config.metrics;
   metrics.drone_radius = runtime_config.planner.optimizer.drone_radius;
   result.metrics = computeMetrics(scenario, trace, config.fpv_camera, metrics);
-  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  result.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return result;
 }
 

@@ -21,9 +21,9 @@
 namespace gpa::eval {
 
 // The cameras of the simulated drone. The depth camera: a D435-like stereo depth stream; in
-// headless trials 320 x 240 at 10 Hz by default (TrialConfig::depth_rate) (a mode the D435 offers), which keeps a trial
-// more than 5x faster than real time on one core; gpa-server is to render 640 x 480 at 30 Hz. The FPV
-// camera: its own intrinsics, 3 cm above and 2 cm left of the depth camera.
+// headless trials 320 x 240 at 10 Hz by default (TrialConfig::depth_rate) (a mode the D435 offers),
+// which keeps a trial more than 5x faster than real time on one core; gpa-server is to render 640 x
+// 480 at 30 Hz. The FPV camera: its own intrinsics, 3 cm above and 2 cm left of the depth camera.
 geometry::CameraModel defaultDepthCamera(int width = 320, int height = 240);
 geometry::CameraModel defaultFpvCamera();
 
@@ -32,23 +32,24 @@ sim::DepthNoise defaultDepthNoise();
 // The runtime config a scenario is flown with: with a floor in the world, the map's virtual floor
 // on it (the vehicle knows its altitude; the camera looks ahead, not down); the task's flight
 // ceiling (a geofence) as the map's virtual ceiling. Settings already made in `base` stay.
-runtime::RuntimeConfig scenarioRuntimeConfig(const sim::Scenario& scenario, runtime::RuntimeConfig base);
+runtime::RuntimeConfig scenarioRuntimeConfig(const sim::Scenario& scenario,
+                                             runtime::RuntimeConfig base);
 
 struct TrialConfig {
   sim::OperatorKind operator_kind = sim::OperatorKind::kGaze;
-  std::uint32_t seed = 1;                    // operator, depth noise (the world: the scenario's)
-  std::optional<double> desired_speed;       // m/s; default: the scenario's task
-  bool visibility = true;                    // false: J_vis off (the perception-unaware ablation)
+  std::uint32_t seed = 1;               // operator, depth noise (the world: the scenario's)
+  std::optional<double> desired_speed;  // m/s; default: the scenario's task
+  bool visibility = true;               // false: J_vis off (the perception-unaware ablation)
   runtime::RuntimeConfig runtime;
-  sim::OperatorConfig operator_config;       // its desired_speed is set from the above
+  sim::OperatorConfig operator_config;  // its desired_speed is set from the above
   geometry::CameraModel depth_camera = defaultDepthCamera();
   geometry::CameraModel fpv_camera = defaultFpvCamera();
-  double depth_rate = 10.0;                  // Hz (the authors refresh their ESDF at 10 Hz)
+  double depth_rate = 10.0;  // Hz (the authors refresh their ESDF at 10 Hz)
   sim::DepthNoise depth_noise = defaultDepthNoise();
-  double control_rate = 100.0;               // Hz: vehicle setpoints and runtime ticks
-  double fpv_rate = 30.0;                    // Hz: FPV poses kept for the metrics
-  double settle_s = 0.5;                     // s flown on after the operator is done
-  std::optional<double> time_limit_s;        // default: the scenario's task
+  double control_rate = 100.0;         // Hz: vehicle setpoints and runtime ticks
+  double fpv_rate = 30.0;              // Hz: FPV poses kept for the metrics
+  double settle_s = 0.5;               // s flown on after the operator is done
+  std::optional<double> time_limit_s;  // default: the scenario's task
   MetricsConfig metrics;
   // How many threads the trial may use now, asked every tick (empty: 1). Beyond the first they
   // render the depth frames and refresh the ESDF beside the trial's own thread; the run is the
@@ -63,10 +64,10 @@ struct TrialResult {
   Trace trace;
   TrialMetrics metrics;
   runtime::RuntimeStats stats;
-  bool finished = false;      // the operator reached the end of the course (and the goal)
-  std::string end;            // "finished" or "time limit"
-  double sim_time_s = 0.0;    // simulated seconds
-  double wall_time_s = 0.0;   // real seconds it took
+  bool finished = false;     // the operator reached the end of the course (and the goal)
+  std::string end;           // "finished" or "time limit"
+  double sim_time_s = 0.0;   // simulated seconds
+  double wall_time_s = 0.0;  // real seconds it took
   double desired_speed = 0.0;
   int blinks = 0, glances = 0, saccades = 0;
   double mean_replan_ms = 0.0, max_replan_ms = 0.0;  // ESDF + intent + optimisation per replan

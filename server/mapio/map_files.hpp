@@ -15,7 +15,8 @@ namespace gpa::server {
 
 // Reads a single-channel 16-bit PNG in millimetres into metres. expected_width/height > 0 are
 // checked ("... is 320 x 240, the camera is 640 x 480").
-geometry::DepthImage readDepthPng(const std::string& path, int expected_width = 0, int expected_height = 0);
+geometry::DepthImage readDepthPng(const std::string& path, int expected_width = 0,
+                                  int expected_height = 0);
 // Writes metres as a 16-bit PNG in millimetres (rounded; beyond 65.535 m and invalid -> 0).
 void writeDepthPng(const std::string& path, const geometry::DepthImage& depth);
 

@@ -10,11 +10,13 @@ namespace gpa::runtime {
 namespace {
 
 double yawOf(const Eigen::Quaterniond& q) {
-  return std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()), 1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()));
+  return std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()),
+                    1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()));
 }
 
 RuntimeConfig validated(const RuntimeConfig& c) {
-  if (const std::string e = validate(c); !e.empty()) throw std::invalid_argument("runtime config: " + e);
+  if (const std::string e = validate(c); !e.empty())
+    throw std::invalid_argument("runtime config: " + e);
   return c;
 }
 
@@ -26,7 +28,8 @@ std::string validate(const RuntimeConfig& c) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(c.stale_input_s)) return "stale_input_s: must be positive";
   if (!positive(c.plan_deadline_s)) return "plan_deadline_s: must be positive";
-  if (!(std::isfinite(c.check_horizon_s) && c.check_horizon_s >= 0.0)) return "check_horizon_s: must not be negative";
+  if (!(std::isfinite(c.check_horizon_s) && c.check_horizon_s >= 0.0))
+    return "check_horizon_s: must not be negative";
   if (!positive(c.check_spacing_s)) return "check_spacing_s: must be positive";
   if (!positive(c.brake_deceleration)) return "brake_deceleration: must be positive";
   if (!positive(c.new_fixation_px)) return "new_fixation_px: must be positive";
@@ -34,7 +37,8 @@ std::string validate(const RuntimeConfig& c) {
   return {};
 }
 
-traj::Trajectory brakeTrajectory(const link::TrajectorySetpoint& s, std::initializer_list<double> decelerations,
+traj::Trajectory brakeTrajectory(const link::TrajectorySetpoint& s,
+                                 std::initializer_list<double> decelerations,
                                  const std::function<bool(const traj::Trajectory&)>& clear) {
   // A minimum-jerk stop along the current velocity: one MINCO piece from (p, v, a) to rest,
   // T = 2 v / a_brake (the stop of a constant deceleration), covering v T / 2 = v^2 / a_brake.
@@ -54,11 +58,13 @@ traj::Trajectory brakeTrajectory(const link::TrajectorySetpoint& s, std::initial
   return stop;
 }
 
-std::optional<traj::Trajectory> escapeTrajectory(const Eigen::Vector3d& p, const traj::DistanceSample& d, double wanted,
+std::optional<traj::Trajectory> escapeTrajectory(const Eigen::Vector3d& p,
+                                                 const traj::DistanceSample& d, double wanted,
                                                  double speed) {
   if (!d.in_domain || d.distance >= wanted || d.gradient.norm() < 1e-6) return std::nullopt;
   const double distance = std::min(1.0, wanted - d.distance);
-  const double T = std::max(1.0, 1.875 * distance / speed);  // a rest-to-rest min-jerk move peaks at 1.875x its mean
+  const double T = std::max(
+      1.0, 1.875 * distance / speed);  // a rest-to-rest min-jerk move peaks at 1.875x its mean
   traj::BoundaryState head = traj::BoundaryState::Zero(), tail = traj::BoundaryState::Zero();
   head.col(0) = p;
   tail.col(0) = p + distance * d.gradient.normalized();
@@ -70,16 +76,19 @@ std::optional<traj::Trajectory> escapeTrajectory(const Eigen::Vector3d& p, const
 
 const char* toString(Mode m) {
   switch (m) {
-    case Mode::kHover: return "hover";
-    case Mode::kFlying: return "flying";
-    case Mode::kBraking: return "braking";
+    case Mode::kHover:
+      return "hover";
+    case Mode::kFlying:
+      return "flying";
+    case Mode::kBraking:
+      return "braking";
   }
   return "unknown";
 }
 
 Runtime::Runtime(const RuntimeConfig& config, link::Vehicle& vehicle, link::DepthCamera& depth,
-                 const geometry::CameraModel& fpv, link::ThrottleSource& throttle, link::GazeSource* gaze,
-                 SticksSource* sticks)
+                 const geometry::CameraModel& fpv, link::ThrottleSource& throttle,
+                 link::GazeSource* gaze, SticksSource* sticks)
     : config_(validated(config)),
       vehicle_(vehicle),
       depth_camera_(depth),
@@ -89,7 +98,8 @@ Runtime::Runtime(const RuntimeConfig& config, link::Vehicle& vehicle, link::Dept
       planner_(config_.planner, depth.model(), fpv),
       filter_(config_.planner.intent.filter),
       yaw_(config_.yaw) {
-  if ((gaze == nullptr) == (sticks == nullptr)) throw std::invalid_argument("runtime: give either a gaze source or a sticks source");
+  if ((gaze == nullptr) == (sticks == nullptr))
+    throw std::invalid_argument("runtime: give either a gaze source or a sticks source");
 }
 
 link::TrajectorySetpoint Runtime::sample(double now) const {
@@ -117,10 +127,10 @@ void Runtime::hover(double now, const std::string& why) {
   mode_reason_ = why;
 }
 
-bool fliesOnAfterFailure(const RuntimeConfig& c, planner::PlanStatus status, Mode mode, double since_last_plan_s,
-                         bool ahead_clear) {
-  return c.fly_on_after_failure && status == planner::PlanStatus::kFailed && mode == Mode::kFlying &&
-         since_last_plan_s <= c.plan_deadline_s && ahead_clear;
+bool fliesOnAfterFailure(const RuntimeConfig& c, planner::PlanStatus status, Mode mode,
+                         double since_last_plan_s, bool ahead_clear) {
+  return c.fly_on_after_failure && status == planner::PlanStatus::kFailed &&
+         mode == Mode::kFlying && since_last_plan_s <= c.plan_deadline_s && ahead_clear;
 }
 
 void Runtime::brake(double now, const std::string& why) {
@@ -132,8 +142,9 @@ void Runtime::brake(double now, const std::string& why) {
     return;
   }
   const double hardest = std::max(config_.brake_deceleration, config_.planner.optimizer.limits.a);
-  trajectory_ = brakeTrajectory(s, {config_.brake_deceleration, 0.5 * (config_.brake_deceleration + hardest), hardest},
-                                [&](const traj::Trajectory& t) { return isClear(t, 0.0, t.duration()); });
+  trajectory_ = brakeTrajectory(
+      s, {config_.brake_deceleration, 0.5 * (config_.brake_deceleration + hardest), hardest},
+      [&](const traj::Trajectory& t) { return isClear(t, 0.0, t.duration()); });
   trajectory_t0_ = now;
   mode_ = Mode::kBraking;
   mode_reason_ = why;
@@ -158,8 +169,9 @@ void Runtime::escape(double now) {
   // the side): no plan can start here, so move straight out along the distance field's gradient,
   // slowly, to the clearance plus 5 cm, and plan again from there.
   const traj::OptimizerConfig& o = planner_.config().optimizer;
-  const std::optional<traj::Trajectory> way = escapeTrajectory(hold_, planner_.esdf().evaluate(hold_, 0.0),
-                                                               o.drone_radius + o.safety_margin + 0.05, config_.escape_speed);
+  const std::optional<traj::Trajectory> way =
+      escapeTrajectory(hold_, planner_.esdf().evaluate(hold_, 0.0),
+                       o.drone_radius + o.safety_margin + 0.05, config_.escape_speed);
   if (!way || !isClear(*way, 0.0, way->duration())) return;
   trajectory_ = *way;
   trajectory_t0_ = now;
@@ -211,9 +223,11 @@ void Runtime::tick(double now) {
   if (std::optional<link::ThrottleSample> t = throttle_.poll(now)) throttle_sample_ = t;
 
   // 2. The input watchdogs.
-  const bool throttle_fresh = throttle_sample_ && now - throttle_sample_->t <= config_.stale_input_s;
-  const bool intent_fresh = gaze_ ? gaze_estimate_.state != intent::GazeState::kLost
-                                  : sticks_sample_.has_value() && now - sticks_t_ <= config_.stale_input_s;
+  const bool throttle_fresh =
+      throttle_sample_ && now - throttle_sample_->t <= config_.stale_input_s;
+  const bool intent_fresh =
+      gaze_ ? gaze_estimate_.state != intent::GazeState::kLost
+            : sticks_sample_.has_value() && now - sticks_t_ <= config_.stale_input_s;
   if (mode_ == Mode::kFlying && (!throttle_fresh || !intent_fresh)) {
     brake(now, !throttle_fresh ? "throttle stale" : (gaze_ ? "gaze lost" : "sticks stale"));
   }
@@ -290,13 +304,18 @@ void Runtime::tick(double now) {
   }
 
   // 4. The plan deadline and the collision check of the trajectory ahead.
-  if (mode_ == Mode::kFlying && now - last_plan_ok_t_ > config_.plan_deadline_s) brake(now, "no new plan in time");
-  if (mode_ == Mode::kFlying && !trajectoryAheadIsClear(now)) brake(now, "collision predicted on the trajectory");
-  if (mode_ == Mode::kBraking && now - trajectory_t0_ >= trajectory_.duration()) hover(now, mode_reason_);
+  if (mode_ == Mode::kFlying && now - last_plan_ok_t_ > config_.plan_deadline_s)
+    brake(now, "no new plan in time");
+  if (mode_ == Mode::kFlying && !trajectoryAheadIsClear(now))
+    brake(now, "collision predicted on the trajectory");
+  if (mode_ == Mode::kBraking && now - trajectory_t0_ >= trajectory_.duration())
+    hover(now, mode_reason_);
 
   // 5. The setpoint, with the yaw facing the topology.
   setpoint_ = sample(now);
-  const double desired = have_focus_ ? traj::topologyYaw(setpoint_.position, focus_, yaw_.yaw(), config_.yaw) : yaw_.yaw();
+  const double desired =
+      have_focus_ ? traj::topologyYaw(setpoint_.position, focus_, yaw_.yaw(), config_.yaw)
+                  : yaw_.yaw();
   setpoint_.yaw = yaw_.step(dt, desired);
   setpoint_.yaw_rate = yaw_.rate();
   if (const std::string e = link::validate(setpoint_); !e.empty()) {

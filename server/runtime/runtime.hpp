@@ -32,15 +32,16 @@ namespace gpa::runtime {
 struct RuntimeConfig {
   planner::PlannerConfig planner;
   traj::YawConfig yaw;
-  double stale_input_s = 0.3;       // gaze or throttle older than this: brake and hover
-  double plan_deadline_s = 1.0;     // flying without a new successful plan this long: brake
-  bool fly_on_after_failure = true;  // a failed replan keeps the current trajectory while the
-                                     // trajectory ahead stays clear of the newest map (checked at
-                                     // every tick) and the deadline above has not passed; false:
-                                     // brake at once (a failure in a cluttered forest is usually
-                                     // one frame's squeeze, and every brake costs the operator speed)
-  double check_horizon_s = 1.0;     // the trajectory ahead checked against the newest map, s
-  double check_spacing_s = 0.02;    // s between checked points
+  double stale_input_s = 0.3;    // gaze or throttle older than this: brake and hover
+  double plan_deadline_s = 1.0;  // flying without a new successful plan this long: brake
+  bool fly_on_after_failure =
+      true;                       // a failed replan keeps the current trajectory while the
+                                  // trajectory ahead stays clear of the newest map (checked at
+                                  // every tick) and the deadline above has not passed; false:
+                                  // brake at once (a failure in a cluttered forest is usually
+                                  // one frame's squeeze, and every brake costs the operator speed)
+  double check_horizon_s = 1.0;   // the trajectory ahead checked against the newest map, s
+  double check_spacing_s = 0.02;  // s between checked points
   double brake_deceleration = 3.0;  // m/s^2 of the controlled brake (harder, up to the vehicle's
                                     // limit, when the map says the gentle one runs into something)
   double new_fixation_px = 20.0;    // a fixation that moved this far is a new gaze (replan)
@@ -51,12 +52,14 @@ std::string validate(const RuntimeConfig& config);
 // The controlled stop from setpoint s (position, velocity, acceleration) along its velocity: a
 // minimum-jerk MINCO piece to rest over v^2 / a, for the first deceleration a of the list whose
 // stop `clear` accepts (the last one if none is).
-traj::Trajectory brakeTrajectory(const link::TrajectorySetpoint& s, std::initializer_list<double> decelerations,
+traj::Trajectory brakeTrajectory(const link::TrajectorySetpoint& s,
+                                 std::initializer_list<double> decelerations,
                                  const std::function<bool(const traj::Trajectory&)>& clear);
 // The slow move out of an obstacle's reach from rest at p, where the distance field reads d: along
 // d's gradient to `wanted` (at most 1 m), at `speed` m/s at most (and over at least 1 s). None
 // when p already has the clearance, lies outside the field, or has no gradient.
-std::optional<traj::Trajectory> escapeTrajectory(const Eigen::Vector3d& p, const traj::DistanceSample& d, double wanted,
+std::optional<traj::Trajectory> escapeTrajectory(const Eigen::Vector3d& p,
+                                                 const traj::DistanceSample& d, double wanted,
                                                  double speed);
 
 enum class Mode { kHover, kFlying, kBraking };
@@ -66,8 +69,8 @@ const char* toString(Mode mode);
 // brakes): only a failed plan (kHover means the operator's intent says stop), only when flying,
 // with fly_on_after_failure, the last successful plan at most plan_deadline_s old and the
 // trajectory ahead clear of the newest map.
-bool fliesOnAfterFailure(const RuntimeConfig& config, planner::PlanStatus status, Mode mode, double since_last_plan_s,
-                         bool ahead_clear);
+bool fliesOnAfterFailure(const RuntimeConfig& config, planner::PlanStatus status, Mode mode,
+                         double since_last_plan_s, bool ahead_clear);
 
 struct ReplanRecord {
   double t = 0.0;
@@ -81,12 +84,13 @@ struct ReplanRecord {
   int searched_legs = 0;       // warm-start legs the map blocked, replaced by A* polylines
   bool target_moved = false;   // the intent ray was blocked: the target stopped short (LocalTarget)
   int target_passed = 0;       // narrow obstacles the ray was let through
-  double head_clearance = 0.0; // m, the optimised trajectory's start from the map's obstacles
-  double min_clearance = 0.0;  // m, and its whole path (the post-check's figures)
+  double head_clearance = 0.0;  // m, the optimised trajectory's start from the map's obstacles
+  double min_clearance = 0.0;   // m, and its whole path (the post-check's figures)
 };
 
 struct RuntimeStats {
-  int depth_frames = 0, gaze_samples = 0, replans = 0, planned = 0, hovers = 0, failures = 0, brakes = 0;
+  int depth_frames = 0, gaze_samples = 0, replans = 0, planned = 0, hovers = 0, failures = 0,
+      brakes = 0;
   int bad_depth_frames = 0;  // dropped: they did not match the depth camera
   int escapes = 0;           // moves out of an obstacle's reach from a hover where no plan starts
   int flown_on = 0;          // failed replans after which the current trajectory flew on
@@ -109,14 +113,18 @@ using link::SticksSource;
 
 class Runtime {
  public:
-  // `gaze` or `sticks` (exactly one) gives the intent. Throws std::invalid_argument on a bad config.
-  Runtime(const RuntimeConfig& config, link::Vehicle& vehicle, link::DepthCamera& depth, const geometry::CameraModel& fpv,
-          link::ThrottleSource& throttle, link::GazeSource* gaze, SticksSource* sticks = nullptr);
+  // `gaze` or `sticks` (exactly one) gives the intent. Throws std::invalid_argument on a bad
+  // config.
+  Runtime(const RuntimeConfig& config, link::Vehicle& vehicle, link::DepthCamera& depth,
+          const geometry::CameraModel& fpv, link::ThrottleSource& throttle, link::GazeSource* gaze,
+          SticksSource* sticks = nullptr);
 
   // One tick at time `now` (seconds, non-decreasing): call it at the control rate (100 Hz).
   void tick(double now);
 
-  const RuntimeConfig& config() const { return config_; }  // as given (the planner's own is prepared from it)
+  const RuntimeConfig& config() const {
+    return config_;
+  }  // as given (the planner's own is prepared from it)
   Mode mode() const { return mode_; }
   const std::string& modeReason() const { return mode_reason_; }  // why the last brake or hover
   const RuntimeStats& stats() const { return stats_; }
@@ -125,7 +133,9 @@ class Runtime {
   double trajectoryStart() const { return trajectory_t0_; }
   const link::TrajectorySetpoint& lastSetpoint() const { return setpoint_; }
   const intent::FilteredGaze& filteredGaze() const { return gaze_estimate_; }
-  const std::optional<link::ThrottleSample>& throttleSample() const { return throttle_sample_; }  // the newest
+  const std::optional<link::ThrottleSample>& throttleSample() const {
+    return throttle_sample_;
+  }  // the newest
   const planner::Planner& planner() const { return planner_; }
   // The newest replan's inputs (set at every replan; the planner's grid is the one it used until
   // the next depth frame is fused).
@@ -161,11 +171,11 @@ class Runtime {
 
   Mode mode_ = Mode::kHover;
   std::string mode_reason_ = "starting";
-  traj::Trajectory trajectory_;   // flying: the plan; braking: the brake; hover: empty
+  traj::Trajectory trajectory_;  // flying: the plan; braking: the brake; hover: empty
   double trajectory_t0_ = 0.0;
   double last_plan_ok_t_ = 0.0;
-  Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // hover position
-  Eigen::Vector3d focus_ = Eigen::Vector3d::Zero(); // what the yaw faces
+  Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();   // hover position
+  Eigen::Vector3d focus_ = Eigen::Vector3d::Zero();  // what the yaw faces
   bool have_focus_ = false;
   link::TrajectorySetpoint setpoint_;
   std::optional<planner::Plan> last_plan_;

@@ -13,9 +13,15 @@ json timeJson(std::uint64_t ns) {
   return {{"sec", ns / 1000000000ull}, {"nsec", ns % 1000000000ull}};
 }
 json vec3(const Eigen::Vector3d& p) { return {{"x", p.x()}, {"y", p.y()}, {"z", p.z()}}; }
-json quat(const Eigen::Quaterniond& q) { return {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}; }
-json color(double r, double g, double b, double a = 1.0) { return {{"r", r}, {"g", g}, {"b", b}, {"a", a}}; }
-json point2(const Eigen::Vector2d& pixel) { return {{"x", pixel.x() + 0.5}, {"y", pixel.y() + 0.5}}; }
+json quat(const Eigen::Quaterniond& q) {
+  return {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}};
+}
+json color(double r, double g, double b, double a = 1.0) {
+  return {{"r", r}, {"g", g}, {"b", b}, {"a", a}};
+}
+json point2(const Eigen::Vector2d& pixel) {
+  return {{"x", pixel.x() + 0.5}, {"y", pixel.y() + 0.5}};
+}
 json pose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q = Eigen::Quaterniond::Identity()) {
   return {{"position", vec3(p)}, {"orientation", quat(q)}};
 }
@@ -28,17 +34,25 @@ ChannelSchema objectSchema(const std::string& name, const std::string& title, js
   json s = {{"title", title}, {"type", "object"}, {"properties", std::move(properties)}};
   return {name, s.dump()};
 }
-const json kTime = {{"type", "object"}, {"properties", {{"sec", {{"type", "integer"}}}, {"nsec", {{"type", "integer"}}}}}};
-const json kVec3 = {{"type", "object"},
-                    {"properties", {{"x", {{"type", "number"}}}, {"y", {{"type", "number"}}}, {"z", {{"type", "number"}}}}}};
+const json kTime = {
+    {"type", "object"},
+    {"properties", {{"sec", {{"type", "integer"}}}, {"nsec", {{"type", "integer"}}}}}};
+const json kVec3 = {
+    {"type", "object"},
+    {"properties",
+     {{"x", {{"type", "number"}}}, {"y", {{"type", "number"}}}, {"z", {{"type", "number"}}}}}};
 const json kQuat = {{"type", "object"},
                     {"properties",
-                     {{"x", {{"type", "number"}}}, {"y", {{"type", "number"}}}, {"z", {{"type", "number"}}}, {"w", {{"type", "number"}}}}}};
+                     {{"x", {{"type", "number"}}},
+                      {"y", {{"type", "number"}}},
+                      {"z", {{"type", "number"}}},
+                      {"w", {{"type", "number"}}}}}};
 
 }  // namespace
 
 std::string base64Encode(std::string_view bytes) {
-  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   out.reserve((bytes.size() + 2) / 3 * 4);
   std::size_t i = 0;
@@ -66,22 +80,25 @@ std::string base64Encode(std::string_view bytes) {
 // ---- Schemas -----------------------------------------------------------------------------------
 
 ChannelSchema vehicleStateSchema() {
-  return objectSchema("gpa.VehicleState", "The vehicle's state: simulation time t (s), position p and velocity v (world, m and m/s), attitude q, speed, the throttle's desired speed, the runtime's mode and why",
-                      {{"t", {{"type", "number"}}},
-                       {"p", kVec3},
-                       {"v", kVec3},
-                       {"q", kQuat},
-                       {"speed", {{"type", "number"}}},
-                       {"desired_speed", {{"type", "number"}}},
-                       {"throttle", {{"type", "number"}}},
-                       {"mode", {{"type", "string"}, {"enum", {"hover", "flying", "braking"}}}},
-                       {"mode_reason", {{"type", "string"}}},
-                       {"run_state", {{"type", "string"}, {"enum", {"ready", "running", "stopped", "finished"}}}},
-                       {"scenario", {{"type", "string"}}},
-                       {"flight", {{"type", "integer"}}},
-                       {"intent", {{"type", "string"}, {"enum", {"gaze", "rc"}}}},
-                       {"perception_aware", {{"type", "boolean"}}},
-                       {"clearance", {{"type", {"number", "null"}}}}});
+  return objectSchema(
+      "gpa.VehicleState",
+      "The vehicle's state: simulation time t (s), position p and velocity v (world, m and m/s), "
+      "attitude q, speed, the throttle's desired speed, the runtime's mode and why",
+      {{"t", {{"type", "number"}}},
+       {"p", kVec3},
+       {"v", kVec3},
+       {"q", kQuat},
+       {"speed", {{"type", "number"}}},
+       {"desired_speed", {{"type", "number"}}},
+       {"throttle", {{"type", "number"}}},
+       {"mode", {{"type", "string"}, {"enum", {"hover", "flying", "braking"}}}},
+       {"mode_reason", {{"type", "string"}}},
+       {"run_state", {{"type", "string"}, {"enum", {"ready", "running", "stopped", "finished"}}}},
+       {"scenario", {{"type", "string"}}},
+       {"flight", {{"type", "integer"}}},
+       {"intent", {{"type", "string"}, {"enum", {"gaze", "rc"}}}},
+       {"perception_aware", {{"type", "boolean"}}},
+       {"clearance", {{"type", {"number", "null"}}}}});
 }
 
 ChannelSchema cameraCalibrationSchema() {
@@ -98,8 +115,8 @@ ChannelSchema cameraCalibrationSchema() {
                        {"P", numbers}});
 }
 
-std::string cameraCalibrationJson(std::uint64_t ns, const std::string& frame_id, int width, int height, double fx, double fy,
-                                  double cx, double cy) {
+std::string cameraCalibrationJson(std::uint64_t ns, const std::string& frame_id, int width,
+                                  int height, double fx, double fy, double cx, double cy) {
   return json{{"timestamp", timeJson(ns)},
               {"frame_id", frame_id},
               {"width", width},
@@ -113,7 +130,8 @@ std::string cameraCalibrationJson(std::uint64_t ns, const std::string& frame_id,
 }
 
 ChannelSchema frameTransformSchema() {
-  return objectSchema("foxglove.FrameTransform", "A transform between two reference frames in 3D space",
+  return objectSchema("foxglove.FrameTransform",
+                      "A transform between two reference frames in 3D space",
                       {{"timestamp", kTime},
                        {"parent_frame_id", {{"type", "string"}}},
                        {"child_frame_id", {{"type", "string"}}},
@@ -130,10 +148,14 @@ ChannelSchema compressedImageSchema() {
 }
 
 ChannelSchema imageAnnotationsSchema() {
-  const json point2 = {{"type", "object"}, {"properties", {{"x", {{"type", "number"}}}, {"y", {{"type", "number"}}}}}};
+  const json point2 = {{"type", "object"},
+                       {"properties", {{"x", {{"type", "number"}}}, {"y", {{"type", "number"}}}}}};
   const json rgba = {{"type", "object"},
                      {"properties",
-                      {{"r", {{"type", "number"}}}, {"g", {{"type", "number"}}}, {"b", {{"type", "number"}}}, {"a", {{"type", "number"}}}}}};
+                      {{"r", {{"type", "number"}}},
+                       {"g", {{"type", "number"}}},
+                       {"b", {{"type", "number"}}},
+                       {"a", {{"type", "number"}}}}}};
   const json circle = {{"type", "object"},
                        {"properties",
                         {{"timestamp", kTime},
@@ -145,7 +167,9 @@ ChannelSchema imageAnnotationsSchema() {
   const json points = {{"type", "object"},
                        {"properties",
                         {{"timestamp", kTime},
-                         {"type", {{"type", "integer"}, {"description", "1 POINTS, 2 LINE_LOOP, 3 LINE_STRIP, 4 LINE_LIST"}}},
+                         {"type",
+                          {{"type", "integer"},
+                           {"description", "1 POINTS, 2 LINE_LOOP, 3 LINE_STRIP, 4 LINE_LIST"}}},
                          {"points", {{"type", "array"}, {"items", point2}}},
                          {"outline_color", rgba},
                          {"outline_colors", {{"type", "array"}, {"items", rgba}}},
@@ -177,8 +201,9 @@ ChannelSchema sceneUpdateSchema() {
                          {"cylinders", {{"type", "array"}}},
                          {"lines", {{"type", "array"}}},
                          {"spheres", {{"type", "array"}}}}}};
-  return objectSchema("foxglove.SceneUpdate", "An update to the entities displayed in a 3D scene",
-                      {{"deletions", {{"type", "array"}}}, {"entities", {{"type", "array"}, {"items", entity}}}});
+  return objectSchema(
+      "foxglove.SceneUpdate", "An update to the entities displayed in a 3D scene",
+      {{"deletions", {{"type", "array"}}}, {"entities", {{"type", "array"}, {"items", entity}}}});
 }
 
 ChannelSchema planStatsSchema() {
@@ -199,26 +224,42 @@ ChannelSchema planStatsSchema() {
             {"min_clearance", {{"type", "number"}}},
             {"duration", {{"type", {"number", "null"}}}},
             {"cost", {{"type", {"object", "null"}}}}};
-  return objectSchema("gpa.PlanStats", "One replan: its status, the optimiser's iterations, the time per stage (ms) and Eq. 7's cost terms", std::move(p));
+  return objectSchema("gpa.PlanStats",
+                      "One replan: its status, the optimiser's iterations, the time per stage (ms) "
+                      "and Eq. 7's cost terms",
+                      std::move(p));
 }
 
 ChannelSchema sessionMetricsSchema() {
-  json p = {{"t", {{"type", "number"}}},           {"scenario", {{"type", "string"}}},
-            {"flight", {{"type", "integer"}}},     {"passed", {{"type", "integer"}}},
-            {"resolved", {{"type", "integer"}}},   {"total", {{"type", "integer"}}},
-            {"collisions", {{"type", "integer"}}}, {"min_clearance", {{"type", {"number", "null"}}}},
-            {"mean_speed", {{"type", {"number", "null"}}}}, {"mean_desired_speed", {{"type", {"number", "null"}}}},
-            {"finish_time", {{"type", {"number", "null"}}}}, {"distance", {{"type", "number"}}},
-            {"replans", {{"type", "integer"}}},    {"planned", {{"type", "integer"}}},
-            {"failures", {{"type", "integer"}}},   {"brakes", {{"type", "integer"}}},
-            {"replan_rate", {{"type", "number"}}}, {"mean_solve_ms", {{"type", "number"}}},
-            {"overruns", {{"type", "integer"}}},   {"video_frames", {{"type", "integer"}}}};
-  return objectSchema("gpa.SessionMetrics", "The flight's metrics so far (ground truth of the simulator)", std::move(p));
+  json p = {{"t", {{"type", "number"}}},
+            {"scenario", {{"type", "string"}}},
+            {"flight", {{"type", "integer"}}},
+            {"passed", {{"type", "integer"}}},
+            {"resolved", {{"type", "integer"}}},
+            {"total", {{"type", "integer"}}},
+            {"collisions", {{"type", "integer"}}},
+            {"min_clearance", {{"type", {"number", "null"}}}},
+            {"mean_speed", {{"type", {"number", "null"}}}},
+            {"mean_desired_speed", {{"type", {"number", "null"}}}},
+            {"finish_time", {{"type", {"number", "null"}}}},
+            {"distance", {{"type", "number"}}},
+            {"replans", {{"type", "integer"}}},
+            {"planned", {{"type", "integer"}}},
+            {"failures", {{"type", "integer"}}},
+            {"brakes", {{"type", "integer"}}},
+            {"replan_rate", {{"type", "number"}}},
+            {"mean_solve_ms", {{"type", "number"}}},
+            {"overruns", {{"type", "integer"}}},
+            {"video_frames", {{"type", "integer"}}}};
+  return objectSchema("gpa.SessionMetrics",
+                      "The flight's metrics so far (ground truth of the simulator)", std::move(p));
 }
 
 ChannelSchema sessionEventsSchema() {
   return objectSchema("gpa.SessionEvent", "Something that happened: kind and a sentence",
-                      {{"t", {{"type", "number"}}}, {"kind", {{"type", "string"}}}, {"message", {{"type", "string"}}}});
+                      {{"t", {{"type", "number"}}},
+                       {"kind", {{"type", "string"}}},
+                       {"message", {{"type", "string"}}}});
 }
 
 ChannelSchema gazeInputSchema() {
@@ -237,16 +278,21 @@ ChannelSchema gazeInputSchema() {
 ChannelSchema throttleInputSchema() {
   json s = {{"title", "The throttle, 0..1"},
             {"type", "object"},
-            {"properties", {{"value", {{"type", "number"}, {"minimum", 0}, {"maximum", 1}}}, {"t", {{"type", "number"}}}}},
+            {"properties",
+             {{"value", {{"type", "number"}, {"minimum", 0}, {"maximum", 1}}},
+              {"t", {{"type", "number"}}}}},
             {"required", {"value"}}};
   return {"gpa.ThrottleInput", s.dump()};
 }
 
 ChannelSchema sticksInputSchema() {
   const json stick = {{"type", "number"}, {"minimum", -1}, {"maximum", 1}};
-  json s = {{"title", "The RC sticks of the RC-only baseline: roll (right +), pitch (forward +), climb (up +), each -1..1"},
+  json s = {{"title",
+             "The RC sticks of the RC-only baseline: roll (right +), pitch (forward +), climb (up "
+             "+), each -1..1"},
             {"type", "object"},
-            {"properties", {{"roll", stick}, {"pitch", stick}, {"climb", stick}, {"t", {{"type", "number"}}}}},
+            {"properties",
+             {{"roll", stick}, {"pitch", stick}, {"climb", stick}, {"t", {{"type", "number"}}}}},
             {"required", {"roll", "pitch", "climb"}}};
   return {"gpa.SticksInput", s.dump()};
 }
@@ -272,8 +318,9 @@ std::string vehicleStateJson(const VehicleStateMessage& m) {
       .dump();
 }
 
-std::string frameTransformJson(std::uint64_t ns, const std::string& parent, const std::string& child,
-                               const Eigen::Vector3d& translation, const Eigen::Quaterniond& rotation) {
+std::string frameTransformJson(std::uint64_t ns, const std::string& parent,
+                               const std::string& child, const Eigen::Vector3d& translation,
+                               const Eigen::Quaterniond& rotation) {
   return json{{"timestamp", timeJson(ns)},
               {"parent_frame_id", parent},
               {"child_frame_id", child},
@@ -282,11 +329,12 @@ std::string frameTransformJson(std::uint64_t ns, const std::string& parent, cons
       .dump();
 }
 
-std::string compressedImageJson(std::uint64_t ns, const std::string& frame_id, std::string_view jpeg) {
+std::string compressedImageJson(std::uint64_t ns, const std::string& frame_id,
+                                std::string_view jpeg) {
   // Built by hand: the base64 text is most of the message, and nlohmann would copy it twice.
   const std::string data = base64Encode(jpeg);
-  std::string out = R"({"timestamp":)" + timeJson(ns).dump() + R"(,"frame_id":)" + json(frame_id).dump() +
-                    R"(,"format":"jpeg","data":")";
+  std::string out = R"({"timestamp":)" + timeJson(ns).dump() + R"(,"frame_id":)" +
+                    json(frame_id).dump() + R"(,"format":"jpeg","data":")";
   out.reserve(out.size() + data.size() + 2);
   out += data;
   out += "\"}";
@@ -298,12 +346,13 @@ std::string imageAnnotationsJson(std::uint64_t ns, const FpvAnnotations& a) {
   json circles = json::array(), points = json::array(), texts = json::array();
   const json none = color(0, 0, 0, 0);
   if (a.raw_gaze) {  // the raw sample: a small dot, fainter at low confidence
-    circles.push_back({{"timestamp", t},
-                       {"position", point2(*a.raw_gaze)},
-                       {"diameter", 8.0},
-                       {"thickness", 0.0},
-                       {"fill_color", color(1.0, 0.3, 0.3, 0.3 + 0.6 * std::clamp(a.raw_confidence, 0.0, 1.0))},
-                       {"outline_color", none}});
+    circles.push_back(
+        {{"timestamp", t},
+         {"position", point2(*a.raw_gaze)},
+         {"diameter", 8.0},
+         {"thickness", 0.0},
+         {"fill_color", color(1.0, 0.3, 0.3, 0.3 + 0.6 * std::clamp(a.raw_confidence, 0.0, 1.0))},
+         {"outline_color", none}});
   }
   if (a.fixation) {  // the filtered fixation: a ring
     circles.push_back({{"timestamp", t},
@@ -314,9 +363,10 @@ std::string imageAnnotationsJson(std::uint64_t ns, const FpvAnnotations& a) {
                        {"outline_color", color(0.2, 1.0, 0.4, 0.9)}});
     texts.push_back({{"timestamp", t},
                      {"position", point2(*a.fixation + Eigen::Vector2d(22.0, -22.0))},
-                     {"text", a.fixation_window > 0 ? a.fixation_state + " " + std::to_string(a.fixation_support) + "/" +
-                                                          std::to_string(a.fixation_window)
-                                                    : a.fixation_state},
+                     {"text", a.fixation_window > 0
+                                  ? a.fixation_state + " " + std::to_string(a.fixation_support) +
+                                        "/" + std::to_string(a.fixation_window)
+                                  : a.fixation_state},
                      {"font_size", 14.0},
                      {"text_color", color(0.2, 1.0, 0.4, 1.0)},
                      {"background_color", color(0, 0, 0, 0.4)}});
@@ -352,17 +402,19 @@ std::string imageAnnotationsJson(std::uint64_t ns, const FpvAnnotations& a) {
                        {"fill_color", color(1.0, 0.5, 0.0, 0.5)},
                        {"outline_color", color(1.0, 0.5, 0.0, 1.0)}});
   }
-  return json{{"circles", std::move(circles)}, {"points", std::move(points)}, {"texts", std::move(texts)}}.dump();
+  return json{
+      {"circles", std::move(circles)}, {"points", std::move(points)}, {"texts", std::move(texts)}}
+      .dump();
 }
 
 namespace {
 
 json entity(std::uint64_t ns, const std::string& id) {
-  return {{"timestamp", timeJson(ns)}, {"frame_id", "world"},    {"id", id},
-          {"lifetime", timeJson(0)},   {"frame_locked", false},  {"metadata", json::array()},
-          {"arrows", json::array()},   {"cubes", json::array()}, {"spheres", json::array()},
+  return {{"timestamp", timeJson(ns)},  {"frame_id", "world"},    {"id", id},
+          {"lifetime", timeJson(0)},    {"frame_locked", false},  {"metadata", json::array()},
+          {"arrows", json::array()},    {"cubes", json::array()}, {"spheres", json::array()},
           {"cylinders", json::array()}, {"lines", json::array()}, {"triangles", json::array()},
-          {"texts", json::array()},    {"models", json::array()}};
+          {"texts", json::array()},     {"models", json::array()}};
 }
 
 json lineStrip(const std::vector<Eigen::Vector3d>& points, const json& rgba, double thickness) {
@@ -389,11 +441,12 @@ void addPrimitive(json& e, const sim::World& world, int i, bool next) {
         using S = std::decay_t<decltype(s)>;
         if constexpr (std::is_same_v<S, sim::Cylinder>) {
           const double h = s.z_max - s.z_min;
-          e["cylinders"].push_back({{"pose", pose(Eigen::Vector3d(s.center.x(), s.center.y(), s.z_min + h / 2))},
-                                    {"size", vec3(Eigen::Vector3d(2 * s.radius, 2 * s.radius, h))},
-                                    {"bottom_scale", 1.0},
-                                    {"top_scale", 1.0},
-                                    {"color", c}});
+          e["cylinders"].push_back(
+              {{"pose", pose(Eigen::Vector3d(s.center.x(), s.center.y(), s.z_min + h / 2))},
+               {"size", vec3(Eigen::Vector3d(2 * s.radius, 2 * s.radius, h))},
+               {"bottom_scale", 1.0},
+               {"top_scale", 1.0},
+               {"color", c}});
         } else if constexpr (std::is_same_v<S, sim::Box>) {
           const Eigen::Quaterniond q(Eigen::AngleAxisd(s.yaw, Eigen::Vector3d::UnitZ()));
           e["cubes"].push_back({{"pose", pose(s.center, q)}, {"size", vec3(s.size)}, {"color", c}});
@@ -411,10 +464,13 @@ void addPrimitive(json& e, const sim::World& world, int i, bool next) {
         } else if constexpr (std::is_same_v<S, sim::Gate>) {
           const Eigen::Quaterniond q(Eigen::AngleAxisd(s.yaw, Eigen::Vector3d::UnitZ()));
           const Eigen::Vector3d side = q * Eigen::Vector3d::UnitY();
-          const double hw = s.inner_width / 2 + s.bar_thickness / 2, hh = s.inner_height / 2 + s.bar_thickness / 2;
+          const double hw = s.inner_width / 2 + s.bar_thickness / 2,
+                       hh = s.inner_height / 2 + s.bar_thickness / 2;
           const std::vector<Eigen::Vector3d> pts = {
-              s.center + hw * side + hh * Eigen::Vector3d::UnitZ(), s.center - hw * side + hh * Eigen::Vector3d::UnitZ(),
-              s.center - hw * side - hh * Eigen::Vector3d::UnitZ(), s.center + hw * side - hh * Eigen::Vector3d::UnitZ(),
+              s.center + hw * side + hh * Eigen::Vector3d::UnitZ(),
+              s.center - hw * side + hh * Eigen::Vector3d::UnitZ(),
+              s.center - hw * side - hh * Eigen::Vector3d::UnitZ(),
+              s.center + hw * side - hh * Eigen::Vector3d::UnitZ(),
               s.center + hw * side + hh * Eigen::Vector3d::UnitZ()};
           e["lines"].push_back(lineStrip(pts, c, next ? 6.0 : 4.0));
         }
@@ -435,7 +491,8 @@ std::string sceneUpdateJson(std::uint64_t ns, const SceneContent& s) {
       if (it == s.course.end()) {
         addPrimitive(obstacles, *s.world, i, false);
       } else {
-        addPrimitive(course, *s.world, i, static_cast<int>(it - s.course.begin()) == s.next_element);
+        addPrimitive(course, *s.world, i,
+                     static_cast<int>(it - s.course.begin()) == s.next_element);
       }
     }
     if (s.next_center) {
@@ -460,11 +517,15 @@ std::string sceneUpdateJson(std::uint64_t ns, const SceneContent& s) {
   }
   entities.push_back(std::move(map));
   json paths = entity(ns, "paths");
-  if (s.planned.size() >= 2) paths["lines"].push_back(lineStrip(s.planned, color(0.1, 0.8, 1.0, 1.0), 3.0));
-  if (s.flown.size() >= 2) paths["lines"].push_back(lineStrip(s.flown, color(1.0, 1.0, 1.0, 0.8), 2.0));
-  if (s.topology.size() >= 2) paths["lines"].push_back(lineStrip(s.topology, color(1.0, 0.8, 0.1, 1.0), 2.0));
+  if (s.planned.size() >= 2)
+    paths["lines"].push_back(lineStrip(s.planned, color(0.1, 0.8, 1.0, 1.0), 3.0));
+  if (s.flown.size() >= 2)
+    paths["lines"].push_back(lineStrip(s.flown, color(1.0, 1.0, 1.0, 0.8), 2.0));
+  if (s.topology.size() >= 2)
+    paths["lines"].push_back(lineStrip(s.topology, color(1.0, 0.8, 0.1, 1.0), 2.0));
   for (std::size_t k = 1; k + 1 < s.topology.size(); ++k) {  // the waypoints themselves
-    paths["spheres"].push_back({{"pose", pose(s.topology[k])}, {"size", vec3(Eigen::Vector3d::Constant(0.15))},
+    paths["spheres"].push_back({{"pose", pose(s.topology[k])},
+                                {"size", vec3(Eigen::Vector3d::Constant(0.15))},
                                 {"color", color(1.0, 0.8, 0.1, 1.0)}});
   }
   entities.push_back(std::move(paths));
@@ -474,9 +535,12 @@ std::string sceneUpdateJson(std::uint64_t ns, const SceneContent& s) {
 std::string planStatsJson(const PlanStatsMessage& m) {
   json cost = nullptr;
   if (m.energy) {
-    cost = {{"energy", optional(m.energy)},         {"time", optional(m.time)},
-            {"feasibility", optional(m.feasibility)}, {"collision", optional(m.collision)},
-            {"visibility", optional(m.visibility)},  {"uniformity", optional(m.uniformity)},
+    cost = {{"energy", optional(m.energy)},
+            {"time", optional(m.time)},
+            {"feasibility", optional(m.feasibility)},
+            {"collision", optional(m.collision)},
+            {"visibility", optional(m.visibility)},
+            {"uniformity", optional(m.uniformity)},
             {"speed", optional(m.speed)}};
   }
   return json{{"t", m.t},

@@ -46,45 +46,51 @@ struct VehicleStateMessage {
   int flight = 0;
   std::string intent = "gaze";  // "gaze" or "rc" (the RC-only baseline)
   bool perception_aware = true;
-  std::optional<double> clearance;  // m, the true one (ground truth: the nearest surface minus the drone's radius)
+  std::optional<double>
+      clearance;  // m, the true one (ground truth: the nearest surface minus the drone's radius)
 };
 std::string vehicleStateJson(const VehicleStateMessage& m);
 
 // foxglove.CameraCalibration of a pinhole camera (no distortion): K, P and R as Foxglove (and
 // ROS) define them; the principal point in pixel-centre coordinates, as our camera model's.
 ChannelSchema cameraCalibrationSchema();
-std::string cameraCalibrationJson(std::uint64_t timestamp_ns, const std::string& frame_id, int width, int height, double fx,
-                                  double fy, double cx, double cy);
+std::string cameraCalibrationJson(std::uint64_t timestamp_ns, const std::string& frame_id,
+                                  int width, int height, double fx, double fy, double cx,
+                                  double cy);
 
-std::string frameTransformJson(std::uint64_t timestamp_ns, const std::string& parent, const std::string& child,
-                               const Eigen::Vector3d& translation, const Eigen::Quaterniond& rotation);
+std::string frameTransformJson(std::uint64_t timestamp_ns, const std::string& parent,
+                               const std::string& child, const Eigen::Vector3d& translation,
+                               const Eigen::Quaterniond& rotation);
 
-std::string compressedImageJson(std::uint64_t timestamp_ns, const std::string& frame_id, std::string_view jpeg);
+std::string compressedImageJson(std::uint64_t timestamp_ns, const std::string& frame_id,
+                                std::string_view jpeg);
 
-struct FpvAnnotations {           // everything in the FPV camera's pixels (our convention)
-  std::optional<Eigen::Vector2d> raw_gaze;       // the newest raw sample
+struct FpvAnnotations {  // everything in the FPV camera's pixels (our convention)
+  std::optional<Eigen::Vector2d> raw_gaze;  // the newest raw sample
   double raw_confidence = 0.0;
-  std::optional<Eigen::Vector2d> fixation;       // the filter's fixation (when not lost)
-  std::string fixation_state;                    // "fixating", "shifting"
-  int fixation_support = 0, fixation_window = 0; // the window's samples that support the fixation, of how many
-  std::vector<Eigen::Vector2d> waypoints;        // topology waypoints in front of the camera
+  std::optional<Eigen::Vector2d> fixation;  // the filter's fixation (when not lost)
+  std::string fixation_state;               // "fixating", "shifting"
+  int fixation_support = 0,
+      fixation_window = 0;  // the window's samples that support the fixation, of how many
+  std::vector<Eigen::Vector2d> waypoints;  // topology waypoints in front of the camera
   std::optional<Eigen::Vector2d> local_target;
   std::vector<std::vector<Eigen::Vector2d>> trajectory;  // the plan, split where it leaves the view
 };
 std::string imageAnnotationsJson(std::uint64_t timestamp_ns, const FpvAnnotations& a);
 
-struct SceneVoxel {  // a mapped voxel (the global map's, coarser where it was decimated for display)
+struct SceneVoxel {  // a mapped voxel (the global map's, coarser where it was decimated for
+                     // display)
   Eigen::Vector3f center = Eigen::Vector3f::Zero();
   float size = 0.1f;
 };
 struct SceneContent {
-  const sim::World* world = nullptr;   // the course and obstacles (as known to the scenario)
-  std::vector<int> course;             // course elements (world indices), in order
-  int next_element = 0;                // the course element to take next
-  std::vector<SceneVoxel> voxels;      // the global map's occupied voxels
-  std::vector<Eigen::Vector3d> topology;      // start, waypoints, local target of the last plan
+  const sim::World* world = nullptr;      // the course and obstacles (as known to the scenario)
+  std::vector<int> course;                // course elements (world indices), in order
+  int next_element = 0;                   // the course element to take next
+  std::vector<SceneVoxel> voxels;         // the global map's occupied voxels
+  std::vector<Eigen::Vector3d> topology;  // start, waypoints, local target of the last plan
   std::vector<Eigen::Vector3d> planned, flown;
-  bool include_world = true;           // the (static) course and obstacles
+  bool include_world = true;  // the (static) course and obstacles
   // What to fly through next: the next course element's opening, or the goal once the course is
   // done (the course entity's metadata next_id and next_center "x,y,z"; none when nothing is left).
   std::string next_id;
@@ -113,8 +119,8 @@ struct SessionMetricsMessage {
   std::optional<double> min_clearance, mean_speed, mean_desired_speed, finish_time;
   double distance = 0.0;
   int replans = 0, planned = 0, failures = 0, brakes = 0;
-  double replan_rate = 0.0;        // Hz over the last 5 s
-  double mean_solve_ms = 0.0;      // ESDF + intent + optimisation, last 5 s
+  double replan_rate = 0.0;    // Hz over the last 5 s
+  double mean_solve_ms = 0.0;  // ESDF + intent + optimisation, last 5 s
   long overruns = 0, video_frames = 0;
 };
 std::string sessionMetricsJson(const SessionMetricsMessage& m);

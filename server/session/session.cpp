@@ -29,38 +29,54 @@ namespace gpa::session {
 
 const char* topicName(Topic topic) {
   switch (topic) {
-    case Topic::kVehicleState: return "/vehicle/state";
-    case Topic::kTf: return "/tf";
-    case Topic::kFpvImage: return "/fpv/image";
-    case Topic::kFpvAnnotations: return "/fpv/annotations";
-    case Topic::kScene: return "/scene";
-    case Topic::kPlanStats: return "/plan/stats";
-    case Topic::kSessionMetrics: return "/session/metrics";
-    case Topic::kSessionEvents: return "/session/events";
+    case Topic::kVehicleState:
+      return "/vehicle/state";
+    case Topic::kTf:
+      return "/tf";
+    case Topic::kFpvImage:
+      return "/fpv/image";
+    case Topic::kFpvAnnotations:
+      return "/fpv/annotations";
+    case Topic::kScene:
+      return "/scene";
+    case Topic::kPlanStats:
+      return "/plan/stats";
+    case Topic::kSessionMetrics:
+      return "/session/metrics";
+    case Topic::kSessionEvents:
+      return "/session/events";
   }
   return "?";
 }
 
 const char* toString(RunState state) {
   switch (state) {
-    case RunState::kReady: return "ready";
-    case RunState::kRunning: return "running";
-    case RunState::kStopped: return "stopped";
-    case RunState::kFinished: return "finished";
+    case RunState::kReady:
+      return "ready";
+    case RunState::kRunning:
+      return "running";
+    case RunState::kStopped:
+      return "stopped";
+    case RunState::kFinished:
+      return "finished";
   }
   return "?";
 }
 
 SessionConfig::SessionConfig()
-    : depth_camera(eval::defaultDepthCamera()), fpv_camera(eval::defaultFpvCamera()), depth_noise(eval::defaultDepthNoise()) {}
+    : depth_camera(eval::defaultDepthCamera()),
+      fpv_camera(eval::defaultFpvCamera()),
+      depth_noise(eval::defaultDepthNoise()) {}
 
 std::string validate(const SessionConfig& c) {
   if (std::string e = runtime::validate(c.runtime); !e.empty()) return "runtime." + e;
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(c.depth_rate)) return "depth_rate: must be positive";
   if (!positive(c.control_rate)) return "control_rate: must be positive";
-  if (!positive(c.fpv_rate) || c.fpv_rate > c.control_rate) return "fpv_rate: must be positive and at most control_rate";
-  if (!positive(c.state_rate) || c.state_rate > c.control_rate) return "state_rate: must be positive and at most control_rate";
+  if (!positive(c.fpv_rate) || c.fpv_rate > c.control_rate)
+    return "fpv_rate: must be positive and at most control_rate";
+  if (!positive(c.state_rate) || c.state_rate > c.control_rate)
+    return "state_rate: must be positive and at most control_rate";
   if (!positive(c.scene_rate)) return "scene_rate: must be positive";
   if (!positive(c.metrics_rate)) return "metrics_rate: must be positive";
   if (!positive(c.map_rate)) return "map_rate: must be positive";
@@ -70,11 +86,13 @@ std::string validate(const SessionConfig& c) {
 }
 
 std::string validate(const FlightOptions& o) {
-  if (o.intent != sim::OperatorKind::kGaze && o.intent != sim::OperatorKind::kRc) return "intent: must be gaze or rc";
+  if (o.intent != sim::OperatorKind::kGaze && o.intent != sim::OperatorKind::kRc)
+    return "intent: must be gaze or rc";
   if (o.time_limit_s && !(std::isfinite(*o.time_limit_s) && *o.time_limit_s > 0.0)) {
     return "time_limit_s: must be a positive number of seconds";
   }
-  if (o.time_limit_s && *o.time_limit_s > 24.0 * 3600.0) return "time_limit_s: must be at most 86400 s (a day)";
+  if (o.time_limit_s && *o.time_limit_s > 24.0 * 3600.0)
+    return "time_limit_s: must be at most 86400 s (a day)";
   return {};
 }
 
@@ -83,15 +101,17 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 std::uint64_t wallNowNs() {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
 }
 
 // The pilot's gaze and throttle as the runtime polls them: samples pushed from the network
 // (any thread) wait in a bounded buffer, stamped with the flight's simulation clock.
 class PilotInputs final : public link::GazeSource {
  public:
-  explicit PilotInputs(const geometry::CameraModel& fpv) : width_(fpv.intrinsics.width), height_(fpv.intrinsics.height) {}
+  explicit PilotInputs(const geometry::CameraModel& fpv)
+      : width_(fpv.intrinsics.width), height_(fpv.intrinsics.height) {}
 
   void pushGaze(double u, double v, double confidence, double now) {
     intent::GazeSample s;
@@ -99,7 +119,8 @@ class PilotInputs final : public link::GazeSource {
     s.pixel = Eigen::Vector2d(u * width_ - 0.5, v * height_ - 0.5);  // normalised -> pixel centres
     s.confidence = confidence;
     std::lock_guard lock(mutex_);
-    if (gaze_.size() >= 512) gaze_.pop_front();  // bounded: about 4 s of a 120 Hz tracker between polls
+    if (gaze_.size() >= 512)
+      gaze_.pop_front();  // bounded: about 4 s of a 120 Hz tracker between polls
     gaze_.push_back(s);
     last_gaze_ = s;
   }
@@ -117,7 +138,8 @@ class PilotInputs final : public link::GazeSource {
     std::lock_guard lock(mutex_);
     sticks_ = sticks;
   }
-  std::optional<intent::RcSticks> pollSticks() {  // the newest, once (the runtime stamps it on poll)
+  std::optional<intent::RcSticks>
+  pollSticks() {  // the newest, once (the runtime stamps it on poll)
     std::lock_guard lock(mutex_);
     return std::exchange(sticks_, std::nullopt);
   }
@@ -162,13 +184,15 @@ class PilotSticks final : public link::SticksSource {
 // The depth camera in whole millimetres (a D435's z16 stream): what a 16-bit PNG keeps exactly.
 class MillimetreDepthCamera final : public link::DepthCamera {
  public:
-  explicit MillimetreDepthCamera(std::unique_ptr<sim::SimDepthCamera> camera) : camera_(std::move(camera)) {}
+  explicit MillimetreDepthCamera(std::unique_ptr<sim::SimDepthCamera> camera)
+      : camera_(std::move(camera)) {}
   const geometry::CameraModel& model() const override { return camera_->model(); }
   std::optional<link::DepthFrame> poll(double now) override {
     std::optional<link::DepthFrame> f = camera_->poll(now);
     if (f) {
       for (float& z : f->image.depth) {
-        const double mm = std::isfinite(z) && z > 0.0f ? std::round(static_cast<double>(z) * 1000.0) : 0.0;
+        const double mm =
+            std::isfinite(z) && z > 0.0f ? std::round(static_cast<double>(z) * 1000.0) : 0.0;
         z = mm > 65535.0 ? 0.0f : static_cast<float>(mm) * 0.001f;  // as readDepthPng reads it back
       }
     }
@@ -195,9 +219,15 @@ struct FrameRequest {
 
 // One flight: a scenario flown from its start.
 struct Flight {
-  Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& config, int number, const FlightOptions& flight_options)
-      : scenario(std::move(s)), inputs(config.fpv_camera), throttle(inputs), sticks(inputs), flight(number),
-        epoch_ns(wallNowNs()), options(flight_options) {
+  Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& config, int number,
+         const FlightOptions& flight_options)
+      : scenario(std::move(s)),
+        inputs(config.fpv_camera),
+        throttle(inputs),
+        sticks(inputs),
+        flight(number),
+        epoch_ns(wallNowNs()),
+        options(flight_options) {
     if (!options.time_limit_s) options.time_limit_s = scenario->task.time_limit_s;
     vehicle.reset(scenario->start.position, scenario->start.yaw, 0.0);
     sim::SimCameraConfig camera;
@@ -207,17 +237,21 @@ struct Flight {
         scenario->world, vehicle, config.depth_camera, config.depth_noise,
         (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull, camera));
     runtime::RuntimeConfig runtime_config = eval::scenarioRuntimeConfig(*scenario, config.runtime);
-    if (!options.perception_aware) runtime_config.planner.optimizer.weights.visibility = 0.0;  // as eval::runTrial
+    if (!options.perception_aware)
+      runtime_config.planner.optimizer.weights.visibility = 0.0;  // as eval::runTrial
     const bool gaze = options.intent == sim::OperatorKind::kGaze;
-    runtime = std::make_unique<runtime::Runtime>(runtime_config, vehicle, *depth, config.fpv_camera, throttle,
-                                                 gaze ? &inputs : nullptr, gaze ? nullptr : &sticks);
+    runtime = std::make_unique<runtime::Runtime>(runtime_config, vehicle, *depth, config.fpv_camera,
+                                                 throttle, gaze ? &inputs : nullptr,
+                                                 gaze ? nullptr : &sticks);
     last_mode_reason = runtime->modeReason();
     eval::TraceSample first;  // the start, at rest (as a trial's trace begins at t = 0)
     first.position = vehicle.state().position;
     first.yaw = scenario->start.yaw;
     samples.push_back(first);
   }
-  std::uint64_t ns(double t) const { return epoch_ns + static_cast<std::uint64_t>(std::llround(t * 1e9)); }
+  std::uint64_t ns(double t) const {
+    return epoch_ns + static_cast<std::uint64_t>(std::llround(t * 1e9));
+  }
 
   std::shared_ptr<const sim::Scenario> scenario;
   sim::SimVehicle vehicle;
@@ -228,13 +262,14 @@ struct Flight {
   std::unique_ptr<runtime::Runtime> runtime;
   int flight = 0;
   std::uint64_t epoch_ns = 0;
-  FlightOptions options;     // time_limit_s filled in
+  FlightOptions options;            // time_limit_s filled in
   std::uint64_t started_at_ns = 0;  // wall clock of the first start
-  std::string end;           // "finished" or "time limit" once it ended by itself
-  std::optional<double> finish_time;  // s (eval::finishTime), once the course is done and the goal reached
-  long k = 0;        // ticks run
+  std::string end;                  // "finished" or "time limit" once it ended by itself
+  std::optional<double>
+      finish_time;          // s (eval::finishTime), once the course is done and the goal reached
+  long k = 0;               // ticks run
   double next_frame = 0.0;  // time of the next FPV frame
-  double t = 0.0;    // the last tick's time
+  double t = 0.0;           // the last tick's time
   RunState state = RunState::kReady;
   // Bookkeeping for the channels and events, and the trace of the metrics (samples, plans, views).
   std::vector<eval::TraceSample> samples;
@@ -269,7 +304,7 @@ struct Session::Impl {
   runtime::RuntimeConfig runtime_config;               // for the next flight
   FlightOptions next_options;                          // for the next flight (under status_mutex)
   std::function<void(const FlightReport&)> on_flight_end;  // (under status_mutex)
-  std::atomic<double> clock{0.0};                      // the flight's simulation time
+  std::atomic<double> clock{0.0};                          // the flight's simulation time
   std::atomic<long> overruns{0}, video_frames{0};
 
   // Commands for the control thread.
@@ -297,7 +332,7 @@ struct Session::Impl {
   std::condition_variable map_wake;
   std::optional<MapRequest> map_request;  // newest wins
   bool map_quit = false;
-  int map_flight = -1;                     // the flight the display voxels belong to
+  int map_flight = -1;  // the flight the display voxels belong to
   std::vector<SceneVoxel> map_display;
   void mapLoop();
 
@@ -383,8 +418,10 @@ struct Session::Impl {
   }
 };
 
-Session::Session(const SessionConfig& config, sim::Scenario scenario, Sink sink, Wanted wanted) : impl_(std::make_unique<Impl>()) {
-  if (const std::string e = validate(config); !e.empty()) throw std::invalid_argument("session config: " + e);
+Session::Session(const SessionConfig& config, sim::Scenario scenario, Sink sink, Wanted wanted)
+    : impl_(std::make_unique<Impl>()) {
+  if (const std::string e = validate(config); !e.empty())
+    throw std::invalid_argument("session config: " + e);
   if (!sink) throw std::invalid_argument("session: no sink");
   impl_->config = config;
   impl_->runtime_config = config.runtime;
@@ -420,8 +457,10 @@ Session::~Session() {
 
 std::string Session::pushGaze(double u, double v, double confidence) {
   if (!std::isfinite(u) || !std::isfinite(v)) return "u and v must be finite numbers";
-  if (u < 0.0 || u > 1.0 || v < 0.0 || v > 1.0) return "u and v must lie in 0..1 (the FPV image, normalised)";
-  if (!std::isfinite(confidence) || confidence < 0.0 || confidence > 1.0) return "confidence must lie in 0..1";
+  if (u < 0.0 || u > 1.0 || v < 0.0 || v > 1.0)
+    return "u and v must lie in 0..1 (the FPV image, normalised)";
+  if (!std::isfinite(confidence) || confidence < 0.0 || confidence > 1.0)
+    return "confidence must lie in 0..1";
   std::lock_guard lock(impl_->mutex);  // the flight may be replaced by a reset
   impl_->flight->inputs.pushGaze(u, v, confidence, impl_->clock);
   return {};
@@ -435,7 +474,8 @@ std::string Session::pushThrottle(double value) {
 }
 
 std::string Session::pushSticks(double roll, double pitch, double climb) {
-  for (const auto& [name, v] : {std::pair<const char*, double>{"roll", roll}, {"pitch", pitch}, {"climb", climb}}) {
+  for (const auto& [name, v] :
+       {std::pair<const char*, double>{"roll", roll}, {"pitch", pitch}, {"climb", climb}}) {
     if (!std::isfinite(v)) return std::string(name) + " must be a finite number";
     if (v < -1.0 || v > 1.0) return std::string(name) + " must lie in -1..1";
   }
@@ -453,9 +493,10 @@ void Session::start() {
     Flight& f = *impl_->flight;
     if (f.state == RunState::kRunning) return;
     if (f.state == RunState::kFinished) {
-      impl_->emit(f, "session", "flight " + std::to_string(f.flight) + " has " +
-                                    (f.end == "finished" ? std::string("finished") : "reached its time limit") +
-                                    ": reset for a new flight");
+      impl_->emit(f, "session",
+                  "flight " + std::to_string(f.flight) + " has " +
+                      (f.end == "finished" ? std::string("finished") : "reached its time limit") +
+                      ": reset for a new flight");
       return;
     }
     if (f.started_at_ns == 0) f.started_at_ns = wallNowNs();
@@ -476,7 +517,8 @@ void Session::stop() {
 void Session::reset() {
   impl_->call([this] {
     impl_->newFlight(impl_->next_scenario);
-    impl_->emit(*impl_->flight, "session", "reset: " + impl_->flight->scenario->name + " from its start");
+    impl_->emit(*impl_->flight, "session",
+                "reset: " + impl_->flight->scenario->name + " from its start");
   });
 }
 
@@ -552,8 +594,9 @@ Session::Snapshot Session::saveSnapshot(double timeout_s) {
     std::lock_guard lock(impl_->mutex);
     if (impl_->snapshot_request == request) {
       impl_->snapshot_request.reset();
-      throw std::runtime_error("no replan within " + std::to_string(timeout_s) +
-                               " s: a snapshot captures a replan as it happens (the drone replans while it is flown)");
+      throw std::runtime_error(
+          "no replan within " + std::to_string(timeout_s) +
+          " s: a snapshot captures a replan as it happens (the drone replans while it is flown)");
     }
   }
   return result.get();  // (taken just as the wait ran out, or failed with the reason)
@@ -565,7 +608,8 @@ void Session::Impl::captureSnapshot(Flight& f, SnapshotRequest& request) {
     if (!inputs) throw std::runtime_error("no replan inputs");
     const planner::Planner& planner = f.runtime->planner();
     server::ReplanSnapshot s;
-    s.config = f.runtime->config().planner;  // as given: the planner prepares it again (radius allowance)
+    s.config =
+        f.runtime->config().planner;  // as given: the planner prepares it again (radius allowance)
     s.depth_camera = planner.depthCamera();
     s.fpv_camera = planner.fpvCamera();
     s.request = inputs->request;
@@ -574,14 +618,18 @@ void Session::Impl::captureSnapshot(Flight& f, SnapshotRequest& request) {
     s.window_center = planner.windowCenter(inputs->depth.pose);
     s.occupied = planner.grid().voxels(map::VoxelState::kOccupied);
     s.free = planner.grid().voxels(map::VoxelState::kFree);
-    std::filesystem::path dir = config.snapshot_dir.empty() ? std::filesystem::temp_directory_path() / "gpa-snapshots"
-                                                            : config.snapshot_dir;
+    std::filesystem::path dir = config.snapshot_dir.empty()
+                                    ? std::filesystem::temp_directory_path() / "gpa-snapshots"
+                                    : config.snapshot_dir;
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
-    if (ec) throw std::runtime_error("cannot create the snapshot folder " + dir.string() + ": " + ec.message());
+    if (ec)
+      throw std::runtime_error("cannot create the snapshot folder " + dir.string() + ": " +
+                               ec.message());
     char stem[96];
-    std::snprintf(stem, sizeof stem, "replan-%llu-f%d-%.2f-%ld", static_cast<unsigned long long>(f.epoch_ns / 1000000ull),
-                  f.flight, inputs->t, ++snapshot_count);
+    std::snprintf(stem, sizeof stem, "replan-%llu-f%d-%.2f-%ld",
+                  static_cast<unsigned long long>(f.epoch_ns / 1000000ull), f.flight, inputs->t,
+                  ++snapshot_count);
     Session::Snapshot out;
     out.problem = dir / (std::string(stem) + ".json");
     out.depth = dir / (std::string(stem) + "-depth.png");
@@ -603,14 +651,16 @@ void Session::Impl::captureSnapshot(Flight& f, SnapshotRequest& request) {
       out.iterations = plan->result.iterations;
       out.searched_legs = plan->searched_legs;
     }
-    emit(f, "snapshot", "replan at t = " + std::to_string(inputs->t) + " s saved to " + out.problem.string());
+    emit(f, "snapshot",
+         "replan at t = " + std::to_string(inputs->t) + " s saved to " + out.problem.string());
     request.done.set_value(std::move(out));
   } catch (...) {
     request.done.set_exception(std::current_exception());
   }
 }
 
-// ---- The control thread ---------------------------------------------------------------------------
+// ---- The control thread
+// ---------------------------------------------------------------------------
 
 void Session::Impl::run() {
   const double dt = 1.0 / config.control_rate;
@@ -639,20 +689,24 @@ void Session::Impl::run() {
     const double t = static_cast<double>(f.k + 1) * dt;
     if (config.realtime) {
       if (!was_running) {
-        origin = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(f.t));
+        origin = Clock::now() -
+                 std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(f.t));
         // Messages carry the wall time their moment was flown at: the clock (re)starts now.
         f.epoch_ns = wallNowNs() - static_cast<std::uint64_t>(std::llround(f.t * 1e9));
       }
-      const auto due = origin + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t));
+      const auto due =
+          origin + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t));
       const auto now = Clock::now();
       if (now < due) {
         std::unique_lock lock(mutex);
-        if (wake.wait_until(lock, due, [&] { return quit || !commands.empty(); })) continue;  // a command first
+        if (wake.wait_until(lock, due, [&] { return quit || !commands.empty(); }))
+          continue;  // a command first
       } else if (now - due > std::chrono::duration<double>(dt)) {
         ++overruns;
         if (now - due > std::chrono::milliseconds(250)) {  // too far behind: let the lag go
           origin += now - due;
-          f.epoch_ns += static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(now - due).count());
+          f.epoch_ns += static_cast<std::uint64_t>(
+              std::chrono::duration_cast<std::chrono::nanoseconds>(now - due).count());
         }
       }
     }
@@ -669,7 +723,8 @@ void Session::Impl::tick(Flight& f) {
   f.vehicle.advanceTo(t);
   const int replans_before = f.runtime->stats().replans + f.runtime->stats().failures;
   f.runtime->tick(t);
-  if (f.runtime->stats().replans + f.runtime->stats().failures != replans_before) {  // a replan ran: its grid is the planner's now
+  if (f.runtime->stats().replans + f.runtime->stats().failures !=
+      replans_before) {  // a replan ran: its grid is the planner's now
     std::shared_ptr<SnapshotRequest> request;
     {
       std::lock_guard lock(mutex);
@@ -698,7 +753,9 @@ void Session::Impl::tick(Flight& f) {
   if (f.k % 10 == 0) f.flown.push_back(s.position);
 
   // Contact with the world (ground truth), one episode per run of contact ticks.
-  const double radius = f.runtime->config().planner.optimizer.drone_radius;  // the true one (not with the map allowance)
+  const double radius =
+      f.runtime->config()
+          .planner.optimizer.drone_radius;  // the true one (not with the map allowance)
   const sim::WorldDistance d = f.scenario->world.signedDistance(s.position);
   const double clearance = d.distance - radius;
   if (!f.min_clearance || clearance < *f.min_clearance) f.min_clearance = clearance;
@@ -706,7 +763,8 @@ void Session::Impl::tick(Flight& f) {
   const bool contact = clearance < 0.0;
   if (contact && !f.in_contact) {
     ++f.collisions;
-    const std::string what = d.primitive >= 0 ? f.scenario->world.primitive(d.primitive).id : "the world";
+    const std::string what =
+        d.primitive >= 0 ? f.scenario->world.primitive(d.primitive).id : "the world";
     emit(f, "collision", "contact with " + what);
   }
   f.in_contact = contact;
@@ -739,7 +797,8 @@ void Session::Impl::tick(Flight& f) {
     return f.k % n == 0;
   };
   if (every(config.state_rate)) publishState(f);
-  if (t + 1e-9 >= f.next_frame) {  // FPV frames at fpv_rate exactly (30 Hz is no whole number of ticks)
+  if (t + 1e-9 >=
+      f.next_frame) {  // FPV frames at fpv_rate exactly (30 Hz is no whole number of ticks)
     f.next_frame += 1.0 / config.fpv_rate;
     eval::FpvView view;  // for the metrics (first seen), whether or not anybody watches
     view.t = t;
@@ -751,7 +810,8 @@ void Session::Impl::tick(Flight& f) {
   if (every(config.scene_rate)) publishScene(f);
   if (every(10.0)) {
     trackCourse(f);
-    if (!f.finish_time && f.course.complete()) f.finish_time = eval::finishTime(f.course, f.scenario->task.goal, f.samples);
+    if (!f.finish_time && f.course.complete())
+      f.finish_time = eval::finishTime(f.course, f.scenario->task.goal, f.samples);
   }
   if (every(config.metrics_rate)) publishMetrics(f);
   if (every(10.0)) updateStatus();
@@ -771,7 +831,8 @@ void Session::Impl::recordTrace(Flight& f) {
   const traj::Trajectory& traj = f.runtime->trajectory();
   const double duration = traj.duration();
   const int n = std::max(1, static_cast<int>(std::ceil(duration / 0.05)));
-  for (int i = 0; i <= n && traj.pieceCount() > 0; ++i) path.points.push_back(traj.position(duration * i / n));
+  for (int i = 0; i <= n && traj.pieceCount() > 0; ++i)
+    path.points.push_back(traj.position(duration * i / n));
   f.plans.push_back(std::move(path));
 }
 
@@ -779,7 +840,8 @@ void Session::Impl::recordTrace(Flight& f) {
 // settles), or when its time limit passes.
 void Session::Impl::checkEnd(Flight& f) {
   constexpr double kSettle = 0.5;
-  if (f.finish_time && f.t + 1e-9 >= f.samples.front().t + *f.finish_time + kSettle) return finish(f, "finished");
+  if (f.finish_time && f.t + 1e-9 >= f.samples.front().t + *f.finish_time + kSettle)
+    return finish(f, "finished");
   if (f.t + 1e-9 >= *f.options.time_limit_s) finish(f, "time limit");
 }
 
@@ -789,11 +851,11 @@ void Session::Impl::finish(Flight& f, const std::string& end) {
   trackCourse(f);
   char buf[160];
   if (end == "finished") {
-    std::snprintf(buf, sizeof buf, "finished in %.1f s, %d/%d passed", f.finish_time.value_or(f.t), f.course.passed,
-                  f.course.total);
+    std::snprintf(buf, sizeof buf, "finished in %.1f s, %d/%d passed", f.finish_time.value_or(f.t),
+                  f.course.passed, f.course.total);
   } else {
-    std::snprintf(buf, sizeof buf, "time limit %g s reached, %d/%d passed", *f.options.time_limit_s, f.course.passed,
-                  f.course.total);
+    std::snprintf(buf, sizeof buf, "time limit %g s reached, %d/%d passed", *f.options.time_limit_s,
+                  f.course.passed, f.course.total);
   }
   emit(f, "flight", buf);
   publishState(f);
@@ -821,7 +883,8 @@ FlightReport Session::Impl::makeReport(const Flight& f) const {
   trace.plans = f.plans;
   trace.views = f.views;
   eval::MetricsConfig metrics;
-  metrics.drone_radius = f.runtime->config().planner.optimizer.drone_radius;  // the true one, as in a trial
+  metrics.drone_radius =
+      f.runtime->config().planner.optimizer.drone_radius;  // the true one, as in a trial
   r.metrics = eval::computeMetrics(*f.scenario, trace, config.fpv_camera, metrics);
   const runtime::RuntimeStats& stats = f.runtime->stats();
   r.replans = stats.replans;
@@ -872,7 +935,8 @@ void Session::Impl::requestFrame(Flight& f) {
   if (r.raw_gaze && f.t - r.raw_gaze->t > 0.5) r.raw_gaze.reset();  // an old sample is no gaze
   r.fixation = f.runtime->filteredGaze();
   r.fixation_window = f.runtime->config().planner.intent.filter.window;
-  if (const auto& plan = f.runtime->lastPlan(); plan && plan->intent.valid && f.runtime->mode() == runtime::Mode::kFlying) {
+  if (const auto& plan = f.runtime->lastPlan();
+      plan && plan->intent.valid && f.runtime->mode() == runtime::Mode::kFlying) {
     r.waypoints = plan->intent.path.waypoints;
     r.local_target = plan->intent.target.point;
   }
@@ -880,7 +944,8 @@ void Session::Impl::requestFrame(Flight& f) {
   if (traj.pieceCount() > 0) {
     const double tau0 = std::clamp(f.t - f.runtime->trajectoryStart(), 0.0, traj.duration());
     const double tau1 = std::min(traj.duration(), tau0 + 3.0);
-    for (double tau = tau0; tau <= tau1 + 1e-9; tau += 0.05) r.trajectory.push_back(traj.position(std::min(tau, tau1)));
+    for (double tau = tau0; tau <= tau1 + 1e-9; tau += 0.05)
+      r.trajectory.push_back(traj.position(std::min(tau, tau1)));
   }
   {
     std::lock_guard lock(video_mutex);
@@ -909,7 +974,8 @@ void Session::Impl::publishReplans(Flight& f) {
     m.head_clearance = r.head_clearance;
     m.min_clearance = r.min_clearance;
     const auto& plan = f.runtime->lastPlan();
-    if (f.replans_seen + 1 == history.size() && plan && plan->optimized) {  // the newest: its cost terms
+    if (f.replans_seen + 1 == history.size() && plan &&
+        plan->optimized) {  // the newest: its cost terms
       const traj::CostBreakdown& c = plan->result.cost;
       m.energy = c.energy;
       m.time = c.time;
@@ -934,11 +1000,11 @@ void Session::Impl::trackCourse(Flight& f) {
     const std::string id = f.scenario->world.primitive(e.primitive).id;
     char buf[160];
     if (e.success) {
-      std::snprintf(buf, sizeof buf, "passed %s (%d of %d), %.2f m inside the edge", id.c_str(), f.resolved_seen + 1,
-                    f.course.total, e.clearance);
+      std::snprintf(buf, sizeof buf, "passed %s (%d of %d), %.2f m inside the edge", id.c_str(),
+                    f.resolved_seen + 1, f.course.total, e.clearance);
     } else {
-      std::snprintf(buf, sizeof buf, "missed %s (%d of %d), %.2f m outside the edge", id.c_str(), f.resolved_seen + 1,
-                    f.course.total, -e.clearance);
+      std::snprintf(buf, sizeof buf, "missed %s (%d of %d), %.2f m outside the edge", id.c_str(),
+                    f.resolved_seen + 1, f.course.total, -e.clearance);
     }
     emit(f, "course", buf);
   }
@@ -950,11 +1016,13 @@ void Session::Impl::publishScene(Flight& f) {
   scene.world = &f.scenario->world;
   scene.course = f.scenario->course;
   scene.next_element = f.course.resolved;
-  if (f.course.resolved < static_cast<int>(f.scenario->course.size())) {  // (f.course is filled in at 10 Hz)
+  if (f.course.resolved <
+      static_cast<int>(f.scenario->course.size())) {  // (f.course is filled in at 10 Hz)
     const int i = f.scenario->course[static_cast<std::size_t>(f.course.resolved)];
     const sim::Aabb b = f.scenario->world.primitiveBounds(i);
     scene.next_id = f.scenario->world.primitive(i).id;
-    scene.next_center = 0.5 * (b.min + b.max);  // the opening's centre: rings and gates are symmetric about it
+    scene.next_center =
+        0.5 * (b.min + b.max);  // the opening's centre: rings and gates are symmetric about it
   } else if (f.scenario->task.goal) {
     scene.next_id = "goal";
     scene.next_center = f.scenario->task.goal->position;
@@ -964,9 +1032,11 @@ void Session::Impl::publishScene(Flight& f) {
     std::lock_guard lock(map_mutex);
     if (map_flight == f.flight) scene.voxels = map_display;
   }
-  if (const auto& plan = f.runtime->lastPlan(); plan && plan->intent.valid) scene.topology = plan->intent.path.path;
+  if (const auto& plan = f.runtime->lastPlan(); plan && plan->intent.valid)
+    scene.topology = plan->intent.path.path;
   const traj::Trajectory& traj = f.runtime->trajectory();
-  for (double tau = 0.0; traj.pieceCount() > 0 && tau <= traj.duration(); tau += 0.05) scene.planned.push_back(traj.position(tau));
+  for (double tau = 0.0; traj.pieceCount() > 0 && tau <= traj.duration(); tau += 0.05)
+    scene.planned.push_back(traj.position(tau));
   scene.flown = f.flown;
   scene.flown.push_back(p);
   sink(Topic::kScene, f.ns(f.t), sceneUpdateJson(f.ns(f.t), scene));
@@ -1006,7 +1076,8 @@ void Session::Impl::publishMetrics(Flight& f) {
   sink(Topic::kSessionMetrics, f.ns(f.t), sessionMetricsJson(m));
 }
 
-// ---- The mapper thread ----------------------------------------------------------------------------
+// ---- The mapper thread
+// ----------------------------------------------------------------------------
 
 void Session::Impl::mapLoop() {
   const geometry::CameraModel& camera = config.depth_camera;
@@ -1025,18 +1096,22 @@ void Session::Impl::mapLoop() {
       global.emplace();
       flight_of_map = r.flight;
     }
-    const std::vector<Eigen::Vector3f> points = map::depthToWorldPoints(r.frame.image, camera, r.frame.pose);
-    const Eigen::Vector3d origin = (r.frame.pose.worldFromBody() * camera.body_from_camera).translation();
+    const std::vector<Eigen::Vector3f> points =
+        map::depthToWorldPoints(r.frame.image, camera, r.frame.pose);
+    const Eigen::Vector3d origin =
+        (r.frame.pose.worldFromBody() * camera.body_from_camera).translation();
     global->insertScan(points, origin);
     std::vector<SceneVoxel> display;
-    for (const map::DisplayVoxel& v : global->occupiedForDisplay(config.max_scene_voxels)) display.push_back({v.center, v.size});
+    for (const map::DisplayVoxel& v : global->occupiedForDisplay(config.max_scene_voxels))
+      display.push_back({v.center, v.size});
     std::lock_guard lock(map_mutex);
     map_flight = flight_of_map;
     map_display = std::move(display);
   }
 }
 
-// ---- The video thread -----------------------------------------------------------------------------
+// ---- The video thread
+// -----------------------------------------------------------------------------
 
 void Session::Impl::videoLoop() {
   const geometry::CameraModel& fpv = config.fpv_camera;
@@ -1054,7 +1129,8 @@ void Session::Impl::videoLoop() {
     const link::RgbImage image = sim::renderFpv(r.scenario->world, fpv, r.pose, {}, render);
     std::string jpeg = encodeJpeg(image, config.jpeg_quality);
     // The annotations, projected with the frame's own pose.
-    const Eigen::Isometry3d camera_from_world = (r.pose.worldFromBody() * fpv.body_from_camera).inverse();
+    const Eigen::Isometry3d camera_from_world =
+        (r.pose.worldFromBody() * fpv.body_from_camera).inverse();
     auto project = [&](const Eigen::Vector3d& w) -> std::optional<Eigen::Vector2d> {
       Eigen::Vector2d px;
       if (!fpv.project(camera_from_world * w, px)) return std::nullopt;
@@ -1077,7 +1153,8 @@ void Session::Impl::videoLoop() {
     if (r.local_target) a.local_target = project(*r.local_target);
     std::vector<Eigen::Vector2d> piece;
     for (const Eigen::Vector3d& w : r.trajectory) {
-      if (auto px = project(w); px && std::abs(px->x()) < 4 * fpv.intrinsics.width && std::abs(px->y()) < 4 * fpv.intrinsics.height) {
+      if (auto px = project(w); px && std::abs(px->x()) < 4 * fpv.intrinsics.width &&
+                                std::abs(px->y()) < 4 * fpv.intrinsics.height) {
         piece.push_back(*px);
       } else if (!piece.empty()) {
         a.trajectory.push_back(std::move(piece));

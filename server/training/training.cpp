@@ -20,7 +20,9 @@ constexpr const char* kFileName = "training-results.jsonl";
 json optionalJson(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
 
 std::string numberText(double v) { return json(v).dump(); }  // shortest round trip, as in the JSON
-std::string optionalText(const std::optional<double>& v) { return v ? numberText(*v) : std::string(); }
+std::string optionalText(const std::optional<double>& v) {
+  return v ? numberText(*v) : std::string();
+}
 
 json runJson(const std::optional<RunRef>& r) {
   if (!r) return nullptr;
@@ -117,7 +119,8 @@ std::string validateVolunteer(const std::string& v) {
   if (v.empty()) return "volunteer: must not be empty (1..64 characters of A-Z a-z 0-9 _ . -)";
   if (v.size() > 64) return "volunteer: " + std::to_string(v.size()) + " characters, at most 64";
   for (char c : v) {
-    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == '-';
+    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '.' || c == '-';
     if (!ok) {
       const auto u = static_cast<unsigned char>(c);
       std::string shown = u >= 0x20 && u < 0x7f ? std::string("'") + c + "'" : "byte 0x" + [u] {
@@ -134,16 +137,22 @@ std::string validateVolunteer(const std::string& v) {
 std::string validate(const Program& p, const std::vector<std::string>& scenarios) {
   if (std::string e = validateVolunteer(p.volunteer); !e.empty()) return e;
   if (p.scenario.empty()) return "scenario: must not be empty";
-  if (!scenarios.empty() && std::find(scenarios.begin(), scenarios.end(), p.scenario) == scenarios.end()) {
+  if (!scenarios.empty() &&
+      std::find(scenarios.begin(), scenarios.end(), p.scenario) == scenarios.end()) {
     std::string list;
     for (const std::string& s : scenarios) list += (list.empty() ? "" : ", ") + s;
     return "scenario: no scenario \"" + p.scenario + "\" (" + list + ")";
   }
-  if (p.intent != sim::OperatorKind::kGaze && p.intent != sim::OperatorKind::kRc) return "intent: must be gaze or rc";
-  if (p.practice < 0 || p.practice > kMaxRuns) return "practice: " + std::to_string(p.practice) + " is outside 0..20";
-  if (p.trials < 0 || p.trials > kMaxRuns) return "trials: " + std::to_string(p.trials) + " is outside 0..20";
-  if (p.practice == 0 && p.trials == 0) return "practice and trials: both 0, there is nothing to fly";
-  if (p.time_limit_s && !(std::isfinite(*p.time_limit_s) && *p.time_limit_s > 0.0 && *p.time_limit_s <= 86400.0)) {
+  if (p.intent != sim::OperatorKind::kGaze && p.intent != sim::OperatorKind::kRc)
+    return "intent: must be gaze or rc";
+  if (p.practice < 0 || p.practice > kMaxRuns)
+    return "practice: " + std::to_string(p.practice) + " is outside 0..20";
+  if (p.trials < 0 || p.trials > kMaxRuns)
+    return "trials: " + std::to_string(p.trials) + " is outside 0..20";
+  if (p.practice == 0 && p.trials == 0)
+    return "practice and trials: both 0, there is nothing to fly";
+  if (p.time_limit_s &&
+      !(std::isfinite(*p.time_limit_s) && *p.time_limit_s > 0.0 && *p.time_limit_s <= 86400.0)) {
     return "time_limit_s: must be a positive number of seconds, at most 86400 (a day)";
   }
   return {};
@@ -165,13 +174,13 @@ std::string isoUtc(std::uint64_t ns) {
   std::tm tm{};
   gmtime_r(&seconds, &tm);
   char buf[96];
-  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03uZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday, tm.tm_hour,
-                tm.tm_min, tm.tm_sec, ms);
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03uZ", tm.tm_year + 1900,
+                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
   return buf;
 }
 
-ResultRow resultRow(const Program& program, const RunRef& run, const session::FlightReport& report, const std::string& end,
-                    std::uint64_t started_at_ns) {
+ResultRow resultRow(const Program& program, const RunRef& run, const session::FlightReport& report,
+                    const std::string& end, std::uint64_t started_at_ns) {
   const eval::TrialMetrics& m = report.metrics;
   ResultRow r;
   r.volunteer = program.volunteer;
@@ -206,15 +215,18 @@ ResultRow resultRow(const Program& program, const RunRef& run, const session::Fl
 std::string describe(const ResultRow& row, const Program& program) {
   const int of = row.phase == "practice" ? program.practice : program.trials;
   char buf[200];
-  const std::string head = row.phase + " " + std::to_string(row.index) + " of " + std::to_string(of) + ": ";
+  const std::string head =
+      row.phase + " " + std::to_string(row.index) + " of " + std::to_string(of) + ": ";
   if (row.end == "finished") {
-    std::snprintf(buf, sizeof buf, "finished in %.1f s", row.finish_time_s.value_or(row.sim_time_s));
+    std::snprintf(buf, sizeof buf, "finished in %.1f s",
+                  row.finish_time_s.value_or(row.sim_time_s));
   } else if (row.end == "time limit") {
     std::snprintf(buf, sizeof buf, "time limit %g s reached", row.sim_time_s);
   } else {
     std::snprintf(buf, sizeof buf, "%s at %.1f s", row.end.c_str(), row.sim_time_s);
   }
-  return head + buf + ", " + std::to_string(row.passed) + "/" + std::to_string(row.total) + " passed";
+  return head + buf + ", " + std::to_string(row.passed) + "/" + std::to_string(row.total) +
+         " passed";
 }
 
 std::string resultRowJson(const ResultRow& r) {
@@ -263,7 +275,8 @@ std::optional<ResultRow> parseResultRow(std::string_view line, std::string& erro
   RowReader in{j, {}};
   in.string("volunteer", r.volunteer);
   if (in.error.empty()) {
-    if (std::string e = validateVolunteer(r.volunteer); !e.empty()) in.fail("volunteer", e.substr(std::string("volunteer: ").size()));
+    if (std::string e = validateVolunteer(r.volunteer); !e.empty())
+      in.fail("volunteer", e.substr(std::string("volunteer: ").size()));
   }
   in.string("scenario", r.scenario);
   in.oneOf("intent", r.intent, {"gaze", "rc"});
@@ -303,7 +316,8 @@ std::optional<ResultRow> parseResultRow(std::string_view line, std::string& erro
           in.fail("first_seen_each_m", "expected a list of numbers or nulls");
           break;
         }
-        r.first_seen_each_m.push_back(d.is_null() ? std::nullopt : std::optional<double>(d.get<double>()));
+        r.first_seen_each_m.push_back(d.is_null() ? std::nullopt
+                                                  : std::optional<double>(d.get<double>()));
       }
     }
   }
@@ -363,7 +377,9 @@ std::string summaryJson(const std::vector<VolunteerSummary>& summary) {
 std::string trainingStatusSchema() {
   const json nullable_number = {{"type", {"number", "null"}}};
   const json run = {{"type", {"object", "null"}},
-                    {"properties", {{"phase", {{"type", "string"}, {"enum", {"practice", "trial"}}}}, {"index", {{"type", "integer"}}}}}};
+                    {"properties",
+                     {{"phase", {{"type", "string"}, {"enum", {"practice", "trial"}}}},
+                      {"index", {{"type", "integer"}}}}}};
   const json program = {{"type", {"object", "null"}},
                         {"properties",
                          {{"volunteer", {{"type", "string"}}},
@@ -373,45 +389,47 @@ std::string trainingStatusSchema() {
                           {"practice", {{"type", "integer"}}},
                           {"trials", {{"type", "integer"}}},
                           {"time_limit_s", nullable_number}}}};
-  const json row = {{"type", {"object", "null"}},
-                    {"properties",
-                     {{"volunteer", {{"type", "string"}}},
-                      {"scenario", {{"type", "string"}}},
-                      {"intent", {{"type", "string"}}},
-                      {"perception_aware", {{"type", "boolean"}}},
-                      {"phase", {{"type", "string"}}},
-                      {"index", {{"type", "integer"}}},
-                      {"end", {{"type", "string"}, {"enum", {"finished", "time limit", "aborted"}}}},
-                      {"started_at", {{"type", "string"}, {"format", "date-time"}}},
-                      {"success_rate", nullable_number},
-                      {"passed", {{"type", "integer"}}},
-                      {"total", {{"type", "integer"}}},
-                      {"topological_stability", nullable_number},
-                      {"switches", {{"type", "integer"}}},
-                      {"finish_time_s", nullable_number},
-                      {"collisions", {{"type", "integer"}}},
-                      {"min_clearance_m", nullable_number},
-                      {"first_seen_m", nullable_number},
-                      {"first_seen_ids", {{"type", "array"}, {"items", {{"type", "string"}}}}},
-                      {"first_seen_each_m", {{"type", "array"}, {"items", nullable_number}}},
-                      {"mean_speed_mps", nullable_number},
-                      {"mean_desired_speed_mps", nullable_number},
-                      {"max_speed_mps", {{"type", "number"}}},
-                      {"sim_time_s", {{"type", "number"}}},
-                      {"flight", {{"type", "integer"}}}}}};
-  return json{{"title", "The volunteer training program: what runs, what comes next, the last result"},
-              {"type", "object"},
-              {"properties",
-               {{"active", {{"type", "boolean"}}},
-                {"program", program},
-                {"phase", {{"type", {"string", "null"}}}},
-                {"index", {{"type", {"integer", "null"}}}},
-                {"practice_done", {{"type", "integer"}}},
-                {"trials_done", {{"type", "integer"}}},
-                {"running", {{"type", "boolean"}}},
-                {"complete", {{"type", "boolean"}}},
-                {"next", run},
-                {"last", row}}}}
+  const json row = {
+      {"type", {"object", "null"}},
+      {"properties",
+       {{"volunteer", {{"type", "string"}}},
+        {"scenario", {{"type", "string"}}},
+        {"intent", {{"type", "string"}}},
+        {"perception_aware", {{"type", "boolean"}}},
+        {"phase", {{"type", "string"}}},
+        {"index", {{"type", "integer"}}},
+        {"end", {{"type", "string"}, {"enum", {"finished", "time limit", "aborted"}}}},
+        {"started_at", {{"type", "string"}, {"format", "date-time"}}},
+        {"success_rate", nullable_number},
+        {"passed", {{"type", "integer"}}},
+        {"total", {{"type", "integer"}}},
+        {"topological_stability", nullable_number},
+        {"switches", {{"type", "integer"}}},
+        {"finish_time_s", nullable_number},
+        {"collisions", {{"type", "integer"}}},
+        {"min_clearance_m", nullable_number},
+        {"first_seen_m", nullable_number},
+        {"first_seen_ids", {{"type", "array"}, {"items", {{"type", "string"}}}}},
+        {"first_seen_each_m", {{"type", "array"}, {"items", nullable_number}}},
+        {"mean_speed_mps", nullable_number},
+        {"mean_desired_speed_mps", nullable_number},
+        {"max_speed_mps", {{"type", "number"}}},
+        {"sim_time_s", {{"type", "number"}}},
+        {"flight", {{"type", "integer"}}}}}};
+  return json{
+      {"title", "The volunteer training program: what runs, what comes next, the last result"},
+      {"type", "object"},
+      {"properties",
+       {{"active", {{"type", "boolean"}}},
+        {"program", program},
+        {"phase", {{"type", {"string", "null"}}}},
+        {"index", {{"type", {"integer", "null"}}}},
+        {"practice_done", {{"type", "integer"}}},
+        {"trials_done", {{"type", "integer"}}},
+        {"running", {{"type", "boolean"}}},
+        {"complete", {{"type", "boolean"}}},
+        {"next", run},
+        {"last", row}}}}
       .dump();
 }
 
@@ -429,10 +447,29 @@ std::string csvField(std::string_view f) {
 }
 
 std::string resultsCsv(const std::vector<ResultRow>& rows) {
-  static const char* const kHeader[] = {"volunteer", "scenario", "intent", "perception_aware", "phase", "index", "end",
-                                        "started_at", "success_rate", "passed", "total", "topological_stability", "switches",
-                                        "finish_time_s", "collisions", "min_clearance_m", "first_seen_m", "first_seen_ids",
-                                        "mean_speed_mps", "mean_desired_speed_mps", "max_speed_mps", "sim_time_s", "flight"};
+  static const char* const kHeader[] = {"volunteer",
+                                        "scenario",
+                                        "intent",
+                                        "perception_aware",
+                                        "phase",
+                                        "index",
+                                        "end",
+                                        "started_at",
+                                        "success_rate",
+                                        "passed",
+                                        "total",
+                                        "topological_stability",
+                                        "switches",
+                                        "finish_time_s",
+                                        "collisions",
+                                        "min_clearance_m",
+                                        "first_seen_m",
+                                        "first_seen_ids",
+                                        "mean_speed_mps",
+                                        "mean_desired_speed_mps",
+                                        "max_speed_mps",
+                                        "sim_time_s",
+                                        "flight"};
   std::string out;
   auto line = [&](const std::vector<std::string>& fields) {
     for (std::size_t i = 0; i < fields.size(); ++i) {
@@ -445,12 +482,29 @@ std::string resultsCsv(const std::vector<ResultRow>& rows) {
   for (const ResultRow& r : rows) {
     std::string ids;
     for (const std::string& id : r.first_seen_ids) ids += (ids.empty() ? "" : ";") + id;
-    line({r.volunteer, r.scenario, r.intent, r.perception_aware ? "true" : "false", r.phase, std::to_string(r.index), r.end,
-          r.started_at, optionalText(r.success_rate), std::to_string(r.passed), std::to_string(r.total),
-          optionalText(r.topological_stability), std::to_string(r.switches), optionalText(r.finish_time_s),
-          std::to_string(r.collisions), optionalText(r.min_clearance_m), optionalText(r.first_seen_m), ids,
-          optionalText(r.mean_speed_mps), optionalText(r.mean_desired_speed_mps), numberText(r.max_speed_mps),
-          numberText(r.sim_time_s), std::to_string(r.flight)});
+    line({r.volunteer,
+          r.scenario,
+          r.intent,
+          r.perception_aware ? "true" : "false",
+          r.phase,
+          std::to_string(r.index),
+          r.end,
+          r.started_at,
+          optionalText(r.success_rate),
+          std::to_string(r.passed),
+          std::to_string(r.total),
+          optionalText(r.topological_stability),
+          std::to_string(r.switches),
+          optionalText(r.finish_time_s),
+          std::to_string(r.collisions),
+          optionalText(r.min_clearance_m),
+          optionalText(r.first_seen_m),
+          ids,
+          optionalText(r.mean_speed_mps),
+          optionalText(r.mean_desired_speed_mps),
+          numberText(r.max_speed_mps),
+          numberText(r.sim_time_s),
+          std::to_string(r.flight)});
   }
   return out;
 }
@@ -511,9 +565,13 @@ std::optional<RunRef> Training::next() const {
 std::string Training::startRun(int flight, std::uint64_t started_at_ns) {
   std::lock_guard lock(mutex_);
   if (!program_) return "no training program (training_begin first)";
-  if (running_flight_) return current_->phase + " " + std::to_string(current_->index) + " is running (training_abort to end it)";
+  if (running_flight_)
+    return current_->phase + " " + std::to_string(current_->index) +
+           " is running (training_abort to end it)";
   const std::optional<RunRef> n = nextLocked();
-  if (!n) return "the program is complete (" + std::to_string(trials_done_) + " trials recorded): training_end or training_begin";
+  if (!n)
+    return "the program is complete (" + std::to_string(trials_done_) +
+           " trials recorded): training_end or training_begin";
   current_ = n;
   running_flight_ = flight;
   run_started_ns_ = started_at_ns;
@@ -553,7 +611,9 @@ std::optional<ResultRow> Training::recordLocked(const session::FlightReport& rep
   if (needs_newline) out << '\n';
   out << resultRowJson(row) << '\n';
   out.flush();
-  if (!out) throw std::runtime_error("cannot append the result to " + file_.string() + " (kept in memory until the server stops)");
+  if (!out)
+    throw std::runtime_error("cannot append the result to " + file_.string() +
+                             " (kept in memory until the server stops)");
   return row;
 }
 
@@ -635,6 +695,8 @@ std::vector<VolunteerSummary> Training::summary(const std::string& volunteer) co
   return out;
 }
 
-std::string Training::csv(const std::string& volunteer) const { return resultsCsv(rows(volunteer)); }
+std::string Training::csv(const std::string& volunteer) const {
+  return resultsCsv(rows(volunteer));
+}
 
 }  // namespace gpa::training

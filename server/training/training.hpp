@@ -34,8 +34,8 @@ struct Program {
   std::string scenario;   // a scenario name
   sim::OperatorKind intent = sim::OperatorKind::kGaze;
   bool perception_aware = true;
-  int practice = 3;       // practice runs, 0..20
-  int trials = 3;         // recorded trials, 0..20 (not both 0)
+  int practice = 3;                    // practice runs, 0..20
+  int trials = 3;                      // recorded trials, 0..20 (not both 0)
   std::optional<double> time_limit_s;  // default: the scenario's
 };
 // "" when valid, else what is wrong, naming the field. `scenarios`: the known scenario names
@@ -53,10 +53,10 @@ struct ResultRow {
   std::string volunteer, scenario;
   std::string intent = "gaze";  // "gaze" or "rc"
   bool perception_aware = true;
-  std::string phase;            // "practice" or "trial"
+  std::string phase;  // "practice" or "trial"
   int index = 1;
-  std::string end;              // "finished", "time limit" or "aborted"
-  std::string started_at;       // ISO 8601 UTC, e.g. 2024-05-01T12:34:56.789Z
+  std::string end;         // "finished", "time limit" or "aborted"
+  std::string started_at;  // ISO 8601 UTC, e.g. 2024-05-01T12:34:56.789Z
   std::optional<double> success_rate;
   int passed = 0, total = 0;
   std::optional<double> topological_stability;
@@ -64,31 +64,33 @@ struct ResultRow {
   std::optional<double> finish_time_s;
   int collisions = 0;
   std::optional<double> min_clearance_m;
-  std::optional<double> first_seen_m;            // the minimum over the surprise obstacles seen
-  std::vector<std::string> first_seen_ids;       // the surprise obstacles, in world order
-  std::vector<std::optional<double>> first_seen_each_m;  // ... and each one's (null: never fully in view)
+  std::optional<double> first_seen_m;       // the minimum over the surprise obstacles seen
+  std::vector<std::string> first_seen_ids;  // the surprise obstacles, in world order
+  std::vector<std::optional<double>>
+      first_seen_each_m;  // ... and each one's (null: never fully in view)
   std::optional<double> mean_speed_mps, mean_desired_speed_mps;
   double max_speed_mps = 0.0;
-  double sim_time_s = 0.0;      // how long the run flew (simulation time)
-  int flight = 0;               // the session's flight number
+  double sim_time_s = 0.0;  // how long the run flew (simulation time)
+  int flight = 0;           // the session's flight number
 };
 
 struct VolunteerSummary {  // over the recorded trials (not practice, not aborted runs)
   std::string volunteer;
   int trials = 0;
-  int aborted = 0;                               // aborted trials (not in the means)
-  std::optional<double> success_rate_mean;       // over the trials with a course
-  std::optional<double> stability_mean;          // over the trials with a stability
+  int aborted = 0;                          // aborted trials (not in the means)
+  std::optional<double> success_rate_mean;  // over the trials with a course
+  std::optional<double> stability_mean;     // over the trials with a stability
   int finished = 0;
-  std::optional<double> finish_time_mean_s;      // over the finished trials
+  std::optional<double> finish_time_mean_s;  // over the finished trials
   int collisions_total = 0;
-  std::optional<double> first_seen_mean_m;       // over the trials that saw a surprise obstacle
+  std::optional<double> first_seen_mean_m;  // over the trials that saw a surprise obstacle
 };
 
 struct TrainingStatus {
   bool active = false;
   std::optional<Program> program;
-  std::optional<RunRef> current;  // the run running now, else the last one started; none yet: nullopt
+  std::optional<RunRef>
+      current;  // the run running now, else the last one started; none yet: nullopt
   int practice_done = 0, trials_done = 0;  // runs recorded (aborted ones do not count)
   bool running = false, complete = false;
   std::optional<RunRef> next;     // what training_next starts (nullopt: not active or complete)
@@ -122,8 +124,10 @@ class Training {
   void end();  // the program ends (results stay); a running run must be aborted first
 
   TrainingStatus status() const;
-  std::vector<ResultRow> rows(const std::string& volunteer = "") const;  // "" all; in recorded order
-  std::vector<VolunteerSummary> summary(const std::string& volunteer = "") const;  // by volunteer name
+  std::vector<ResultRow> rows(
+      const std::string& volunteer = "") const;  // "" all; in recorded order
+  std::vector<VolunteerSummary> summary(
+      const std::string& volunteer = "") const;  // by volunteer name
   std::string csv(const std::string& volunteer = "") const;
 
  private:
@@ -143,8 +147,8 @@ class Training {
 };
 
 // One result row for a finished flight.
-ResultRow resultRow(const Program& program, const RunRef& run, const session::FlightReport& report, const std::string& end,
-                    std::uint64_t started_at_ns);
+ResultRow resultRow(const Program& program, const RunRef& run, const session::FlightReport& report,
+                    const std::string& end, std::uint64_t started_at_ns);
 // "practice 1 of 3: finished in 25.1 s, 3/3 passed" (the "training" event).
 std::string describe(const ResultRow& row, const Program& program);
 std::string isoUtc(std::uint64_t ns_since_epoch);  // 2024-05-01T12:34:56.789Z

@@ -4,6 +4,7 @@
 // the connection still serving, a client that never reads while another keeps receiving, and
 // HTTP (/healthz, the console's files, traversal refused, methods).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
@@ -17,7 +18,6 @@
 #include <optional>
 #include <string>
 #include <thread>
-#include <unistd.h>
 #include <utility>
 #include <vector>
 
@@ -37,7 +37,8 @@ using test::httpGet;
 // A web root of the test's own: an index.html of known content, and a file beside the root that
 // no request may reach.
 std::filesystem::path makeWebRoot() {
-  const std::filesystem::path root = std::filesystem::temp_directory_path() / ("gpa_api_web_" + std::to_string(::getpid()));
+  const std::filesystem::path root =
+      std::filesystem::temp_directory_path() / ("gpa_api_web_" + std::to_string(::getpid()));
   std::filesystem::create_directories(root);
   std::ofstream(root / "index.html") << "<!doctype html><html><body>console</body></html>";
   std::ofstream(root.parent_path() / ("gpa_api_secret_" + std::to_string(::getpid()))) << "key";
@@ -52,8 +53,10 @@ class ApiServerTest : public ::testing::Test {
     c.web_root = makeWebRoot();
     c.max_queued_frames = 8;
     server_.emplace(c);
-    state_ = server_->addChannel("/vehicle/state", "json", "gpa.VehicleState", "{\"type\":\"object\"}");
-    image_ = server_->addChannel("/fpv/image", "json", "foxglove.CompressedImage", "{\"type\":\"object\"}");
+    state_ =
+        server_->addChannel("/vehicle/state", "json", "gpa.VehicleState", "{\"type\":\"object\"}");
+    image_ = server_->addChannel("/fpv/image", "json", "foxglove.CompressedImage",
+                                 "{\"type\":\"object\"}");
     server_->start();
   }
   void TearDown() override { server_->stop(); }
@@ -102,7 +105,8 @@ TEST_F(ApiServerTest, HandshakeEchoesTheSubprotocolThenServerInfoAndAdvertise) {
 TEST_F(ApiServerTest, UpgradesWithoutTheSubprotocolOrFromAForeignOriginAreRefused) {
   EXPECT_THROW(Client(server_->port(), ""), boost::system::system_error);
   EXPECT_THROW(Client(server_->port(), "other.protocol"), boost::system::system_error);
-  EXPECT_THROW(Client(server_->port(), kSubprotocol, "http://evil.example"), boost::system::system_error);
+  EXPECT_THROW(Client(server_->port(), kSubprotocol, "http://evil.example"),
+               boost::system::system_error);
   Client own(server_->port(), kSubprotocol, "http://127.0.0.1:" + std::to_string(server_->port()));
   EXPECT_EQ(own.readJson()["op"], "serverInfo");
   Client foxglove(server_->port(), std::string("x, ") + kSubprotocol, "https://app.foxglove.dev");
@@ -112,8 +116,10 @@ TEST_F(ApiServerTest, UpgradesWithoutTheSubprotocolOrFromAForeignOriginAreRefuse
 TEST_F(ApiServerTest, SubscribersReceiveBinaryMessageDataOnlyForTheirChannels) {
   Client c(server_->port());
   untilOp(c, "advertise");
-  c.sendText(R"({"op":"subscribe","subscriptions":[{"id":42,"channelId":)" + std::to_string(state_) + "}]}");
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the subscribe is handled before the publish
+  c.sendText(R"({"op":"subscribe","subscriptions":[{"id":42,"channelId":)" +
+             std::to_string(state_) + "}]}");
+  std::this_thread::sleep_for(
+      std::chrono::milliseconds(100));  // the subscribe is handled before the publish
   server_->publish(image_, 5, "{\"not\":\"subscribed\"}");
   server_->publish(state_, 0x0102030405060708ull, "{\"speed\":1.5}");
   const std::optional<Frame> f = c.read();
@@ -121,8 +127,9 @@ TEST_F(ApiServerTest, SubscribersReceiveBinaryMessageDataOnlyForTheirChannels) {
   ASSERT_FALSE(f->text);
   ASSERT_EQ(f->bytes.size(), 13u + 13u);
   EXPECT_EQ(f->bytes[0], '\x01');
-  EXPECT_EQ(f->bytes.substr(1, 4), std::string("\x2a\0\0\0", 4));                       // subscription 42
-  EXPECT_EQ(f->bytes.substr(5, 8), std::string("\x08\x07\x06\x05\x04\x03\x02\x01", 8));  // timestamp, LE
+  EXPECT_EQ(f->bytes.substr(1, 4), std::string("\x2a\0\0\0", 4));  // subscription 42
+  EXPECT_EQ(f->bytes.substr(5, 8),
+            std::string("\x08\x07\x06\x05\x04\x03\x02\x01", 8));  // timestamp, LE
   EXPECT_EQ(f->bytes.substr(13), "{\"speed\":1.5}");
   // unsubscribed: nothing more arrives
   c.sendText(R"({"op":"unsubscribe","subscriptionIds":[42]})");
@@ -137,29 +144,40 @@ TEST_F(ApiServerTest, BadMessagesGetStatusErrorsAndTheConnectionServesOn) {
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"not json", "not JSON"},
       {R"({"op":"fly"})", "unknown op \"fly\""},
-      {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":99}]})", "subscribe: subscriptions[0].channelId: no channel 99"},
-      {R"({"op":"subscribe","subscriptions":[{"id":-1,"channelId":1}]})", "subscribe: subscriptions[0].id: must not be negative"},
-      {R"({"op":"unsubscribe","subscriptionIds":[7]})", "unsubscribe: subscriptionIds[0]: no subscription 7"},
+      {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":99}]})",
+       "subscribe: subscriptions[0].channelId: no channel 99"},
+      {R"({"op":"subscribe","subscriptions":[{"id":-1,"channelId":1}]})",
+       "subscribe: subscriptions[0].id: must not be negative"},
+      {R"({"op":"unsubscribe","subscriptionIds":[7]})",
+       "unsubscribe: subscriptionIds[0]: no subscription 7"},
       {R"({"op":"advertise","channels":[{"id":1,"topic":"/operator/gaze","encoding":"json","schemaName":"g"}]})",
        "advertise: this server does not offer clientPublish"},
-      {R"({"op":"getParameters","parameterNames":[]})", "getParameters: this server does not offer parameters"},
+      {R"({"op":"getParameters","parameterNames":[]})",
+       "getParameters: this server does not offer parameters"},
       {std::string(70000, '{'), "text frame: 70000 bytes, over the limit of 65536"},
   };
   for (const auto& [message, expected] : bad) {
     c.sendText(message);
     const json status = untilOp(c, "status");
     EXPECT_EQ(status["level"], 2);
-    EXPECT_EQ(status["message"].get<std::string>().rfind(expected, 0), 0u) << status["message"] << " for " << message.substr(0, 80);
+    EXPECT_EQ(status["message"].get<std::string>().rfind(expected, 0), 0u)
+        << status["message"] << " for " << message.substr(0, 80);
   }
   c.sendBinary(std::string("\x07garbage", 8));
-  EXPECT_EQ(untilOp(c, "status")["message"].get<std::string>().rfind("binary frame: unknown opcode 0x07", 0), 0u);
+  EXPECT_EQ(untilOp(c, "status")["message"].get<std::string>().rfind(
+                "binary frame: unknown opcode 0x07", 0),
+            0u);
   c.sendBinary(std::string("\x01\x01\x00\x00\x00{}", 7));
-  EXPECT_EQ(untilOp(c, "status")["message"], "client message data: this server does not offer clientPublish");
+  EXPECT_EQ(untilOp(c, "status")["message"],
+            "client message data: this server does not offer clientPublish");
   // A subscription twice: the second refused, the first kept.
-  const std::string sub = R"({"op":"subscribe","subscriptions":[{"id":3,"channelId":)" + std::to_string(state_) + "}]}";
+  const std::string sub =
+      R"({"op":"subscribe","subscriptions":[{"id":3,"channelId":)" + std::to_string(state_) + "}]}";
   c.sendText(sub);
   c.sendText(sub);
-  EXPECT_EQ(untilOp(c, "status")["message"].get<std::string>().rfind("subscribe: subscriptions[0].id: subscription 3 is already in use", 0), 0u);
+  EXPECT_EQ(untilOp(c, "status")["message"].get<std::string>().rfind(
+                "subscribe: subscriptions[0].id: subscription 3 is already in use", 0),
+            0u);
   server_->publish(state_, 1, "{\"alive\":true}");
   const std::optional<Frame> f = c.read();
   ASSERT_TRUE(f);
@@ -171,7 +189,8 @@ TEST_F(ApiServerTest, BadMessagesGetStatusErrorsAndTheConnectionServesOn) {
 TEST_F(ApiServerTest, AClientThatNeverReadsIsBoundedAndDoesNotDelayAnother) {
   Client idle(server_->port());
   Client reader(server_->port());
-  const std::string sub = R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":)" + std::to_string(image_) + "}]}";
+  const std::string sub =
+      R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":)" + std::to_string(image_) + "}]}";
   idle.sendText(sub);
   untilOp(reader, "advertise");
   reader.sendText(sub);
@@ -203,7 +222,8 @@ TEST_F(ApiServerTest, HttpServesHealthzTheConsoleAndRefusesTheRest) {
   EXPECT_EQ(httpGet(server_->port(), "/../" + secret).result(), http::status::forbidden);
   EXPECT_EQ(httpGet(server_->port(), "/%2e%2e/" + secret).result(), http::status::forbidden);
   EXPECT_EQ(httpGet(server_->port(), "/missing.js").result(), http::status::not_found);
-  EXPECT_EQ(httpGet(server_->port(), "/", http::verb::post).result(), http::status::method_not_allowed);
+  EXPECT_EQ(httpGet(server_->port(), "/", http::verb::post).result(),
+            http::status::method_not_allowed);
 }
 
 TEST(ApiServerStart, BadAddressesAndTakenPortsAreNamed) {
@@ -215,7 +235,8 @@ TEST(ApiServerStart, BadAddressesAndTakenPortsAreNamed) {
     bad.start();
     ADD_FAILURE() << "no error";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("bad --bind address \"not-an-address\"", 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("bad --bind address \"not-an-address\"", 0), 0u)
+        << e.what();
   }
   ApiServerConfig a;
   a.port = 0;
@@ -228,7 +249,10 @@ TEST(ApiServerStart, BadAddressesAndTakenPortsAreNamed) {
     second.start();
     ADD_FAILURE() << "no error";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("cannot listen on 127.0.0.1:" + std::to_string(first.port()), 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind(
+                  "cannot listen on 127.0.0.1:" + std::to_string(first.port()), 0),
+              0u)
+        << e.what();
   }
   first.stop();
 }

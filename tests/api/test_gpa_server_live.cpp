@@ -8,6 +8,7 @@
 // it sees the drone only through /vehicle/state and speaks only the protocol, as a person at the
 // console with an eye tracker would.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -18,7 +19,6 @@
 #include <optional>
 #include <string>
 #include <thread>
-#include <unistd.h>
 #include <vector>
 
 #include "hardware/sim/operators.hpp"
@@ -64,7 +64,8 @@ std::string base64Decode(const std::string& in) {
 GpaAppConfig liveConfig() {
   GpaAppConfig c;
   c.api.port = 0;
-  c.api.web_root = std::filesystem::temp_directory_path() / ("gpa_live_web_" + std::to_string(::getpid()));
+  c.api.web_root =
+      std::filesystem::temp_directory_path() / ("gpa_live_web_" + std::to_string(::getpid()));
   std::filesystem::create_directories(c.api.web_root);
   std::ofstream(c.api.web_root / "index.html") << "<!doctype html><title>console</title>";
   c.pilot_token = kToken;
@@ -79,11 +80,14 @@ class MirrorVehicle final : public link::Vehicle {
   void command(const link::TrajectorySetpoint&) override {}
   void set(const json& s) {
     state_.t = s["t"].get<double>();
-    auto vec = [](const json& j) { return Eigen::Vector3d(j["x"].get<double>(), j["y"].get<double>(), j["z"].get<double>()); };
+    auto vec = [](const json& j) {
+      return Eigen::Vector3d(j["x"].get<double>(), j["y"].get<double>(), j["z"].get<double>());
+    };
     state_.position = vec(s["p"]);
     state_.velocity = vec(s["v"]);
     const json& q = s["q"];
-    state_.attitude = Eigen::Quaterniond(q["w"].get<double>(), q["x"].get<double>(), q["y"].get<double>(), q["z"].get<double>());
+    state_.attitude = Eigen::Quaterniond(q["w"].get<double>(), q["x"].get<double>(),
+                                         q["y"].get<double>(), q["z"].get<double>());
   }
 
  private:
@@ -147,10 +151,17 @@ class NetworkPilot {
       t_ = t;
       for (const intent::GazeSample& s : person.gaze().poll(t)) {
         // A tracker reports normalised image coordinates: clamped to the image, as Pupil's are.
-        const double u = std::clamp((s.pixel.x() + 0.5) / w, 0.0, 1.0), v = std::clamp((s.pixel.y() + 0.5) / h, 0.0, 1.0);
-        client_.publish(gaze_, json{{"u", u}, {"v", v}, {"confidence", s.confidence}, {"t", s.t}, {"source", "test-operator"}}.dump());
+        const double u = std::clamp((s.pixel.x() + 0.5) / w, 0.0, 1.0),
+                     v = std::clamp((s.pixel.y() + 0.5) / h, 0.0, 1.0);
+        client_.publish(gaze_, json{{"u", u},
+                                    {"v", v},
+                                    {"confidence", s.confidence},
+                                    {"t", s.t},
+                                    {"source", "test-operator"}}
+                                   .dump());
       }
-      if (const auto th = person.throttle().poll(t)) client_.publish(throttle_, json{{"value", th->value}, {"t", th->t}}.dump());
+      if (const auto th = person.throttle().poll(t))
+        client_.publish(throttle_, json{{"value", th->value}, {"t", th->t}}.dump());
     }
   }
 
@@ -208,21 +219,24 @@ TEST(GpaServerLive, FpvFramesDecodeAtTwentyFiveFramesASecondOrMore) {
     const json image = json::parse(in->payload);
     EXPECT_EQ(image["format"], "jpeg");
     EXPECT_EQ(image["frame_id"], "fpv");
-    EXPECT_EQ(image["timestamp"]["sec"].get<std::uint64_t>() * 1000000000ull + image["timestamp"]["nsec"].get<std::uint64_t>(),
+    EXPECT_EQ(image["timestamp"]["sec"].get<std::uint64_t>() * 1000000000ull +
+                  image["timestamp"]["nsec"].get<std::uint64_t>(),
               in->timestamp);
     if (frames % 10 == 1) {  // every tenth frame through OpenCV's decoder
       const std::string bytes = base64Decode(image["data"].get<std::string>());
-      const cv::Mat m = cv::imdecode(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), cv::IMREAD_COLOR);
+      const cv::Mat m =
+          cv::imdecode(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), cv::IMREAD_COLOR);
       ASSERT_FALSE(m.empty()) << "OpenCV could not decode frame " << frames;
       EXPECT_EQ(m.cols, 640);
       EXPECT_EQ(m.rows, 480);
       ++decoded;
     }
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double fps = frames / seconds;
-  std::printf("FPV: %d frames in %.2f s = %.1f fps (%d decoded), %d annotation messages\n", frames, seconds, fps, decoded,
-              annotations);
+  std::printf("FPV: %d frames in %.2f s = %.1f fps (%d decoded), %d annotation messages\n", frames,
+              seconds, fps, decoded, annotations);
   EXPECT_GE(fps, 25.0);
   EXPECT_GE(annotations, frames * 9 / 10);
   EXPECT_TRUE(increasing);
@@ -245,8 +259,9 @@ TEST(GpaServerLive, PilotFliesTheRacingCourseByGazeAndThrottleAndPassesRings) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     s = app.session().status();
   }
-  std::printf("pilot: %d passed, %d missed, %d collisions in %.1f s of flight, %d replans, %ld overruns\n", pilot.passed(),
-              pilot.missed(), pilot.collisions(), s.t, s.replans, s.overruns);
+  std::printf(
+      "pilot: %d passed, %d missed, %d collisions in %.1f s of flight, %d replans, %ld overruns\n",
+      pilot.passed(), pilot.missed(), pilot.collisions(), s.t, s.replans, s.overruns);
   EXPECT_GE(pilot.passed(), 3);
   EXPECT_EQ(pilot.missed(), 0);
   EXPECT_EQ(pilot.collisions(), 0);
@@ -265,11 +280,12 @@ TEST(GpaServerLive, PilotFliesTheRacingCourseByGazeAndThrottleAndPassesRings) {
   const json replayed = json::parse(run.out);
   ASSERT_EQ(replayed["status"], "planned");
   // What the online plan and the replay say of the intent (printed when they differ).
-  const std::string both = "online: target " + r["local_target"].dump() + " path " + r["path"].dump() + " iterations " +
-                           r["iterations"].dump() + " searched " + r["searched_legs"].dump() + "\nreplay: target " +
-                           replayed["intent"]["local_target"].dump() + " path " + replayed["intent"]["path"].dump() +
-                           " iterations " + replayed["plan"].value("iterations", json()).dump() + " searched " +
-                           replayed.value("searched_legs", json()).dump();
+  const std::string both =
+      "online: target " + r["local_target"].dump() + " path " + r["path"].dump() + " iterations " +
+      r["iterations"].dump() + " searched " + r["searched_legs"].dump() + "\nreplay: target " +
+      replayed["intent"]["local_target"].dump() + " path " + replayed["intent"]["path"].dump() +
+      " iterations " + replayed["plan"].value("iterations", json()).dump() + " searched " +
+      replayed.value("searched_legs", json()).dump();
   SCOPED_TRACE(both);
   const traj::Trajectory online = test::trajectoryFrom(json{{"pieces", r["pieces"]}});
   const traj::Trajectory offline = test::trajectoryFrom(replayed["plan"]);
@@ -277,9 +293,11 @@ TEST(GpaServerLive, PilotFliesTheRacingCourseByGazeAndThrottleAndPassesRings) {
   double worst = 0.0;
   for (int i = 0; i < online.pieceCount(); ++i) {
     worst = std::max(worst, std::abs(online.piece(i).duration - offline.piece(i).duration));
-    worst = std::max(worst, (online.piece(i).coeffs - offline.piece(i).coeffs).cwiseAbs().maxCoeff());
+    worst =
+        std::max(worst, (online.piece(i).coeffs - offline.piece(i).coeffs).cwiseAbs().maxCoeff());
   }
-  std::printf("snapshot %s: %d pieces, largest difference %.3g\n", problem.c_str(), online.pieceCount(), worst);
+  std::printf("snapshot %s: %d pieces, largest difference %.3g\n", problem.c_str(),
+              online.pieceCount(), worst);
   EXPECT_LE(worst, 1e-9);
   std::filesystem::remove(problem);
   std::filesystem::remove(r["depth"].get<std::string>());
@@ -300,8 +318,9 @@ TEST(GpaServerLive, EightViewersAndOneClientThatNeverReadsLeaveThePilotsReplanRa
   std::this_thread::sleep_for(std::chrono::seconds(3));  // take-off
   const double alone = replanRate(5.0);
 
-  const std::vector<std::string> everything = {"/fpv/image", "/fpv/annotations", "/tf",           "/scene",
-                                               "/vehicle/state", "/plan/stats",  "/session/metrics", "/session/events"};
+  const std::vector<std::string> everything = {
+      "/fpv/image",       "/fpv/annotations", "/tf", "/scene", "/vehicle/state", "/plan/stats",
+      "/session/metrics", "/session/events"};
   std::atomic<bool> quit{false};
   std::vector<std::atomic<long>> frames(8);
   std::vector<std::thread> viewers;
@@ -325,14 +344,18 @@ TEST(GpaServerLive, EightViewersAndOneClientThatNeverReadsLeaveThePilotsReplanRa
   }();
   const auto wall0 = std::chrono::steady_clock::now();
   const double watched = replanRate(5.0);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   quit = true;
   for (auto& v : viewers) v.join();
   double slowest = 1e9;
-  for (std::size_t i = 0; i < frames.size(); ++i) slowest = std::min(slowest, (frames[i] - f0[i]) / wall);
+  for (std::size_t i = 0; i < frames.size(); ++i)
+    slowest = std::min(slowest, (frames[i] - f0[i]) / wall);
   const api::ApiServerStats stats = app.api().stats();
-  std::printf("replans: %.1f Hz alone, %.1f Hz with 8 viewers and an idle client; slowest viewer %.1f fps; %zu frames dropped\n",
-              alone, watched, slowest, stats.frames_dropped);
+  std::printf(
+      "replans: %.1f Hz alone, %.1f Hz with 8 viewers and an idle client; slowest viewer %.1f fps; "
+      "%zu frames dropped\n",
+      alone, watched, slowest, stats.frames_dropped);
   EXPECT_GE(alone, 5.0);  // the depth camera's 10 Hz drives the replans, less the hovers
   EXPECT_GE(watched, 0.8 * alone);
   EXPECT_GE(slowest, 15.0);
@@ -346,13 +369,15 @@ TEST(GpaServerLive, EightViewersAndOneClientThatNeverReadsLeaveThePilotsReplanRa
 // (finished, every ring passed, a finish time within the flight), the "training" event, the CSV.
 TEST(GpaServerLive, APracticeRunOfRacingFlownToItsEndIsRecorded) {
   GpaAppConfig c = liveConfig();
-  c.results_dir = std::filesystem::temp_directory_path() / ("gpa_live_training_" + std::to_string(::getpid()));
+  c.results_dir =
+      std::filesystem::temp_directory_path() / ("gpa_live_training_" + std::to_string(::getpid()));
   std::filesystem::remove_all(c.results_dir);
   GpaApp app(c);
   app.start();
   FoxgloveClient instructor(app.port());
-  const auto begun = instructor.call("training_begin", R"({"volunteer":"live-1","scenario":"racing","intent":"gaze",)"
-                                                       R"("perception_aware":true,"practice":1,"trials":1})");
+  const auto begun = instructor.call("training_begin",
+                                     R"({"volunteer":"live-1","scenario":"racing","intent":"gaze",)"
+                                     R"("perception_aware":true,"practice":1,"trials":1})");
   ASSERT_TRUE(begun.ok) << begun.error;
   const auto next = instructor.call("training_next");
   ASSERT_TRUE(next.ok) << next.error;
@@ -373,8 +398,9 @@ TEST(GpaServerLive, APracticeRunOfRacingFlownToItsEndIsRecorded) {
     }
   }
   const session::SessionStatus s = app.session().status();
-  std::printf("training run: %s\n%d passed, %d missed, %d collisions, %.1f s of flight, %ld overruns\n", last.dump().c_str(),
-              pilot.passed(), pilot.missed(), pilot.collisions(), s.t, s.overruns);
+  std::printf(
+      "training run: %s\n%d passed, %d missed, %d collisions, %.1f s of flight, %ld overruns\n",
+      last.dump().c_str(), pilot.passed(), pilot.missed(), pilot.collisions(), s.t, s.overruns);
   ASSERT_FALSE(last.is_null()) << "the run was not recorded";
   EXPECT_EQ(last["volunteer"], "live-1");
   EXPECT_EQ(last["phase"], "practice");
@@ -386,7 +412,8 @@ TEST(GpaServerLive, APracticeRunOfRacingFlownToItsEndIsRecorded) {
   ASSERT_TRUE(last["finish_time_s"].is_number());
   EXPECT_GT(last["finish_time_s"].get<double>(), 0.0);
   EXPECT_LE(last["finish_time_s"].get<double>(), last["sim_time_s"].get<double>());
-  EXPECT_NEAR(last["sim_time_s"].get<double>(), last["finish_time_s"].get<double>() + 0.5, 0.15);  // ended 0.5 s after
+  EXPECT_NEAR(last["sim_time_s"].get<double>(), last["finish_time_s"].get<double>() + 0.5,
+              0.15);  // ended 0.5 s after
   EXPECT_EQ(last["collisions"], 0);
   EXPECT_TRUE(last["mean_speed_mps"].is_number());
   EXPECT_EQ(s.state, session::RunState::kFinished);
@@ -396,7 +423,8 @@ TEST(GpaServerLive, APracticeRunOfRacingFlownToItsEndIsRecorded) {
   const auto csv = test::httpGet(app.port(), "/training/results.csv?volunteer=live-1");
   EXPECT_EQ(csv.result_int(), 200);
   const std::string body = csv.body();
-  const std::string row_start = "live-1,racing,gaze,true,practice,1,finished," + last["started_at"].get<std::string>() + ",1.0,";
+  const std::string row_start = "live-1,racing,gaze,true,practice,1,finished," +
+                                last["started_at"].get<std::string>() + ",1.0,";
   EXPECT_NE(body.find("\r\n" + row_start), std::string::npos) << body;
   const auto results = instructor.call("training_results", R"({"volunteer":"live-1"})");
   ASSERT_TRUE(results.ok);

@@ -35,22 +35,24 @@ namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
 
-
-// A viewer: connects, subscribes to channel 1 and counts the frames it reads until the server closes.
+// A viewer: connects, subscribes to channel 1 and counts the frames it reads until the server
+// closes.
 class Viewer {
  public:
   explicit Viewer(unsigned short port) : ws_(ioc_) {
     tcp::resolver resolver(ioc_);
     beast::get_lowest_layer(ws_).connect(resolver.resolve("127.0.0.1", std::to_string(port)));
-    ws_.set_option(websocket::stream_base::decorator(
-        [](websocket::request_type& req) { req.set(beast::http::field::sec_websocket_protocol, gpa::api::kSubprotocol); }));
+    ws_.set_option(websocket::stream_base::decorator([](websocket::request_type& req) {
+      req.set(beast::http::field::sec_websocket_protocol, gpa::api::kSubprotocol);
+    }));
     ws_.handshake("127.0.0.1", "/");
     beast::flat_buffer b;
     ws_.read(b);  // serverInfo
     b.clear();
     ws_.read(b);  // advertise
     ws_.text(true);
-    ws_.write(net::buffer(std::string(R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1}]})")));
+    ws_.write(
+        net::buffer(std::string(R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1}]})")));
     thread_ = std::thread([this] {
       beast::error_code ec;
       for (;;) {
@@ -59,7 +61,8 @@ class Viewer {
         if (ec) return;
         if (!ws_.got_text()) {
           ++frames;
-          frames.notify_all();  // (the benchmark waits on it without spinning: spinning is CPU time)
+          frames
+              .notify_all();  // (the benchmark waits on it without spinning: spinning is CPU time)
         }
       }
     });
@@ -76,21 +79,25 @@ class Viewer {
 void BM_FpvStream(benchmark::State& state) {
   const gpa::sim::World w = gpa::bench::forest();
   const gpa::geometry::CameraModel fpv = gpa::eval::defaultFpvCamera();
-  const gpa::link::RgbImage image = gpa::sim::renderFpv(w, fpv, gpa::test::poseAt({0.0, 0.0, 1.0}, 0.1));
+  const gpa::link::RgbImage image =
+      gpa::sim::renderFpv(w, fpv, gpa::test::poseAt({0.0, 0.0, 1.0}, 0.1));
   gpa::api::ApiServerConfig config;
   config.port = 0;
   config.web_root = std::filesystem::temp_directory_path();
   gpa::api::ApiServer server(config);
-  const std::uint32_t channel = server.addChannel("/fpv/image", "json", "foxglove.CompressedImage", "{}");
+  const std::uint32_t channel =
+      server.addChannel("/fpv/image", "json", "foxglove.CompressedImage", "{}");
   server.start();
   std::vector<std::unique_ptr<Viewer>> viewers;
-  for (long i = 0; i < state.range(0); ++i) viewers.push_back(std::make_unique<Viewer>(server.port()));
+  for (long i = 0; i < state.range(0); ++i)
+    viewers.push_back(std::make_unique<Viewer>(server.port()));
   while (server.subscriberCount(channel) < viewers.size()) std::this_thread::yield();
   long sent = 0;
   std::size_t bytes = 0;
   for (auto _ : state) {
     const std::string jpeg = gpa::session::encodeJpeg(image, 80);
-    std::string message = gpa::session::compressedImageJson(static_cast<std::uint64_t>(sent), "fpv", jpeg);
+    std::string message =
+        gpa::session::compressedImageJson(static_cast<std::uint64_t>(sent), "fpv", jpeg);
     bytes = message.size();
     server.publish(channel, static_cast<std::uint64_t>(sent), std::move(message));
     ++sent;
@@ -109,10 +116,16 @@ void BM_FpvRender(benchmark::State& state) {
   const gpa::geometry::Pose pose = gpa::test::poseAt({0.0, 0.0, 1.0}, 0.1);
   gpa::sim::RenderConfig one;
   one.threads = 1;
-  for (auto _ : state) benchmark::DoNotOptimize(gpa::sim::renderFpv(w, fpv, pose, {}, one).rgb.data());
+  for (auto _ : state)
+    benchmark::DoNotOptimize(gpa::sim::renderFpv(w, fpv, pose, {}, one).rgb.data());
 }
 
 }  // namespace
 
-BENCHMARK(BM_FpvStream)->Arg(1)->Arg(8)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK(BM_FpvStream)
+    ->Arg(1)
+    ->Arg(8)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 BENCHMARK(BM_FpvRender)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -16,7 +16,8 @@ traj::AnalyticDistanceField fusionScene() {
   traj::AnalyticDistanceField w;
   w.boxes.push_back({Eigen::Vector3d(4.5, -10, -1), Eigen::Vector3d(5.0, 10, 6)});  // wall
   w.boxes.push_back({Eigen::Vector3d(-5, -10, -1), Eigen::Vector3d(10, 10, 0)});    // floor
-  const double pillars[][2] = {{1.5, 0.6}, {2.2, -1.1}, {3.0, 0.2}, {3.6, 1.8}, {2.6, 2.4}, {1.2, -2.0}};
+  const double pillars[][2] = {{1.5, 0.6}, {2.2, -1.1}, {3.0, 0.2},
+                               {3.6, 1.8}, {2.6, 2.4},  {1.2, -2.0}};
   for (const auto& p : pillars) w.cylinders.push_back({Eigen::Vector2d(p[0], p[1]), 0.2, 0.0, 4.0});
   return w;
 }
@@ -67,7 +68,13 @@ void BM_DepthFusionThin(benchmark::State& state) {
 }
 
 BENCHMARK(BM_DepthFusionThin)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_DepthFusionStopRun)->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Arg(6)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthFusionStopRun)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->Arg(4)
+    ->Arg(6)
+    ->Unit(benchmark::kMillisecond);
 
 // Moving the window by one voxel (as the drone crosses a voxel face, every ~50 ms at 2 m/s) with
 // a fused scene in it: the slab that leaves is forgotten, the one that enters gets its inflation.

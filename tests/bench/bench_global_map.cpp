@@ -13,7 +13,8 @@ namespace {
 void BM_GlobalMapInsertScan(benchmark::State& state) {
   using namespace gpa;
   traj::AnalyticDistanceField world;
-  world.boxes.push_back({Eigen::Vector3d(4.0, -10, -1), Eigen::Vector3d(4.5, 10, 6)});  // a wall at 4 m
+  world.boxes.push_back(
+      {Eigen::Vector3d(4.0, -10, -1), Eigen::Vector3d(4.5, 10, 6)});  // a wall at 4 m
   const geometry::CameraModel camera;
   geometry::Pose pose;
   pose.position = Eigen::Vector3d(0.0, 0.0, 1.2);

@@ -56,15 +56,27 @@ TopologyScene topologyScene(int which) {
   gpa::traj::AnalyticDistanceField world;
   Eigen::Vector3d look(3.0, 0.0, 1.0);
   switch (which) {
-    case 0: world = t::twoPillars(); break;
-    case 1: world = t::twoPillars(); look = {3.0, 1.5, 1.0}; break;
-    case 2: world = t::twoPillars(); look = {t::kLeftPillar.x() - t::kPillarRadius, t::kLeftPillar.y(), 1.0}; break;
-    case 3: world = t::ring(true); look = t::kRingCenter; break;
+    case 0:
+      world = t::twoPillars();
+      break;
+    case 1:
+      world = t::twoPillars();
+      look = {3.0, 1.5, 1.0};
+      break;
+    case 2:
+      world = t::twoPillars();
+      look = {t::kLeftPillar.x() - t::kPillarRadius, t::kLeftPillar.y(), 1.0};
+      break;
+    case 3:
+      world = t::ring(true);
+      look = t::kRingCenter;
+      break;
     default: {
       world = t::emptyScene();
       std::mt19937 rng(5);
       std::uniform_real_distribution<double> x(1.5, 4.5), y(-3.0, 3.0), r(0.1, 0.3);
-      for (int i = 0; i < 12; ++i) world.cylinders.push_back({Eigen::Vector2d(x(rng), y(rng)), r(rng), 0.0, 3.0});
+      for (int i = 0; i < 12; ++i)
+        world.cylinders.push_back({Eigen::Vector2d(x(rng), y(rng)), r(rng), 0.0, 3.0});
     }
   }
   TopologyScene s{t::renderDepth(world, cam, pose), t::pixelOf(look, cam, pose)};

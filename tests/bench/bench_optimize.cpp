@@ -53,8 +53,9 @@ void BM_OptimizeReplan5m(benchmark::State& state) {
   runScene(state, scene);
 }
 
-// Keeping the desired speed in clutter (planner/README.md, The optimiser): ten seeded 5-cylinder slaloms at 2 m/s, cruise
-// speed (beyond 3 m from start and target) for J_s on/off (arg 0: weight) and J_t's weight (arg 1).
+// Keeping the desired speed in clutter (planner/README.md, The optimiser): ten seeded 5-cylinder
+// slaloms at 2 m/s, cruise speed (beyond 3 m from start and target) for J_s on/off (arg 0: weight)
+// and J_t's weight (arg 1).
 void BM_SpeedKeepingSlaloms(benchmark::State& state) {
   gpa::traj::OptimizerConfig config;
   config.weights.speed = static_cast<double>(state.range(0));

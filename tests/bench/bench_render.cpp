@@ -13,7 +13,6 @@
 
 namespace {
 
-
 void BM_RenderFrames(benchmark::State& state) {
   const gpa::sim::World w = gpa::bench::forest();
   const gpa::geometry::CameraModel cam;

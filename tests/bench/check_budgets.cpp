@@ -5,11 +5,12 @@
 // the same run, the same repetitions interleaved at random
 // (--benchmark_enable_random_interleaving), each benchmark's fastest repetition taken (load only
 // ever adds time), in CPU time (a busy machine's other processes take the CPU away from a
-// benchmark; CPU time does not count that wait, real time does). Either a natural peer (the dense MINCO solve, DynamicEDT3D, naive marching,
-// World::raycast against ViewRays), or, where there is none, BM_MachineSpeed: a fixed kernel
-// whose time on the reference machine (a quiet 2-core machine of the project's kind) is
-// kReferenceMachineSpeedMs; an absolute budget is scaled by how much slower the kernel ran here.
-// The absolute budgets are printed beside them and gate only with --strict.
+// benchmark; CPU time does not count that wait, real time does). Either a natural peer (the dense
+// MINCO solve, DynamicEDT3D, naive marching, World::raycast against ViewRays), or, where there is
+// none, BM_MachineSpeed: a fixed kernel whose time on the reference machine (a quiet 2-core machine
+// of the project's kind) is kReferenceMachineSpeedMs; an absolute budget is scaled by how much
+// slower the kernel ran here. The absolute budgets are printed beside them and gate only with
+// --strict.
 //
 // Prints one row per check and a closing "budgets: N passed, N failed" line (gating checks only);
 // exits 1 on any gating failure, 2 on an unreadable report or one that holds no budgeted group.
@@ -47,14 +48,16 @@ double toNs(double t, const std::string& unit) {
 // counts stay ("BM_X/threads:2").
 std::string benchmarkName(std::string name) {
   for (const char* tag : {"/real_time", "/process_time"}) {
-    for (std::size_t at; (at = name.find(tag)) != std::string::npos;) name.erase(at, std::strlen(tag));
+    for (std::size_t at; (at = name.find(tag)) != std::string::npos;)
+      name.erase(at, std::strlen(tag));
   }
   return name;
 }
 
 void read(const nlohmann::json& report, std::map<std::string, Figure>& figures) {
   for (const auto& b : report.at("benchmarks")) {
-    if (b.value("run_type", "iteration") != "iteration") continue;  // aggregates are recomputed here
+    if (b.value("run_type", "iteration") != "iteration")
+      continue;  // aggregates are recomputed here
     Figure& f = figures[benchmarkName(b.value("run_name", b.at("name").get<std::string>()))];
     const std::string unit = b.value("time_unit", "ns");
     const double real = toNs(b.at("real_time").get<double>(), unit);
@@ -63,17 +66,20 @@ void read(const nlohmann::json& report, std::map<std::string, Figure>& figures) 
     fastest(f.real_ns, real);
     fastest(f.cpu_ns, cpu);
     if (b.contains("per_piece")) fastest(f.per_piece_s, b.at("per_piece").get<double>());
-    if (b.contains("max_abs_err_m")) f.max_abs_err_m = std::max(f.max_abs_err_m, b.at("max_abs_err_m").get<double>());
+    if (b.contains("max_abs_err_m"))
+      f.max_abs_err_m = std::max(f.max_abs_err_m, b.at("max_abs_err_m").get<double>());
     ++f.repetitions;
   }
 }
 
 class Checker {
  public:
-  Checker(const std::map<std::string, Figure>& figures, bool strict) : figures_(figures), strict_(strict) {}
+  Checker(const std::map<std::string, Figure>& figures, bool strict)
+      : figures_(figures), strict_(strict) {}
 
   bool holds(const std::string& prefix) const {
-    return std::any_of(figures_.begin(), figures_.end(), [&](const auto& kv) { return kv.first.rfind(prefix, 0) == 0; });
+    return std::any_of(figures_.begin(), figures_.end(),
+                       [&](const auto& kv) { return kv.first.rfind(prefix, 0) == 0; });
   }
   // The figure, or nullptr after a failed row naming what is missing.
   const Figure* need(const std::string& name) {
@@ -85,7 +91,9 @@ class Checker {
   // A same-run comparison: always gates.
   void gate(bool ok, const std::string& what) { row(true, ok, what); }
   // An absolute budget: gates only in strict mode.
-  void absolute(bool ok, const std::string& what) { row(strict_, ok, what + (strict_ ? "" : "  [gates with --strict]")); }
+  void absolute(bool ok, const std::string& what) {
+    row(strict_, ok, what + (strict_ ? "" : "  [gates with --strict]"));
+  }
 
   // How much slower than on the reference machine the kernel ran in this run.
   double machineFactor() {
@@ -93,8 +101,8 @@ class Checker {
     const Figure* k = need(name);
     if (!k) return -1.0;
     const double nominal_ns = kReferenceMachineSpeedMs * 1e6;
-    std::printf("%-5s %-6s %s: %.3f ms of CPU, %.2fx the reference machine's %.3f ms\n", "info", "", name.c_str(),
-                k->cpu_ns * 1e-6, k->cpu_ns / nominal_ns, nominal_ns * 1e-6);
+    std::printf("%-5s %-6s %s: %.3f ms of CPU, %.2fx the reference machine's %.3f ms\n", "info", "",
+                name.c_str(), k->cpu_ns * 1e-6, k->cpu_ns / nominal_ns, nominal_ns * 1e-6);
     return k->cpu_ns / nominal_ns;
   }
 
@@ -121,13 +129,17 @@ std::string format(const char* fmt, auto... args) {
 void checkMinco(Checker& c) {
   for (int M : {5, 10, 20, 40, 80}) {
     const Figure* f = c.need("BM_MincoEvalGrad/" + std::to_string(M));
-    if (f) c.absolute(f->per_piece_s <= 0.5e-6, format("BM_MincoEvalGrad/%d: %.3f us per piece (budget 0.5)", M, f->per_piece_s * 1e6));
+    if (f)
+      c.absolute(
+          f->per_piece_s <= 0.5e-6,
+          format("BM_MincoEvalGrad/%d: %.3f us per piece (budget 0.5)", M, f->per_piece_s * 1e6));
   }
   const Figure* p10 = c.need("BM_MincoEvalGrad/10");
   const Figure* p80 = c.need("BM_MincoEvalGrad/80");
   if (p10 && p80) {
     const double r = (p80->cpu_ns / 80.0) / (p10->cpu_ns / 10.0);
-    c.gate(r <= 1.5, format("linear in M: per piece at M=80 is %.2fx that at M=10 (budget <= 1.5x)", r));
+    c.gate(r <= 1.5,
+           format("linear in M: per piece at M=80 is %.2fx that at M=10 (budget <= 1.5x)", r));
   }
   for (int M : {20, 40}) {
     const Figure* band = c.need("BM_MincoEvalGrad/" + std::to_string(M));
@@ -135,7 +147,9 @@ void checkMinco(Checker& c) {
     const double budget = M == 20 ? 4.0 : 10.0;
     if (band && dense) {
       const double r = dense->cpu_ns / band->cpu_ns;
-      c.gate(r >= budget, format("dense solve at M=%d is %.1fx slower than the band solve (budget >= %.0fx)", M, r, budget));
+      c.gate(r >= budget,
+             format("dense solve at M=%d is %.1fx slower than the band solve (budget >= %.0fx)", M,
+                    r, budget));
     }
   }
 }
@@ -143,19 +157,27 @@ void checkMinco(Checker& c) {
 void checkEsdf(Checker& c) {
   const Figure* ours = c.need("BM_EsdfRefresh");
   const Figure* peer = c.need("BM_DynamicEdt3dReference");
-  if (ours) c.absolute(ours->real_ns <= 10e6, format("BM_EsdfRefresh: %.2f ms per refresh of the window (budget 10)", ours->real_ns * 1e-6));
+  if (ours)
+    c.absolute(ours->real_ns <= 10e6,
+               format("BM_EsdfRefresh: %.2f ms per refresh of the window (budget 10)",
+                      ours->real_ns * 1e-6));
   if (ours && peer) {
     const double r = peer->cpu_ns / ours->cpu_ns;
     c.gate(r >= 3.0, format("DynamicEDT3D on the same grid is %.1fx slower (budget >= 3x)", r));
   }
-  if (ours) c.gate(ours->max_abs_err_m >= 0 && ours->max_abs_err_m <= 1e-4,
-                   format("BM_EsdfRefresh: max_abs_err_m %.3g against brute force (budget 1e-4)", ours->max_abs_err_m));
+  if (ours)
+    c.gate(ours->max_abs_err_m >= 0 && ours->max_abs_err_m <= 1e-4,
+           format("BM_EsdfRefresh: max_abs_err_m %.3g against brute force (budget 1e-4)",
+                  ours->max_abs_err_m));
 }
 
 void checkFusion(Checker& c) {
   const Figure* ours = c.need("BM_DepthFusion");
   const Figure* naive = c.need("BM_DepthFusionNaive");
-  if (ours) c.absolute(ours->real_ns <= 3e6, format("BM_DepthFusion: %.2f ms per 640 x 480 frame (budget 3)", ours->real_ns * 1e-6));
+  if (ours)
+    c.absolute(
+        ours->real_ns <= 3e6,
+        format("BM_DepthFusion: %.2f ms per 640 x 480 frame (budget 3)", ours->real_ns * 1e-6));
   if (ours && naive) {
     const double r = naive->cpu_ns / ours->cpu_ns;
     c.gate(r >= 5.0, format("naive per-ray marching is %.1fx slower (budget >= 5x)", r));
@@ -169,10 +191,12 @@ void checkTopology(Checker& c) {
     const Figure* f = c.need("BM_TopologicalPath/" + std::to_string(scene));
     if (!f) continue;
     const double ms = f->real_ns * 1e-6, cpu_ms = f->cpu_ns * 1e-6;
-    c.absolute(ms <= 1.0, format("BM_TopologicalPath/%d (%s): %.3f ms on 640 x 480 (budget 1)", scene, kScenes[scene], ms));
+    c.absolute(ms <= 1.0, format("BM_TopologicalPath/%d (%s): %.3f ms on 640 x 480 (budget 1)",
+                                 scene, kScenes[scene], ms));
     if (factor > 0)
-      c.gate(cpu_ms <= 1.0 * factor, format("BM_TopologicalPath/%d (%s): %.3f ms of CPU, budget 1 ms x machine factor %.2f", scene,
-                                            kScenes[scene], cpu_ms, factor));
+      c.gate(cpu_ms <= 1.0 * factor,
+             format("BM_TopologicalPath/%d (%s): %.3f ms of CPU, budget 1 ms x machine factor %.2f",
+                    scene, kScenes[scene], cpu_ms, factor));
   }
 }
 
@@ -183,13 +207,21 @@ void checkRender(Checker& c) {
   const Figure* pair2 = c.need("BM_RenderFrames/2");
   if (naive && view) {
     const double r = naive->cpu_ns / view->cpu_ns;
-    c.gate(r >= 0.0, format("one frame's primary rays through World::raycast are %.1fx slower than through ViewRays (budget >= 0x)", r));
+    c.gate(r >= 0.0, format("one frame's primary rays through World::raycast are %.1fx slower than "
+                            "through ViewRays (budget >= 0x)",
+                            r));
   }
   if (naive && pair1) {
     const double r = pair1->cpu_ns / naive->cpu_ns;
-    c.gate(r <= 0.0, format("a depth + FPV frame pair on one thread costs %.2fx one frame's primary rays through World::raycast (budget <= 0x)", r));
+    c.gate(r <= 0.0, format("a depth + FPV frame pair on one thread costs %.2fx one frame's "
+                            "primary rays through World::raycast (budget <= 0x)",
+                            r));
   }
-  if (pair2) c.absolute(pair2->real_ns <= 28e6, format("BM_RenderFrames/2: %.2f ms per depth + FPV frame pair on two threads (budget 28)", pair2->real_ns * 1e-6));
+  if (pair2)
+    c.absolute(
+        pair2->real_ns <= 28e6,
+        format("BM_RenderFrames/2: %.2f ms per depth + FPV frame pair on two threads (budget 28)",
+               pair2->real_ns * 1e-6));
 }
 
 void checkStream(Checker& c) {
@@ -197,9 +229,13 @@ void checkStream(Checker& c) {
   const double factor = c.machineFactor();
   if (!f) return;
   const double ms = f->cpu_ns * 1e-6;
-  c.absolute(ms <= 33.3, format("BM_FpvStream/8: %.2f ms of CPU per 640 x 480 JPEG frame to 8 viewers (budget 33.3: one core at 30 fps)", ms));
+  c.absolute(ms <= 33.3, format("BM_FpvStream/8: %.2f ms of CPU per 640 x 480 JPEG frame to 8 "
+                                "viewers (budget 33.3: one core at 30 fps)",
+                                ms));
   if (factor > 0)
-    c.gate(ms <= 33.3 * factor, format("BM_FpvStream/8: %.2f ms of CPU, budget 33.3 ms x machine factor %.2f", ms, factor));
+    c.gate(
+        ms <= 33.3 * factor,
+        format("BM_FpvStream/8: %.2f ms of CPU, budget 33.3 ms x machine factor %.2f", ms, factor));
 }
 
 }  // namespace
@@ -218,7 +254,8 @@ int main(int argc, char** argv) {
     }
   }
   if (paths.empty()) {
-    std::cerr << "usage: gpa-bench-check [--strict] REPORT.json... | gpa-bench-check --print-reference\n";
+    std::cerr
+        << "usage: gpa-bench-check [--strict] REPORT.json... | gpa-bench-check --print-reference\n";
     return 2;
   }
   std::map<std::string, Figure> figures;
@@ -238,17 +275,20 @@ int main(int argc, char** argv) {
   Checker c(figures, strict);
   bool any = false;
   const std::pair<const char*, void (*)(Checker&)> groups[] = {
-      {"BM_Minco", checkMinco},           {"BM_EsdfRefresh", checkEsdf},  {"BM_DepthFusion", checkFusion},
-      {"BM_TopologicalPath", checkTopology}, {"BM_RenderFrames", checkRender}, {"BM_FpvStream", checkStream}};
+      {"BM_Minco", checkMinco},         {"BM_EsdfRefresh", checkEsdf},
+      {"BM_DepthFusion", checkFusion},  {"BM_TopologicalPath", checkTopology},
+      {"BM_RenderFrames", checkRender}, {"BM_FpvStream", checkStream}};
   for (const auto& [prefix, check] : groups) {
     if (!c.holds(prefix)) continue;
     any = true;
     check(c);
   }
   if (!any) {
-    std::cerr << "gpa-bench-check: the reports hold no MINCO, ESDF, depth fusion, topological path, render or stream benchmarks\n";
+    std::cerr << "gpa-bench-check: the reports hold no MINCO, ESDF, depth fusion, topological "
+                 "path, render or stream benchmarks\n";
     return 2;
   }
-  std::printf("budgets%s: %d passed, %d failed\n", strict ? " (strict)" : "", c.passed(), c.failed());
+  std::printf("budgets%s: %d passed, %d failed\n", strict ? " (strict)" : "", c.passed(),
+              c.failed());
   return c.failed() == 0 ? 0 : 1;
 }

@@ -2,6 +2,7 @@
 // comparison gates and an absolute budget only with --strict, BM_MachineSpeed scales the budgets
 // without a peer, and a missing benchmark or an unreadable report fails.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -10,7 +11,6 @@
 #include <map>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 #include <vector>
 
 namespace {
@@ -36,21 +36,25 @@ std::string report(const std::vector<BenchRun>& runs) {
     const BenchRun& r = runs[i];
     s << (i ? "," : "") << "{\"name\": \"" << r.name << "\", \"run_name\": \"" << r.name
       << "\", \"run_type\": \"iteration\", \"repetitions\": 3, \"real_time\": " << r.real_ms
-      << ", \"cpu_time\": " << (r.cpu_ms < 0 ? r.real_ms : r.cpu_ms) << ", \"time_unit\": \"ms\"" << r.extra << "}";
+      << ", \"cpu_time\": " << (r.cpu_ms < 0 ? r.real_ms : r.cpu_ms) << ", \"time_unit\": \"ms\""
+      << r.extra << "}";
   }
   // An aggregate the checker must ignore: it recomputes from the repetitions.
   s << ",{\"name\": \"" << runs.front().name << "_median\", \"run_name\": \"" << runs.front().name
-    << "\", \"run_type\": \"aggregate\", \"aggregate_name\": \"median\", \"real_time\": 1e9, \"cpu_time\": 1e9, "
+    << "\", \"run_type\": \"aggregate\", \"aggregate_name\": \"median\", \"real_time\": 1e9, "
+       "\"cpu_time\": 1e9, "
        "\"time_unit\": \"ms\"}]}";
   return s.str();
 }
 
 Result check(const std::string& json, const std::string& flags = "") {
-  const fs::path dir = fs::temp_directory_path() / ("gpa-bench-check-test-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("gpa-bench-check-test-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path in = dir / "report.json", out = dir / "out.txt";
   std::ofstream(in) << json;
-  const std::string cmd = std::string(GPA_BENCH_CHECK) + " " + flags + " " + in.string() + " > " + out.string() + " 2>&1";
+  const std::string cmd = std::string(GPA_BENCH_CHECK) + " " + flags + " " + in.string() + " > " +
+                          out.string() + " 2>&1";
   const int raw = std::system(cmd.c_str());
   std::ifstream o(out);
   std::stringstream text;
@@ -73,8 +77,8 @@ double referenceMs() {
 // The ESDF group: ours at `ours` ms (fastest of three), DynamicEDT3D at `peer` ms.
 std::vector<BenchRun> esdf(double ours, double peer) {
   const std::string err = ", \"max_abs_err_m\": 0.0";
-  return {{"BM_EsdfRefresh", ours * 1.5, -1, err},    {"BM_EsdfRefresh", ours, -1, err},
-          {"BM_EsdfRefresh", ours * 3.0, -1, err},    {"BM_DynamicEdt3dReference", peer},
+  return {{"BM_EsdfRefresh", ours * 1.5, -1, err},  {"BM_EsdfRefresh", ours, -1, err},
+          {"BM_EsdfRefresh", ours * 3.0, -1, err},  {"BM_DynamicEdt3dReference", peer},
           {"BM_DynamicEdt3dReference", peer * 1.2}, {"BM_DynamicEdt3dReference", peer * 2.0}};
 }
 
@@ -90,7 +94,8 @@ TEST(CheckBudgets, SameRunRatioGatesOnFastestRepetitions) {
 TEST(CheckBudgets, PeerTooCloseFails) {
   const Result r = check(report(esdf(8.0, 16.0)));  // 2x < 3x
   EXPECT_EQ(r.status, 1) << r.out;
-  EXPECT_NE(r.out.find("FAIL   DynamicEDT3D on the same grid is 2.0x slower"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("FAIL   DynamicEDT3D on the same grid is 2.0x slower"), std::string::npos)
+      << r.out;
 }
 
 TEST(CheckBudgets, AbsoluteBudgetGatesOnlyWhenStrict) {
@@ -101,7 +106,8 @@ TEST(CheckBudgets, AbsoluteBudgetGatesOnlyWhenStrict) {
   const Result strict = check(slow, "--strict");
   EXPECT_EQ(strict.status, 1) << strict.out;
   EXPECT_NE(strict.out.find("FAIL   BM_EsdfRefresh: 12.00 ms"), std::string::npos) << strict.out;
-  EXPECT_NE(strict.out.find("budgets (strict): 2 passed, 1 failed"), std::string::npos) << strict.out;
+  EXPECT_NE(strict.out.find("budgets (strict): 2 passed, 1 failed"), std::string::npos)
+      << strict.out;
 }
 
 TEST(CheckBudgets, MachineSpeedScalesBudgetsWithoutPeer) {
@@ -109,8 +115,9 @@ TEST(CheckBudgets, MachineSpeedScalesBudgetsWithoutPeer) {
   ASSERT_GT(nominal, 0.0);
   auto topology = [&](double kernel_factor, double scene_ms) {
     std::vector<BenchRun> runs = {{"BM_MachineSpeed/real_time", nominal * kernel_factor},
-                             {"BM_MachineSpeed/real_time", nominal * kernel_factor * 1.4}};
-    for (int s = 0; s < 5; ++s) runs.push_back({"BM_TopologicalPath/" + std::to_string(s), scene_ms});
+                                  {"BM_MachineSpeed/real_time", nominal * kernel_factor * 1.4}};
+    for (int s = 0; s < 5; ++s)
+      runs.push_back({"BM_TopologicalPath/" + std::to_string(s), scene_ms});
     return report(runs);
   };
   // A machine 1.5x slower than the reference: 1.3 ms is within 1 ms x 1.5.
@@ -128,7 +135,8 @@ TEST(CheckBudgets, MissingPeerFailsNamingIt) {
   runs.resize(3);  // no DynamicEDT3D
   const Result r = check(report(runs));
   EXPECT_EQ(r.status, 1) << r.out;
-  EXPECT_NE(r.out.find("BM_DynamicEdt3dReference is missing from the report"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("BM_DynamicEdt3dReference is missing from the report"), std::string::npos)
+      << r.out;
 }
 
 TEST(CheckBudgets, UnreadableReportsAreErrors) {

@@ -46,7 +46,8 @@ inline double hitBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const E
   return t0 > 0.0 ? t0 : kNoHit;  // a camera inside a box sees nothing of it
 }
 
-inline double hitCylinder(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const traj::VerticalCylinder& c) {
+inline double hitCylinder(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                          const traj::VerticalCylinder& c) {
   double best = kNoHit;
   // side
   const Eigen::Vector2d oc = o.head<2>() - c.center, dx = d.head<2>();
@@ -66,7 +67,8 @@ inline double hitCylinder(const Eigen::Vector3d& o, const Eigen::Vector3d& d, co
   if (d.z() != 0.0) {
     for (double zc : {c.z_min, c.z_max}) {
       const double t = (zc - o.z()) / d.z();
-      if (t > 0.0 && (o.head<2>() + t * dx - c.center).squaredNorm() <= c.radius * c.radius) best = std::min(best, t);
+      if (t > 0.0 && (o.head<2>() + t * dx - c.center).squaredNorm() <= c.radius * c.radius)
+        best = std::min(best, t);
     }
   }
   return best;
@@ -74,7 +76,8 @@ inline double hitCylinder(const Eigen::Vector3d& o, const Eigen::Vector3d& d, co
 }  // namespace detail
 
 // Distance t along o + t d to the first surface of the world (d need not be unit).
-inline double firstHit(const traj::AnalyticDistanceField& world, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+inline double firstHit(const traj::AnalyticDistanceField& world, const Eigen::Vector3d& o,
+                       const Eigen::Vector3d& d) {
   double t = detail::kNoHit;
   for (const auto& s : world.spheres) t = std::min(t, detail::hitSphere(o, d, s));
   for (const auto& c : world.cylinders) t = std::min(t, detail::hitCylinder(o, d, c));
@@ -82,7 +85,8 @@ inline double firstHit(const traj::AnalyticDistanceField& world, const Eigen::Ve
   return t;
 }
 
-inline geometry::DepthImage renderDepth(const traj::AnalyticDistanceField& world, const geometry::CameraModel& camera,
+inline geometry::DepthImage renderDepth(const traj::AnalyticDistanceField& world,
+                                        const geometry::CameraModel& camera,
                                         const geometry::Pose& pose, double max_depth = 20.0) {
   const auto& k = camera.intrinsics;
   geometry::DepthImage img(k.width, k.height);
@@ -91,7 +95,8 @@ inline geometry::DepthImage renderDepth(const traj::AnalyticDistanceField& world
   for (int v = 0; v < k.height; ++v) {
     for (int u = 0; u < k.width; ++u) {
       // ray with unit optical-axis component: t is the depth
-      const Eigen::Vector3d d = wc.linear() * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      const Eigen::Vector3d d =
+          wc.linear() * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
       const double t = firstHit(world, o, d);
       img.at(u, v) = t <= max_depth ? static_cast<float>(t) : 0.0f;
     }

@@ -19,8 +19,8 @@ namespace gpa::test {
 
 struct Incoming {
   bool text = false;
-  json message;               // text: the JSON message
-  std::string topic;          // message data: the channel's topic
+  json message;       // text: the JSON message
+  std::string topic;  // message data: the channel's topic
   std::uint64_t timestamp = 0;
   std::string payload;
   std::uint8_t opcode = 0;    // binary: 1 message data, 3 service call response
@@ -32,18 +32,21 @@ inline void putU32(std::string& out, std::uint32_t v) {
 }
 inline std::uint32_t getU32(const std::string& s, std::size_t at) {
   std::uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(static_cast<unsigned char>(s[at + i])) << (8 * i);
+  for (int i = 0; i < 4; ++i)
+    v |= static_cast<std::uint32_t>(static_cast<unsigned char>(s[at + i])) << (8 * i);
   return v;
 }
 inline std::uint64_t getU64(const std::string& s, std::size_t at) {
-  return static_cast<std::uint64_t>(getU32(s, at)) | (static_cast<std::uint64_t>(getU32(s, at + 4)) << 32);
+  return static_cast<std::uint64_t>(getU32(s, at)) |
+         (static_cast<std::uint64_t>(getU32(s, at + 4)) << 32);
 }
 
 class FoxgloveClient {
  public:
   // Connects to 127.0.0.1:port at `target` ("/" or "/?token=...") and reads serverInfo, advertise
   // and (when offered) advertiseServices.
-  explicit FoxgloveClient(unsigned short port, const std::string& target = "/") : ws_(port, api::kSubprotocol, "", target) {
+  explicit FoxgloveClient(unsigned short port, const std::string& target = "/")
+      : ws_(port, api::kSubprotocol, "", target) {
     for (int i = 0; i < 3; ++i) {
       auto in = next();
       if (!in || !in->text) break;
@@ -60,7 +63,8 @@ class FoxgloveClient {
   }
 
   // The next frame (nullopt on timeout or close). Message data is labelled with its topic.
-  std::optional<Incoming> next(std::chrono::milliseconds timeout = std::chrono::milliseconds(3000)) {
+  std::optional<Incoming> next(
+      std::chrono::milliseconds timeout = std::chrono::milliseconds(3000)) {
     const std::optional<Frame> f = ws_.read(timeout);
     if (!f) return std::nullopt;
     Incoming in;
@@ -91,15 +95,19 @@ class FoxgloveClient {
     ASSERT_NE(it, channels.end()) << "not advertised: " << topic;
     const std::uint32_t sub = next_sub_++;
     topic_of_sub_[sub] = topic;
-    sendText(json{{"op", "subscribe"}, {"subscriptions", {{{"id", sub}, {"channelId", it->second["id"]}}}}}.dump());
+    sendText(json{{"op", "subscribe"},
+                  {"subscriptions", {{{"id", sub}, {"channelId", it->second["id"]}}}}}
+                 .dump());
   }
 
   // Advertises a client channel (JSON) and returns its id.
   std::uint32_t advertise(const std::string& topic, const std::string& schema_name = "") {
     const std::uint32_t id = next_channel_++;
-    sendText(json{{"op", "advertise"},
-                  {"channels", {{{"id", id}, {"topic", topic}, {"encoding", "json"}, {"schemaName", schema_name}}}}}
-                 .dump());
+    sendText(
+        json{{"op", "advertise"},
+             {"channels",
+              {{{"id", id}, {"topic", topic}, {"encoding", "json"}, {"schemaName", schema_name}}}}}
+            .dump());
     return id;
   }
   void publish(std::uint32_t channel, const std::string& payload) {
@@ -110,12 +118,15 @@ class FoxgloveClient {
   }
 
   // Sends a service call; the answer comes as next() with opcode 3 or a serviceCallFailure.
-  std::uint32_t sendCall(const std::string& service, const std::string& request, const std::string& encoding = "json") {
+  std::uint32_t sendCall(const std::string& service, const std::string& request,
+                         const std::string& encoding = "json") {
     const auto it = services.find(service);
-    const std::uint32_t service_id = it == services.end() ? 999999u : it->second["id"].get<std::uint32_t>();
+    const std::uint32_t service_id =
+        it == services.end() ? 999999u : it->second["id"].get<std::uint32_t>();
     return sendCallId(service_id, request, encoding);
   }
-  std::uint32_t sendCallId(std::uint32_t service_id, const std::string& request, const std::string& encoding = "json") {
+  std::uint32_t sendCallId(std::uint32_t service_id, const std::string& request,
+                           const std::string& encoding = "json") {
     const std::uint32_t call = next_call_++;
     std::string frame(1, '\x02');
     putU32(frame, service_id);
@@ -137,13 +148,16 @@ class FoxgloveClient {
     const std::uint32_t id = sendCall(service, request);
     return awaitCall(id, timeout);
   }
-  CallResult awaitCall(std::uint32_t id, std::chrono::milliseconds timeout = std::chrono::milliseconds(15000)) {
+  CallResult awaitCall(std::uint32_t id,
+                       std::chrono::milliseconds timeout = std::chrono::milliseconds(15000)) {
     const auto until = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < until) {
       auto in = next();
       if (!in) continue;
-      if (!in->text && in->opcode == 3 && in->call_id == id) return {true, json::parse(in->payload), ""};
-      if (in->text && in->message.value("op", "") == "serviceCallFailure" && in->message.value("callId", 0u) == id) {
+      if (!in->text && in->opcode == 3 && in->call_id == id)
+        return {true, json::parse(in->payload), ""};
+      if (in->text && in->message.value("op", "") == "serviceCallFailure" &&
+          in->message.value("callId", 0u) == id) {
         return {false, json(), in->message.value("message", "")};
       }
     }
@@ -151,7 +165,8 @@ class FoxgloveClient {
   }
 
   // Reads until a text message with this op arrives (what else comes is dropped).
-  std::optional<json> untilOp(const std::string& op, std::chrono::milliseconds timeout = std::chrono::milliseconds(5000)) {
+  std::optional<json> untilOp(const std::string& op,
+                              std::chrono::milliseconds timeout = std::chrono::milliseconds(5000)) {
     const auto until = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < until) {
       auto in = next(std::chrono::milliseconds(1000));
@@ -160,8 +175,9 @@ class FoxgloveClient {
     return std::nullopt;
   }
   // Reads until message data of this topic arrives.
-  std::optional<Incoming> untilTopic(const std::string& topic,
-                                     std::chrono::milliseconds timeout = std::chrono::milliseconds(5000)) {
+  std::optional<Incoming> untilTopic(
+      const std::string& topic,
+      std::chrono::milliseconds timeout = std::chrono::milliseconds(5000)) {
     const auto until = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < until) {
       auto in = next(std::chrono::milliseconds(1000));

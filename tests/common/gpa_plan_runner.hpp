@@ -54,7 +54,8 @@ inline PlanRun runCommand(const std::string& exe, const std::string& args) {
 }
 
 // Runs gpa-plan on `input`, passed as a temporary file or on standard input.
-inline PlanRun runGpaPlan(const std::string& exe, const std::string& input, bool via_stdin = false) {
+inline PlanRun runGpaPlan(const std::string& exe, const std::string& input,
+                          bool via_stdin = false) {
   char in_path[] = "/tmp/gpa_plan_in_XXXXXX";
   const int fd_in = mkstemp(in_path);
   EXPECT_GE(fd_in, 0);
@@ -91,7 +92,8 @@ struct TempDir {
 // A camera's intrinsics (and, when not the default, its T_body_camera) in gpa-plan's format.
 inline nlohmann::json cameraJson(const geometry::CameraModel& camera) {
   const auto& k = camera.intrinsics;
-  nlohmann::json j = {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}};
+  nlohmann::json j = {{"width", k.width}, {"height", k.height}, {"fx", k.fx},
+                      {"fy", k.fy},       {"cx", k.cx},         {"cy", k.cy}};
   if (!camera.body_from_camera.isApprox(geometry::defaultBodyFromCamera())) {
     nlohmann::json T = nlohmann::json::array();
     for (int r = 0; r < 4; ++r) {
@@ -114,7 +116,8 @@ inline traj::Trajectory trajectoryFrom(const nlohmann::json& result) {
     traj::Piece piece;
     piece.duration = p.at("duration").get<double>();
     for (int axis = 0; axis < 3; ++axis) {
-      for (int k = 0; k < 6; ++k) piece.coeffs(k, axis) = p.at("coefficients").at(axis).at(k).get<double>();
+      for (int k = 0; k < 6; ++k)
+        piece.coeffs(k, axis) = p.at("coefficients").at(axis).at(k).get<double>();
     }
     pieces.push_back(piece);
   }

@@ -37,12 +37,17 @@ inline traj::AnalyticDistanceField twoPillars() {
 inline traj::AnalyticDistanceField ring(bool wall_behind = false) {
   traj::AnalyticDistanceField w;
   addFloor(w);
-  const double h = 0.5 * kRingHole, b = kRingBar, x0 = kRingCenter.x() - 0.05, x1 = kRingCenter.x() + 0.05;
+  const double h = 0.5 * kRingHole, b = kRingBar, x0 = kRingCenter.x() - 0.05,
+               x1 = kRingCenter.x() + 0.05;
   const double y = kRingCenter.y(), z = kRingCenter.z();
-  w.boxes.push_back({Eigen::Vector3d(x0, y - h - b, z + h), Eigen::Vector3d(x1, y + h + b, z + h + b)});  // top
-  w.boxes.push_back({Eigen::Vector3d(x0, y - h - b, z - h - b), Eigen::Vector3d(x1, y + h + b, z - h)});  // bottom
-  w.boxes.push_back({Eigen::Vector3d(x0, y + h, z - h), Eigen::Vector3d(x1, y + h + b, z + h)});  // left
-  w.boxes.push_back({Eigen::Vector3d(x0, y - h - b, z - h), Eigen::Vector3d(x1, y - h, z + h)});  // right
+  w.boxes.push_back(
+      {Eigen::Vector3d(x0, y - h - b, z + h), Eigen::Vector3d(x1, y + h + b, z + h + b)});  // top
+  w.boxes.push_back({Eigen::Vector3d(x0, y - h - b, z - h - b),
+                     Eigen::Vector3d(x1, y + h + b, z - h)});  // bottom
+  w.boxes.push_back(
+      {Eigen::Vector3d(x0, y + h, z - h), Eigen::Vector3d(x1, y + h + b, z + h)});  // left
+  w.boxes.push_back(
+      {Eigen::Vector3d(x0, y - h - b, z - h), Eigen::Vector3d(x1, y - h, z + h)});  // right
   if (wall_behind) w.boxes.push_back({Eigen::Vector3d(4.0, -10, 0), Eigen::Vector3d(4.3, 10, 4)});
   return w;
 }
@@ -54,7 +59,8 @@ inline traj::AnalyticDistanceField emptyScene() {
 }
 
 // The pixel at which `camera` at `pose` sees world point p (p must lie in front of it).
-inline Eigen::Vector2d pixelOf(const Eigen::Vector3d& p, const geometry::CameraModel& camera, const geometry::Pose& pose) {
+inline Eigen::Vector2d pixelOf(const Eigen::Vector3d& p, const geometry::CameraModel& camera,
+                               const geometry::Pose& pose) {
   Eigen::Vector2d px;
   (void)camera.project((pose.worldFromBody() * camera.body_from_camera).inverse() * p, px);
   return px;
@@ -62,8 +68,8 @@ inline Eigen::Vector2d pixelOf(const Eigen::Vector3d& p, const geometry::CameraM
 
 // Depth as a real sensor gives it: a fraction of pixels without return, Gaussian noise growing
 // with the square of depth (sigma at 1 m), and spurious returns at random depths in [0.3, 4.5] m.
-inline void corruptDepth(geometry::DepthImage& d, unsigned seed, double hole_fraction, double sigma_1m,
-                         double speckle_fraction) {
+inline void corruptDepth(geometry::DepthImage& d, unsigned seed, double hole_fraction,
+                         double sigma_1m, double speckle_fraction) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0), range(0.3, 4.5);
   std::normal_distribution<double> noise(0.0, 1.0);

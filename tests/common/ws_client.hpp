@@ -3,16 +3,16 @@
 // blocking it.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "server/api/foxglove_protocol.hpp"
 
@@ -33,15 +33,16 @@ struct Frame {
 // A client connection with a timeout on every read (a hang fails the test instead of blocking it).
 class Client {
  public:
-  Client(unsigned short port, const std::string& subprotocol = api::kSubprotocol, const std::string& origin = "",
-         const std::string& target = "/")
+  Client(unsigned short port, const std::string& subprotocol = api::kSubprotocol,
+         const std::string& origin = "", const std::string& target = "/")
       : ws_(ioc_) {
     tcp::resolver resolver(ioc_);
     beast::get_lowest_layer(ws_).connect(resolver.resolve("127.0.0.1", std::to_string(port)));
-    ws_.set_option(websocket::stream_base::decorator([subprotocol, origin](websocket::request_type& req) {
-      if (!subprotocol.empty()) req.set(http::field::sec_websocket_protocol, subprotocol);
-      if (!origin.empty()) req.set(http::field::origin, origin);
-    }));
+    ws_.set_option(
+        websocket::stream_base::decorator([subprotocol, origin](websocket::request_type& req) {
+          if (!subprotocol.empty()) req.set(http::field::sec_websocket_protocol, subprotocol);
+          if (!origin.empty()) req.set(http::field::origin, origin);
+        }));
     ws_.handshake(response_, "127.0.0.1:" + std::to_string(port), target);
   }
   const websocket::response_type& response() const { return response_; }
@@ -82,7 +83,7 @@ class Client {
 };
 
 inline http::response<http::string_body> httpGet(unsigned short port, const std::string& target,
-                                          http::verb verb = http::verb::get) {
+                                                 http::verb verb = http::verb::get) {
   net::io_context ioc;
   beast::tcp_stream stream(ioc);
   tcp::resolver resolver(ioc);

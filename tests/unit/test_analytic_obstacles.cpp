@@ -20,7 +20,8 @@ double bruteForceCylinder(const VerticalCylinder& c, const Vector3d& p) {
     const double th = 2.0 * M_PI * a / n_angle;
     for (int h = 0; h <= n_height; ++h) {
       const double z = c.z_min + (c.z_max - c.z_min) * h / n_height;
-      const Vector3d s(c.center.x() + c.radius * std::cos(th), c.center.y() + c.radius * std::sin(th), z);
+      const Vector3d s(c.center.x() + c.radius * std::cos(th),
+                       c.center.y() + c.radius * std::sin(th), z);
       best = std::min(best, (p - s).norm());
     }
     for (int r = 0; r <= n_radius; ++r) {
@@ -31,7 +32,8 @@ double bruteForceCylinder(const VerticalCylinder& c, const Vector3d& p) {
       }
     }
   }
-  const bool inside = (p.head<2>() - c.center).norm() < c.radius && p.z() > c.z_min && p.z() < c.z_max;
+  const bool inside =
+      (p.head<2>() - c.center).norm() < c.radius && p.z() > c.z_min && p.z() < c.z_max;
   return inside ? -best : best;
 }
 
@@ -80,7 +82,8 @@ TEST(AnalyticObstacles, GradientsMatchFiniteDifferences) {
     for (int a = 0; a < 3; ++a) {
       Vector3d dp = Vector3d::Zero();
       dp(a) = h;
-      const double fd = (field.evaluate(p + dp, 0.0).distance - field.evaluate(p - dp, 0.0).distance) / (2 * h);
+      const double fd =
+          (field.evaluate(p + dp, 0.0).distance - field.evaluate(p - dp, 0.0).distance) / (2 * h);
       EXPECT_NEAR(d.gradient(a), fd, 1e-5) << p.transpose();
     }
   }

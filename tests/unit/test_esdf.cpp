@@ -92,7 +92,8 @@ INSTANTIATE_TEST_SUITE_P(
 // threads) equals the one computed on the caller's thread, voxel for voxel, for share counts that
 // do and do not divide the slabs and the column blocks.
 TEST(Esdf, SplitIntoSharesGivesTheSameField) {
-  const BinaryOccupancy o = gpa::test::randomOccupancy(makeBox({45, 38, 13}, {-7, 4, -2}), 0.03, 77u);
+  const BinaryOccupancy o =
+      gpa::test::randomOccupancy(makeBox({45, 38, 13}, {-7, 4, -2}), 0.03, 77u);
   Esdf serial;
   serial.compute(o);
   expectExact(serial, o, "serial");

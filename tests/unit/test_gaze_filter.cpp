@@ -11,8 +11,8 @@
 namespace gpa::intent {
 namespace {
 
-constexpr double kRate = 120.0;     // Hz, Pupil Core's usual gaze rate
-constexpr double kNoisePx = 6.8;    // ~1 degree at a 387 px focal length
+constexpr double kRate = 120.0;   // Hz, Pupil Core's usual gaze rate
+constexpr double kNoisePx = 6.8;  // ~1 degree at a 387 px focal length
 
 struct Trace {
   GazeFilter filter;
@@ -75,7 +75,8 @@ TEST(GazeFilter, FollowsARealShiftWithinTheWindow) {
     Trace tr(seed);
     tr.look({300, 250}, 20);
     tr.look({120, 380}, 3);
-    EXPECT_LT((tr.now().pixel - Eigen::Vector2d(300, 250)).norm(), 10.0) << "3 samples are not yet a shift";
+    EXPECT_LT((tr.now().pixel - Eigen::Vector2d(300, 250)).norm(), 10.0)
+        << "3 samples are not yet a shift";
     tr.look({120, 380}, 4);  // 7 samples spanning 50 ms: a new fixation
     FilteredGaze g = tr.now();
     EXPECT_LT((g.pixel - Eigen::Vector2d(120, 380)).norm(), 10.0);

@@ -1,6 +1,7 @@
 // Gaze registration g_I -> g_D against exact ray casting of known geometry: the identity for
 // identical cameras, the analytic wall intersection seen through an offset, rotated FPV camera,
-// the nearer pillar in front of a wall, and the maximum perception range where the ray meets nothing.
+// the nearer pillar in front of a wall, and the maximum perception range where the ray meets
+// nothing.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -22,7 +23,9 @@ traj::AnalyticDistanceField wallAndPillar() {
   return w;
 }
 
-double axisDistance2d(const Eigen::Vector3d& p, const Eigen::Vector3d& axis) { return (p - axis).head<2>().norm(); }
+double axisDistance2d(const Eigen::Vector3d& p, const Eigen::Vector3d& axis) {
+  return (p - axis).head<2>().norm();
+}
 
 // An FPV camera 6 cm left and 4 cm above the depth camera, pitched down 3 degrees, wider lens.
 geometry::CameraModel offsetFpv() {
@@ -30,7 +33,8 @@ geometry::CameraModel offsetFpv() {
   fpv.intrinsics = {640, 480, 320.0, 320.0, 318.0, 242.0};
   fpv.body_from_camera.translation() = Eigen::Vector3d(0.02, 0.06, 0.04);
   fpv.body_from_camera.linear() =
-      Eigen::AngleAxisd(-3.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() * geometry::defaultBodyFromCamera().linear();
+      Eigen::AngleAxisd(-3.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+      geometry::defaultBodyFromCamera().linear();
   return fpv;
 }
 
@@ -53,7 +57,8 @@ TEST(GazeRegistration, MeetsTheTrueSurfaceThroughAnOffsetFpvCamera) {
   const geometry::Pose pose = poseAt({0.3, -0.2, 1.2}, -0.1);
   const auto world = wallAndPillar();
   const geometry::DepthImage depth = test::renderDepth(world, depth_cam, pose);
-  const Eigen::Isometry3d depth_from_world = (pose.worldFromBody() * depth_cam.body_from_camera).inverse();
+  const Eigen::Isometry3d depth_from_world =
+      (pose.worldFromBody() * depth_cam.body_from_camera).inverse();
   std::mt19937 rng(2);
   std::uniform_real_distribution<double> u(40, 600), v(40, 440);
   int hits = 0;
@@ -96,7 +101,8 @@ TEST(GazeRegistration, AtDepthEdgesTheRayNeverPassesThroughWhatItMeets) {
   const geometry::Pose pose = poseAt({0.0, 0.0, 1.0}, 0.0);
   const auto world = wallAndPillar();
   const geometry::DepthImage depth = test::renderDepth(world, depth_cam, pose);
-  const Eigen::Isometry3d depth_from_world = (pose.worldFromBody() * depth_cam.body_from_camera).inverse();
+  const Eigen::Isometry3d depth_from_world =
+      (pose.worldFromBody() * depth_cam.body_from_camera).inverse();
   // the pillar's silhouette columns in the FPV image at eye height
   const Eigen::Vector3d axis(2.0, 0.3, 1.0);
   int checked = 0;
@@ -104,24 +110,30 @@ TEST(GazeRegistration, AtDepthEdgesTheRayNeverPassesThroughWhatItMeets) {
     const Eigen::Vector3d eye = (pose.worldFromBody() * fpv.body_from_camera).translation();
     const Eigen::Vector2d d = (axis - eye).head<2>();
     const double edge_angle = std::atan2(d.y(), d.x()) + side * std::asin(0.3 / d.norm());
-    const Eigen::Vector3d edge_point = eye + Eigen::Vector3d(std::cos(edge_angle), std::sin(edge_angle), 0.0);
+    const Eigen::Vector3d edge_point =
+        eye + Eigen::Vector3d(std::cos(edge_angle), std::sin(edge_angle), 0.0);
     Eigen::Vector2d edge_px;
-    ASSERT_TRUE(fpv.project((pose.worldFromBody() * fpv.body_from_camera).inverse() * edge_point, edge_px));
+    ASSERT_TRUE(
+        fpv.project((pose.worldFromBody() * fpv.body_from_camera).inverse() * edge_point, edge_px));
     for (double du = -4.0; du <= 4.0; du += 0.25) {
       for (double v = 200.0; v <= 280.0; v += 20.0) {
         const Eigen::Vector2d g(edge_px.x() + du, v);
         const Ray3 ray = gazeRay(g, fpv, pose);
         const double truth = test::firstHit(world, ray.origin, ray.direction);
         const Eigen::Vector3d p = ray.origin + truth * ray.direction;
-        if (!(truth < 4.5) || axisDistance2d(p, axis) > 0.31) continue;  // meets the wall, not the pillar
+        if (!(truth < 4.5) || axisDistance2d(p, axis) > 0.31)
+          continue;  // meets the wall, not the pillar
         Eigen::Vector2d px;
         if (!depth_cam.project(depth_from_world * p, px) || !depth_cam.inImage(px)) continue;
-        const float seen = depth.at(static_cast<int>(std::lround(px.x())), static_cast<int>(std::lround(px.y())));
-        if (std::abs(seen - (depth_from_world * p).z()) > 0.05) continue;  // the depth camera sees something else there
+        const float seen =
+            depth.at(static_cast<int>(std::lround(px.x())), static_cast<int>(std::lround(px.y())));
+        if (std::abs(seen - (depth_from_world * p).z()) > 0.05)
+          continue;  // the depth camera sees something else there
         ++checked;
         const GazeRegistration r = registerGaze(g, fpv, depth_cam, pose, depth);
         EXPECT_TRUE(r.hit_surface) << "gaze pixel " << g.transpose();
-        EXPECT_LT(r.range, truth + 0.03) << "gaze pixel " << g.transpose() << " passes through the pillar";
+        EXPECT_LT(r.range, truth + 0.03)
+            << "gaze pixel " << g.transpose() << " passes through the pillar";
       }
     }
   }
@@ -132,7 +144,8 @@ TEST(GazeRegistration, StopsAtTheMaximumRangeWhereTheRayMeetsNothing) {
   const geometry::CameraModel depth_cam, fpv = offsetFpv();
   const geometry::Pose pose = poseAt({0, 0, 1}, 0.0);
   traj::AnalyticDistanceField far;
-  far.boxes.push_back({Eigen::Vector3d(8.0, -20, -5), Eigen::Vector3d(9.0, 20, 6)});  // beyond 4.5 m
+  far.boxes.push_back(
+      {Eigen::Vector3d(8.0, -20, -5), Eigen::Vector3d(9.0, 20, 6)});  // beyond 4.5 m
   const geometry::DepthImage depth = test::renderDepth(far, depth_cam, pose);
   const GazeRegistration r = registerGaze({320, 240}, fpv, depth_cam, pose, depth);
   EXPECT_FALSE(r.hit_surface);

@@ -17,11 +17,11 @@
 #include "planner/map/depth_points.hpp"
 #include "planner/map/global/global_map.hpp"
 
+using Eigen::Vector3d;
+using Eigen::Vector3f;
 using gpa::map::DisplayVoxel;
 using gpa::map::GlobalMap;
 using gpa::map::GlobalMapConfig;
-using Eigen::Vector3d;
-using Eigen::Vector3f;
 
 namespace {
 
@@ -37,7 +37,8 @@ gpa::geometry::DepthImage sceneDepth(const gpa::geometry::CameraModel& camera) {
   gpa::geometry::DepthImage depth(k.width, k.height);
   for (int v = 0; v < k.height; ++v) {
     for (int u = 0; u < k.width; ++u) {
-      const Vector3d d = camera.body_from_camera.linear() * camera.backProject(u, v, 1.0);  // d.x() == 1
+      const Vector3d d =
+          camera.body_from_camera.linear() * camera.backProject(u, v, 1.0);  // d.x() == 1
       if (std::abs(kBoxX * d.y()) <= kBoxHalf && std::abs(kBoxX * d.z()) <= kBoxHalf)
         depth.at(u, v) = static_cast<float>(kBoxX);
       else if (std::abs(kWallX * d.y()) <= kWallHalfY && std::abs(kWallX * d.z()) <= kWallHalfZ)
@@ -112,7 +113,9 @@ TEST(GlobalMap, ScanOccupiesSurfacesFreesRaysLeavesShadowUnknown) {
     const octomap::OcTreeNode* node = tree.search(p.x(), p.y(), p.z());
     return node != nullptr && !tree.isNodeOccupied(node);
   };
-  const auto unknown = [&](const Vector3d& p) { return tree.search(p.x(), p.y(), p.z()) == nullptr; };
+  const auto unknown = [&](const Vector3d& p) {
+    return tree.search(p.x(), p.y(), p.z()) == nullptr;
+  };
 
   // The wall, away from its edges and from the box's shadow (|y|, |z| < 0.3 * 3.05 / 1.55 = 0.59:
   // the voxels centred at +-0.65 are clear of it).
@@ -129,12 +132,14 @@ TEST(GlobalMap, ScanOccupiesSurfacesFreesRaysLeavesShadowUnknown) {
   // The box face.
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j)
-      EXPECT_TRUE(map.isOccupied(Vector3d(kBoxX, -0.25 + 0.1 * i, -0.25 + 0.1 * j))) << i << " " << j;
+      EXPECT_TRUE(map.isOccupied(Vector3d(kBoxX, -0.25 + 0.1 * i, -0.25 + 0.1 * j)))
+          << i << " " << j;
 
   // Along rays to the wall and to the box: known free, not occupied (up to 0.15 m before the
   // surface, i.e. short of the surface's own voxel).
-  for (const Vector3d& end : {Vector3d(kWallX, 1.2, 0.9), Vector3d(kWallX, -1.6, -0.2), Vector3d(kWallX, 0.0, 1.1),
-                              Vector3d(kBoxX, 0.1, -0.1), Vector3d(kBoxX, -0.2, 0.2)}) {
+  for (const Vector3d& end :
+       {Vector3d(kWallX, 1.2, 0.9), Vector3d(kWallX, -1.6, -0.2), Vector3d(kWallX, 0.0, 1.1),
+        Vector3d(kBoxX, 0.1, -0.1), Vector3d(kBoxX, -0.2, 0.2)}) {
     const double length = end.norm();
     for (double s = 0.2; s < length - 0.15; s += 0.05) {
       const Vector3d p = end * (s / length);
@@ -170,14 +175,16 @@ TEST(GlobalMap, VoxelGridDownsamplesAPlaneToOnePointPerLeaf) {
   // 10 x 10 leaves, so exactly 100 points are inserted.
   std::vector<Vector3f> dense;
   for (int i = 0; i < 100; ++i)
-    for (int j = 0; j < 100; ++j) dense.emplace_back(3.05f, 0.005f + 0.01f * i, -0.5f + 0.005f + 0.01f * j);
+    for (int j = 0; j < 100; ++j)
+      dense.emplace_back(3.05f, 0.005f + 0.01f * i, -0.5f + 0.005f + 0.01f * j);
   GlobalMap map;
   const GlobalMap::InsertStats stats = map.insertScan(dense, Vector3d::Zero());
   EXPECT_EQ(stats.input_points, 10000u);
   EXPECT_EQ(stats.inserted_points, 100u);
   EXPECT_EQ(map.occupiedCount(), 100u);
   for (int i = 0; i < 10; ++i)
-    for (int j = 0; j < 10; ++j) EXPECT_TRUE(map.isOccupied(Vector3d(3.05, 0.05 + 0.1 * i, -0.45 + 0.1 * j)));
+    for (int j = 0; j < 10; ++j)
+      EXPECT_TRUE(map.isOccupied(Vector3d(3.05, 0.05 + 0.1 * i, -0.45 + 0.1 * j)));
 
   // A coarser leaf: 0.25 m leaves over the same square -> 4 x 4 (+ the partial leaves the square
   // reaches into when not aligned) = 16 to 25 points.
@@ -262,7 +269,8 @@ TEST(GlobalMap, MalformedBinaryStreamsThrow) {
   };
   expectThrow("", "empty");
   expectThrow("hello, world\n", "not a .bt");
-  expectThrow("# Octomap OcTree file\nid OcTree\nsize 1\nres 0.1\ndata\n\0\0", "the text format's header");
+  expectThrow("# Octomap OcTree file\nid OcTree\nsize 1\nres 0.1\ndata\n\0\0",
+              "the text format's header");
   expectThrow(good.substr(0, data + (good.size() - data) / 2), "truncated data");
   expectThrow(good.substr(0, data - 3), "truncated header");
   const std::size_t size_at = good.find("size ") + 5, size_end = good.find('\n', size_at);
@@ -276,8 +284,9 @@ TEST(GlobalMap, MalformedBinaryStreamsThrow) {
   expectThrow(bad_res, "negative resolution");
   // Every node claiming eight inner children: deeper than the tree's 16 levels. OctoMap's own
   // reader would recurse once per two bytes (half a million frames here) and overflow the stack.
-  expectThrow("# Octomap OcTree binary file\nid OcTree\nsize 100\nres 0.1\ndata\n" + std::string(1 << 20, '\xff'),
-              "too deep");
+  std::string too_deep = "# Octomap OcTree binary file\nid OcTree\nsize 100\nres 0.1\ndata\n";
+  too_deep.append(std::size_t{1} << 20, '\xff');
+  expectThrow(too_deep, "too deep");
 }
 
 TEST(GlobalMap, DisplayDecimationRespectsTheBudgetAndCoversEveryLeaf) {
@@ -291,20 +300,23 @@ TEST(GlobalMap, DisplayDecimationRespectsTheBudgetAndCoversEveryLeaf) {
       if (((p - v.center).array().abs() <= 0.5f * v.size + 1e-4f).all()) return true;
     return false;
   };
-  for (std::size_t budget : {std::size_t{1000000}, leaves.size(), std::size_t{500}, std::size_t{60}, std::size_t{8}}) {
+  for (std::size_t budget :
+       {std::size_t{1000000}, leaves.size(), std::size_t{500}, std::size_t{60}, std::size_t{8}}) {
     const std::vector<DisplayVoxel> voxels = map.occupiedForDisplay(budget);
     ASSERT_FALSE(voxels.empty()) << budget;
     EXPECT_LE(voxels.size(), budget);
     for (const DisplayVoxel& v : voxels) {
       const double ratio = v.size / res;
-      EXPECT_NEAR(ratio / std::exp2(std::round(std::log2(ratio))), 1.0, 1e-5) << v.size;  // a power of two
+      EXPECT_NEAR(ratio / std::exp2(std::round(std::log2(ratio))), 1.0, 1e-5)
+          << v.size;  // a power of two
       // Every display voxel holds an occupied leaf (nothing shown where nothing is).
       bool holds = false;
       for (const Vector3f& p : leaves)
         if (((p - v.center).array().abs() <= 0.5f * v.size).all()) holds = true;
       EXPECT_TRUE(holds) << v.center.transpose() << " " << v.size;
     }
-    for (const Vector3f& p : leaves) ASSERT_TRUE(covered(voxels, p)) << budget << ": " << p.transpose();
+    for (const Vector3f& p : leaves)
+      ASSERT_TRUE(covered(voxels, p)) << budget << ": " << p.transpose();
     if (budget >= leaves.size()) {
       // The full resolution fits: exactly the leaves.
       EXPECT_EQ(voxels.size(), leaves.size());
@@ -322,16 +334,17 @@ TEST(GlobalMap, DisplayDecimationRespectsTheBudgetAndCoversEveryLeaf) {
 
 TEST(GlobalMap, InsertOccupiedMarksThePoints) {
   GlobalMap map;
-  const std::vector<Vector3f> points = {Vector3f(0.05f, 0.05f, 0.05f), Vector3f(0.07f, 0.02f, 0.08f),  // same voxel
-                                        Vector3f(1.23f, -4.56f, 0.78f), Vector3f(-10.0f, 3.3f, 2.05f),
-                                        Vector3f(NAN, 0.0f, 0.0f)};
+  const std::vector<Vector3f> points = {
+      Vector3f(0.05f, 0.05f, 0.05f), Vector3f(0.07f, 0.02f, 0.08f),  // same voxel
+      Vector3f(1.23f, -4.56f, 0.78f), Vector3f(-10.0f, 3.3f, 2.05f), Vector3f(NAN, 0.0f, 0.0f)};
   map.insertOccupied(points);
   EXPECT_EQ(map.occupiedCount(), 3u);
   for (std::size_t i = 0; i < 4; ++i) EXPECT_TRUE(map.isOccupied(points[i].cast<double>())) << i;
   EXPECT_FALSE(map.isOccupied(Vector3d(0.15, 0.05, 0.05)));
   EXPECT_FALSE(map.isOccupied(Vector3d(1.23, -4.56, 0.9)));
   // The occupied centres are the centres of those voxels.
-  std::set<Key> expected = {keyOf(points[0], 0.1), keyOf(points[2], 0.1), keyOf(points[3], 0.1)}, got;
+  std::set<Key> expected = {keyOf(points[0], 0.1), keyOf(points[2], 0.1), keyOf(points[3], 0.1)},
+                got;
   for (const Vector3f& c : map.occupiedVoxelCenters()) got.insert(keyOf(c, 0.1));
   EXPECT_EQ(got, expected);
   // No raycasting: nothing became known free.

@@ -45,20 +45,24 @@ TEST(GpaEval, FliesTheCourseAndReportsTheIssuesKeys) {
   const std::string scenario = dir.path.string() + "/two_rings.json";
   std::ofstream(scenario) << kTwoRings;
   const std::string traces = dir.path.string() + "/traces/nested";  // made by gpa-eval
-  const EvalRun r = evalRun(dir, "--scenario " + scenario + " --operator gaze --trials 2 --seed 5 --trace-dir " + traces);
+  const EvalRun r = evalRun(
+      dir, "--scenario " + scenario + " --operator gaze --trials 2 --seed 5 --trace-dir " + traces);
   ASSERT_EQ(r.run.exit_code, 0) << r.run.err;
   for (const char* file : {"/trial-5.csv", "/trial-6.csv", "/replans-5.csv", "/replans-6.csv"}) {
     ASSERT_TRUE(std::filesystem::exists(traces + file)) << file;
   }
-  EXPECT_EQ(readTextFile(traces + "/trial-5.csv").rfind("t,x,y,z,vx,vy,vz,speed,desired_speed,flying,yaw,clearance\n", 0), 0u);
+  EXPECT_EQ(readTextFile(traces + "/trial-5.csv")
+                .rfind("t,x,y,z,vx,vy,vz,speed,desired_speed,flying,yaw,clearance\n", 0),
+            0u);
   EXPECT_EQ(readTextFile(traces + "/replans-6.csv").rfind("t,status,reason,", 0), 0u);
   EXPECT_NE(r.run.out.find("two_rings, gaze operator, 2 trials"), std::string::npos) << r.run.out;
   EXPECT_NE(r.run.out.find("x real time"), std::string::npos);
   EXPECT_EQ(r.doc["scenario"], "two_rings");
   EXPECT_EQ(r.doc["operator"], "gaze");
   ASSERT_EQ(r.doc["trials"].size(), 2u);
-  for (const char* key : {"seed", "success_rate", "finish_time_s", "topological_stability", "collisions", "min_clearance_m",
-                          "mean_speed", "speed_std", "max_speed", "first_seen_m"}) {
+  for (const char* key :
+       {"seed", "success_rate", "finish_time_s", "topological_stability", "collisions",
+        "min_clearance_m", "mean_speed", "speed_std", "max_speed", "first_seen_m"}) {
     for (const auto& t : r.doc["trials"]) EXPECT_TRUE(t.contains(key)) << key;
     if (std::string(key) != "seed") {
       EXPECT_TRUE(r.doc["summary"].contains(key)) << key;
@@ -85,7 +89,8 @@ TEST(GpaEval, GivesTheSameNumbersForTheSameSeedAndRunsTheRcPilot) {
   TempDir dir;
   const std::string scenario = dir.path.string() + "/two_rings.json";
   std::ofstream(scenario) << kTwoRings;
-  const std::string args = "--scenario " + scenario + " --operator rc --trials 1 --seed 3 --no-visibility";
+  const std::string args =
+      "--scenario " + scenario + " --operator rc --trials 1 --seed 3 --no-visibility";
   const EvalRun a = evalRun(dir, args), b = evalRun(dir, args);
   ASSERT_EQ(a.run.exit_code, 0) << a.run.err;
   ASSERT_EQ(b.run.exit_code, 0) << b.run.err;
@@ -118,7 +123,8 @@ TEST(GpaEval, NamesWhatIsWrongWithItsArguments) {
       {"--scenario racing --frobnicate", "unknown argument \"--frobnicate\""},
       {"--scenario racing --seed", "--seed: needs a value"},
       {"--scenario racing --depth-rate 0", "--depth-rate: must lie in (0, 100] Hz"},
-      {"--scenario racing --trace-dir " + dir.path.string() + "/file.txt/sub", "--trace-dir " + dir.path.string() + "/file.txt/sub"},
+      {"--scenario racing --trace-dir " + dir.path.string() + "/file.txt/sub",
+       "--trace-dir " + dir.path.string() + "/file.txt/sub"},
   };
   std::ofstream(dir.path / "file.txt") << "a file, not a folder";
   for (const Case& c : cases) {

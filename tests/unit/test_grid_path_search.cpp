@@ -21,7 +21,8 @@ void fillBox(LocalOccupancyGrid& grid, const Eigen::Vector3d& lo, const Eigen::V
   const double r = grid.resolution();
   for (double z = lo.z() + r / 2; z < hi.z(); z += r)
     for (double y = lo.y() + r / 2; y < hi.y(); y += r)
-      for (double x = lo.x() + r / 2; x < hi.x(); x += r) pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+      for (double x = lo.x() + r / 2; x < hi.x(); x += r)
+        pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
   grid.markOccupied(pts);
 }
 
@@ -49,7 +50,8 @@ TEST(GridPathSearch, GoesThroughTheOnlyGapOfAWallWithEverySegmentClear) {
   bool crossed_in_gap = false;
   for (std::size_t i = 0; i + 1 < r.path.size(); ++i) {
     const Eigen::Vector3d a = r.path[i], b = r.path[i + 1];
-    for (double s = 0.0; s <= 1.0; s += 0.005) EXPECT_FALSE(grid.occupied(Eigen::Vector3d(a + s * (b - a)))) << "segment " << i;
+    for (double s = 0.0; s <= 1.0; s += 0.005)
+      EXPECT_FALSE(grid.occupied(Eigen::Vector3d(a + s * (b - a)))) << "segment " << i;
     if ((a.x() - 0.1) * (b.x() - 0.1) <= 0.0) {
       const double y = a.y() + (b.y() - a.y()) * (0.1 - a.x()) / (b.x() - a.x());
       crossed_in_gap = y > 1.2 && y < 2.4;
@@ -70,8 +72,10 @@ TEST(GridPathSearch, ReportsBlockedEnclosedAndOutsideCases) {
   grid.moveTo({0, 0, 1.5});
   fillBox(grid, {1.0, -0.5, 0.5}, {1.4, 0.5, 2.5});
   EXPECT_EQ(searchGridPath(grid, {-2, 0, 1.5}, {1.2, 0, 1.5}).status, GridPathStatus::kGoalBlocked);
-  EXPECT_EQ(searchGridPath(grid, {-9, 0, 1.5}, {2, 0, 1.5}).status, GridPathStatus::kStartOutsideWindow);
-  EXPECT_EQ(searchGridPath(grid, {-2, 0, 1.5}, {2, 9, 1.5}).status, GridPathStatus::kGoalOutsideWindow);
+  EXPECT_EQ(searchGridPath(grid, {-9, 0, 1.5}, {2, 0, 1.5}).status,
+            GridPathStatus::kStartOutsideWindow);
+  EXPECT_EQ(searchGridPath(grid, {-2, 0, 1.5}, {2, 9, 1.5}).status,
+            GridPathStatus::kGoalOutsideWindow);
   // a sealed room around the goal
   LocalOccupancyGrid room(smallGrid());
   room.moveTo({0, 0, 1.5});
@@ -84,7 +88,8 @@ TEST(GridPathSearch, ReportsBlockedEnclosedAndOutsideCases) {
   EXPECT_EQ(searchGridPath(room, {-2, 0, 1.5}, {1.5, 0, 1.5}).status, GridPathStatus::kNoPath);
   GridPathSearchConfig tight;
   tight.max_expansions = 10;
-  EXPECT_EQ(searchGridPath(room, {-2, 0, 1.5}, {1.5, 0, 1.5}, tight).status, GridPathStatus::kBudgetExceeded);
+  EXPECT_EQ(searchGridPath(room, {-2, 0, 1.5}, {1.5, 0, 1.5}, tight).status,
+            GridPathStatus::kBudgetExceeded);
 }
 
 TEST(GridPathSearch, AStartInsideTheInflatedZoneGetsOut) {

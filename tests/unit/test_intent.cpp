@@ -87,11 +87,12 @@ TEST(LocalTarget, TheMapStopsTheRayAndKeepsTheClearance) {
 TEST(LocalTarget, PassesANarrowObstacleButNotAWallOrTheFloor) {
   LocalTargetConfig c;
   // A pillar 0.2 m square on the ray, its face at x = 2: 0.4 m to the side of the face keeps
-  // pass_clearance (0.1 + 0.3), within the default pass_shift (1 m). Whether the depth image shows it or only
-  // the map does, the target stays at the perception range behind it.
+  // pass_clearance (0.1 + 0.3), within the default pass_shift (1 m). Whether the depth image shows
+  // it or only the map does, the target stays at the perception range behind it.
   traj::AnalyticDistanceField pillar;
   pillar.boxes.push_back({Eigen::Vector3d(2.0, -0.1, -5), Eigen::Vector3d(2.2, 0.1, 5)});
-  for (const std::optional<double> surface : {std::optional<double>(2.0), std::optional<double>()}) {
+  for (const std::optional<double> surface :
+       {std::optional<double>(2.0), std::optional<double>()}) {
     const LocalTarget t = localTarget(kAlongX, surface, c, &pillar);
     EXPECT_FALSE(t.moved);
     EXPECT_TRUE(t.clear);
@@ -142,7 +143,8 @@ TEST(LocalTarget, PassesANarrowObstacleButNotAWallOrTheFloor) {
   // The floor, met 2 m down a ray 30 degrees below the horizon: no left or right gets off it.
   traj::AnalyticDistanceField floor;
   floor.boxes.push_back({Eigen::Vector3d(-10, -10, -5), Eigen::Vector3d(10, 10, 0)});
-  const Ray3 down{Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(std::cos(M_PI / 6), 0, -std::sin(M_PI / 6))};
+  const Ray3 down{Eigen::Vector3d(0, 0, 1),
+                  Eigen::Vector3d(std::cos(M_PI / 6), 0, -std::sin(M_PI / 6))};
   t = localTarget(down, 2.0, c, &floor);
   EXPECT_EQ(t.passed, 0);
   EXPECT_TRUE(t.moved);
@@ -177,14 +179,17 @@ TEST(Throttle, MapsToTheDesiredSpeedWithADeadZone) {
 
 TEST(RcIntent, SticksGiveTheDirectionRelativeToTheHeading) {
   const geometry::Pose yaw90 = test::poseAt({1, 2, 1}, M_PI / 2);  // heading +y
-  auto dir = [&](double roll, double pitch, double climb) { return *rcDirection({roll, pitch, climb}, yaw90); };
-  EXPECT_LT((dir(0, 1, 0) - Eigen::Vector3d(0, 1, 0)).norm(), 1e-12);   // forward
-  EXPECT_LT((dir(1, 0, 0) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-12);   // right of +y is +x
-  EXPECT_LT((dir(0, 0, 1) - Eigen::Vector3d(0, 0, 1)).norm(), 1e-12);   // up
+  auto dir = [&](double roll, double pitch, double climb) {
+    return *rcDirection({roll, pitch, climb}, yaw90);
+  };
+  EXPECT_LT((dir(0, 1, 0) - Eigen::Vector3d(0, 1, 0)).norm(), 1e-12);  // forward
+  EXPECT_LT((dir(1, 0, 0) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-12);  // right of +y is +x
+  EXPECT_LT((dir(0, 0, 1) - Eigen::Vector3d(0, 0, 1)).norm(), 1e-12);  // up
   EXPECT_LT((dir(-0.5, 0.5, 0) - Eigen::Vector3d(-1, 1, 0).normalized()).norm(), 1e-12);
   // the heading ignores pitch and roll of the body
   geometry::Pose tilted = yaw90;
-  tilted.orientation = tilted.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
+  tilted.orientation =
+      tilted.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
   EXPECT_LT((*rcDirection({0, 1, 0}, tilted) - Eigen::Vector3d(0, 1, 0)).norm(), 1e-12);
   EXPECT_FALSE(rcDirection({0.05, 0.05, 0}, yaw90).has_value());  // inside the dead zone
   EXPECT_THROW(rcDirection({0, 1.5, 0}, yaw90), std::invalid_argument);
@@ -203,7 +208,8 @@ TEST(RcIntent, TheBaselineFliesStraightAlongTheSticksAndStopsShortOfObstacles) {
   EXPECT_LT((i.target.point - Eigen::Vector3d(4.5, 0, 1)).norm(), 1e-9);
   EXPECT_TRUE(i.topology.clusters.empty());
   // toward the left pillar's axis: the ray meets its surface at 3 - r - ... and stops short
-  const Eigen::Vector3d to_pillar = (Eigen::Vector3d(test::kLeftPillar.x(), test::kLeftPillar.y(), 1.0) - test::kDronePosition);
+  const Eigen::Vector3d to_pillar =
+      (Eigen::Vector3d(test::kLeftPillar.x(), test::kLeftPillar.y(), 1.0) - test::kDronePosition);
   const double heading = std::atan2(to_pillar.y(), to_pillar.x());
   i = estimator.fromRc({-std::sin(heading), std::cos(heading), 0}, cam, pose, depth);
   ASSERT_TRUE(i.valid);
@@ -221,7 +227,8 @@ TEST(GazeIntent, ThroughAnOffsetFpvCameraTheTargetStaysOnTheFpvGazeRay) {
   fpv.intrinsics = {800, 600, 400.0, 400.0, 399.5, 299.5};
   fpv.body_from_camera.translation() = Eigen::Vector3d(0.05, 0.03, 0.05);
   fpv.body_from_camera.linear() =
-      Eigen::AngleAxisd(4.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() * geometry::defaultBodyFromCamera().linear();
+      Eigen::AngleAxisd(4.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+      geometry::defaultBodyFromCamera().linear();
   const geometry::CameraModel depth_cam;
   const geometry::Pose pose = test::poseAt(test::kDronePosition, 0.05);
   const geometry::DepthImage depth = test::renderDepth(test::twoPillars(), depth_cam, pose);
@@ -236,7 +243,10 @@ TEST(GazeIntent, ThroughAnOffsetFpvCameraTheTargetStaysOnTheFpvGazeRay) {
   const Ray3 ray = gazeRay(gaze.pixel, fpv, pose);
   EXPECT_LT((i.target.point - (ray.origin + 4.5 * ray.direction)).norm(), 1e-9);
   // g_D: where the depth camera sees the FPV ray's end
-  EXPECT_LT((i.registration.depth_pixel - test::pixelOf(i.registration.point_world, depth_cam, pose)).norm(), 1e-6);
+  EXPECT_LT(
+      (i.registration.depth_pixel - test::pixelOf(i.registration.point_world, depth_cam, pose))
+          .norm(),
+      1e-6);
   ASSERT_EQ(i.path.waypoints.size(), 1u);
   EXPECT_NEAR(i.path.waypoints[0].y(), 0.0, 0.05);
   // lost gaze: no intent, and why
@@ -253,7 +263,8 @@ TEST(GazeIntent, ThroughAnOffsetFpvCameraTheTargetStaysOnTheFpvGazeRay) {
   EXPECT_EQ(away.reason, "gaze off the FPV image");
   // the depth image must match the depth camera
   gaze.pixel = on_gap;
-  EXPECT_THROW(estimator.fromGaze(gaze, fpv, depth_cam, pose, geometry::DepthImage(320, 240)), std::invalid_argument);
+  EXPECT_THROW(estimator.fromGaze(gaze, fpv, depth_cam, pose, geometry::DepthImage(320, 240)),
+               std::invalid_argument);
 }
 
 TEST(GazeIntent, TheGazeOutsideTheDepthImageStillGivesATarget) {

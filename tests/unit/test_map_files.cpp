@@ -15,10 +15,10 @@
 
 #include "server/mapio/map_files.hpp"
 
-using gpa::geometry::DepthImage;
-using gpa::server::InputError;
 using Eigen::Vector3d;
 using Eigen::Vector3f;
+using gpa::geometry::DepthImage;
+using gpa::server::InputError;
 namespace fs = std::filesystem;
 
 namespace {
@@ -27,7 +27,8 @@ class MapFiles : public ::testing::Test {
  protected:
   void SetUp() override {
     std::random_device rd;
-    dir_ = fs::temp_directory_path() / ("gpa_test_map_files_" + std::to_string(rd()) + std::to_string(rd()));
+    dir_ = fs::temp_directory_path() /
+           ("gpa_test_map_files_" + std::to_string(rd()) + std::to_string(rd()));
     ASSERT_TRUE(fs::create_directory(dir_));
   }
   void TearDown() override {
@@ -60,9 +61,11 @@ void expectInputError(F&& f, const std::string& file, const std::string& reason)
 
 TEST_F(MapFiles, DepthPngRoundTripInMillimetres) {
   DepthImage depth(4, 3);
-  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const float nan = std::numeric_limits<float>::quiet_NaN(),
+              inf = std::numeric_limits<float>::infinity();
   // Metres in; the millimetres OpenCV must find in the file.
-  const float in[12] = {0.0f, 1.234f, 65.535f, 0.0012f, nan, -1.0f, 70.0f, inf, 4.5f, 0.0996f, 2.0004f, 0.0004f};
+  const float in[12] = {0.0f,  1.234f, 65.535f, 0.0012f, nan,     -1.0f,
+                        70.0f, inf,    4.5f,    0.0996f, 2.0004f, 0.0004f};
   const std::uint16_t mm[12] = {0, 1234, 65535, 1, 0, 0, 0, 0, 4500, 100, 2000, 0};
   for (int i = 0; i < 12; ++i) depth.at(i % 4, i / 4) = in[i];
   const std::string file = path("depth.png");
@@ -82,13 +85,15 @@ TEST_F(MapFiles, DepthPngRoundTripInMillimetres) {
   const DepthImage back = gpa::server::readDepthPng(file, 4, 3);
   ASSERT_EQ(back.width, 4);
   ASSERT_EQ(back.height, 3);
-  for (int i = 0; i < 12; ++i) EXPECT_FLOAT_EQ(back.at(i % 4, i / 4), static_cast<float>(mm[i] / 1000.0)) << i;
+  for (int i = 0; i < 12; ++i)
+    EXPECT_FLOAT_EQ(back.at(i % 4, i / 4), static_cast<float>(mm[i] / 1000.0)) << i;
 }
 
 TEST_F(MapFiles, DepthPngWrittenByOpenCvIsReadInMetres) {
   cv::Mat image(48, 64, CV_16UC1);
   for (int v = 0; v < image.rows; ++v)
-    for (int u = 0; u < image.cols; ++u) image.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>((u * 997 + v * 131) % 65536);
+    for (int u = 0; u < image.cols; ++u)
+      image.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>((u * 997 + v * 131) % 65536);
   const std::string file = path("opencv.png");
   ASSERT_TRUE(cv::imwrite(file, image));
   const DepthImage depth = gpa::server::readDepthPng(file);  // no expected size: any size
@@ -96,7 +101,8 @@ TEST_F(MapFiles, DepthPngWrittenByOpenCvIsReadInMetres) {
   ASSERT_EQ(depth.height, 48);
   for (int v = 0; v < image.rows; ++v)
     for (int u = 0; u < image.cols; ++u)
-      ASSERT_FLOAT_EQ(depth.at(u, v), static_cast<float>(image.at<std::uint16_t>(v, u) / 1000.0)) << u << " " << v;
+      ASSERT_FLOAT_EQ(depth.at(u, v), static_cast<float>(image.at<std::uint16_t>(v, u) / 1000.0))
+          << u << " " << v;
 }
 
 TEST_F(MapFiles, BadDepthPngsNameTheFileAndTheReason) {
@@ -115,7 +121,8 @@ TEST_F(MapFiles, BadDepthPngsNameTheFileAndTheReason) {
 
   const std::string small = path("small.png");
   ASSERT_TRUE(cv::imwrite(small, cv::Mat(240, 320, CV_16UC1, cv::Scalar(1500))));
-  expectInputError([&] { gpa::server::readDepthPng(small, 640, 480); }, small, "is 320 x 240, the camera is 640 x 480");
+  expectInputError([&] { gpa::server::readDepthPng(small, 640, 480); }, small,
+                   "is 320 x 240, the camera is 640 x 480");
   EXPECT_EQ(gpa::server::readDepthPng(small, 320, 240).width, 320);  // the right size passes
 
   const std::string garbage = path("garbage.png");
@@ -124,7 +131,8 @@ TEST_F(MapFiles, BadDepthPngsNameTheFileAndTheReason) {
 
   expectInputError([&] { gpa::server::readDepthPng(dir_.string()); }, dir_.string(), "cannot read");
   const std::string nowhere = path("no/such/dir/out.png");
-  expectInputError([&] { gpa::server::writeDepthPng(nowhere, DepthImage(2, 2)); }, nowhere, "cannot write");
+  expectInputError([&] { gpa::server::writeDepthPng(nowhere, DepthImage(2, 2)); }, nowhere,
+                   "cannot write");
 }
 
 TEST_F(MapFiles, PcdRoundTripDropsNonFinitePoints) {
@@ -133,8 +141,10 @@ TEST_F(MapFiles, PcdRoundTripDropsNonFinitePoints) {
   std::vector<Vector3f> points;
   for (int i = 0; i < 500; ++i) points.emplace_back(u(rng), u(rng), u(rng));
   std::vector<Vector3f> with_nan = points;
-  with_nan.insert(with_nan.begin() + 17, Vector3f(std::numeric_limits<float>::quiet_NaN(), 1.0f, 2.0f));
-  with_nan.insert(with_nan.begin() + 300, Vector3f(1.0f, std::numeric_limits<float>::infinity(), 2.0f));
+  with_nan.insert(with_nan.begin() + 17,
+                  Vector3f(std::numeric_limits<float>::quiet_NaN(), 1.0f, 2.0f));
+  with_nan.insert(with_nan.begin() + 300,
+                  Vector3f(1.0f, std::numeric_limits<float>::infinity(), 2.0f));
   const std::string file = path("cloud.pcd");
   gpa::server::writePointCloudPcd(file, with_nan);
   std::ifstream in(file, std::ios::binary);
@@ -142,7 +152,8 @@ TEST_F(MapFiles, PcdRoundTripDropsNonFinitePoints) {
   EXPECT_NE(text.find("DATA binary"), std::string::npos);
   const std::vector<Vector3f> back = gpa::server::readPointCloudPcd(file);
   ASSERT_EQ(back.size(), points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) EXPECT_EQ(back[i], points[i]) << i;  // binary: bit-exact
+  for (std::size_t i = 0; i < points.size(); ++i)
+    EXPECT_EQ(back[i], points[i]) << i;  // binary: bit-exact
 
   const std::string empty = path("empty.pcd");
   gpa::server::writePointCloudPcd(empty, {});
@@ -165,35 +176,44 @@ TEST_F(MapFiles, PcdOfTheFormatWithOtherFieldsIsRead) {
 
 TEST_F(MapFiles, BadPcdsNameTheFileAndTheReason) {
   const std::string missing = path("missing.pcd");
-  expectInputError([&] { gpa::server::readPointCloudPcd(missing); }, missing, "cannot read: no such file");
+  expectInputError([&] { gpa::server::readPointCloudPcd(missing); }, missing,
+                   "cannot read: no such file");
   const std::string garbage = path("garbage.pcd");
   writeText(garbage, "hello\nthis is not\na point cloud\n");
-  expectInputError([&] { gpa::server::readPointCloudPcd(garbage); }, garbage, "not a valid PCD file");
+  expectInputError([&] { gpa::server::readPointCloudPcd(garbage); }, garbage,
+                   "not a valid PCD file");
   const std::string truncated = path("truncated.pcd");
   writeText(truncated,
             "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1000\nHEIGHT 1\n"
             "POINTS 1000\nDATA binary\n0123456789");
-  expectInputError([&] { gpa::server::readPointCloudPcd(truncated); }, truncated, "not a valid PCD file");
+  expectInputError([&] { gpa::server::readPointCloudPcd(truncated); }, truncated,
+                   "not a valid PCD file");
   const std::string no_xyz = path("no_xyz.pcd");
   writeText(no_xyz,
-            "VERSION 0.7\nFIELDS intensity\nSIZE 4\nTYPE F\nCOUNT 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1\n2\n");
-  expectInputError([&] { gpa::server::readPointCloudPcd(no_xyz); }, no_xyz, "not a valid PCD file (no 'x' field)");
+            "VERSION 0.7\nFIELDS intensity\nSIZE 4\nTYPE F\nCOUNT 1\nWIDTH 2\nHEIGHT 1\nPOINTS "
+            "2\nDATA ascii\n1\n2\n");
+  expectInputError([&] { gpa::server::readPointCloudPcd(no_xyz); }, no_xyz,
+                   "not a valid PCD file (no 'x' field)");
   const std::string doubles = path("doubles.pcd");
   writeText(doubles,
-            "VERSION 0.7\nFIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
-  expectInputError([&] { gpa::server::readPointCloudPcd(doubles); }, doubles, "is not a single 32-bit float");
+            "VERSION 0.7\nFIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT "
+            "1\nPOINTS 1\nDATA ascii\n1 2 3\n");
+  expectInputError([&] { gpa::server::readPointCloudPcd(doubles); }, doubles,
+                   "is not a single 32-bit float");
   const std::string empty = path("empty_file.pcd");
   writeText(empty, "");
   expectInputError([&] { gpa::server::readPointCloudPcd(empty); }, empty, "not a valid PCD file");
   const std::string nowhere = path("no/such/dir/out.pcd");
-  expectInputError([&] { gpa::server::writePointCloudPcd(nowhere, {Vector3f(1, 2, 3)}); }, nowhere, "cannot write");
+  expectInputError([&] { gpa::server::writePointCloudPcd(nowhere, {Vector3f(1, 2, 3)}); }, nowhere,
+                   "cannot write");
 }
 
 TEST_F(MapFiles, OctreeBtRoundTrip) {
   gpa::map::GlobalMap map;
   std::vector<Vector3f> wall;
   for (int i = 0; i < 40; ++i)
-    for (int j = 0; j < 30; ++j) wall.emplace_back(3.05f, -2.0f + 0.1f * i + 0.03f, -1.5f + 0.1f * j + 0.02f);
+    for (int j = 0; j < 30; ++j)
+      wall.emplace_back(3.05f, -2.0f + 0.1f * i + 0.03f, -1.5f + 0.1f * j + 0.02f);
   map.insertScan(wall, Vector3d::Zero());
   map.insertOccupied({Vector3f(-5.0f, 7.0f, 1.0f)});
   ASSERT_EQ(map.occupiedCount(), 1201u);
@@ -210,10 +230,13 @@ TEST_F(MapFiles, OctreeBtRoundTrip) {
 
 TEST_F(MapFiles, BadBtFilesNameTheFileAndTheReason) {
   const std::string missing = path("missing.bt");
-  expectInputError([&] { gpa::server::readOctreeBt(missing); }, missing, "cannot read: no such file");
+  expectInputError([&] { gpa::server::readOctreeBt(missing); }, missing,
+                   "cannot read: no such file");
   const std::string garbage = path("garbage.bt");
   writeText(garbage, "not an octree\n");
-  expectInputError([&] { gpa::server::readOctreeBt(garbage); }, garbage, "not an OctoMap binary tree");
+  expectInputError([&] { gpa::server::readOctreeBt(garbage); }, garbage,
+                   "not an OctoMap binary tree");
   const std::string nowhere = path("no/such/dir/out.bt");
-  expectInputError([&] { gpa::server::writeOctreeBt(nowhere, gpa::map::GlobalMap()); }, nowhere, "cannot write");
+  expectInputError([&] { gpa::server::writeOctreeBt(nowhere, gpa::map::GlobalMap()); }, nowhere,
+                   "cannot write");
 }

@@ -31,12 +31,14 @@ sim::Primitive prim(const std::string& id, sim::Shape shape, bool surprise = fal
 
 World emptyWorld() { return World(Aabb{Vector3d(-10, -20, -1), Vector3d(30, 20, 6)}); }
 
-sim::Ring ring(const Vector3d& c, double inner = 0.5) { return sim::Ring{c, Vector3d::UnitX(), inner, 0.1}; }
+sim::Ring ring(const Vector3d& c, double inner = 0.5) {
+  return sim::Ring{c, Vector3d::UnitX(), inner, 0.1};
+}
 
 // Appends a straight leg from the last sample (or `from`) to b at a constant speed, one sample per
 // tick; the leg's length must be a whole number of ticks.
-void leg(std::vector<TraceSample>& s, const Vector3d& b, double v, const Vector3d& from = Vector3d::Zero(),
-         double t0 = 0.0) {
+void leg(std::vector<TraceSample>& s, const Vector3d& b, double v,
+         const Vector3d& from = Vector3d::Zero(), double t0 = 0.0) {
   if (s.empty()) s.push_back({t0, from, Vector3d::Zero(), v, true});
   const Vector3d a = s.back().position;
   const double t = s.back().t;
@@ -67,7 +69,8 @@ PlannedPath plan(int target, std::initializer_list<Vector3d> corners) {
 
 }  // namespace
 
-// ---- The course ----------------------------------------------------------------------------------
+// ---- The course
+// ----------------------------------------------------------------------------------
 
 TEST(MetricsCourse, StraightPassThroughTheCentreIsASuccessWithTheInnerRadiusAsClearance) {
   World w = emptyWorld();
@@ -101,7 +104,8 @@ TEST(MetricsCourse, ElementsCountOnlyInOrder) {
   World w = emptyWorld();
   const int first = w.add(prim("first", ring(Vector3d(10, 0, 1))));
   const int second = w.add(prim("second", ring(Vector3d(5, 0, 1))));
-  // Out along x through `second` (not current yet), then `first`; back (backward crossings), out again.
+  // Out along x through `second` (not current yet), then `first`; back (backward crossings), out
+  // again.
   std::vector<TraceSample> s = line(Vector3d(0, 0, 1), Vector3d(15, 0, 1), 1.0);
   CourseResult c = course(w, {first, second}, s);
   EXPECT_TRUE(c.elements[0].success);
@@ -125,10 +129,13 @@ TEST(MetricsCourse, AFarCrossingOfThePlaneOrABackwardOneDoesNotResolve) {
   EXPECT_FALSE(course(w, {r}, s).elements[0].resolved);
   EXPECT_DOUBLE_EQ(*course(w, {r}, s).success_rate, 0.0);
   // 2.9 m beside it: an attempt, a miss.
-  EXPECT_TRUE(course(w, {r}, line(Vector3d(0, 2.9, 1), Vector3d(10, 2.9, 1), 1.0)).elements[0].resolved);
+  EXPECT_TRUE(
+      course(w, {r}, line(Vector3d(0, 2.9, 1), Vector3d(10, 2.9, 1), 1.0)).elements[0].resolved);
   // Backwards through the centre: nothing.
-  EXPECT_FALSE(course(w, {r}, line(Vector3d(10, 0, 1), Vector3d(0, 0, 1), 1.0)).elements[0].resolved);
-  // The far crossing, back (backward, far), then through the centre: resolved by the last pass only.
+  EXPECT_FALSE(
+      course(w, {r}, line(Vector3d(10, 0, 1), Vector3d(0, 0, 1), 1.0)).elements[0].resolved);
+  // The far crossing, back (backward, far), then through the centre: resolved by the last pass
+  // only.
   leg(s, Vector3d(0, 4, 1), 1.0);
   leg(s, Vector3d(0, 0, 1), 1.0);
   leg(s, Vector3d(10, 0, 1), 1.0);
@@ -140,13 +147,15 @@ TEST(MetricsCourse, AFarCrossingOfThePlaneOrABackwardOneDoesNotResolve) {
 TEST(MetricsCourse, AGateTurnedAboutZ) {
   World w = emptyWorld();
   // Yaw 90 deg: the forward normal is +y; opening 2 m wide, 1.5 m high about (0, 5, 1.5).
-  const int g = w.add(prim("gate", sim::Gate{Vector3d(0, 5, 1.5), std::numbers::pi / 2, 2.0, 1.5, 0.1, 0.1, false}));
+  const int g = w.add(prim(
+      "gate", sim::Gate{Vector3d(0, 5, 1.5), std::numbers::pi / 2, 2.0, 1.5, 0.1, 0.1, false}));
   const CourseResult c = course(w, {g}, line(Vector3d(0.8, 0, 1.5), Vector3d(0.8, 10, 1.5), 1.0));
   EXPECT_TRUE(c.elements[0].success);
   EXPECT_NEAR(c.elements[0].clearance, 0.2, 1e-9);  // 1 m half width - 0.8 m
   EXPECT_NEAR(c.elements[0].time, 5.0, 1e-9);
   // Along x it never crosses the gate's plane.
-  EXPECT_FALSE(course(w, {g}, line(Vector3d(-5, 3, 1.5), Vector3d(5, 3, 1.5), 1.0)).elements[0].resolved);
+  EXPECT_FALSE(
+      course(w, {g}, line(Vector3d(-5, 3, 1.5), Vector3d(5, 3, 1.5), 1.0)).elements[0].resolved);
 }
 
 TEST(MetricsCourse, EmptyCourseHasNoSuccessRate) {
@@ -159,7 +168,8 @@ TEST(MetricsCourse, EmptyCourseHasNoSuccessRate) {
 TEST(MetricsCourse, NotACourseElementThrows) {
   World w = emptyWorld();
   const int b = w.add(prim("box", sim::Box{Vector3d(5, 0, 1), Vector3d::Ones(), 0.0}));
-  EXPECT_THROW(course(w, {b}, line(Vector3d(0, 0, 1), Vector3d(1, 0, 1), 1.0)), std::invalid_argument);
+  EXPECT_THROW(course(w, {b}, line(Vector3d(0, 0, 1), Vector3d(1, 0, 1), 1.0)),
+               std::invalid_argument);
   MetricsConfig bad;
   bad.visibility_grid = 0;
   EXPECT_NE(validate(bad), "");
@@ -167,7 +177,8 @@ TEST(MetricsCourse, NotACourseElementThrows) {
   EXPECT_THROW(course(w, {}, {}, bad), std::invalid_argument);
 }
 
-// ---- Finish time -----------------------------------------------------------------------------------
+// ---- Finish time
+// -----------------------------------------------------------------------------------
 
 TEST(MetricsFinish, WithAndWithoutGoalAndUnfinished) {
   World w = emptyWorld();
@@ -195,15 +206,19 @@ TEST(MetricsFinish, WithAndWithoutGoalAndUnfinished) {
   EXPECT_FALSE(finishTime(ce, std::nullopt, s));
 }
 
-// ---- Speed -------------------------------------------------------------------------------------------
+// ---- Speed
+// -------------------------------------------------------------------------------------------
 
 TEST(MetricsSpeed, ConstantCruiseAfterARampFromRest) {
   // The ramp 0 -> 1.5 m/s over 1 s (mid-tick values 1.5 (k + 0.5) / 100), then 500 ticks at 1.5.
   std::vector<TraceSample> s;
-  for (int k = 0; k < 100; ++k) s.push_back({k * kDt, Vector3d::Zero(), Vector3d(0, 1.5 * (k + 0.5) / 100, 0), 1.5, true});
-  for (int k = 100; k < 600; ++k) s.push_back({k * kDt, Vector3d::Zero(), Vector3d(1.5, 0, 0), 1.5, true});
+  for (int k = 0; k < 100; ++k)
+    s.push_back({k * kDt, Vector3d::Zero(), Vector3d(0, 1.5 * (k + 0.5) / 100, 0), 1.5, true});
+  for (int k = 100; k < 600; ++k)
+    s.push_back({k * kDt, Vector3d::Zero(), Vector3d(1.5, 0, 0), 1.5, true});
   // Hovering samples (not flying) are not cruise, whatever their speed.
-  for (int k = 600; k < 650; ++k) s.push_back({k * kDt, Vector3d::Zero(), Vector3d(0, 0, 2.0), 1.5, false});
+  for (int k = 600; k < 650; ++k)
+    s.push_back({k * kDt, Vector3d::Zero(), Vector3d(0, 0, 2.0), 1.5, false});
 
   MetricsConfig exact;
   exact.cruise_fraction = 1.0;  // cruise from the first sample at the full desired speed
@@ -250,7 +265,8 @@ TEST(MetricsSpeed, NeverFlyingHasNoCruise) {
   EXPECT_DOUBLE_EQ(r.max, 1.0);
 }
 
-// ---- Collisions ----------------------------------------------------------------------------------------
+// ---- Collisions
+// ----------------------------------------------------------------------------------------
 
 TEST(MetricsCollisions, TwoDipsIntoACylinder) {
   World w = emptyWorld();
@@ -283,15 +299,18 @@ TEST(MetricsCollisions, TheFloorCounts) {
   EXPECT_EQ(w.primitive(c.min_primitive).id, "floor");
 }
 
-// ---- Topological stability -------------------------------------------------------------------------------
+// ---- Topological stability
+// -------------------------------------------------------------------------------
 
 TEST(MetricsStability, SwitchesBetweenThroughAndAround) {
   World w = emptyWorld();
   const int r = w.add(prim("ring", ring(Vector3d(5, 0, 1))));
   const PlannedPath through = plan(0, {Vector3d(0, 0, 1), Vector3d(8, 0, 1)});
   const PlannedPath around = plan(0, {Vector3d(0, 0, 1), Vector3d(5, 2, 1), Vector3d(8, 0, 1)});
-  const PlannedPath shorter = plan(0, {Vector3d(0, 0, 1), Vector3d(3, 0, 1)});  // not at the plane yet
-  const PlannedPath wide = plan(0, {Vector3d(0, 0, 1), Vector3d(5, 4, 1), Vector3d(8, 0, 1)});  // beyond 3 m
+  const PlannedPath shorter =
+      plan(0, {Vector3d(0, 0, 1), Vector3d(3, 0, 1)});  // not at the plane yet
+  const PlannedPath wide =
+      plan(0, {Vector3d(0, 0, 1), Vector3d(5, 4, 1), Vector3d(8, 0, 1)});  // beyond 3 m
   PlannedPath untargeted = around;
   untargeted.target = -1;
 
@@ -316,29 +335,31 @@ TEST(MetricsStability, CountsPerElement) {
   World w = emptyWorld();
   const int a = w.add(prim("a", ring(Vector3d(5, 0, 1))));
   const int b = w.add(prim("b", ring(Vector3d(10, 1, 1))));
-  const PlannedPath a_around = plan(0, {Vector3d(0, 0, 1), Vector3d(5, -1.5, 1), Vector3d(10, 1, 1)});
+  const PlannedPath a_around =
+      plan(0, {Vector3d(0, 0, 1), Vector3d(5, -1.5, 1), Vector3d(10, 1, 1)});
   const PlannedPath a_through = plan(0, {Vector3d(0, 0, 1), Vector3d(5, 0, 1), Vector3d(10, 1, 1)});
   // The same path aimed at b goes through b: consistent for b.
   PlannedPath b_through = a_around;
   b_through.target = 1;
   const PlannedPath b_around = plan(1, {Vector3d(6, 0, 1), Vector3d(10, 2, 1), Vector3d(12, 1, 1)});
-  const StabilityResult s =
-      topologicalStability(w, {a, b}, {a_through, a_around, a_around, b_through, b_around, b_through, b_around});
+  const StabilityResult s = topologicalStability(
+      w, {a, b}, {a_through, a_around, a_around, b_through, b_around, b_through, b_around});
   EXPECT_EQ(s.switches, (std::vector<int>{1, 2}));
   EXPECT_EQ(s.total, 3);
   EXPECT_DOUBLE_EQ(*s.stability, 2.0 / 3.0);
 }
 
-// ---- First seen --------------------------------------------------------------------------------------------
+// ---- First seen
+// --------------------------------------------------------------------------------------------
 
 namespace {
 
-// A wall x in [0, 10], y in [0.5, 0.7] (4 m high) hides a surprise box x in [14, 15], y in [1.5, 2.5],
-// z in [0.5, 1.5] from a camera flying along y = 0 at z = 1 facing +x. A sight line from (s, 0)
-// to (X, Y) is blocked when it is at y >= 0.5 at x = 10 (it then enters the wall's near face), so
-// in tangent terms tau = y / (x - s) the box's point is hidden while tau >= 0.5 / (10 - s). Its
-// corner (14, 2.5) has the largest tau, 2.5 / (14 - s): it clears at s = 9; its least hidden point
-// (15, 1.5) clears at s = 7.5.
+// A wall x in [0, 10], y in [0.5, 0.7] (4 m high) hides a surprise box x in [14, 15], y in
+// [1.5, 2.5], z in [0.5, 1.5] from a camera flying along y = 0 at z = 1 facing +x. A sight line
+// from (s, 0) to (X, Y) is blocked when it is at y >= 0.5 at x = 10 (it then enters the wall's near
+// face), so in tangent terms tau = y / (x - s) the box's point is hidden while tau >= 0.5 / (10 -
+// s). Its corner (14, 2.5) has the largest tau, 2.5 / (14 - s): it clears at s = 9; its least
+// hidden point (15, 1.5) clears at s = 7.5.
 struct WallScene {
   World w = emptyWorld();
   int hidden = -1, ahead = -1, aside = -1;
@@ -346,8 +367,10 @@ struct WallScene {
     w.addFloor();
     w.add(prim("wall", sim::Box{Vector3d(5, 0.6, 2), Vector3d(10, 0.2, 4), 0.0}));
     hidden = w.add(prim("hidden", sim::Box{Vector3d(14.5, 2, 1), Vector3d(1, 1, 1), 0.0}, true));
-    aside = w.add(prim("aside", sim::Box{Vector3d(10, -10, 1), Vector3d(1, 1, 1), 0.0}, true));  // > 39.6 deg off axis
-    ahead = w.add(prim("ahead", sim::Box{Vector3d(20, -1.5, 1), Vector3d(0.5, 0.5, 0.5), 0.0}, true));
+    aside = w.add(prim("aside", sim::Box{Vector3d(10, -10, 1), Vector3d(1, 1, 1), 0.0},
+                       true));  // > 39.6 deg off axis
+    ahead =
+        w.add(prim("ahead", sim::Box{Vector3d(20, -1.5, 1), Vector3d(0.5, 0.5, 0.5), 0.0}, true));
   }
 };
 
@@ -365,16 +388,19 @@ std::vector<FpvView> flight(double yaw = 0.0) {
   return v;
 }
 
-double distanceToHidden(double s) { return std::hypot(14.0 - s, 1.5); }  // nearest point (14, 1.5, 1)
+double distanceToHidden(double s) {
+  return std::hypot(14.0 - s, 1.5);
+}  // nearest point (14, 1.5, 1)
 
 }  // namespace
 
 TEST(MetricsFirstSeen, ABoxEmergingFromBehindAWall) {
   const WallScene scene;
   const geometry::CameraModel fpv;
-  // Every grid ray unblocked (fraction 1): at the latest the first view after s = 9; at the earliest
-  // when the sight line over the edge is one grid cell inside the box's projected rectangle (its
-  // outermost rays lie inside the rectangle, whose extreme tangents are 2.5/(14-s) and 1.5/(15-s)).
+  // Every grid ray unblocked (fraction 1): at the latest the first view after s = 9; at the
+  // earliest when the sight line over the edge is one grid cell inside the box's projected
+  // rectangle (its outermost rays lie inside the rectangle, whose extreme tangents are 2.5/(14-s)
+  // and 1.5/(15-s)).
   MetricsConfig all;
   all.fully_visible_fraction = 1.0;
   auto cellInside = [&](double s) {
@@ -401,7 +427,8 @@ TEST(MetricsFirstSeen, ABoxEmergingFromBehindAWall) {
   EXPECT_NEAR(*f[2].time, 0.0, 1e-12);
   EXPECT_NEAR(*f[2].distance, std::hypot(19.75 - 5.0, 1.25), 1e-9);
 
-  // The default 90 %: between the first point clearing (s = 7.5) and the whole box, not after 100 %.
+  // The default 90 %: between the first point clearing (s = 7.5) and the whole box, not after 100
+  // %.
   f = firstSeen(scene.w, flight(), fpv);
   ASSERT_TRUE(f[0].distance);
   const double s_90 = 5.0 + *f[0].time;
@@ -431,7 +458,8 @@ TEST(MetricsFirstSeen, ABoxEmergingFromBehindAWall) {
 
 TEST(MetricsFirstSeen, LookingTheOtherWaySeesNothing) {
   const WallScene scene;
-  const std::vector<FirstSeen> f = firstSeen(scene.w, flight(std::numbers::pi), geometry::CameraModel{});
+  const std::vector<FirstSeen> f =
+      firstSeen(scene.w, flight(std::numbers::pi), geometry::CameraModel{});
   for (const FirstSeen& x : f) EXPECT_FALSE(x.distance) << x.id;
   EXPECT_TRUE(firstSeen(scene.w, {}, geometry::CameraModel{}).at(0).id == "hidden");
 }
@@ -455,22 +483,26 @@ TEST(MetricsFirstSeen, ATallPillarNeedsOnlyItsPartAtTheDronesHeightInView) {
   EXPECT_EQ(validate(bad), "visibility_band: must not be negative");
 }
 
-// ---- Everything together ------------------------------------------------------------------------------------
+// ---- Everything together
+// ------------------------------------------------------------------------------------
 
 TEST(MetricsTrial, ComputeMetricsGathersTheParts) {
   sim::Scenario sc;
   sc.world = emptyWorld();
   sc.world.addFloor();
   const int r1 = sc.world.add(prim("r1", ring(Vector3d(5, 0, 1))));
-  const int r2 = sc.world.add(prim("r2", ring(Vector3d(10, 1.0, 1))));  // flown 1 m off centre: a miss
+  const int r2 =
+      sc.world.add(prim("r2", ring(Vector3d(10, 1.0, 1))));  // flown 1 m off centre: a miss
   sc.world.add(prim("surprise", sim::Box{Vector3d(16, 0, 1), Vector3d(0.4, 0.4, 0.4), 0.0}, true));
   sc.course = {r1, r2};
   sc.task.goal = sim::Goal{Vector3d(13, 0, 1), 0.495};
 
   Trace tr;
   tr.samples = line(Vector3d(0, 0, 1), Vector3d(14, 0, 1), 1.5, 3.0);
-  for (int k = 0; k < 20; ++k) tr.samples[static_cast<std::size_t>(k)].velocity *= 0.5 * k / 20.0;  // from rest
-  tr.plans = {plan(0, {Vector3d(0, 0, 1), Vector3d(6, 0, 1)}), plan(0, {Vector3d(0, 0, 1), Vector3d(5, 2, 1), Vector3d(6, 0, 1)}),
+  for (int k = 0; k < 20; ++k)
+    tr.samples[static_cast<std::size_t>(k)].velocity *= 0.5 * k / 20.0;  // from rest
+  tr.plans = {plan(0, {Vector3d(0, 0, 1), Vector3d(6, 0, 1)}),
+              plan(0, {Vector3d(0, 0, 1), Vector3d(5, 2, 1), Vector3d(6, 0, 1)}),
               plan(1, {Vector3d(6, 0, 1), Vector3d(10, 1, 1), Vector3d(11, 1, 1)})};
   for (std::size_t k = 0; k < tr.samples.size(); k += 3) {
     FpvView v;

@@ -81,8 +81,8 @@ Fused fuse(const traj::AnalyticDistanceField& world, const Pose& pose, LocalGrid
 
 // Every surface point the camera sees lies in an occupied voxel; points well in front of the
 // surfaces along the same rays are free (never occupied); the pillar's shadow stays unknown.
-void expectSurfacesAndFreeSpace(const traj::AnalyticDistanceField& world, const Pose& pose, const Fused& f,
-                                const CameraModel& cam, double min_free_fraction) {
+void expectSurfacesAndFreeSpace(const traj::AnalyticDistanceField& world, const Pose& pose,
+                                const Fused& f, const CameraModel& cam, double min_free_fraction) {
   const Eigen::Isometry3d wc = pose.worldFromBody() * cam.body_from_camera;
   const LocalGridConfig& c = f.grid.config();
   int surfaces = 0, surfaces_occupied = 0, free_samples = 0, free_ok = 0;
@@ -98,7 +98,9 @@ void expectSurfacesAndFreeSpace(const traj::AnalyticDistanceField& world, const 
       surfaces_occupied += f.grid.occupied(hit) ? 1 : 0;
       for (double s = 0.1; s < 0.95; s += 0.1) {
         const Eigen::Vector3d p = wc * (pc * s);
-        if (world.evaluate(p, 0.0).distance < 2.0 * c.resolution || (p - wc.translation()).norm() < 0.3) continue;
+        if (world.evaluate(p, 0.0).distance < 2.0 * c.resolution ||
+            (p - wc.translation()).norm() < 0.3)
+          continue;
         ++free_samples;
         EXPECT_FALSE(f.grid.occupied(p)) << "free space marked occupied at " << p.transpose();
         free_ok += f.grid.state(voxelIndex(p, c.resolution)) == VoxelState::kFree ? 1 : 0;
@@ -118,7 +120,8 @@ TEST(LocalOccupancyGrid, RaycastingOccupiesSurfacesAndClearsFreeSpace) {
   expectSurfacesAndFreeSpace(world, pose, f, defaultCamera(), 0.85);
   // behind the wall and in the pillar's shadow: unknown
   EXPECT_EQ(f.grid.state(voxelIndex(Eigen::Vector3d(3.8, 0, 1), 0.1)), VoxelState::kUnknown);
-  EXPECT_EQ(f.grid.state(voxelIndex(Eigen::Vector3d(2.5, 0.4 * 2.5 / 1.5, 1), 0.1)), VoxelState::kUnknown);
+  EXPECT_EQ(f.grid.state(voxelIndex(Eigen::Vector3d(2.5, 0.4 * 2.5 / 1.5, 1), 0.1)),
+            VoxelState::kUnknown);
   // behind the camera: unknown
   EXPECT_EQ(f.grid.state(voxelIndex(Eigen::Vector3d(-1, 0, 1), 0.1)), VoxelState::kUnknown);
 }
@@ -143,7 +146,8 @@ TEST(LocalOccupancyGrid, ItsVoxelsInEachStateRebuildTheSameGrid) {
   copy.moveTo(b.position);
   EXPECT_EQ(copy.markFree(free), free.size());
   std::vector<Eigen::Vector3f> centres;
-  for (const Eigen::Vector3i& v : occupied) centres.push_back(voxelCenter(v, config.resolution).cast<float>());
+  for (const Eigen::Vector3i& v : occupied)
+    centres.push_back(voxelCenter(v, config.resolution).cast<float>());
   EXPECT_EQ(copy.markOccupied(centres), centres.size());
   ASSERT_EQ(copy.window().min_index, grid.window().min_index);
   const VoxelBox& w = grid.window();
@@ -187,7 +191,8 @@ TEST(LocalOccupancyGrid, NaiveMarchingClearsEverythingEarlyStopNearlyAllAtAFract
 
 TEST(LocalOccupancyGrid, RotatedAndOffsetCamerasSeeTheRightPlace) {
   traj::AnalyticDistanceField world;
-  world.boxes.push_back({Eigen::Vector3d(-8, 2.53, -3), Eigen::Vector3d(8, 2.8, 5)});  // wall at y = 2.53
+  world.boxes.push_back(
+      {Eigen::Vector3d(-8, 2.53, -3), Eigen::Vector3d(8, 2.8, 5)});  // wall at y = 2.53
   CameraModel cam;
   cam.body_from_camera.translation() = Eigen::Vector3d(0.1, 0.0, 0.3);
   const Pose pose = poseAt({0.3, -0.2, 1.0}, M_PI / 2);  // facing +y
@@ -241,7 +246,8 @@ TEST(LocalOccupancyGrid, NoReturnPixelsCarryNoInformation) {
 void expectInflationMatchesBruteForce(const LocalOccupancyGrid& grid) {
   const VoxelBox& w = grid.window();
   std::vector<Eigen::Vector3i> occupied;
-  for (const Eigen::Vector3f& c : grid.occupiedVoxelCenters()) occupied.push_back(voxelIndex(c.cast<double>(), w.resolution));
+  for (const Eigen::Vector3f& c : grid.occupiedVoxelCenters())
+    occupied.push_back(voxelIndex(c.cast<double>(), w.resolution));
   const double r = grid.config().inflation_radius / w.resolution;
   int mismatches = 0, inflated = 0;
   for (int z = 0; z < w.size.z(); ++z)
@@ -249,7 +255,8 @@ void expectInflationMatchesBruteForce(const LocalOccupancyGrid& grid) {
       for (int x = 0; x < w.size.x(); ++x) {
         const Eigen::Vector3i g = w.min_index + Eigen::Vector3i(x, y, z);
         bool truth = false;
-        for (const auto& o : occupied) truth = truth || (o - g).cast<double>().squaredNorm() <= r * r + 1e-9;
+        for (const auto& o : occupied)
+          truth = truth || (o - g).cast<double>().squaredNorm() <= r * r + 1e-9;
         inflated += truth;
         mismatches += truth != grid.inflated(g);
       }
@@ -319,7 +326,8 @@ TEST(LocalOccupancyGrid, ExtractOccupancyMatchesQueriesWithFloorAndCeiling) {
     for (int y = 0; y < occ.box.size.y(); ++y)
       for (int x = 0; x < occ.box.size.x(); ++x) {
         const Eigen::Vector3i l(x, y, z);
-        mismatches += (occ.occupied[occ.box.linear(l)] != 0) != f.grid.occupied(Eigen::Vector3i(occ.box.min_index + l));
+        mismatches += (occ.occupied[occ.box.linear(l)] != 0) !=
+                      f.grid.occupied(Eigen::Vector3i(occ.box.min_index + l));
       }
   EXPECT_EQ(mismatches, 0);
   EXPECT_TRUE(f.grid.occupied(Eigen::Vector3d(0.0, 0.0, 0.15)));
@@ -373,17 +381,20 @@ TEST(LocalOccupancyGrid, TrimmedFloorAndCeilingGiveTheSameEsdf) {
     const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng));
     const traj::DistanceSample da = a.evaluate(p, 0.0), db = b.evaluate(p, 0.0);
     if (std::abs(da.distance - db.distance) > 1e-5 || (da.gradient - db.gradient).norm() > 1e-4) {
-      if (++differ <= 3) ADD_FAILURE() << p.transpose() << ": whole " << da.distance << ", trimmed " << db.distance;
+      if (++differ <= 3)
+        ADD_FAILURE() << p.transpose() << ": whole " << da.distance << ", trimmed " << db.distance;
     }
     const Eigen::Vector3d q(ux(rng), uy(rng), deep(rng));  // in the floor
     const traj::DistanceSample qa = a.evaluate(q, 0.0), qb = b.evaluate(q, 0.0);
     if (!(qb.distance <= 0.0 && qa.distance <= qb.distance + 1e-5)) {
-      if (++shallower <= 3) ADD_FAILURE() << q.transpose() << ": whole " << qa.distance << ", trimmed " << qb.distance;
+      if (++shallower <= 3)
+        ADD_FAILURE() << q.transpose() << ": whole " << qa.distance << ", trimmed " << qb.distance;
     }
   }
   EXPECT_EQ(differ, 0);
   EXPECT_EQ(shallower, 0);
-  // Below the window (unknown to the whole field, which counts it free) the trimmed one knows the floor.
+  // Below the window (unknown to the whole field, which counts it free) the trimmed one knows the
+  // floor.
   const traj::DistanceSample under = b.evaluate(Eigen::Vector3d(0.0, 0.0, -1.5), 0.0);
   EXPECT_NEAR(under.distance, -1.65, 1e-9);
   EXPECT_EQ(under.gradient, Eigen::Vector3d::UnitZ());
@@ -405,7 +416,8 @@ TEST(LocalOccupancyGrid, TrimmedFloorAndCeilingGiveTheSameEsdf) {
 
 TEST(LocalOccupancyGrid, MarkOccupiedSeedsAPriorMap) {
   LocalOccupancyGrid grid;
-  const std::size_t inside = grid.markOccupied({Eigen::Vector3f(1.05f, 0.0f, 0.5f), Eigen::Vector3f(40.0f, 0.0f, 0.0f)});
+  const std::size_t inside =
+      grid.markOccupied({Eigen::Vector3f(1.05f, 0.0f, 0.5f), Eigen::Vector3f(40.0f, 0.0f, 0.0f)});
   EXPECT_EQ(inside, 1u);
   EXPECT_TRUE(grid.occupied(Eigen::Vector3d(1.05, 0.0, 0.5)));
   EXPECT_TRUE(grid.inflated(Eigen::Vector3d(1.3, 0.0, 0.5)));
@@ -423,8 +435,10 @@ TEST(LocalOccupancyGrid, BadInputIsRejectedWithAClearMessage) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(message(geometry::DepthImage(320, 240), poseAt({0, 0, 1})), "depth image is 320 x 240, the camera is 640 x 480");
-  EXPECT_EQ(message(geometry::DepthImage(640, 480), poseAt({0, std::nan(""), 1})), "pose.p: not a finite position");
+  EXPECT_EQ(message(geometry::DepthImage(320, 240), poseAt({0, 0, 1})),
+            "depth image is 320 x 240, the camera is 640 x 480");
+  EXPECT_EQ(message(geometry::DepthImage(640, 480), poseAt({0, std::nan(""), 1})),
+            "pose.p: not a finite position");
   Pose tilted = poseAt({0, 0, 1});
   tilted.orientation.coeffs() *= 2.0;
   EXPECT_EQ(message(geometry::DepthImage(640, 480), tilted), "pose.q: not a unit quaternion");

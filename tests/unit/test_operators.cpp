@@ -16,7 +16,8 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-Primitive ring(const std::string& id, const Eigen::Vector3d& centre, const Eigen::Vector3d& normal, double inner = 0.5) {
+Primitive ring(const std::string& id, const Eigen::Vector3d& centre, const Eigen::Vector3d& normal,
+               double inner = 0.5) {
   Primitive p;
   p.id = id;
   p.shape = Ring{centre, normal.normalized(), inner, 0.1};
@@ -73,7 +74,8 @@ TEST(CourseFollower, TakesTheCourseInOrderThenTheGoal) {
 
 TEST(CourseFollower, FollowsARouteAndPassesItsPoints) {
   Scenario s = twoRings();
-  s.task.route = {{0, 0, 1}, {5, 0, 1}, {8, -3, 1}, {15, 2, 1}};  // the start, ring 1, a corner, the goal
+  s.task.route = {
+      {0, 0, 1}, {5, 0, 1}, {8, -3, 1}, {15, 2, 1}};  // the start, ring 1, a corner, the goal
   CourseFollower f(s, {});
   ASSERT_EQ(f.aims().size(), 3u);  // the start dropped, the last point is the goal
   EXPECT_EQ(f.aims()[0].element, 0);
@@ -94,7 +96,7 @@ TEST(CourseFollower, FollowsARouteAndPassesItsPoints) {
 // A wall across the way at x = 4 with a 1 m gap for y in [1, 2]; the aim straight behind it.
 TEST(ChooseLook, LooksThroughTheNearestGapWideEnoughForTheProbe) {
   World w(Aabb{Eigen::Vector3d(-5, -10, 0), Eigen::Vector3d(20, 10, 4)});
-  w.add(box("left", {4, 6, 1.5}, {0.2, 8, 3}));     // y in [2, 10]
+  w.add(box("left", {4, 6, 1.5}, {0.2, 8, 3}));       // y in [2, 10]
   w.add(box("right", {4, -4.5, 1.5}, {0.2, 11, 3}));  // y in [-10, 1]
   Aim aim;
   aim.point = {8, 0, 1};
@@ -130,7 +132,8 @@ struct EyeRun {
 
 EyeRun watch(SimOperator& person, double from, double until) {
   EyeRun r;
-  for (int k = static_cast<int>(std::lround(from * 100)); k <= static_cast<int>(std::lround(until * 100)); ++k) {
+  for (int k = static_cast<int>(std::lround(from * 100));
+       k <= static_cast<int>(std::lround(until * 100)); ++k) {
     const std::vector<intent::GazeSample> s = person.gaze().poll(k * 0.01);
     r.samples.insert(r.samples.end(), s.begin(), s.end());
   }
@@ -151,9 +154,11 @@ TEST(GazeOperator, FixatesTheRingWithAboutOneDegreeOfNoiseAndBlinksFifteenTimesA
   EXPECT_GE(run.samples.front().t, c.start_time - 1e-9);
   // Ring 1's centre as the camera sees it (hovering, facing it): the image centre, 1 m up.
   Eigen::Vector2d truth;
-  ASSERT_TRUE(fpv.project((vehicle.state().attitude.toRotationMatrix() * fpv.body_from_camera.linear()).transpose() *
-                              (Eigen::Vector3d(5, 0, 1) - (vehicle.state().position + fpv.body_from_camera.translation())),
-                          truth));
+  ASSERT_TRUE(fpv.project(
+      (vehicle.state().attitude.toRotationMatrix() * fpv.body_from_camera.linear()).transpose() *
+          (Eigen::Vector3d(5, 0, 1) -
+           (vehicle.state().position + fpv.body_from_camera.translation())),
+      truth));
   int low = 0;
   double sum_x = 0, sum_y = 0, sq_x = 0, sq_y = 0;
   int n = 0;
@@ -198,7 +203,8 @@ TEST(GazeOperator, GlancesAwayOccasionallyAndBriefly) {
   // Each one 0.1-0.2 s, 10-20 degrees away from the fixation (noise aside).
   const double f = geometry::CameraModel{}.intrinsics.fx;
   int away = 0;
-  for (const intent::GazeSample& g : run.samples) away += (g.pixel - Eigen::Vector2d(319.5, 239.5)).norm() > f * std::tan(7.0 * kDeg);
+  for (const intent::GazeSample& g : run.samples)
+    away += (g.pixel - Eigen::Vector2d(319.5, 239.5)).norm() > f * std::tan(7.0 * kDeg);
   EXPECT_GE(away, person.glances() * 12 - 10);  // at least 0.1 s of samples each
   EXPECT_LE(away, person.glances() * 25 + 10);  // at most 0.2 s each
 }
@@ -223,7 +229,8 @@ TEST(GazeOperator, LooksAtTheNextRingAfterASaccadeLatency) {
   // Ring 2's centre in the image from the new pose.
   const Eigen::Vector3d eye = vehicle.state().position + fpv.body_from_camera.translation();
   Eigen::Vector2d ring2;
-  ASSERT_TRUE(fpv.project(fpv.body_from_camera.linear().transpose() * (Eigen::Vector3d(10, 2, 1.5) - eye), ring2));
+  ASSERT_TRUE(fpv.project(
+      fpv.body_from_camera.linear().transpose() * (Eigen::Vector3d(10, 2, 1.5) - eye), ring2));
   double arrived = -1;
   for (const intent::GazeSample& g : run.samples) {
     if ((g.pixel - ring2).norm() < 1.0) {
@@ -294,7 +301,8 @@ TEST(Throttle, AsksForTheDesiredSpeedAfterARampAndLetsGoAtTheEnd) {
 
 TEST(RcOperator, StickDirectionFollowsTheLookAfterTheReactionDelayAndLag) {
   Scenario s = twoRings();
-  s.course = {s.world.add(ring("ahead", {5, 0, 1}, {1, 0, 0})), s.world.add(ring("left", {5.2, 5, 1}, {0, 1, 0}))};
+  s.course = {s.world.add(ring("ahead", {5, 0, 1}, {1, 0, 0})),
+              s.world.add(ring("left", {5.2, 5, 1}, {0, 1, 0}))};
   SimVehicle vehicle;
   vehicle.reset({4.8, 0, 1}, 0.0);
   OperatorConfig c;
@@ -324,7 +332,8 @@ TEST(RcOperator, StickDirectionFollowsTheLookAfterTheReactionDelayAndLag) {
     if (!st) continue;
     if (t < change + c.rc_reaction_s - 0.02) {
       // not reacted yet: still straight on
-      EXPECT_LT(angleTo(*st, Eigen::Vector3d::UnitX()), 15.0 * kDeg) << "moved before reacting, t " << t;
+      EXPECT_LT(angleTo(*st, Eigen::Vector3d::UnitX()), 15.0 * kDeg)
+          << "moved before reacting, t " << t;
     }
     if (t > change + c.rc_reaction_s + 4.0 * c.rc_lag_s) {
       // The intended direction (0, 1, 0) within the wander's reach (0.06 sigma on each axis
@@ -373,7 +382,8 @@ TEST(Operators, RejectBadSettingsNamingThem) {
   SimVehicle vehicle;
   c = {};
   c.fixation_max_s = 0.1;
-  EXPECT_THROW(SimOperator(s, vehicle, geometry::CameraModel{}, OperatorKind::kGaze, 1, c), std::invalid_argument);
+  EXPECT_THROW(SimOperator(s, vehicle, geometry::CameraModel{}, OperatorKind::kGaze, 1, c),
+               std::invalid_argument);
 }
 
 }  // namespace

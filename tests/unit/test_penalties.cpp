@@ -74,7 +74,8 @@ void expectGradientMatches(const SampledPenalty& penalty, unsigned seed, const s
 
 AnalyticDistanceField sceneNearTrajectory(bool moving) {
   AnalyticDistanceField field;
-  field.spheres.push_back({Vector3d(1.2, 0.4, 0.3), 0.6, moving ? Vector3d(0.3, -0.2, 0.1) : Vector3d::Zero()});
+  field.spheres.push_back(
+      {Vector3d(1.2, 0.4, 0.3), 0.6, moving ? Vector3d(0.3, -0.2, 0.1) : Vector3d::Zero()});
   return field;
 }
 
@@ -183,8 +184,8 @@ TEST(Penalties, UniformityGradient) {
 }
 
 TEST(Penalties, SpeedTrackingGradient) {
-  expectGradientMatches([&](ConstraintPoints& p) { return speedTrackingPenalty(p, 6.0, 1.0); },
-                        11, "J_s");
+  expectGradientMatches([&](ConstraintPoints& p) { return speedTrackingPenalty(p, 6.0, 1.0); }, 11,
+                        "J_s");
 }
 
 TEST(Penalties, ExecutionTimeIsTheSumOfDurations) {

@@ -52,7 +52,8 @@ TEST(Planner, ReplansThroughTheGapTheGazeChooses) {
   const traj::Trajectory& t = plan.result.trajectory;
   EXPECT_LT((t.position(t.duration()) - Eigen::Vector3d(4.5, 0, 1)).norm(), 1e-6);
   double clearance = 1e9;
-  for (double u = 0.0; u <= t.duration(); u += 0.002) clearance = std::min(clearance, world.evaluate(t.position(u), 0.0).distance);
+  for (double u = 0.0; u <= t.duration(); u += 0.002)
+    clearance = std::min(clearance, world.evaluate(t.position(u), 0.0).distance);
   EXPECT_GE(clearance, 0.2);
   EXPECT_GT(plan.esdf_ms, 0.0);
   // the window sits ahead of the drone and holds start and target
@@ -112,7 +113,10 @@ TEST(Planner, TheWindowFollowsTheDroneUnlessLocked) {
   EXPECT_LT(std::abs(0.5 * (w.minCorner() + w.maxCorner()).y() - 3.25), 0.1);
   s.planner.moveWindow({0, 0, 1}, true);
   s.planner.integrateDepth(s.depth, moved);
-  EXPECT_LT((0.5 * (s.planner.grid().window().minCorner() + s.planner.grid().window().maxCorner()) - Eigen::Vector3d(0, 0, 1)).norm(), 0.1);
+  EXPECT_LT((0.5 * (s.planner.grid().window().minCorner() + s.planner.grid().window().maxCorner()) -
+             Eigen::Vector3d(0, 0, 1))
+                .norm(),
+            0.1);
 }
 
 TEST(Yaw, FacesTheFocusAndHoldsNearIt) {

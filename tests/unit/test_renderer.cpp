@@ -67,7 +67,8 @@ TEST(Renderer, DepthMatchesAnIndependentRayCaster) {
     }
     EXPECT_GT(hits, 100000);
     // exact intersections on both sides: only pixels whose ray grazes a silhouette may differ
-    EXPECT_GE(agree, static_cast<int>(ours.depth.size()) - 20) << "worst difference " << worst << " m";
+    EXPECT_GE(agree, static_cast<int>(ours.depth.size()) - 20)
+        << "worst difference " << worst << " m";
   }
 }
 
@@ -75,19 +76,22 @@ TEST(Renderer, DepthRangeLimitsAndNoise) {
   World w(Aabb{Eigen::Vector3d(-20, -20, -1), Eigen::Vector3d(20, 20, 5)});
   Primitive wall;
   wall.id = "wall";
-  wall.shape = Box{Eigen::Vector3d(3.1, 0, 0), Eigen::Vector3d(0.2, 30, 10), 0.0};  // front face at x = 3, fills the view
+  wall.shape = Box{Eigen::Vector3d(3.1, 0, 0), Eigen::Vector3d(0.2, 30, 10),
+                   0.0};  // front face at x = 3, fills the view
   w.add(wall);
   const geometry::CameraModel cam;
   const geometry::Pose pose = test::poseAt({0, 0, 1});
   const geometry::DepthImage clean = renderDepth(w, cam, pose);
-  for (float z : clean.depth) EXPECT_NEAR(z, 3.0, 1e-5);  // a fronto-parallel wall: depth 3 everywhere
+  for (float z : clean.depth)
+    EXPECT_NEAR(z, 3.0, 1e-5);  // a fronto-parallel wall: depth 3 everywhere
   DepthNoise noise;
   noise.max_range = 2.5;
   for (float z : renderDepth(w, cam, pose, noise).depth) EXPECT_EQ(z, 0.0f);  // beyond the range
   noise = {};
   noise.sigma_1m = 0.005;
   noise.dropout = 0.1;
-  const geometry::DepthImage a = renderDepth(w, cam, pose, noise, 7), b = renderDepth(w, cam, pose, noise, 7);
+  const geometry::DepthImage a = renderDepth(w, cam, pose, noise, 7),
+                             b = renderDepth(w, cam, pose, noise, 7);
   const geometry::DepthImage c = renderDepth(w, cam, pose, noise, 8);
   EXPECT_EQ(a.depth, b.depth) << "the same seed gives the same frame";
   EXPECT_NE(a.depth, c.depth);
@@ -114,7 +118,8 @@ TEST(Renderer, ThreadsDoNotChangeTheImage) {
   const geometry::Pose pose = test::poseAt({0, 0, 1.0}, 0.2);
   DepthNoise noise;
   noise.sigma_1m = 0.005;
-  EXPECT_EQ(renderDepth(w.world, cam, pose, noise, 3, {1}).depth, renderDepth(w.world, cam, pose, noise, 3, {2}).depth);
+  EXPECT_EQ(renderDepth(w.world, cam, pose, noise, 3, {1}).depth,
+            renderDepth(w.world, cam, pose, noise, 3, {2}).depth);
   EXPECT_EQ(renderFpv(w.world, cam, pose, {}, {1}).rgb, renderFpv(w.world, cam, pose, {}, {3}).rgb);
 }
 
@@ -147,18 +152,22 @@ TEST(Renderer, TheFpvImageShowsSkyGroundGridAndShadedObstacles) {
   // the floor: a grid line where x = 2 is darker than the floor between lines
   const Eigen::Vector3d on_line(2.0, -1.5, 0.0), off_line(2.5, -1.5, 0.0);
   Eigen::Vector2d a, b;
-  const Eigen::Isometry3d camera_from_world = (pose.worldFromBody() * cam.body_from_camera).inverse();
+  const Eigen::Isometry3d camera_from_world =
+      (pose.worldFromBody() * cam.body_from_camera).inverse();
   ASSERT_TRUE(cam.project(camera_from_world * on_line, a));
   ASSERT_TRUE(cam.project(camera_from_world * off_line, b));
-  const Eigen::Vector3i line = px(static_cast<int>(std::lround(a.x())), static_cast<int>(std::lround(a.y())));
-  const Eigen::Vector3i floor = px(static_cast<int>(std::lround(b.x())), static_cast<int>(std::lround(b.y())));
+  const Eigen::Vector3i line =
+      px(static_cast<int>(std::lround(a.x())), static_cast<int>(std::lround(a.y())));
+  const Eigen::Vector3i floor =
+      px(static_cast<int>(std::lround(b.x())), static_cast<int>(std::lround(b.y())));
   EXPECT_LT(line.sum(), floor.sum());
   // the box's face toward the camera looks away from the sun (normal -x, light +x +y +z):
   // ambient only, darker than the same colour lit
   World lit = w;
   Primitive turned = red;
   turned.id = "turned";
-  turned.shape = Box{Eigen::Vector3d(-4, 0, 1), Eigen::Vector3d(1, 1, 2), 0.0};  // behind: face +x toward the sun
+  turned.shape = Box{Eigen::Vector3d(-4, 0, 1), Eigen::Vector3d(1, 1, 2),
+                     0.0};  // behind: face +x toward the sun
   lit.add(turned);
   const link::RgbImage back = renderFpv(lit, cam, test::poseAt({0, 0, 1}, M_PI));
   const std::uint8_t* q = back.rgb.data() + (static_cast<std::size_t>(240) * 640 + 320) * 3;
@@ -199,9 +208,11 @@ TEST(SimCameras, RenderOnTheirScheduleAtTheVehiclesPose) {
   // the noise differs between frames, the geometry does not
   ASSERT_GE(images.size(), 2u);
   EXPECT_NE(images[0].depth, images[1].depth);
-  const geometry::DepthImage clean = renderDepth(w.world, cam, test::poseAt({0, 0, 1.2}, 0.3));  // the hover pose
+  const geometry::DepthImage clean =
+      renderDepth(w.world, cam, test::poseAt({0, 0, 1.2}, 0.3));  // the hover pose
   int close = 0;
-  for (std::size_t i = 0; i < clean.depth.size(); ++i) close += std::abs(images[0].depth[i] - clean.depth[i]) < 0.2;
+  for (std::size_t i = 0; i < clean.depth.size(); ++i)
+    close += std::abs(images[0].depth[i] - clean.depth[i]) < 0.2;
   EXPECT_GT(close, static_cast<int>(clean.depth.size() * 0.95));
   // a second camera with the same seed sees the same frames
   SimVehicle twin;

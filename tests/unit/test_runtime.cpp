@@ -20,7 +20,8 @@ namespace {
 
 class TruthDepthCamera final : public link::DepthCamera {
  public:
-  TruthDepthCamera(const traj::AnalyticDistanceField& world, const sim::SimVehicle& vehicle) : world_(world), vehicle_(vehicle) {}
+  TruthDepthCamera(const traj::AnalyticDistanceField& world, const sim::SimVehicle& vehicle)
+      : world_(world), vehicle_(vehicle) {}
   const geometry::CameraModel& model() const override { return camera_; }
   std::optional<link::DepthFrame> poll(double now) override {
     if (now + 1e-9 < next_) return std::nullopt;
@@ -56,9 +57,11 @@ class FixatingOperator final : public link::GazeSource {
       pose.position = s.position;
       pose.orientation = s.attitude;
       Eigen::Vector2d px;
-      const Eigen::Vector3d q = (pose.worldFromBody() * camera_.body_from_camera).inverse() * target_;
+      const Eigen::Vector3d q =
+          (pose.worldFromBody() * camera_.body_from_camera).inverse() * target_;
       if (camera_.project(q, px)) {
-        out.push_back({next_, px + Eigen::Vector2d(noise_(rng_), noise_(rng_)), next_ >= blink_from_ ? 0.0 : 0.95});
+        out.push_back({next_, px + Eigen::Vector2d(noise_(rng_), noise_(rng_)),
+                       next_ >= blink_from_ ? 0.0 : 0.95});
       }
       next_ += 1.0 / 120.0;
     }
@@ -95,10 +98,11 @@ struct Flight {
 };
 
 // Ticks the loop at 100 Hz over [from, until] (the vehicle first, then the runtime).
-Flight fly(Runtime& runtime, sim::SimVehicle& vehicle, const traj::AnalyticDistanceField& world, double from,
-           double until, double cruise_from_x = 1.0, double cruise_to_x = 4.0) {
+Flight fly(Runtime& runtime, sim::SimVehicle& vehicle, const traj::AnalyticDistanceField& world,
+           double from, double until, double cruise_from_x = 1.0, double cruise_to_x = 4.0) {
   Flight f;
-  for (int k = static_cast<int>(std::lround(from * 100.0)); k <= static_cast<int>(std::lround(until * 100.0)); ++k) {
+  for (int k = static_cast<int>(std::lround(from * 100.0));
+       k <= static_cast<int>(std::lround(until * 100.0)); ++k) {
     const double t = k * 0.01;
     vehicle.advanceTo(t);
     runtime.tick(t);
@@ -124,7 +128,8 @@ traj::AnalyticDistanceField pillarsWithoutFloor() {
 // v^2 / a = 0.75 m (3), 0.5 m (4.5) or 0.375 m (6), over 2 v / a.
 double nearest(const traj::Trajectory& t, const traj::AnalyticDistanceField& w) {
   double d = 1e9;
-  for (double tau = 0.0; tau <= t.duration() + 1e-9; tau += 0.005) d = std::min(d, w.evaluate(t.position(tau), 0.0).distance);
+  for (double tau = 0.0; tau <= t.duration() + 1e-9; tau += 0.005)
+    d = std::min(d, w.evaluate(t.position(tau), 0.0).distance);
   return d;
 }
 
@@ -137,9 +142,11 @@ TEST(Brake, TakesTheGentlestStopTheMapLeavesClear) {
     w.boxes.push_back({Eigen::Vector3d(x, -5, -5), Eigen::Vector3d(x + 1, 5, 5)});
     return w;
   };
-  for (const auto& [wall, travel] : {std::pair{5.0, 0.75}, std::pair{0.9, 0.5}, std::pair{0.3, 0.375}}) {
+  for (const auto& [wall, travel] :
+       {std::pair{5.0, 0.75}, std::pair{0.9, 0.5}, std::pair{0.3, 0.375}}) {
     const traj::AnalyticDistanceField w = wallAt(wall);
-    const traj::Trajectory stop = brakeTrajectory(s, {3.0, 4.5, 6.0}, [&](const traj::Trajectory& t) { return nearest(t, w) >= 0.2; });
+    const traj::Trajectory stop = brakeTrajectory(
+        s, {3.0, 4.5, 6.0}, [&](const traj::Trajectory& t) { return nearest(t, w) >= 0.2; });
     EXPECT_NEAR(stop.position(stop.duration()).x(), travel, 1e-9) << "wall at " << wall;
     EXPECT_NEAR(stop.duration(), 2.0 * 1.5 * travel / (1.5 * 1.5), 1e-9);
     EXPECT_LT(stop.velocity(stop.duration()).norm(), 1e-9);
@@ -169,7 +176,8 @@ TEST(Escape, MovesOutAlongTheGradientToTheWantedClearanceSlowly) {
   EXPECT_LE(peak, 0.5 + 1e-9);
   EXPECT_LT(way->velocity(way->duration()).norm(), 1e-9);
   // Nothing to do with the clearance already there, or outside the field.
-  EXPECT_FALSE(escapeTrajectory(Eigen::Vector3d(-1, 0, 1), w.evaluate(Eigen::Vector3d(-1, 0, 1), 0.0), 0.4, 0.5));
+  EXPECT_FALSE(escapeTrajectory(Eigen::Vector3d(-1, 0, 1),
+                                w.evaluate(Eigen::Vector3d(-1, 0, 1), 0.0), 0.4, 0.5));
   traj::DistanceSample outside = w.evaluate(p, 0.0);
   outside.in_domain = false;
   EXPECT_FALSE(escapeTrajectory(p, outside, 0.4, 0.5));
@@ -180,9 +188,12 @@ TEST(Runtime, AFailedReplanFliesOnOnlyWhileTheTrajectoryAheadIsClearAndFresh) {
   const RuntimeConfig c;  // plan_deadline_s = 1
   EXPECT_TRUE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kFlying, 0.3, true));
   EXPECT_TRUE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kFlying, 1.0, true));
-  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kFlying, 1.01, true)) << "past the deadline";
-  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kFlying, 0.3, false)) << "collision ahead";
-  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kHover, Mode::kFlying, 0.3, true)) << "the intent says stop";
+  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kFlying, 1.01, true))
+      << "past the deadline";
+  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kFlying, 0.3, false))
+      << "collision ahead";
+  EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kHover, Mode::kFlying, 0.3, true))
+      << "the intent says stop";
   EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kBraking, 0.3, true));
   EXPECT_FALSE(fliesOnAfterFailure(c, PlanStatus::kFailed, Mode::kHover, 0.3, true));
   RuntimeConfig strict;
@@ -207,10 +218,14 @@ TEST(Runtime, FliesThroughTheGapTheOperatorLooksThrough) {
   ASSERT_GT(f.speed_samples, 50);
   EXPECT_NEAR(f.speed_sum / f.speed_samples, desired, 0.25 * desired);
   const RuntimeStats& st = runtime.stats();
-  std::printf("flight: min clearance %.3f m, mean speed %.2f m/s (desired %.2f), %d replans, %d planned, %d hovers, %d brakes\n",
-              f.min_clearance, f.speed_sum / f.speed_samples, desired, st.replans, st.planned, st.hovers, st.brakes);
+  std::printf(
+      "flight: min clearance %.3f m, mean speed %.2f m/s (desired %.2f), %d replans, %d planned, "
+      "%d hovers, %d brakes\n",
+      f.min_clearance, f.speed_sum / f.speed_samples, desired, st.replans, st.planned, st.hovers,
+      st.brakes);
   if (std::getenv("GPA_RUNTIME_TRACE")) {
-    for (const ReplanRecord& r : st.history) std::printf("%.2f %s %s\n", r.t, planner::toString(r.status), r.reason.c_str());
+    for (const ReplanRecord& r : st.history)
+      std::printf("%.2f %s %s\n", r.t, planner::toString(r.status), r.reason.c_str());
   }
   EXPECT_GE(st.depth_frames, 230);
   EXPECT_GT(st.replans, 100);
@@ -296,8 +311,10 @@ TEST(Runtime, RejectsABadConfigAndAMissingIntentSource) {
   Throttle throttle(0.5);
   RuntimeConfig bad;
   bad.stale_input_s = -1.0;
-  EXPECT_THROW(Runtime(bad, vehicle, depth, geometry::CameraModel{}, throttle, nullptr), std::invalid_argument);
-  EXPECT_THROW(Runtime({}, vehicle, depth, geometry::CameraModel{}, throttle, nullptr), std::invalid_argument);
+  EXPECT_THROW(Runtime(bad, vehicle, depth, geometry::CameraModel{}, throttle, nullptr),
+               std::invalid_argument);
+  EXPECT_THROW(Runtime({}, vehicle, depth, geometry::CameraModel{}, throttle, nullptr),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -36,11 +36,18 @@ SessionConfig fastConfig() {
 }
 
 std::unique_ptr<Session> makeSession(Recorded& out) {
-  return std::make_unique<Session>(fastConfig(), sim::loadScenario("racing"), [&out](Topic topic, std::uint64_t, std::string payload) {
-    if (topic != Topic::kSessionEvents && topic != Topic::kVehicleState) return;
-    std::lock_guard lock(out.mutex);
-    (topic == Topic::kSessionEvents ? out.events.emplace_back() : out.last_state) = json::parse(payload);
-  }, [](Topic topic) { return topic != Topic::kFpvImage && topic != Topic::kFpvAnnotations && topic != Topic::kScene; });
+  return std::make_unique<Session>(
+      fastConfig(), sim::loadScenario("racing"),
+      [&out](Topic topic, std::uint64_t, std::string payload) {
+        if (topic != Topic::kSessionEvents && topic != Topic::kVehicleState) return;
+        std::lock_guard lock(out.mutex);
+        (topic == Topic::kSessionEvents ? out.events.emplace_back() : out.last_state) =
+            json::parse(payload);
+      },
+      [](Topic topic) {
+        return topic != Topic::kFpvImage && topic != Topic::kFpvAnnotations &&
+               topic != Topic::kScene;
+      });
 }
 
 // Waits (at most a generous bound, so that a broken session fails instead of hanging) for `done`.
@@ -75,7 +82,8 @@ TEST(SessionFlight, BadOptionsAndSticksAreRefusedNamingTheProblem) {
   EXPECT_EQ(s->pushSticks(1.5, 0.0, 0.0), "roll must lie in -1..1");
   EXPECT_EQ(s->pushSticks(0.0, -1.01, 0.0), "pitch must lie in -1..1");
   EXPECT_EQ(s->pushSticks(0.0, 0.0, std::nan("")), "climb must be a finite number");
-  EXPECT_EQ(s->pushSticks(0.0, std::numeric_limits<double>::infinity(), 0.0), "pitch must be a finite number");
+  EXPECT_EQ(s->pushSticks(0.0, std::numeric_limits<double>::infinity(), 0.0),
+            "pitch must be a finite number");
   EXPECT_EQ(s->pushSticks(-1.0, 1.0, 0.5), "");  // a gaze flight keeps them (and does not use them)
   // The current flight: the defaults, with the scenario's time limit filled in.
   const FlightOptions now = s->flightOptions();
@@ -137,7 +145,9 @@ TEST(SessionFlight, TheTimeLimitEndsTheFlightByItself) {
   {
     std::lock_guard lock(out.mutex);
     bool told = false;
-    for (const json& e : out.events) told = told || (e["kind"] == "flight" && e["message"] == "time limit 0.5 s reached, 0/10 passed");
+    for (const json& e : out.events)
+      told = told ||
+             (e["kind"] == "flight" && e["message"] == "time limit 0.5 s reached, 0/10 passed");
     EXPECT_TRUE(told) << json(out.events).dump();
     EXPECT_EQ(out.last_state["run_state"], "finished");
   }
@@ -172,7 +182,8 @@ TEST(SessionFlight, TheTimeLimitEndsTheFlightByItself) {
   {
     std::lock_guard lock(out.mutex);
     ASSERT_FALSE(out.events.empty());
-    EXPECT_EQ(out.events.back()["message"], "flight 1 has reached its time limit: reset for a new flight");
+    EXPECT_EQ(out.events.back()["message"],
+              "flight 1 has reached its time limit: reset for a new flight");
   }
   s->reset();
   EXPECT_EQ(s->status().state, RunState::kReady);

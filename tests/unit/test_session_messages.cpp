@@ -21,11 +21,13 @@ TEST(SessionMessages, Base64MatchesRfc4648TestVectors) {
   EXPECT_EQ(base64Encode("foob"), "Zm9vYg==");
   EXPECT_EQ(base64Encode("fooba"), "Zm9vYmE=");
   EXPECT_EQ(base64Encode("foobar"), "Zm9vYmFy");
-  EXPECT_EQ(base64Encode(std::string("\xff\xd8\x00\xfe", 4)), "/9gA/g==");  // high bits, a NUL, '+' '/' range
+  EXPECT_EQ(base64Encode(std::string("\xff\xd8\x00\xfe", 4)),
+            "/9gA/g==");  // high bits, a NUL, '+' '/' range
 }
 
 TEST(SessionMessages, CompressedImageSplitsTheTimeAndCarriesTheJpegAsBase64) {
-  const json m = json::parse(compressedImageJson(1700000000123456789ull, "fpv", std::string("\xff\xd8\xff\xd9", 4)));
+  const json m = json::parse(
+      compressedImageJson(1700000000123456789ull, "fpv", std::string("\xff\xd8\xff\xd9", 4)));
   EXPECT_EQ(m["timestamp"]["sec"], 1700000000u);
   EXPECT_EQ(m["timestamp"]["nsec"], 123456789u);
   EXPECT_EQ(m["frame_id"], "fpv");
@@ -40,7 +42,8 @@ TEST(SessionMessages, AnnotationsUseFoxglovesPixelCornerOrigin) {
   a.fixation = Eigen::Vector2d(319.5, 239.5);  // the image centre of a 640 x 480 camera
   a.fixation_state = "fixating";
   a.waypoints = {Eigen::Vector2d(10, 20), Eigen::Vector2d(30, 40)};
-  a.trajectory = {{Eigen::Vector2d(1, 2), Eigen::Vector2d(3, 4), Eigen::Vector2d(5, 6)}, {Eigen::Vector2d(7, 8)}};
+  a.trajectory = {{Eigen::Vector2d(1, 2), Eigen::Vector2d(3, 4), Eigen::Vector2d(5, 6)},
+                  {Eigen::Vector2d(7, 8)}};
   const json m = json::parse(imageAnnotationsJson(5, a));
   ASSERT_EQ(m["circles"].size(), 2u);
   EXPECT_EQ(m["circles"][0]["position"]["x"], 0.5);
@@ -48,7 +51,7 @@ TEST(SessionMessages, AnnotationsUseFoxglovesPixelCornerOrigin) {
   EXPECT_EQ(m["circles"][1]["position"]["x"], 320.0);
   EXPECT_EQ(m["circles"][1]["position"]["y"], 240.0);
   EXPECT_EQ(m["texts"][0]["text"], "fixating");
-  ASSERT_EQ(m["points"].size(), 2u);  // the one-point piece of trajectory is no line
+  ASSERT_EQ(m["points"].size(), 2u);     // the one-point piece of trajectory is no line
   EXPECT_EQ(m["points"][0]["type"], 3);  // LINE_STRIP
   EXPECT_EQ(m["points"][0]["points"].size(), 3u);
   EXPECT_EQ(m["points"][1]["type"], 1);  // POINTS
@@ -57,9 +60,10 @@ TEST(SessionMessages, AnnotationsUseFoxglovesPixelCornerOrigin) {
 }
 
 TEST(SessionMessages, SchemasAreObjectsNamingTheirFields) {
-  for (const ChannelSchema& s : {vehicleStateSchema(), frameTransformSchema(), compressedImageSchema(), imageAnnotationsSchema(),
-                                 sceneUpdateSchema(), planStatsSchema(), sessionMetricsSchema(), sessionEventsSchema(),
-                                 gazeInputSchema(), throttleInputSchema()}) {
+  for (const ChannelSchema& s :
+       {vehicleStateSchema(), frameTransformSchema(), compressedImageSchema(),
+        imageAnnotationsSchema(), sceneUpdateSchema(), planStatsSchema(), sessionMetricsSchema(),
+        sessionEventsSchema(), gazeInputSchema(), throttleInputSchema()}) {
     SCOPED_TRACE(s.name);
     const json j = json::parse(s.schema);
     EXPECT_EQ(j["type"], "object");

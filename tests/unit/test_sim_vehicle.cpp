@@ -18,8 +18,9 @@ TEST(SimVehicle, HoldsItsStartPose) {
   const link::VehicleState s = v.state();
   EXPECT_LT((s.position - Eigen::Vector3d(1.0, 2.0, 1.5)).norm(), 1e-6);
   EXPECT_NEAR(s.t, 15.0, 1e-9);
-  const double yaw = std::atan2(2.0 * (s.attitude.w() * s.attitude.z() + s.attitude.x() * s.attitude.y()),
-                                1.0 - 2.0 * (s.attitude.y() * s.attitude.y() + s.attitude.z() * s.attitude.z()));
+  const double yaw =
+      std::atan2(2.0 * (s.attitude.w() * s.attitude.z() + s.attitude.x() * s.attitude.y()),
+                 1.0 - 2.0 * (s.attitude.y() * s.attitude.y() + s.attitude.z() * s.attitude.z()));
   EXPECT_NEAR(yaw, 0.4, 1e-6);
 }
 

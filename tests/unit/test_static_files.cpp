@@ -18,8 +18,9 @@ namespace fs = std::filesystem;
 class StaticFiles : public ::testing::Test {
  protected:
   void SetUp() override {
-    base_ = fs::temp_directory_path() / ("gpa_static_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-                                         "_" + std::to_string(reinterpret_cast<std::uintptr_t>(this)));
+    base_ = fs::temp_directory_path() /
+            ("gpa_static_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+             "_" + std::to_string(reinterpret_cast<std::uintptr_t>(this)));
     fs::remove_all(base_);
     root_ = base_ / "web";
     fs::create_directories(root_ / "sub" / "dir");

@@ -28,11 +28,13 @@ struct IntentRun {
 
 // The whole gaze intent for a fixation on world point `look_at`, with identical cameras.
 IntentRun intentLookingAt(const traj::AnalyticDistanceField& world, const Eigen::Vector3d& look_at,
-                    const geometry::DepthImage* depth_override = nullptr, const IntentConfig& config = {}) {
+                          const geometry::DepthImage* depth_override = nullptr,
+                          const IntentConfig& config = {}) {
   const geometry::CameraModel cam;
   IntentRun run;
   run.pose = test::poseAt(kDronePosition);
-  const geometry::DepthImage depth = depth_override ? *depth_override : test::renderDepth(world, cam, run.pose);
+  const geometry::DepthImage depth =
+      depth_override ? *depth_override : test::renderDepth(world, cam, run.pose);
   FilteredGaze gaze;
   gaze.state = GazeState::kFixating;
   gaze.pixel = test::pixelOf(look_at, cam, run.pose);
@@ -42,7 +44,8 @@ IntentRun intentLookingAt(const traj::AnalyticDistanceField& world, const Eigen:
 }
 
 int countRole(const TopologyClusters& t, ClusterRole role) {
-  return static_cast<int>(std::count_if(t.clusters.begin(), t.clusters.end(), [&](const Cluster& c) { return c.role == role; }));
+  return static_cast<int>(std::count_if(t.clusters.begin(), t.clusters.end(),
+                                        [&](const Cluster& c) { return c.role == role; }));
 }
 
 const Cluster* findRole(const TopologyClusters& t, ClusterRole role) {
@@ -53,14 +56,17 @@ const Cluster* findRole(const TopologyClusters& t, ClusterRole role) {
 }
 
 // Distance in the horizontal plane from a point to a pillar's axis.
-double axisDistance(const Eigen::Vector3d& p, const Eigen::Vector2d& axis) { return (p.head<2>() - axis).norm(); }
+double axisDistance(const Eigen::Vector3d& p, const Eigen::Vector2d& axis) {
+  return (p.head<2>() - axis).norm();
+}
 
 // The smallest horizontal distance of the polyline (sampled every 1 cm) to a pillar's axis.
 double pathAxisDistance(const std::vector<Eigen::Vector3d>& path, const Eigen::Vector2d& axis) {
   double best = 1e9;
   for (std::size_t i = 0; i + 1 < path.size(); ++i) {
     const int n = std::max(1, static_cast<int>((path[i + 1] - path[i]).norm() / 0.01));
-    for (int k = 0; k <= n; ++k) best = std::min(best, axisDistance(path[i] + (path[i + 1] - path[i]) * k / n, axis));
+    for (int k = 0; k <= n; ++k)
+      best = std::min(best, axisDistance(path[i] + (path[i + 1] - path[i]) * k / n, axis));
   }
   return best;
 }
@@ -115,7 +121,8 @@ TEST(TopologicalPath, GazeBesideBothPutsTheWaypointOnThatSide) {
     EXPECT_NEAR(findRole(t, ClusterRole::kMargin1)->center.y(), near_axis.y(), 0.06);
     ASSERT_EQ(r.intent.path.waypoints.size(), 1u);
     const Eigen::Vector3d w = r.intent.path.waypoints[0];
-    EXPECT_GT(side * w.y(), side * near_axis.y() + kPillarRadius + 0.3) << "the waypoint is beside the near pillar";
+    EXPECT_GT(side * w.y(), side * near_axis.y() + kPillarRadius + 0.3)
+        << "the waypoint is beside the near pillar";
     EXPECT_GT(side * w.y(), 0.0);
     EXPECT_GT(pathAxisDistance(r.intent.path.path, near_axis), kPillarRadius + 0.3);
   }
@@ -217,8 +224,10 @@ TEST(TopologicalPath, HolesNoiseAndSpeckleDoNotChangeTheAnswer) {
     const IntentRun b = intentLookingAt(test::twoPillars(), {3.0, 1.5, 1.0}, &beside);
     EXPECT_FALSE(b.intent.topology.found_margin2);
     ASSERT_EQ(countRole(b.intent.topology, ClusterRole::kMargin1), 1);
-    EXPECT_NEAR(findRole(b.intent.topology, ClusterRole::kMargin1)->center.y(), kLeftPillar.y(), 0.08);
-    for (const Cluster& c : b.intent.topology.clusters) EXPECT_GT(c.area, TopologicalPathConfig{}.min_cluster_area);
+    EXPECT_NEAR(findRole(b.intent.topology, ClusterRole::kMargin1)->center.y(), kLeftPillar.y(),
+                0.08);
+    for (const Cluster& c : b.intent.topology.clusters)
+      EXPECT_GT(c.area, TopologicalPathConfig{}.min_cluster_area);
   }
 }
 
@@ -254,8 +263,10 @@ struct TextbookCluster {
   double area = 0.0;
 };
 
-std::vector<TextbookCluster> textbookDbscan(const geometry::DepthImage& depth, const geometry::CameraModel& cam,
-                                            const geometry::Pose& pose, const TopologicalPathConfig& c) {
+std::vector<TextbookCluster> textbookDbscan(const geometry::DepthImage& depth,
+                                            const geometry::CameraModel& cam,
+                                            const geometry::Pose& pose,
+                                            const TopologicalPathConfig& c) {
   const int s = c.pixel_stride, gw = (depth.width + s - 1) / s, gh = (depth.height + s - 1) / s;
   const Eigen::Isometry3d wc = pose.worldFromBody() * cam.body_from_camera;
   std::vector<Eigen::Vector3d> point(static_cast<std::size_t>(gw * gh));
@@ -265,7 +276,8 @@ std::vector<TextbookCluster> textbookDbscan(const geometry::DepthImage& depth, c
       const double z = depth.at(u * s, v * s);
       const std::size_t i = static_cast<std::size_t>(v * gw + u);
       point[i] = cam.backProject(u * s, v * s, z);
-      valid[i] = z >= c.min_depth && z <= c.max_depth && (!c.ground_height || (wc * point[i]).z() >= *c.ground_height);
+      valid[i] = z >= c.min_depth && z <= c.max_depth &&
+                 (!c.ground_height || (wc * point[i]).z() >= *c.ground_height);
     }
   }
   auto regionQuery = [&](int i) {
@@ -276,7 +288,10 @@ std::vector<TextbookCluster> textbookDbscan(const geometry::DepthImage& depth, c
         const int qu = u + du, qv = v + dv;
         if (qu < 0 || qv < 0 || qu >= gw || qv >= gh) continue;
         const int q = qv * gw + qu;
-        if (valid[static_cast<std::size_t>(q)] && (point[static_cast<std::size_t>(q)] - point[static_cast<std::size_t>(i)]).norm() <= c.eps) n.push_back(q);
+        if (valid[static_cast<std::size_t>(q)] &&
+            (point[static_cast<std::size_t>(q)] - point[static_cast<std::size_t>(i)]).norm() <=
+                c.eps)
+          n.push_back(q);
       }
     }
     return n;
@@ -285,7 +300,9 @@ std::vector<TextbookCluster> textbookDbscan(const geometry::DepthImage& depth, c
   std::vector<int> cluster_of(point.size(), kUnclassified);
   int next = 1;
   for (int p = 0; p < gw * gh; ++p) {
-    if (!valid[static_cast<std::size_t>(p)] || cluster_of[static_cast<std::size_t>(p)] != kUnclassified) continue;
+    if (!valid[static_cast<std::size_t>(p)] ||
+        cluster_of[static_cast<std::size_t>(p)] != kUnclassified)
+      continue;
     std::vector<int> seeds = regionQuery(p);
     if (static_cast<int>(seeds.size()) < c.min_points) {
       cluster_of[static_cast<std::size_t>(p)] = kNoise;
@@ -317,9 +334,11 @@ std::vector<TextbookCluster> textbookDbscan(const geometry::DepthImage& depth, c
     const int u = p % gw, v = p / gw;
     t.points += 1;
     t.center += wc * point[static_cast<std::size_t>(p)];
-    t.area += std::pow(s * point[static_cast<std::size_t>(p)].z(), 2) / (cam.intrinsics.fx * cam.intrinsics.fy);
-    t.bbox = Eigen::Vector4i(std::min(t.bbox(0), u * s), std::min(t.bbox(1), v * s), std::max(t.bbox(2), u * s + s - 1),
-                             std::max(t.bbox(3), v * s + s - 1));
+    t.area += std::pow(s * point[static_cast<std::size_t>(p)].z(), 2) /
+              (cam.intrinsics.fx * cam.intrinsics.fy);
+    t.bbox =
+        Eigen::Vector4i(std::min(t.bbox(0), u * s), std::min(t.bbox(1), v * s),
+                        std::max(t.bbox(2), u * s + s - 1), std::max(t.bbox(3), v * s + s - 1));
   }
   std::vector<TextbookCluster> kept;
   for (auto& t : out) {
@@ -336,8 +355,10 @@ TEST(TopologicalPath, ClustersAgreeWithTextbookDbscan) {
   // (half-widths 0.3, 0.8, 1.4 m: each frame shows beyond the one in front of it)
   for (const auto& [x, h] : {std::pair{1.5, 0.3}, std::pair{2.5, 0.8}, std::pair{3.5, 1.4}}) {
     const double b = 0.1, z = 1.0;
-    w.boxes.push_back({Eigen::Vector3d(x, -h - b, z + h), Eigen::Vector3d(x + 0.1, h + b, z + h + b)});
-    w.boxes.push_back({Eigen::Vector3d(x, -h - b, z - h - b), Eigen::Vector3d(x + 0.1, h + b, z - h)});
+    w.boxes.push_back(
+        {Eigen::Vector3d(x, -h - b, z + h), Eigen::Vector3d(x + 0.1, h + b, z + h + b)});
+    w.boxes.push_back(
+        {Eigen::Vector3d(x, -h - b, z - h - b), Eigen::Vector3d(x + 0.1, h + b, z - h)});
     w.boxes.push_back({Eigen::Vector3d(x, h, z - h), Eigen::Vector3d(x + 0.1, h + b, z + h)});
     w.boxes.push_back({Eigen::Vector3d(x, -h - b, z - h), Eigen::Vector3d(x + 0.1, -h, z + h)});
   }
@@ -349,15 +370,17 @@ TEST(TopologicalPath, ClustersAgreeWithTextbookDbscan) {
     geometry::DepthImage depth = test::renderDepth(w, cam, pose);
     test::corruptDepth(depth, seed, 0.05, 0.003, 0.005);
     TopologicalPathGenerator generator;
-    const TopologyClusters& found = generator.generate(depth, cam, pose, test::pixelOf({3, 0, 1}, cam, pose));
+    const TopologyClusters& found =
+        generator.generate(depth, cam, pose, test::pixelOf({3, 0, 1}, cam, pose));
     const std::vector<TextbookCluster> truth = textbookDbscan(depth, cam, pose, generator.config());
     ASSERT_GE(truth.size(), 4u);
     ASSERT_EQ(found.clusters.size(), truth.size());
     for (const Cluster& c : found.clusters) {
       EXPECT_EQ(c.role, ClusterRole::kHit);
-      const auto match = std::min_element(truth.begin(), truth.end(), [&](const auto& a, const auto& b) {
-        return (a.center - c.center).norm() < (b.center - c.center).norm();
-      });
+      const auto match =
+          std::min_element(truth.begin(), truth.end(), [&](const auto& a, const auto& b) {
+            return (a.center - c.center).norm() < (b.center - c.center).norm();
+          });
       // Border samples two clusters share may fall either way (DBSCAN is order dependent there).
       EXPECT_NEAR(c.points, match->points, 0.01 * match->points + 2);
       EXPECT_LT((c.center - match->center).norm(), 0.005);

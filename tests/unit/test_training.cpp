@@ -5,13 +5,13 @@
 // against hand-written text); the per-volunteer summary is over recorded trials only (means
 // worked out by hand).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "server/training/training.hpp"
@@ -22,7 +22,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path freshDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("gpa_training_" + name + "_" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("gpa_training_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   return d;
 }
@@ -51,7 +52,8 @@ Program racing(const std::string& volunteer = "vol-01", int practice = 3, int tr
 }
 
 // A report as the session makes it: what a flight of racing measured.
-session::FlightReport report(int flight, const std::string& end, int passed, std::optional<double> finish) {
+session::FlightReport report(int flight, const std::string& end, int passed,
+                             std::optional<double> finish) {
   session::FlightReport r;
   r.scenario = "racing";
   r.flight = flight;
@@ -85,24 +87,34 @@ TEST(TrainingProgram, BadProgramsGetMessagesNamingTheField) {
     change(p);
     return p;
   };
-  cases.push_back({with([](Program& p) { p.volunteer = ""; }), "volunteer: must not be empty (1..64 characters of A-Z a-z 0-9 _ . -)"});
-  cases.push_back({with([](Program& p) { p.volunteer = std::string(65, 'a'); }), "volunteer: 65 characters, at most 64"});
-  cases.push_back({with([](Program& p) { p.volunteer = "bad id"; }), "volunteer: ' ' is not allowed (1..64 characters of A-Z a-z 0-9 _ . -)"});
-  cases.push_back({with([](Program& p) { p.volunteer = "../etc"; }), "volunteer: '/' is not allowed (1..64 characters of A-Z a-z 0-9 _ . -)"});
-  cases.push_back({with([](Program& p) { p.volunteer = "a\nb"; }), "volunteer: byte 0x0a is not allowed (1..64 characters of A-Z a-z 0-9 _ . -)"});
+  cases.push_back({with([](Program& p) { p.volunteer = ""; }),
+                   "volunteer: must not be empty (1..64 characters of A-Z a-z 0-9 _ . -)"});
+  cases.push_back({with([](Program& p) { p.volunteer = std::string(65, 'a'); }),
+                   "volunteer: 65 characters, at most 64"});
+  cases.push_back({with([](Program& p) { p.volunteer = "bad id"; }),
+                   "volunteer: ' ' is not allowed (1..64 characters of A-Z a-z 0-9 _ . -)"});
+  cases.push_back({with([](Program& p) { p.volunteer = "../etc"; }),
+                   "volunteer: '/' is not allowed (1..64 characters of A-Z a-z 0-9 _ . -)"});
+  cases.push_back({with([](Program& p) { p.volunteer = "a\nb"; }),
+                   "volunteer: byte 0x0a is not allowed (1..64 characters of A-Z a-z 0-9 _ . -)"});
   cases.push_back({with([](Program& p) { p.scenario = ""; }), "scenario: must not be empty"});
-  cases.push_back({with([](Program& p) { p.scenario = "moon"; }), "scenario: no scenario \"moon\" (forest, indoor, maze, outdoor, racing)"});
+  cases.push_back({with([](Program& p) { p.scenario = "moon"; }),
+                   "scenario: no scenario \"moon\" (forest, indoor, maze, outdoor, racing)"});
   cases.push_back({with([](Program& p) { p.practice = -1; }), "practice: -1 is outside 0..20"});
   cases.push_back({with([](Program& p) { p.trials = 21; }), "trials: 21 is outside 0..20"});
-  cases.push_back({with([](Program& p) { p.practice = p.trials = 0; }), "practice and trials: both 0, there is nothing to fly"});
-  cases.push_back({with([](Program& p) { p.time_limit_s = -5.0; }), "time_limit_s: must be a positive number of seconds, at most 86400 (a day)"});
-  cases.push_back({with([](Program& p) { p.time_limit_s = std::nan(""); }), "time_limit_s: must be a positive number of seconds, at most 86400 (a day)"});
+  cases.push_back({with([](Program& p) { p.practice = p.trials = 0; }),
+                   "practice and trials: both 0, there is nothing to fly"});
+  cases.push_back({with([](Program& p) { p.time_limit_s = -5.0; }),
+                   "time_limit_s: must be a positive number of seconds, at most 86400 (a day)"});
+  cases.push_back({with([](Program& p) { p.time_limit_s = std::nan(""); }),
+                   "time_limit_s: must be a positive number of seconds, at most 86400 (a day)"});
   for (const Case& c : cases) EXPECT_EQ(validate(c.p, kScenarios), c.expected);
   EXPECT_EQ(validate(racing(std::string(64, 'Z')), kScenarios), "");
   EXPECT_EQ(validate(racing("A.b_c-9", 0, 1), kScenarios), "");
 
   Training t(freshDir("validation"));
-  EXPECT_EQ(t.begin(with([](Program& p) { p.practice = -1; }), kScenarios), "practice: -1 is outside 0..20");
+  EXPECT_EQ(t.begin(with([](Program& p) { p.practice = -1; }), kScenarios),
+            "practice: -1 is outside 0..20");
   EXPECT_FALSE(t.status().active);  // a refused program does not begin
 }
 
@@ -126,7 +138,8 @@ TEST(TrainingProgram, PracticeComesFirstAbortedRunsAreFlownAgainAndTheLastTrialC
   s = t.status();
   EXPECT_TRUE(s.running);
   EXPECT_FALSE(s.next);  // nothing comes next while a run flies
-  EXPECT_FALSE(t.record(report(3, "finished", 10, 40.0)));  // another flight's report: not this run's
+  EXPECT_FALSE(
+      t.record(report(3, "finished", 10, 40.0)));  // another flight's report: not this run's
   EXPECT_FALSE(t.record(report(4, "running", 2, std::nullopt)));  // still flying: no end to record
   const auto first = t.record(report(4, "finished", 10, 40.0));
   ASSERT_TRUE(first);
@@ -135,14 +148,16 @@ TEST(TrainingProgram, PracticeComesFirstAbortedRunsAreFlownAgainAndTheLastTrialC
   EXPECT_EQ(first->end, "finished");
   EXPECT_EQ(first->started_at, "2023-11-14T22:13:20.123Z");
   EXPECT_EQ(first->flight, 4);
-  EXPECT_EQ(describe(*first, racing("vol-01", 2, 1)), "practice 1 of 2: finished in 40.0 s, 10/10 passed");
+  EXPECT_EQ(describe(*first, racing("vol-01", 2, 1)),
+            "practice 1 of 2: finished in 40.0 s, 10/10 passed");
   EXPECT_FALSE(t.record(report(4, "finished", 10, 40.0)));  // once only
 
   ASSERT_EQ(t.startRun(5, t0), "");
   const auto aborted = t.abort(report(5, "stopped", 3, std::nullopt));
   ASSERT_TRUE(aborted);
   EXPECT_EQ(aborted->end, "aborted");
-  EXPECT_EQ(describe(*aborted, racing("vol-01", 2, 1)), "practice 2 of 2: aborted at 12.0 s, 3/10 passed");
+  EXPECT_EQ(describe(*aborted, racing("vol-01", 2, 1)),
+            "practice 2 of 2: aborted at 12.0 s, 3/10 passed");
   s = t.status();
   EXPECT_EQ(s.practice_done, 1);  // an aborted run does not count ...
   ASSERT_TRUE(s.next);
@@ -169,7 +184,8 @@ TEST(TrainingProgram, PracticeComesFirstAbortedRunsAreFlownAgainAndTheLastTrialC
   EXPECT_FALSE(s.next);
   EXPECT_EQ(s.trials_done, 1);
   EXPECT_EQ(s.practice_done, 2);
-  EXPECT_EQ(t.startRun(8, t0), "the program is complete (1 trials recorded): training_end or training_begin");
+  EXPECT_EQ(t.startRun(8, t0),
+            "the program is complete (1 trials recorded): training_end or training_begin");
   EXPECT_EQ(t.rows().size(), 4u);
 
   t.end();
@@ -201,7 +217,8 @@ TEST(TrainingStore, RowsPersistAsJsonLinesAndAreReadBackByANewStore) {
   ASSERT_EQ(file.size(), 2u);
   EXPECT_NE(file[1].find("\"success_rate\":null"), std::string::npos) << file[1];
   EXPECT_NE(file[1].find("\"finish_time_s\":null"), std::string::npos) << file[1];
-  EXPECT_NE(file[1].find("\"started_at\":\"1970-01-01T00:00:01.000Z\""), std::string::npos) << file[1];
+  EXPECT_NE(file[1].find("\"started_at\":\"1970-01-01T00:00:01.000Z\""), std::string::npos)
+      << file[1];
 
   Training again(dir);
   EXPECT_TRUE(again.loadWarnings().empty());
@@ -221,7 +238,7 @@ TEST(TrainingStore, RowsPersistAsJsonLinesAndAreReadBackByANewStore) {
   EXPECT_FALSE(rows[1].mean_speed_mps);
   EXPECT_EQ(again.rows("ben").size(), 1u);
   EXPECT_EQ(resultRowJson(rows[0]), file[0]);  // the same line, byte for byte
-  EXPECT_FALSE(again.status().active);  // programs are not persisted, results are
+  EXPECT_FALSE(again.status().active);         // programs are not persisted, results are
 }
 
 TEST(TrainingStore, ABadLineIsReportedWithItsNumberSkippedAndKeptInTheFile) {
@@ -233,14 +250,17 @@ TEST(TrainingStore, ABadLineIsReportedWithItsNumberSkippedAndKeptInTheFile) {
   const std::string good = resultRowJson(*writer.record(report(1, "finished", 10, 30.0)));
   std::string bad_phase = good;
   bad_phase.replace(bad_phase.find("\"practice\""), 10, "\"warmup\"");
-  const std::string text = good + "\n{\"volunteer\":\"cara\",\"scen\n" + bad_phase + "\n\n" + good;  // the last line cut short of its newline
+  const std::string text = good + "\n{\"volunteer\":\"cara\",\"scen\n" + bad_phase + "\n\n" +
+                           good;  // the last line cut short of its newline
   std::ofstream(dir / "training-results.jsonl", std::ios::binary | std::ios::trunc) << text;
 
   Training t(dir);
   ASSERT_EQ(t.loadWarnings().size(), 2u);
-  EXPECT_EQ(t.loadWarnings()[0].rfind("training-results.jsonl:2: not JSON: ", 0), 0u) << t.loadWarnings()[0];
+  EXPECT_EQ(t.loadWarnings()[0].rfind("training-results.jsonl:2: not JSON: ", 0), 0u)
+      << t.loadWarnings()[0];
   EXPECT_EQ(t.loadWarnings()[1],
-            "training-results.jsonl:3: phase: \"warmup\" is not one of practice, trial (skipped; the line stays in the file)");
+            "training-results.jsonl:3: phase: \"warmup\" is not one of practice, trial (skipped; "
+            "the line stays in the file)");
   EXPECT_EQ(t.rows().size(), 2u);  // lines 1 and 5 (4 is blank)
 
   ASSERT_EQ(t.begin(racing("cara", 1, 1), kScenarios), "");
@@ -248,7 +268,8 @@ TEST(TrainingStore, ABadLineIsReportedWithItsNumberSkippedAndKeptInTheFile) {
   const auto added = t.record(report(2, "finished", 8, 33.0));
   ASSERT_TRUE(added);
   const std::string after = readFile(dir / "training-results.jsonl");
-  EXPECT_EQ(after, text + "\n" + resultRowJson(*added) + "\n");  // nothing rewritten; a newline before the new line
+  EXPECT_EQ(after, text + "\n" + resultRowJson(*added) +
+                       "\n");  // nothing rewritten; a newline before the new line
   Training reread(dir);
   EXPECT_EQ(reread.rows().size(), 3u);
   EXPECT_EQ(reread.loadWarnings().size(), 2u);
@@ -262,7 +283,10 @@ TEST(TrainingStore, AFolderThatCannotBeCreatedIsAClearError) {
     Training t(dir / "file" / "results");
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("cannot create the results folder " + (dir / "file" / "results").string() + ": ", 0), 0u)
+    EXPECT_EQ(
+        std::string(e.what()).rfind(
+            "cannot create the results folder " + (dir / "file" / "results").string() + ": ", 0),
+        0u)
         << e.what();
   }
 }
@@ -296,13 +320,19 @@ TEST(TrainingCsv, RowsReadFromHandWrittenLinesExportAsHandWrittenCsv) {
   Training t(dir);
   ASSERT_TRUE(t.loadWarnings().empty()) << t.loadWarnings()[0];
   const std::string header =
-      "volunteer,scenario,intent,perception_aware,phase,index,end,started_at,success_rate,passed,total,topological_stability,"
-      "switches,finish_time_s,collisions,min_clearance_m,first_seen_m,first_seen_ids,mean_speed_mps,mean_desired_speed_mps,"
+      "volunteer,scenario,intent,perception_aware,phase,index,end,started_at,success_rate,passed,"
+      "total,topological_stability,"
+      "switches,finish_time_s,collisions,min_clearance_m,first_seen_m,first_seen_ids,mean_speed_"
+      "mps,mean_desired_speed_mps,"
       "max_speed_mps,sim_time_s,flight\r\n";
   const std::string dan =
-      "dan,\"maze, \"\"dark\"\"\",rc,false,trial,2,finished,2024-05-01T12:34:56.789Z,,0,0,,0,31.5,2,-0.05,1.75,\"box,1;b\"\"2\","
+      "dan,\"maze, "
+      "\"\"dark\"\"\",rc,false,trial,2,finished,2024-05-01T12:34:56.789Z,,0,0,,0,31.5,2,-0.05,1.75,"
+      "\"box,1;b\"\"2\","
       "1.25,1.5,2.0,32.0,7\r\n";
-  const std::string eve = "eve,racing,gaze,true,practice,1,aborted,2024-05-01T13:00:00.000Z,0.2,2,10,,0,,0,0.5,,,,,0.75,9.5,8\r\n";
+  const std::string eve =
+      "eve,racing,gaze,true,practice,1,aborted,2024-05-01T13:00:00.000Z,0.2,2,10,,0,,0,0.5,,,,,0."
+      "75,9.5,8\r\n";
   EXPECT_EQ(t.csv(), header + dan + eve);
   EXPECT_EQ(t.csv("eve"), header + eve);
   EXPECT_EQ(t.csv("nobody"), header);

@@ -11,8 +11,8 @@
 #include "planner/traj/penalties.hpp"
 
 using namespace gpa;
-using traj::OptimizerStatus;
 using Eigen::Vector3d;
+using traj::OptimizerStatus;
 
 namespace {
 
@@ -23,7 +23,8 @@ double cylinderClearance(const traj::Trajectory& t, const std::vector<traj::Vert
   double best = 1e9;
   for (double s = 0.0; s <= t.duration(); s += 0.005) {
     const Vector3d p = t.position(s);
-    for (const auto& c : cs) best = std::min(best, std::hypot(p.x() - c.center.x(), p.y() - c.center.y()) - c.radius);
+    for (const auto& c : cs)
+      best = std::min(best, std::hypot(p.x() - c.center.x(), p.y() - c.center.y()) - c.radius);
   }
   return best;
 }
@@ -67,7 +68,8 @@ TEST_P(StraightCorridor, ReachesAndHoldsTheDesiredSpeed) {
   traj::TrajectoryOptimizer optimizer;
   const auto r = optimizer.optimize(scene.bound());
   ASSERT_EQ(r.status, OptimizerStatus::kConverged) << r.message;
-  const SpeedProfile sp = speedProfile(r.trajectory, scene.problem.start.col(0), scene.problem.target);
+  const SpeedProfile sp =
+      speedProfile(r.trajectory, scene.problem.start.col(0), scene.problem.target);
   EXPECT_GE(sp.cruise_min, 0.95 * v);
   EXPECT_LE(sp.max, 1.05 * v);
   EXPECT_NEAR(sp.cruise_mean, v, 0.03 * v);
@@ -81,13 +83,15 @@ TEST(TrajectoryOptimizer, SlalomIsCollisionFreeWithinLimits) {
   traj::TrajectoryOptimizer optimizer;
   const auto r = optimizer.optimize(scene.bound());
   ASSERT_EQ(r.status, OptimizerStatus::kConverged) << r.message;
-  EXPECT_GE(cylinderClearance(r.trajectory, scene.field.cylinders), optimizer.config().drone_radius);
+  EXPECT_GE(cylinderClearance(r.trajectory, scene.field.cylinders),
+            optimizer.config().drone_radius);
   EXPECT_TRUE(r.check.collision_free);
   EXPECT_LE(r.check.max_v, 1.05 * 2.0);
   EXPECT_LE(r.check.max_a, 1.05 * optimizer.config().limits.a);
   EXPECT_LE(r.check.max_j, 1.05 * optimizer.config().limits.j);
   // It keeps the desired speed through the clutter, not just in the open.
-  const SpeedProfile sp = speedProfile(r.trajectory, scene.problem.start.col(0), scene.problem.target);
+  const SpeedProfile sp =
+      speedProfile(r.trajectory, scene.problem.start.col(0), scene.problem.target);
   EXPECT_GE(sp.cruise_mean, 0.95 * 2.0);
   expectEndsAtRest(r.trajectory, scene.problem.target);
 }
@@ -113,7 +117,8 @@ TEST(TrajectoryOptimizer, VisibilityPenaltyImprovesTheViewAroundACorner) {
     // The head state is given, so the first 10 % of the flight is left out of the minimum.
     double best = 1e9;
     for (double s = 0.1 * t.duration(); s <= t.duration(); s += 0.01) {
-      best = std::min(best, traj::visibilityRatio(scene.field, t.position(s), s, *scene.problem.visibility_target, 20));
+      best = std::min(best, traj::visibilityRatio(scene.field, t.position(s), s,
+                                                  *scene.problem.visibility_target, 20));
     }
     return best;
   };
@@ -146,7 +151,8 @@ TEST(TrajectoryOptimizer, KeepsTheWarmStartTopology) {
   test::Scene scene = test::slalom(2.0);
   for (const auto& c : scene.field.cylinders) {
     const double side = c.center.y() > 0 ? 1.0 : -1.0;  // unnatural: beyond the cylinder
-    scene.problem.path.push_back(Vector3d(c.center.x(), c.center.y() + side * (c.radius + 0.4), 1.0));
+    scene.problem.path.push_back(
+        Vector3d(c.center.x(), c.center.y() + side * (c.radius + 0.4), 1.0));
   }
   const auto r = traj::TrajectoryOptimizer().optimize(scene.bound());
   ASSERT_EQ(r.status, OptimizerStatus::kConverged) << r.message;
@@ -193,7 +199,8 @@ TEST(TrajectoryOptimizer, NeverReportsConvergedWhenStoppedEarly) {
   config.max_restarts = 0;
   const test::Scene scene = test::slalom(2.0);
   const auto r = traj::TrajectoryOptimizer(config).optimize(scene.bound());
-  EXPECT_TRUE(r.status == OptimizerStatus::kMaxIterations || r.status == OptimizerStatus::kInfeasible)
+  EXPECT_TRUE(r.status == OptimizerStatus::kMaxIterations ||
+              r.status == OptimizerStatus::kInfeasible)
       << traj::toString(r.status);
   EXPECT_LE(r.iterations, 2);
 }
@@ -249,7 +256,8 @@ TEST(TrajectoryOptimizer, WholeObjectiveGradientMatchesFiniteDifferences) {
     const double scale = 1e-6 * grad.cwiseAbs().maxCoeff();
     for (int i = 0; i < x.size(); ++i) {
       const double fd = test::centralDifference(f, x, i);
-      EXPECT_LT(test::relativeError(grad(i), fd, scale), 1e-6) << "variable " << i << " trial " << trial;
+      EXPECT_LT(test::relativeError(grad(i), fd, scale), 1e-6)
+          << "variable " << i << " trial " << trial;
     }
   }
 }

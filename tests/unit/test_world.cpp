@@ -64,11 +64,10 @@ bool inBox(const Vector3d& q, const Vector3d& lo, const Vector3d& hi) {
 std::vector<std::pair<Vector3d, Vector3d>> gateBars(const Gate& g) {
   const double wi = g.inner_width / 2, hi = g.inner_height / 2, t = g.bar_thickness,
                d = g.bar_depth / 2;
-  std::vector<std::pair<Vector3d, Vector3d>> bars = {
-      {{-d, -wi - t, hi}, {d, wi + t, hi + t}},
-      {{-d, -wi - t, -hi - t}, {d, wi + t, -hi}},
-      {{-d, wi, -hi}, {d, wi + t, hi}},
-      {{-d, -wi - t, -hi}, {d, -wi, hi}}};
+  std::vector<std::pair<Vector3d, Vector3d>> bars = {{{-d, -wi - t, hi}, {d, wi + t, hi + t}},
+                                                     {{-d, -wi - t, -hi - t}, {d, wi + t, -hi}},
+                                                     {{-d, wi, -hi}, {d, wi + t, hi}},
+                                                     {{-d, -wi - t, -hi}, {d, -wi, hi}}};
   if (g.posts && g.center.z() > hi + t) {
     bars.push_back({{-d, wi, -g.center.z()}, {d, wi + t, -hi - t}});
     bars.push_back({{-d, -wi - t, -g.center.z()}, {d, -wi, -hi - t}});
@@ -96,10 +95,10 @@ Model model(const Primitive& prim, double h) {
       const double th = 2 * std::numbers::pi * a / na;
       const Vector3d e(std::cos(th), std::sin(th), 0);
       for (int k = 0; k <= nz; ++k)
-        m.surface.push_back({Vector3d(c->center.x(), c->center.y(),
-                                      c->z_min + (c->z_max - c->z_min) * k / nz) +
-                                 c->radius * e,
-                             e});
+        m.surface.push_back(
+            {Vector3d(c->center.x(), c->center.y(), c->z_min + (c->z_max - c->z_min) * k / nz) +
+                 c->radius * e,
+             e});
       for (int k = 0; k <= nr; ++k)
         for (int side = 0; side < 2; ++side)
           m.surface.push_back({Vector3d(c->center.x(), c->center.y(), side ? c->z_max : c->z_min) +
@@ -184,7 +183,8 @@ std::vector<Primitive> testPrimitives() {
       make("floor", Floor{Vector2d(-0.6, -0.5), Vector2d(0.6, 0.5), 0.2}),
       make("cylinder", Cylinder{Vector2d(0.5, -0.3), 0.4, 0.2, 2.0}),
       make("box", Box{Vector3d(1, 2, 1), Vector3d(1.0, 0.6, 1.4), 30 * kDeg}),
-      make("ring_tilted", Ring{Vector3d(0, 0, 1.5), axisFromYawPitch(40 * kDeg, 25 * kDeg), 0.5, 0.1}),
+      make("ring_tilted",
+           Ring{Vector3d(0, 0, 1.5), axisFromYawPitch(40 * kDeg, 25 * kDeg), 0.5, 0.1}),
       make("ring_fat", Ring{Vector3d(0.3, -0.2, 1.0), Vector3d(0, 0, 2), 0.3, 0.3}),
       make("gate", g1),
       make("gate_posts", g2),
@@ -304,8 +304,8 @@ TEST_P(PerPrimitive, RaycastAgreesWithDistanceField) {
     }
     if (!hit.hit) {
       ++misses;
-      EXPECT_GT(minDistanceAlong(w, o, d, 10.0), -1e-9) << prim.id << " missed " << o.transpose()
-                                                          << " -> " << d.transpose();
+      EXPECT_GT(minDistanceAlong(w, o, d, 10.0), -1e-9)
+          << prim.id << " missed " << o.transpose() << " -> " << d.transpose();
       continue;
     }
     ++hits;
@@ -313,13 +313,15 @@ TEST_P(PerPrimitive, RaycastAgreesWithDistanceField) {
     EXPECT_NEAR((hit.point - (o + hit.range * d)).norm(), 0.0, 1e-12);
     const WorldDistance s = w.signedDistance(hit.point);
     worst_surface = std::max(worst_surface, std::abs(s.distance));
-    EXPECT_LT(std::abs(s.distance), 1e-6) << prim.id << " " << o.transpose() << " -> " << d.transpose();
+    EXPECT_LT(std::abs(s.distance), 1e-6)
+        << prim.id << " " << o.transpose() << " -> " << d.transpose();
     EXPECT_GT(minDistanceAlong(w, o, d, hit.range - 1e-6), -1e-9) << prim.id;
     EXPECT_NEAR(hit.normal.norm(), 1.0, 1e-9);
     EXPECT_LE(hit.normal.dot(d), 1e-9);
     // Just off a face the field's gradient is that face's normal (edges aside, where either face's
     // normal is right).
-    normals_agree += hit.normal.dot(w.signedDistance(hit.point + 1e-3 * hit.normal).gradient) > 0.999;
+    normals_agree +=
+        hit.normal.dot(w.signedDistance(hit.point + 1e-3 * hit.normal).gradient) > 0.999;
   }
   EXPECT_GT(hits, 300);
   EXPECT_GE(normals_agree, hits * 98 / 100) << prim.id;
@@ -462,8 +464,8 @@ World clutter(std::uint32_t seed) {
   for (int i = 0; i < 300; ++i)
     w.add(make(name("c", i), Cylinder{Vector2d(x(rng), x(rng)), 0.3 * s(rng), 0.0, z(rng)}));
   for (int i = 0; i < 60; ++i)
-    w.add(make(name("b", i), Box{Vector3d(x(rng), x(rng), z(rng)),
-                                            Vector3d(s(rng), s(rng), s(rng)), a(rng)}));
+    w.add(make(name("b", i),
+               Box{Vector3d(x(rng), x(rng), z(rng)), Vector3d(s(rng), s(rng), s(rng)), a(rng)}));
   for (int i = 0; i < 30; ++i)
     w.add(make(name("r", i),
                Ring{Vector3d(x(rng), x(rng), z(rng)), axisFromYawPitch(a(rng), 0.4 * a(rng)),
@@ -477,7 +479,7 @@ World clutter(std::uint32_t seed) {
     g.posts = i % 2 == 0;
     w.add(make(name("g", i), g));
   }
-  w.add(make("big", Box{Vector3d(15, 15, 4.5), Vector3d(40, 2, 0.2), 0.3}));  // beyond the bounds
+  w.add(make("big", Box{Vector3d(15, 15, 4.5), Vector3d(40, 2, 0.2), 0.3}));   // beyond the bounds
   w.add(make("out", Cylinder{Vector2d(-0.5, 10), 1.0, 0.0, 3.0}));             // beyond the bounds
   w.add(make("slab", Box{Vector3d(12, 18, 0.1), Vector3d(12, 9, 0.2), 0.0}));  // > 64 cells
   return w;
@@ -532,18 +534,19 @@ TEST(World, ViewRaysMatchTheWorldsRaycast) {
   k.cy = 57.8;
   const Vector3d inside = w.primitiveBounds(w.find("c0")).min.cwiseMax(Vector3d(0, 0, 0)) * 0.5 +
                           w.primitiveBounds(w.find("c0")).max * 0.5;
-  const std::vector<Vector3d> origins{{2, 15, 1.2}, {15, 15, 4.8}, inside, {-2, 12, 1.0}, {15, 3, 0.4}};
+  const std::vector<Vector3d> origins{
+      {2, 15, 1.2}, {15, 15, 4.8}, inside, {-2, 12, 1.0}, {15, 3, 0.4}};
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> ua(-3.2, 3.2);
   int hits = 0, rays = 0;
   for (std::size_t o = 0; o < origins.size(); ++o) {
     for (int turn = 0; turn < 3; ++turn) {
       // camera z forward, x right, y down, turned by a random yaw, pitch and roll
-      const Eigen::Matrix3d R =
-          (Eigen::AngleAxisd(ua(rng), Vector3d::UnitZ()) * Eigen::AngleAxisd(0.3 * ua(rng), Vector3d::UnitY()) *
-           Eigen::AngleAxisd(0.2 * ua(rng), Vector3d::UnitX()))
-              .toRotationMatrix() *
-          (Eigen::Matrix3d() << 0, 0, 1, -1, 0, 0, 0, -1, 0).finished();
+      const Eigen::Matrix3d R = (Eigen::AngleAxisd(ua(rng), Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(0.3 * ua(rng), Vector3d::UnitY()) *
+                                 Eigen::AngleAxisd(0.2 * ua(rng), Vector3d::UnitX()))
+                                    .toRotationMatrix() *
+                                (Eigen::Matrix3d() << 0, 0, 1, -1, 0, 0, 0, -1, 0).finished();
       const double build_range = turn == 2 ? 1e9 : 12.0;
       const ViewRays view(w, origins[o], R, k, build_range);
       for (int v = -2; v < k.height + 2; ++v)
@@ -553,7 +556,8 @@ TEST(World, ViewRaysMatchTheWorldsRaycast) {
           const double range = (u + 3 * v) % 13 == 0 ? 20.0 : (turn == 2 ? 1e9 : 12.0);
           const RayHit a = view.raycast(d, range), b = w.raycast(origins[o], d, range);
           ++rays;
-          ASSERT_EQ(a.hit, b.hit) << "origin " << o << " turn " << turn << " pixel " << u << ", " << v;
+          ASSERT_EQ(a.hit, b.hit) << "origin " << o << " turn " << turn << " pixel " << u << ", "
+                                  << v;
           if (!a.hit) continue;
           ++hits;
           ASSERT_NEAR(a.range, b.range, 1e-9);
@@ -593,8 +597,8 @@ TEST(World, RaycastCostPerRay) {
       hits += w.raycast(o, d, 10.0).hit;
     }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::cout << W << " x " << H << " rays in a world of " << w.size() << " primitives: " << s * 1e3 << " ms, "
-            << s * 1e9 / (W * H) << " ns per ray, " << hits << " hits\n";
+  std::cout << W << " x " << H << " rays in a world of " << w.size() << " primitives: " << s * 1e3
+            << " ms, " << s * 1e9 / (W * H) << " ns per ray, " << hits << " hits\n";
   EXPECT_GT(hits, W * H / 4);
 }
 
@@ -674,11 +678,15 @@ TEST(World, IsADistanceFieldAndValidatesPrimitives) {
     }
     return std::string();
   };
-  EXPECT_EQ(message(make("c", Cylinder{Vector2d(0, 0), -1, 0, 1})), "cylinder 'c': radius must be positive");
-  EXPECT_EQ(message(make("r", Ring{Vector3d::Zero(), Vector3d::Zero(), 0.5, 0.1})), "ring 'r': normal must not be zero");
-  EXPECT_EQ(message(make("", Box{Vector3d::Zero(), Vector3d::Ones(), 0})), "box '': id must not be empty");
+  EXPECT_EQ(message(make("c", Cylinder{Vector2d(0, 0), -1, 0, 1})),
+            "cylinder 'c': radius must be positive");
+  EXPECT_EQ(message(make("r", Ring{Vector3d::Zero(), Vector3d::Zero(), 0.5, 0.1})),
+            "ring 'r': normal must not be zero");
+  EXPECT_EQ(message(make("", Box{Vector3d::Zero(), Vector3d::Ones(), 0})),
+            "box '': id must not be empty");
   EXPECT_EQ(message(make("b", Box{Vector3d::Zero(), Vector3d::Ones(), 0})), "");
-  EXPECT_EQ(message(make("b", Box{Vector3d::Zero(), Vector3d::Ones(), 0})), "box 'b': duplicate id");
+  EXPECT_EQ(message(make("b", Box{Vector3d::Zero(), Vector3d::Ones(), 0})),
+            "box 'b': duplicate id");
   // A ring's normal is stored normalised.
   message(make("r2", Ring{Vector3d::Zero(), Vector3d(0, 0, 3), 0.5, 0.1}));
   EXPECT_NEAR(std::get<Ring>(v.primitive(v.find("r2")).shape).normal.z(), 1.0, 1e-15);

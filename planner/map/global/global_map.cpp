@@ -31,12 +31,15 @@ void checkConfig(const GlobalMapConfig& c) {
   const auto probability = [](double p) { return std::isfinite(p) && p > 0.0 && p < 1.0; };
   if (!(std::isfinite(c.resolution) && c.resolution > 0.0))
     throw std::invalid_argument("GlobalMapConfig.resolution: must be positive");
-  if (!std::isfinite(c.downsample_leaf)) throw std::invalid_argument("GlobalMapConfig.downsample_leaf: must be finite");
-  if (!std::isfinite(c.max_range)) throw std::invalid_argument("GlobalMapConfig.max_range: must be finite");
+  if (!std::isfinite(c.downsample_leaf))
+    throw std::invalid_argument("GlobalMapConfig.downsample_leaf: must be finite");
+  if (!std::isfinite(c.max_range))
+    throw std::invalid_argument("GlobalMapConfig.max_range: must be finite");
   if (!probability(c.prob_hit) || !probability(c.prob_miss) || !probability(c.clamp_min) ||
       !probability(c.clamp_max) || !probability(c.occupancy_threshold))
     throw std::invalid_argument("GlobalMapConfig: probabilities must lie in (0, 1)");
-  if (!(c.clamp_min < c.clamp_max)) throw std::invalid_argument("GlobalMapConfig: clamp_min must be below clamp_max");
+  if (!(c.clamp_min < c.clamp_max))
+    throw std::invalid_argument("GlobalMapConfig: clamp_min must be below clamp_max");
 }
 
 // A .bt stream after checking: the header values, and where in `text` the node data (exactly
@@ -52,8 +55,10 @@ struct CheckedBinaryTree {
 // Walks the node encoding of OccupancyOcTreeBase::writeBinaryNode (two bytes per inner node, two
 // bits per child: 01 occupied leaf, 10 free leaf, 11 inner node, 00 absent), in its order, without
 // building anything; returns the number of bytes the tree takes and counts its nodes.
-std::size_t checkNodes(const std::string& data, std::size_t pos, unsigned depth, std::size_t& nodes) {
-  if (pos + 2 > data.size()) throw std::runtime_error("not a valid OctoMap binary tree: the node data is truncated");
+std::size_t checkNodes(const std::string& data, std::size_t pos, unsigned depth,
+                       std::size_t& nodes) {
+  if (pos + 2 > data.size())
+    throw std::runtime_error("not a valid OctoMap binary tree: the node data is truncated");
   const std::array<unsigned char, 2> bytes{static_cast<unsigned char>(data[pos]),
                                            static_cast<unsigned char>(data[pos + 1])};
   pos += 2;
@@ -90,7 +95,8 @@ CheckedBinaryTree checkBinaryTree(std::istream& in) {
   if (text.empty()) throw std::runtime_error("not an OctoMap binary tree: the stream is empty");
   static const std::string kFirstLine = "# Octomap OcTree binary file";
   if (text.compare(0, kFirstLine.size(), kFirstLine) != 0)
-    throw std::runtime_error("not an OctoMap binary tree: the first line is not '" + kFirstLine + "'");
+    throw std::runtime_error("not an OctoMap binary tree: the first line is not '" + kFirstLine +
+                             "'");
   constexpr std::size_t kMaxHeader = 1 << 16;  // OctoMap writes about 150 bytes
   std::istringstream header(text.substr(0, kMaxHeader));
   std::string line;
@@ -107,7 +113,8 @@ CheckedBinaryTree checkBinaryTree(std::istream& in) {
     if (token == "id") {
       header >> tree.id;
     } else if (token == "res") {
-      if (!(header >> tree.resolution)) throw std::runtime_error("not a valid OctoMap binary tree: 'res' is not a number");
+      if (!(header >> tree.resolution))
+        throw std::runtime_error("not a valid OctoMap binary tree: 'res' is not a number");
     } else if (token == "size") {
       long long size = -1;
       if (!(header >> size) || size < 0 || size > std::numeric_limits<unsigned>::max())
@@ -119,24 +126,30 @@ CheckedBinaryTree checkBinaryTree(std::istream& in) {
     }
   }
   if (!have_data)
-    throw std::runtime_error("not a valid OctoMap binary tree: no 'data' line ends the header (in its first 64 KiB)");
-  if (tree.id.empty()) throw std::runtime_error("not a valid OctoMap binary tree: the header has no 'id'");
-  if (!have_size) throw std::runtime_error("not a valid OctoMap binary tree: the header has no 'size'");
+    throw std::runtime_error(
+        "not a valid OctoMap binary tree: no 'data' line ends the header (in its first 64 KiB)");
+  if (tree.id.empty())
+    throw std::runtime_error("not a valid OctoMap binary tree: the header has no 'id'");
+  if (!have_size)
+    throw std::runtime_error("not a valid OctoMap binary tree: the header has no 'size'");
   if (!(std::isfinite(tree.resolution) && tree.resolution > 0.0))
-    throw std::runtime_error("not a valid OctoMap binary tree: 'res' must be a positive resolution");
+    throw std::runtime_error(
+        "not a valid OctoMap binary tree: 'res' must be a positive resolution");
   if (header.good())
     tree.data_begin = static_cast<std::size_t>(header.tellg());
   else if (text.size() <= kMaxHeader)
     tree.data_begin = text.size();  // the stream ends with the 'data' line
   else
-    throw std::runtime_error("not a valid OctoMap binary tree: no 'data' line ends the header (in its first 64 KiB)");
+    throw std::runtime_error(
+        "not a valid OctoMap binary tree: no 'data' line ends the header (in its first 64 KiB)");
   tree.data_end = tree.data_begin;
   if (tree.size > 0) {
     std::size_t nodes = 1;  // the root
     tree.data_end = checkNodes(text, tree.data_begin, 0, nodes);
     if (nodes != tree.size)
-      throw std::runtime_error("not a valid OctoMap binary tree: the header says " + std::to_string(tree.size) +
-                               " nodes, the data holds " + std::to_string(nodes));
+      throw std::runtime_error("not a valid OctoMap binary tree: the header says " +
+                               std::to_string(tree.size) + " nodes, the data holds " +
+                               std::to_string(nodes));
   }
   return tree;
 }
@@ -162,8 +175,8 @@ struct GlobalMap::Impl {
   }
 
   bool inBounds(const Eigen::Vector3f& p) const {
-    return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()) && std::abs(p.x()) < bound &&
-           std::abs(p.y()) < bound && std::abs(p.z()) < bound;
+    return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()) &&
+           std::abs(p.x()) < bound && std::abs(p.y()) < bound && std::abs(p.z()) < bound;
   }
 
   // Calls f(node iterator) for every occupied leaf (pruned leaves included, at their own size).
@@ -183,7 +196,8 @@ GlobalMap::InsertStats GlobalMap::insertScan(const std::vector<Eigen::Vector3f>&
                                              const Eigen::Vector3d& origin) {
   InsertStats stats;
   stats.input_points = points_world.size();
-  if (!impl_->inBounds(origin.cast<float>())) throw std::invalid_argument("GlobalMap::insertScan: origin outside the map");
+  if (!impl_->inBounds(origin.cast<float>()))
+    throw std::invalid_argument("GlobalMap::insertScan: origin outside the map");
 
   auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   cloud->reserve(points_world.size());
@@ -207,12 +221,14 @@ GlobalMap::InsertStats GlobalMap::insertScan(const std::vector<Eigen::Vector3f>&
   scan.reserve(filtered.size());
   for (const pcl::PointXYZ& p : filtered.points) scan.push_back(p.x, p.y, p.z);
   const double max_range = impl_->config.max_range > 0.0 ? impl_->config.max_range : -1.0;
-  // Rays are cast per scan with duplicate cells merged (OctoMap's computeUpdate). lazy_eval = false:
-  // inner nodes are updated and pruned on the way, so queries and iterators stay exact and free
-  // space stays compact; lazy_eval + updateInnerOccupancy() walks the whole tree per scan and never
-  // prunes (measured over 120 scans: 4.5x the nodes, the last scan 5x slower). discretize = false:
-  // with downsample_leaf >= resolution the voxel grid leaves about one end point per leaf already.
-  impl_->tree.insertPointCloud(scan, toOcto(origin), max_range, /*lazy_eval=*/false, /*discretize=*/false);
+  // Rays are cast per scan with duplicate cells merged (OctoMap's computeUpdate). lazy_eval =
+  // false: inner nodes are updated and pruned on the way, so queries and iterators stay exact and
+  // free space stays compact; lazy_eval + updateInnerOccupancy() walks the whole tree per scan and
+  // never prunes (measured over 120 scans: 4.5x the nodes, the last scan 5x slower). discretize =
+  // false: with downsample_leaf >= resolution the voxel grid leaves about one end point per leaf
+  // already.
+  impl_->tree.insertPointCloud(scan, toOcto(origin), max_range, /*lazy_eval=*/false,
+                               /*discretize=*/false);
   return stats;
 }
 
@@ -229,7 +245,8 @@ void GlobalMap::insertOccupied(const std::vector<Eigen::Vector3f>& points_world)
 void GlobalMap::writeBinary(std::ostream& out) const {
   // The const variant: the maximum-likelihood tree as it is (writeBinary would first prune and
   // threshold the map itself).
-  if (!impl_->tree.writeBinaryConst(out)) throw std::runtime_error("cannot write the OctoMap binary tree");
+  if (!impl_->tree.writeBinaryConst(out))
+    throw std::runtime_error("cannot write the OctoMap binary tree");
 }
 
 GlobalMap GlobalMap::readBinary(std::istream& in) {
@@ -239,8 +256,8 @@ GlobalMap GlobalMap::readBinary(std::istream& in) {
   GlobalMap map(config);
   // Hand OctoMap a canonical header (resolution at full precision) followed by the checked data.
   std::ostringstream header;
-  header << "# Octomap OcTree binary file\nid " << checked.id << "\nsize " << checked.size << "\nres "
-         << std::setprecision(17) << checked.resolution << "\ndata\n";
+  header << "# Octomap OcTree binary file\nid " << checked.id << "\nsize " << checked.size
+         << "\nres " << std::setprecision(17) << checked.resolution << "\ndata\n";
   std::string canonical = header.str();
   canonical.append(checked.text, checked.data_begin, checked.data_end - checked.data_begin);
   checked.text = std::string();
@@ -254,7 +271,8 @@ GlobalMap GlobalMap::readBinary(std::istream& in) {
 
 std::size_t GlobalMap::occupiedCount() const {
   std::size_t count = 0;
-  impl_->forOccupiedLeaves([&](const auto& it) { count += std::size_t{1} << (3 * (kTreeDepth - it.getDepth())); });
+  impl_->forOccupiedLeaves(
+      [&](const auto& it) { count += std::size_t{1} << (3 * (kTreeDepth - it.getDepth())); });
   return count;
 }
 
@@ -284,7 +302,8 @@ std::vector<Eigen::Vector3f> GlobalMap::occupiedVoxelCenters() const {
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j)
         for (int k = 0; k < n; ++k)
-          centers.emplace_back(static_cast<float>(c.x() + corner + i * res), static_cast<float>(c.y() + corner + j * res),
+          centers.emplace_back(static_cast<float>(c.x() + corner + i * res),
+                               static_cast<float>(c.y() + corner + j * res),
                                static_cast<float>(c.z() + corner + k * res));
   });
   return centers;
@@ -319,7 +338,8 @@ std::vector<DisplayVoxel> GlobalMap::occupiedForDisplay(std::size_t max_voxels) 
     return voxels;
   }
   voxels.reserve(leaves_above + inner_at[depth]);
-  for (auto it = tree.begin_leafs(static_cast<unsigned char>(depth)), end = tree.end_leafs(); it != end; ++it) {
+  for (auto it = tree.begin_leafs(static_cast<unsigned char>(depth)), end = tree.end_leafs();
+       it != end; ++it) {
     if (!tree.isNodeOccupied(*it)) continue;
     const octomap::point3d c = it.getCoordinate();
     voxels.push_back({Eigen::Vector3f(c.x(), c.y(), c.z()), static_cast<float>(it.getSize())});

@@ -13,10 +13,10 @@
 namespace gpa::map {
 
 struct GlobalMapConfig {
-  double resolution = 0.1;        // m, OcTree leaf size
-  double downsample_leaf = 0.1;   // m, PCL VoxelGrid leaf applied to each scan before insertion
-  double max_range = 4.5;         // m, rays longer than this are truncated (free up to the range)
-  double prob_hit = 0.7;          // OctoMap sensor model (its defaults)
+  double resolution = 0.1;       // m, OcTree leaf size
+  double downsample_leaf = 0.1;  // m, PCL VoxelGrid leaf applied to each scan before insertion
+  double max_range = 4.5;        // m, rays longer than this are truncated (free up to the range)
+  double prob_hit = 0.7;         // OctoMap sensor model (its defaults)
   double prob_miss = 0.4;
   double clamp_min = 0.1192;
   double clamp_max = 0.971;
@@ -41,7 +41,8 @@ class GlobalMap {
   };
   // One scan: world points seen from `origin` (the camera centre): downsampled, then inserted
   // with OctoMap's raycasting (free along each ray, occupied at its end).
-  InsertStats insertScan(const std::vector<Eigen::Vector3f>& points_world, const Eigen::Vector3d& origin);
+  InsertStats insertScan(const std::vector<Eigen::Vector3f>& points_world,
+                         const Eigen::Vector3d& origin);
   // Prior points marked occupied directly (no raycasting), e.g. from a PCD file.
   void insertOccupied(const std::vector<Eigen::Vector3f>& points_world);
 
@@ -53,7 +54,8 @@ class GlobalMap {
   std::size_t occupiedCount() const;  // occupied leaves
   double resolution() const;
   bool isOccupied(const Eigen::Vector3d& p) const;  // false for free and unknown
-  std::vector<Eigen::Vector3f> occupiedVoxelCenters() const;  // every occupied leaf, full resolution
+  std::vector<Eigen::Vector3f> occupiedVoxelCenters()
+      const;  // every occupied leaf, full resolution
   // The occupied voxels for display, at most max_voxels: the finest tree depth whose occupied
   // voxel count fits (an inner node counts as occupied when any child is).
   std::vector<DisplayVoxel> occupiedForDisplay(std::size_t max_voxels) const;
