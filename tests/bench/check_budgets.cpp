@@ -26,8 +26,13 @@
 
 namespace {
 
-// BM_MachineSpeed's fastest repetition on the reference machine (CPU time, ms).
-constexpr double kReferenceMachineSpeedMs = 1.0;
+// BM_MachineSpeed's fastest repetition on the reference machine (CPU time, ms): the fastest of
+// four quiet runs there (0.910-0.987 ms).
+constexpr double kReferenceMachineSpeedMs = 0.91;
+// A machine-scaled budget compares two minima, each within about 5 % of its true value on a
+// quiet machine (BM_MachineSpeed's and BM_TopologicalPath's spread over repeated runs): the
+// gate allows the ratio that much noise, so it fails on a regression, not on a draw.
+constexpr double kRatioNoise = 1.10;
 
 struct Figure {
   double real_ns = -1.0;    // fastest repetition's real time per iteration
@@ -101,9 +106,12 @@ class Checker {
     const Figure* k = need(name);
     if (!k) return -1.0;
     const double nominal_ns = kReferenceMachineSpeedMs * 1e6;
-    std::printf("%-5s %-6s %s: %.3f ms of CPU, %.2fx the reference machine's %.3f ms\n", "info", "",
-                name.c_str(), k->cpu_ns * 1e-6, k->cpu_ns / nominal_ns, nominal_ns * 1e-6);
-    return k->cpu_ns / nominal_ns;
+    std::printf(
+        "%-5s %-6s %s: %.3f ms of CPU, %.2fx the reference machine's %.3f ms; machine factor %.2f "
+        "(%.0f %% allowed for noise)\n",
+        "info", "", name.c_str(), k->cpu_ns * 1e-6, k->cpu_ns / nominal_ns, nominal_ns * 1e-6,
+        k->cpu_ns / nominal_ns * kRatioNoise, (kRatioNoise - 1.0) * 100.0);
+    return k->cpu_ns / nominal_ns * kRatioNoise;
   }
 
   int passed() const { return passed_; }
@@ -144,7 +152,7 @@ void checkMinco(Checker& c) {
   for (int M : {20, 40}) {
     const Figure* band = c.need("BM_MincoEvalGrad/" + std::to_string(M));
     const Figure* dense = c.need("BM_MincoDenseReference/" + std::to_string(M));
-    const double budget = M == 20 ? 4.0 : 10.0;
+    const double budget = 10.0;
     if (band && dense) {
       const double r = dense->cpu_ns / band->cpu_ns;
       c.gate(r >= budget,
@@ -207,14 +215,14 @@ void checkRender(Checker& c) {
   const Figure* pair2 = c.need("BM_RenderFrames/2");
   if (naive && view) {
     const double r = naive->cpu_ns / view->cpu_ns;
-    c.gate(r >= 0.0, format("one frame's primary rays through World::raycast are %.1fx slower than "
-                            "through ViewRays (budget >= 0x)",
+    c.gate(r >= 2.5, format("one frame's primary rays through World::raycast are %.1fx slower than "
+                            "through ViewRays (budget >= 2.5x)",
                             r));
   }
   if (naive && pair1) {
     const double r = pair1->cpu_ns / naive->cpu_ns;
-    c.gate(r <= 0.0, format("a depth + FPV frame pair on one thread costs %.2fx one frame's "
-                            "primary rays through World::raycast (budget <= 0x)",
+    c.gate(r <= 1.3, format("a depth + FPV frame pair on one thread costs %.2fx one frame's "
+                            "primary rays through World::raycast (budget <= 1.3x)",
                             r));
   }
   if (pair2)

@@ -124,7 +124,9 @@ TEST(CheckBudgets, MachineSpeedScalesBudgetsWithoutPeer) {
   const Result busy = check(topology(1.5, 1.3));
   EXPECT_EQ(busy.status, 0) << busy.out;
   EXPECT_NE(busy.out.find("1.50x the reference machine"), std::string::npos) << busy.out;
-  // The same 1.3 ms on a machine as fast as the reference is over.
+  // On a machine as fast as the reference, 1.05 ms is within the ratio's noise; 1.3 ms is over.
+  const Result noise = check(topology(1.0, 1.05));
+  EXPECT_EQ(noise.status, 0) << noise.out;
   const Result quiet = check(topology(1.0, 1.3));
   EXPECT_EQ(quiet.status, 1) << quiet.out;
   EXPECT_NE(quiet.out.find("budgets: 0 passed, 5 failed"), std::string::npos) << quiet.out;
