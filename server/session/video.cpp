@@ -1,0 +1,93 @@
+#include "server/session/video.hpp"
+
+#include <cmath>
+#include <utility>
+
+#include "hardware/sim/renderer.hpp"
+#include "server/session/jpeg.hpp"
+
+namespace gpa::session {
+
+FpvAnnotations annotate(const FrameRequest& r, const geometry::CameraModel& fpv) {
+  const Eigen::Isometry3d camera_from_world =
+      (r.pose.worldFromBody() * fpv.body_from_camera).inverse();
+  auto project = [&](const Eigen::Vector3d& w) -> std::optional<Eigen::Vector2d> {
+    Eigen::Vector2d px;
+    if (!fpv.project(camera_from_world * w, px)) return std::nullopt;
+    return px;
+  };
+  FpvAnnotations a;
+  if (r.raw_gaze) {
+    a.raw_gaze = r.raw_gaze->pixel;
+    a.raw_confidence = r.raw_gaze->confidence;
+  }
+  if (r.fixation.state != intent::GazeState::kLost) {
+    a.fixation = r.fixation.pixel;
+    a.fixation_state = intent::toString(r.fixation.state);
+    a.fixation_support = r.fixation.support;
+    a.fixation_window = r.fixation_window;
+  }
+  for (const Eigen::Vector3d& w : r.waypoints) {
+    if (auto px = project(w)) a.waypoints.push_back(*px);
+  }
+  if (r.local_target) a.local_target = project(*r.local_target);
+  std::vector<Eigen::Vector2d> piece;
+  for (const Eigen::Vector3d& w : r.trajectory) {
+    if (auto px = project(w); px && std::abs(px->x()) < 4 * fpv.intrinsics.width &&
+                              std::abs(px->y()) < 4 * fpv.intrinsics.height) {
+      piece.push_back(*px);
+    } else if (!piece.empty()) {
+      a.trajectory.push_back(std::move(piece));
+      piece.clear();
+    }
+  }
+  if (!piece.empty()) a.trajectory.push_back(std::move(piece));
+  return a;
+}
+
+VideoThread::VideoThread(const SessionConfig& config, const Sink& sink)
+    : fpv_(config.fpv_camera),
+      jpeg_quality_(config.jpeg_quality),
+      render_threads_(config.render_threads),
+      sink_(sink),
+      thread_([this] { loop(); }) {}
+
+VideoThread::~VideoThread() {
+  {
+    std::lock_guard lock(mutex_);
+    quit_ = true;
+  }
+  wake_.notify_all();
+  thread_.join();
+}
+
+void VideoThread::submit(FrameRequest request) {
+  {
+    std::lock_guard lock(mutex_);
+    request_ = std::move(request);  // newest wins: a frame not yet begun is replaced
+  }
+  wake_.notify_one();
+}
+
+void VideoThread::loop() {
+  sim::RenderConfig render;
+  render.threads = render_threads_;
+  for (;;) {
+    FrameRequest r;
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [&] { return quit_ || request_.has_value(); });
+      if (quit_) return;
+      r = std::move(*request_);
+      request_.reset();
+    }
+    const link::RgbImage image = sim::renderFpv(r.scenario->world, fpv_, r.pose, {}, render);
+    std::string jpeg = encodeJpeg(image, jpeg_quality_);
+    const FpvAnnotations a = annotate(r, fpv_);  // projected with the frame's own pose
+    sink_(Topic::kFpvImage, r.ns, compressedImageJson(r.ns, "fpv", jpeg));
+    sink_(Topic::kFpvAnnotations, r.ns, imageAnnotationsJson(r.ns, a));
+    ++frames_;
+  }
+}
+
+}  // namespace gpa::session
