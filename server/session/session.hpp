@@ -1,33 +1,33 @@
-// One live flight for gpa-server (DESIGN.md, "Threads and time"): the scenario's world, the
-// simulated vehicle and depth camera, and the onboard runtime, driven by a pilot's gaze and
-// throttle that arrive from the network, with everything a console shows streamed out as JSON
-// messages of the channels below.
+// One live flight for gpa-server: the scenario's world, the simulated vehicle and depth camera,
+// and the onboard runtime, driven by a pilot's gaze and throttle that arrive from the network,
+// with everything a console shows streamed out as JSON messages of the channels below.
 //
 // Threads. The control thread owns the flight: it steps the vehicle's physics and the runtime's
 // 100 Hz tick on the simulation clock, paced to the wall clock (real time) or as fast as the CPU
 // allows (fast). Pacing the simulation clock, instead of reading the wall clock, keeps the
 // flight's physics exact even when a tick runs late (a replan, a depth frame): the simulated
-// drone waits for its pilot computer, which is what the real one cannot do, so the real hardware
-// link (later) runs the planner off the control thread; here the late tick is caught up and
-// counted (overruns). The mapper thread feeds the global map (OctoMap, planner/map/global) with
-// the newest depth frame a few times a second, for the scene's voxels. The video thread renders and
+// drone waits for its pilot computer, which a real drone cannot do (there the planner must run
+// off the control thread); here the late tick is caught up and counted (overruns). The mapper
+// thread (mapper.hpp) feeds the global map (OctoMap, planner/map/global) with the newest depth
+// frame a few times a second, for the scene's voxels. The video thread (video.hpp) renders and
 // JPEG-encodes the FPV frames the control thread asks for (newest wins: a frame not yet begun is
-// replaced by a newer one), so video never delays the loop. Inputs (gaze, throttle) and commands
-// come from any thread through small mutexed slots, stamped with the simulation clock as they
-// arrive.
+// replaced by a newer one), so video never delays the loop. Inputs (gaze, throttle, sticks:
+// pilot_inputs.hpp) and commands come from any thread through small mutexed slots, stamped with
+// the simulation clock as they arrive.
 //
-// The simulated depth camera delivers whole millimetres, as a D435's 16-bit z16 stream does, so a
-// replan snapshot's depth PNG holds the very image the planner saw.
+// The simulated depth camera delivers whole millimetres (millimetre_depth.hpp), as a D435's
+// 16-bit z16 stream does, so a replan snapshot's depth PNG (snapshot.hpp) holds the very image
+// the planner saw.
 //
 // A flight ends by itself 0.5 s after the course is done and the goal reached
 // (eval::finishTime), or when its time limit passes: its state becomes finished (the clock stands
 // still, the drone holds), a "flight" event tells how, and onFlightEnd's callback gets its
-// report. The trace eval::computeMetrics needs is recorded as it flies (every tick, every
-// successful replan with the course element it was made for, the pose at every FPV frame).
+// report (report.hpp). The trace eval::computeMetrics needs is recorded as it flies (every tick,
+// every successful replan with the course element it was made for, the pose at every FPV frame).
 //
-// Output goes through the Sink: one call per message, from the control or the video thread, with
-// the time the message describes (capture time, ns since the epoch: the flight's start on the
-// wall clock plus its simulation time).
+// Output goes through the Sink (publishers.hpp): one call per message, from the control or the
+// video thread, with the time the message describes (capture time, ns since the epoch: the
+// flight's start on the wall clock plus its simulation time).
 #pragma once
 
 #include <cstdint>
