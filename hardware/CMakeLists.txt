@@ -1,12 +1,18 @@
-# libgpa_hardware: everything that touches the world, behind the interfaces of link/ (DESIGN.md).
-# sim/ is the embedded CPU simulator. Depends on the planner's types only (geometry, intent,
-# traj); never on server/.
+# libgpa_json: reading parsed JSON field by field, with the field's path in every error
+# (json/field_reader.hpp). Its header includes nlohmann-json's forward declarations only.
+add_library(gpa_json STATIC ${CMAKE_CURRENT_SOURCE_DIR}/json/field_reader.cpp)
+target_include_directories(gpa_json PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gpa_json PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+# libgpa_hardware: everything that touches the world, behind the interfaces of link/. sim/ is the
+# embedded CPU simulator. Depends on the planner's types only (geometry, intent, traj); never on
+# server/.
 file(GLOB hardware_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/link/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp)
 add_library(gpa_hardware STATIC ${hardware_sources})
 target_include_directories(gpa_hardware PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gpa_hardware PUBLIC gpa_planner PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(gpa_hardware PUBLIC gpa_planner PRIVATE gpa_json nlohmann_json::nlohmann_json)
 # The scenarios' default location (sim/scenario.cpp); the environment variable GPA_ASSETS_DIR
 # overrides it at run time.
 target_compile_definitions(gpa_hardware PRIVATE GPA_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")

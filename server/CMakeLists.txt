@@ -17,7 +17,7 @@ target_compile_definitions(gpa_mapio PRIVATE ${PCL_DEFINITIONS})
 # its .cpp; the session's report types are plain structs (headers only, no link to gpa_server).
 add_library(gpa_training STATIC training/training.cpp)
 target_include_directories(gpa_training PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gpa_training PUBLIC gpa_planner gpa_hardware PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(gpa_training PUBLIC gpa_planner gpa_hardware PRIVATE gpa_json nlohmann_json::nlohmann_json)
 
 file(GLOB GPA_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plan/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/session/*.cpp
@@ -25,7 +25,7 @@ file(GLOB GPA_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plan/
 add_library(gpa_server STATIC ${GPA_SERVER_SOURCES})
 target_include_directories(gpa_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gpa_server PUBLIC gpa_planner gpa_hardware gpa_mapio gpa_training
-  PRIVATE nlohmann_json::nlohmann_json Boost::headers Threads::Threads spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE gpa_json nlohmann_json::nlohmann_json Boost::headers Threads::Threads spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(gpa_server SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_executable(gpa-plan gpa_plan_main.cpp)

@@ -1,160 +1,78 @@
 #include "hardware/sim/scenario.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
-#include <numbers>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <random>
 #include <sstream>
+#include <string_view>
+
+#include "hardware/json/field_reader.hpp"
 
 namespace gpa::sim {
 namespace {
 
+using fields::Field;
 using nlohmann::json;
 using Vec2 = Eigen::Vector2d;
 using Vec3 = Eigen::Vector3d;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-const std::vector<std::string> kTopLevel = {"$schema", "name",     "description", "bounds",
-                                            "floor",   "start",    "task",        "obstacles",
-                                            "generators", "course"};
+constexpr std::array<std::string_view, 10> kTopLevel = {
+    "$schema", "name", "description", "bounds",     "floor",
+    "start",   "task", "obstacles",   "generators", "course"};
+// The fields every obstacle may have, whatever its kind.
+constexpr std::array<std::string_view, 4> kCommonObstacleFields = {"id", "kind", "color",
+                                                                   "surprise"};
 
-// A JSON value with its field path, for messages of the form "<file>: <path>: <problem>".
-class Node {
- public:
-  Node(const json& j, std::string path, const std::string& file)
-      : j_(j), path_(std::move(path)), file_(file) {}
+// [min, max] with 0 < min <= max (or 0 <= min with allow_zero).
+Vec2 range(const Field& f, bool allow_zero = false) {
+  const Vec2 v = f.vec<2>();
+  if (allow_zero ? v(0) < 0.0 : !(v(0) > 0.0))
+    f.fail(allow_zero ? "must not be negative" : "must be positive");
+  if (v(1) < v(0)) f.fail("max must not be below min");
+  return v;
+}
 
-  [[noreturn]] void fail(const std::string& what) const {
-    throw ScenarioError(file_ + ": " + (path_.empty() ? std::string() : path_ + ": ") + what);
-  }
-  const json& value() const { return j_; }
-  const std::string& path() const { return path_; }
-
-  // An object whose keys are all in `allowed`.
-  const Node& object(std::initializer_list<const char*> allowed) const {
-    if (!j_.is_object()) fail("must be an object");
-    for (const auto& [key, v] : j_.items()) {
-      (void)v;
-      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; }))
-        fail("unknown field '" + key + "'");
-    }
-    return *this;
-  }
-  bool has(const char* key) const { return j_.contains(key); }
-  Node operator[](const char* key) const {
-    if (!j_.contains(key)) Node(j_, child(key), file_).fail("missing required field");
-    return Node(j_.at(key), child(key), file_);
-  }
-  Node operator[](std::size_t i) const {
-    return Node(j_.at(i), path_ + "[" + std::to_string(i) + "]", file_);
-  }
-  std::size_t arraySize() const {
-    if (!j_.is_array()) fail("must be an array");
-    return j_.size();
-  }
-
-  double number() const {
-    if (!j_.is_number()) fail("must be a number");
-    const double v = j_.get<double>();
-    if (!std::isfinite(v)) fail("must be finite");
-    return v;
-  }
-  double positive() const {
-    const double v = number();
-    if (!(v > 0.0)) fail("must be positive");
-    return v;
-  }
-  double nonNegative() const {
-    const double v = number();
-    if (v < 0.0) fail("must not be negative");
-    return v;
-  }
-  bool boolean() const {
-    if (!j_.is_boolean()) fail("must be true or false");
-    return j_.get<bool>();
-  }
-  std::string string() const {
-    if (!j_.is_string()) fail("must be a string");
-    return j_.get<std::string>();
-  }
-  std::uint64_t unsignedInteger(std::uint64_t max) const {
-    if (!j_.is_number_integer() || (j_.is_number_integer() && !j_.is_number_unsigned() &&
-                                    j_.get<std::int64_t>() < 0))
-      fail("must be a non-negative integer");
-    const std::uint64_t v = j_.get<std::uint64_t>();
-    if (v > max) fail("must be at most " + std::to_string(max));
-    return v;
-  }
-  template <int N>
-  Eigen::Matrix<double, N, 1> vec() const {
-    if (!j_.is_array() || j_.size() != static_cast<std::size_t>(N))
-      fail("must be an array of " + std::to_string(N) + " numbers");
-    Eigen::Matrix<double, N, 1> v;
-    for (int k = 0; k < N; ++k) v(k) = (*this)[static_cast<std::size_t>(k)].number();
-    return v;
-  }
-  // [min, max] with 0 < min <= max (or 0 <= min with allow_zero).
-  Vec2 range(bool allow_zero = false) const {
-    const Vec2 v = vec<2>();
-    if (allow_zero ? v(0) < 0.0 : !(v(0) > 0.0))
-      fail(allow_zero ? "must not be negative" : "must be positive");
-    if (v(1) < v(0)) fail("max must not be below min");
-    return v;
-  }
-  Eigen::Vector3f color() const {
-    const Vec3 v = vec<3>();
-    if (v.minCoeff() < 0.0 || v.maxCoeff() > 1.0) fail("components must lie in [0, 1]");
-    return v.cast<float>();
-  }
-
-  // Optional fields with their defaults.
-  double number(const char* key, double def) const { return has(key) ? (*this)[key].number() : def; }
-  double positive(const char* key, double def) const {
-    return has(key) ? (*this)[key].positive() : def;
-  }
-  double nonNegative(const char* key, double def) const {
-    return has(key) ? (*this)[key].nonNegative() : def;
-  }
-  bool boolean(const char* key, bool def) const { return has(key) ? (*this)[key].boolean() : def; }
-
- private:
-  std::string child(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
-
-  const json& j_;
-  std::string path_;
-  const std::string& file_;
-};
+Eigen::Vector3f color(const Field& f) {
+  const Vec3 v = f.vec<3>();
+  if (v.minCoeff() < 0.0 || v.maxCoeff() > 1.0) f.fail("components must lie in [0, 1]");
+  return v.cast<float>();
+}
 
 Eigen::Vector3f defaultColor(PrimitiveKind kind) {
   switch (kind) {
-    case PrimitiveKind::kFloor: return {0.45f, 0.45f, 0.42f};
-    case PrimitiveKind::kCylinder: return {0.42f, 0.30f, 0.18f};
-    case PrimitiveKind::kBox: return {0.65f, 0.65f, 0.68f};
-    case PrimitiveKind::kRing: return {1.0f, 0.55f, 0.0f};
-    case PrimitiveKind::kGate: return {0.85f, 0.10f, 0.10f};
+    case PrimitiveKind::kFloor:
+      return {0.45f, 0.45f, 0.42f};
+    case PrimitiveKind::kCylinder:
+      return {0.42f, 0.30f, 0.18f};
+    case PrimitiveKind::kBox:
+      return {0.65f, 0.65f, 0.68f};
+    case PrimitiveKind::kRing:
+      return {1.0f, 0.55f, 0.0f};
+    case PrimitiveKind::kGate:
+      return {0.85f, 0.10f, 0.10f};
   }
   return {0.6f, 0.6f, 0.6f};
 }
 
-Primitive parseObstacle(const Node& o, std::size_t index, const Aabb& bounds) {
-  const std::string kind = o.object({"id", "kind", "color", "surprise", "center", "radius", "z",
-                                     "size", "yaw_deg", "pitch_deg", "normal", "inner_radius",
-                                     "thickness", "inner_width", "inner_height", "bar_thickness",
-                                     "bar_depth", "posts"})["kind"]
-                               .string();
-  // Each kind's own fields; the common ones are id, kind, color, surprise.
-  const auto only = [&o, &kind](std::initializer_list<const char*> own) {
-    for (const auto& [key, v] : o.value().items()) {
-      (void)v;
-      if (key == "id" || key == "kind" || key == "color" || key == "surprise") continue;
-      if (std::none_of(own.begin(), own.end(), [&](const char* a) { return key == a; }))
-        o.fail("unknown field '" + key + "' for a " + kind);
-    }
+Primitive parseObstacle(const Field& o, std::size_t index, const Aabb& bounds) {
+  const std::string kind =
+      o.allowOnly({"id", "kind", "color", "surprise", "center", "radius", "z", "size", "yaw_deg",
+                   "pitch_deg", "normal", "inner_radius", "thickness", "inner_width",
+                   "inner_height", "bar_thickness", "bar_depth", "posts"})["kind"]
+          .string();
+  // Each kind's own fields besides the common ones.
+  const auto only = [&o, &kind](std::initializer_list<std::string_view> own) {
+    std::vector<std::string_view> known(kCommonObstacleFields.begin(), kCommonObstacleFields.end());
+    known.insert(known.end(), own.begin(), own.end());
+    o.allowOnly(known, "for a " + kind);
   };
   Primitive p;
   if (kind == "cylinder") {
@@ -179,14 +97,14 @@ Primitive parseObstacle(const Node& o, std::size_t index, const Aabb& bounds) {
     b.center = o["center"].vec<3>();
     b.size = o["size"].vec<3>();
     if (!(b.size.minCoeff() > 0.0)) o["size"].fail("must be positive");
-    b.yaw = o.number("yaw_deg", 0.0) * kDeg;
+    b.yaw = o.numberOr("yaw_deg", 0.0) * kDeg;
     p.shape = b;
   } else if (kind == "ring") {
     only({"center", "inner_radius", "thickness", "normal", "yaw_deg", "pitch_deg"});
     Ring r;
     r.center = o["center"].vec<3>();
     r.inner_radius = o["inner_radius"].positive();
-    r.thickness = o.positive("thickness", 0.1);
+    r.thickness = o.positiveOr("thickness", 0.1);
     if (o.has("normal")) {
       if (o.has("yaw_deg") || o.has("pitch_deg"))
         o.fail("give either normal or yaw_deg/pitch_deg, not both");
@@ -195,7 +113,8 @@ Primitive parseObstacle(const Node& o, std::size_t index, const Aabb& bounds) {
       if (!(n > 1e-9)) o["normal"].fail("must not be zero");
       r.normal /= n;
     } else {
-      r.normal = axisFromYawPitch(o.number("yaw_deg", 0.0) * kDeg, o.number("pitch_deg", 0.0) * kDeg);
+      r.normal =
+          axisFromYawPitch(o.numberOr("yaw_deg", 0.0) * kDeg, o.numberOr("pitch_deg", 0.0) * kDeg);
     }
     p.shape = r;
   } else if (kind == "gate") {
@@ -203,56 +122,55 @@ Primitive parseObstacle(const Node& o, std::size_t index, const Aabb& bounds) {
           "posts"});
     Gate g;
     g.center = o["center"].vec<3>();
-    g.yaw = o.number("yaw_deg", 0.0) * kDeg;
+    g.yaw = o.numberOr("yaw_deg", 0.0) * kDeg;
     g.inner_width = o["inner_width"].positive();
     g.inner_height = o["inner_height"].positive();
-    g.bar_thickness = o.positive("bar_thickness", 0.1);
-    g.bar_depth = o.positive("bar_depth", 0.1);
-    g.posts = o.boolean("posts", false);
+    g.bar_thickness = o.positiveOr("bar_thickness", 0.1);
+    g.bar_depth = o.positiveOr("bar_depth", 0.1);
+    g.posts = o.booleanOr("posts", false);
     p.shape = g;
   } else {
     o["kind"].fail("unknown obstacle kind '" + kind + "' (cylinder, box, ring, gate)");
   }
   p.id = o.has("id") ? o["id"].string() : kind + std::to_string(index);
   if (p.id.empty()) o["id"].fail("must not be empty");
-  p.color = o.has("color") ? o["color"].color() : defaultColor(p.kind());
-  p.surprise = o.boolean("surprise", false);
+  p.color = o.has("color") ? color(o["color"]) : defaultColor(p.kind());
+  p.surprise = o.booleanOr("surprise", false);
   return p;
 }
 
-Corridor parseCorridor(const Node& c) {
-  c.object({"points", "half_width"});
+Corridor parseCorridor(const Field& c) {
+  c.allowOnly({"points", "half_width"});
   Corridor out;
-  const Node pts = c["points"];
-  const std::size_t n = pts.arraySize();
+  const Field pts = c["points"];
+  const std::size_t n = pts.size();
   if (n == 0) pts.fail("must hold at least one point");
   for (std::size_t i = 0; i < n; ++i) out.points.push_back(pts[i].vec<2>());
   out.half_width = c["half_width"].positive();
   return out;
 }
 
-ForestGenerator parseForest(const Node& g) {
-  g.object({"kind", "seed", "area", "density", "radius", "height", "min_gap",
-            "start_clear_radius", "corridor", "color", "id_prefix", "max_attempts_per_obstacle"});
+ForestGenerator parseForest(const Field& g) {
+  g.allowOnly({"kind", "seed", "area", "density", "radius", "height", "min_gap",
+               "start_clear_radius", "corridor", "color", "id_prefix",
+               "max_attempts_per_obstacle"});
   ForestGenerator f;
-  f.seed = static_cast<std::uint32_t>(g["seed"].unsignedInteger(0xffffffffull));
-  const Node area = g["area"];
-  area.object({"min", "max"});
+  f.seed = g["seed"].uint32();
+  const Field area = g["area"];
+  area.allowOnly({"min", "max"});
   f.area_min = area["min"].vec<2>();
   f.area_max = area["max"].vec<2>();
   if (!((f.area_max - f.area_min).minCoeff() > 0.0)) area["max"].fail("must exceed min");
   f.density = g["density"].positive();
-  if (g.has("radius")) f.radius = g["radius"].range();
-  if (g.has("height")) f.height = g["height"].range();
-  f.min_gap = g.nonNegative("min_gap", f.min_gap);
-  f.start_clear_radius = g.nonNegative("start_clear_radius", f.start_clear_radius);
+  if (g.has("radius")) f.radius = range(g["radius"]);
+  if (g.has("height")) f.height = range(g["height"]);
+  f.min_gap = g.nonNegativeOr("min_gap", f.min_gap);
+  f.start_clear_radius = g.nonNegativeOr("start_clear_radius", f.start_clear_radius);
   if (g.has("corridor")) f.corridor = parseCorridor(g["corridor"]);
-  if (g.has("color")) f.color = g["color"].color();
-  if (g.has("id_prefix")) f.id_prefix = g["id_prefix"].string();
+  if (g.has("color")) f.color = color(g["color"]);
+  f.id_prefix = g.stringOr("id_prefix", f.id_prefix);
   if (g.has("max_attempts_per_obstacle"))
-    f.max_attempts_per_obstacle =
-        static_cast<int>(g["max_attempts_per_obstacle"].unsignedInteger(1000000));
-  if (f.max_attempts_per_obstacle < 1) g["max_attempts_per_obstacle"].fail("must be positive");
+    f.max_attempts_per_obstacle = g["max_attempts_per_obstacle"].integer(1, 1000000);
   const double count = f.density * (f.area_max - f.area_min).prod();
   if (count > 1e6) g["density"].fail("would generate more than 10^6 obstacles");
   return f;
@@ -271,7 +189,7 @@ double distanceToPolyline(const Vec2& p, const std::vector<Vec2>& pts) {
 
 // Dart throwing in a fixed order from mt19937(seed); uniform numbers as mt19937 output / 2^32 so
 // the forest is the same on every standard library.
-void generateForest(ForestGenerator& f, World& world, const StartPose& start, const Node& where) {
+void generateForest(ForestGenerator& f, World& world, const StartPose& start, const Field& where) {
   const Vec2 ext = f.area_max - f.area_min;
   f.requested = static_cast<int>(std::lround(f.density * ext.prod()));
   f.placed = 0;
@@ -362,7 +280,9 @@ std::string readFile(const std::string& path) {
 
 }  // namespace
 
-std::vector<std::string> scenarioTopLevelKeys() { return kTopLevel; }
+std::vector<std::string> scenarioTopLevelKeys() {
+  return std::vector<std::string>(kTopLevel.begin(), kTopLevel.end());
+}
 
 std::string assetsDir() {
   if (const char* e = std::getenv("GPA_ASSETS_DIR"); e != nullptr && *e != '\0') return e;
@@ -380,7 +300,8 @@ std::vector<std::string> availableScenarios() {
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     const std::string file = entry.path().filename().string();
     const std::string suffix = ".json";
-    if (file.size() <= suffix.size() || file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0)
+    if (file.size() <= suffix.size() ||
+        file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0)
       continue;
     if (file.find(".schema.") != std::string::npos) continue;
     names.push_back(file.substr(0, file.size() - suffix.size()));
@@ -389,29 +310,21 @@ std::vector<std::string> availableScenarios() {
   return names;
 }
 
-Scenario parseScenario(const std::string& json_text, const std::string& source_name,
+namespace {
+
+Scenario parseDocument(const json& doc, const std::string& source_name,
                        std::optional<std::uint32_t> seed_override) {
-  json doc;
-  try {
-    doc = json::parse(json_text);
-  } catch (const json::parse_error& e) {
-    throw ScenarioError(source_name + ": invalid JSON: " + e.what());
-  }
-  const Node root(doc, "", source_name);
+  const Field root(doc);
   if (!doc.is_object()) root.fail("the document must be an object");
-  for (const auto& [key, v] : doc.items()) {
-    (void)v;
-    if (std::find(kTopLevel.begin(), kTopLevel.end(), key) == kTopLevel.end())
-      root.fail("unknown field '" + key + "'");
-  }
+  root.allowOnly(kTopLevel);
   Scenario s;
   s.source = source_name;
   s.name = root["name"].string();
   if (s.name.empty()) root["name"].fail("must not be empty");
-  if (root.has("description")) s.description = root["description"].string();
+  s.description = root.stringOr("description", s.description);
 
-  const Node b = root["bounds"];
-  b.object({"min", "max"});
+  const Field b = root["bounds"];
+  b.allowOnly({"min", "max"});
   Aabb bounds;
   bounds.min = b["min"].vec<3>();
   bounds.max = b["max"].vec<3>();
@@ -420,48 +333,43 @@ Scenario parseScenario(const std::string& json_text, const std::string& source_n
 
   bool floor = true;
   Eigen::Vector3f floor_color = defaultColor(PrimitiveKind::kFloor);
-  if (root.has("floor")) {
-    const Node f = root["floor"];
-    f.object({"enabled", "color"});
-    floor = f.boolean("enabled", true);
-    if (f.has("color")) floor_color = f["color"].color();
+  if (const auto f = root.find("floor")) {
+    f->allowOnly({"enabled", "color"});
+    floor = f->booleanOr("enabled", true);
+    if (f->has("color")) floor_color = color((*f)["color"]);
   }
   if (floor) s.world.addFloor(floor_color);
 
-  const Node st = root["start"];
-  st.object({"position", "yaw_deg"});
+  const Field st = root["start"];
+  st.allowOnly({"position", "yaw_deg"});
   s.start.position = st["position"].vec<3>();
-  s.start.yaw = st.number("yaw_deg", 0.0) * kDeg;
+  s.start.yaw = st.numberOr("yaw_deg", 0.0) * kDeg;
   if ((s.start.position - s.start.position.cwiseMax(bounds.min).cwiseMin(bounds.max)).norm() > 0.0)
     st["position"].fail("outside the bounds");
 
-  if (root.has("task")) {
-    const Node t = root["task"];
-    t.object({"desired_speed", "time_limit_s", "goal", "route", "ceiling"});
-    s.task.desired_speed = t.positive("desired_speed", s.task.desired_speed);
-    s.task.time_limit_s = t.positive("time_limit_s", s.task.time_limit_s);
-    if (t.has("goal")) {
-      const Node g = t["goal"];
-      g.object({"position", "radius"});
+  if (const auto t = root.find("task")) {
+    t->allowOnly({"desired_speed", "time_limit_s", "goal", "route", "ceiling"});
+    s.task.desired_speed = t->positiveOr("desired_speed", s.task.desired_speed);
+    s.task.time_limit_s = t->positiveOr("time_limit_s", s.task.time_limit_s);
+    if (const auto g = t->find("goal")) {
+      g->allowOnly({"position", "radius"});
       Goal goal;
-      goal.position = g["position"].vec<3>();
-      goal.radius = g.positive("radius", goal.radius);
+      goal.position = (*g)["position"].vec<3>();
+      goal.radius = g->positiveOr("radius", goal.radius);
       s.task.goal = goal;
     }
-    if (t.has("route")) {
-      const Node r = t["route"];
-      for (std::size_t i = 0, n = r.arraySize(); i < n; ++i) s.task.route.push_back(r[i].vec<3>());
+    if (const auto r = t->find("route")) {
+      r->each([&](const Field& p) { s.task.route.push_back(p.vec<3>()); });
     }
-    if (t.has("ceiling")) {
-      s.task.ceiling = t.positive("ceiling", 1.0);
-      if (!(*s.task.ceiling > s.start.position.z())) t["ceiling"].fail("must lie above the start");
+    if (const auto c = t->find("ceiling")) {
+      s.task.ceiling = c->positive();
+      if (!(*s.task.ceiling > s.start.position.z())) c->fail("must lie above the start");
     }
   }
 
-  if (root.has("obstacles")) {
-    const Node obs = root["obstacles"];
-    for (std::size_t i = 0, n = obs.arraySize(); i < n; ++i) {
-      const Node o = obs[i];
+  if (const auto obs = root.find("obstacles")) {
+    for (std::size_t i = 0, n = obs->size(); i < n; ++i) {
+      const Field o = (*obs)[i];
       Primitive p = parseObstacle(o, i, bounds);
       if (s.world.find(p.id) >= 0) (o.has("id") ? o["id"] : o).fail("duplicate id '" + p.id + "'");
       try {
@@ -472,11 +380,9 @@ Scenario parseScenario(const std::string& json_text, const std::string& source_n
     }
   }
 
-  if (root.has("generators")) {
-    const Node gens = root["generators"];
-    for (std::size_t i = 0, n = gens.arraySize(); i < n; ++i) {
-      const Node g = gens[i];
-      if (!g.value().is_object()) g.fail("must be an object");
+  if (const auto gens = root.find("generators")) {
+    for (std::size_t i = 0, n = gens->size(); i < n; ++i) {
+      const Field g = (*gens)[i];
       const std::string kind = g["kind"].string();
       if (kind != "forest") g["kind"].fail("unknown generator kind '" + kind + "' (forest)");
       ForestGenerator f = parseForest(g);
@@ -486,17 +392,16 @@ Scenario parseScenario(const std::string& json_text, const std::string& source_n
     }
   }
 
-  if (root.has("course")) {
-    const Node c = root["course"];
-    for (std::size_t i = 0, n = c.arraySize(); i < n; ++i) {
-      const std::string id = c[i].string();
+  if (const auto c = root.find("course")) {
+    c->each([&](const Field& e) {
+      const std::string id = e.string();
       const int index = s.world.find(id);
-      if (index < 0) c[i].fail("unknown obstacle id '" + id + "'");
+      if (index < 0) e.fail("unknown obstacle id '" + id + "'");
       if (!s.world.primitive(index).isCourseElement())
-        c[i].fail("'" + id + "' is a " + kindName(s.world.primitive(index).kind()) +
-                  ", not a ring or a gate");
+        e.fail("'" + id + "' is a " + kindName(s.world.primitive(index).kind()) +
+               ", not a ring or a gate");
       s.course.push_back(index);
-    }
+    });
   }
 
   // The start must not lie inside an obstacle.
@@ -508,10 +413,27 @@ Scenario parseScenario(const std::string& json_text, const std::string& source_n
   return s;
 }
 
+}  // namespace
+
+Scenario parseScenario(const std::string& json_text, const std::string& source_name,
+                       std::optional<std::uint32_t> seed_override) {
+  json doc;
+  try {
+    doc = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    throw ScenarioError(source_name + ": invalid JSON: " + e.what());
+  }
+  try {
+    return parseDocument(doc, source_name, seed_override);
+  } catch (const fields::FieldError& e) {
+    throw ScenarioError(source_name + ": " + e.what());
+  }
+}
+
 Scenario loadScenario(const std::string& name_or_path, std::optional<std::uint32_t> seed_override) {
-  const bool is_path = name_or_path.find('/') != std::string::npos ||
-                       (name_or_path.size() >= 5 &&
-                        name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0);
+  const bool is_path =
+      name_or_path.find('/') != std::string::npos ||
+      (name_or_path.size() >= 5 && name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0);
   if (is_path) return parseScenario(readFile(name_or_path), name_or_path, seed_override);
   const std::filesystem::path file =
       std::filesystem::path(assetsDir()) / "scenarios" / (name_or_path + ".json");
@@ -519,8 +441,11 @@ Scenario loadScenario(const std::string& name_or_path, std::optional<std::uint32
   if (name_or_path.empty() || !std::filesystem::is_regular_file(file, ec)) {
     std::string list;
     for (const std::string& n : availableScenarios()) list += (list.empty() ? "" : ", ") + n;
-    throw ScenarioError("unknown scenario '" + name_or_path + "' (available: " +
-                        (list.empty() ? "none in " + (std::filesystem::path(assetsDir()) / "scenarios").string() : list) + ")");
+    throw ScenarioError(
+        "unknown scenario '" + name_or_path + "' (available: " +
+        (list.empty() ? "none in " + (std::filesystem::path(assetsDir()) / "scenarios").string()
+                      : list) +
+        ")");
   }
   return parseScenario(readFile(file.string()), name_or_path + ".json", seed_override);
 }

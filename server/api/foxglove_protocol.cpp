@@ -6,196 +6,151 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "hardware/json/field_reader.hpp"
+
 namespace gpa::api {
 namespace {
 
+using fields::Field;
+using fields::FieldError;
 using nlohmann::json;
 
 // Client input may hold invalid UTF-8; what we echo of it must not make dump() throw.
-std::string dumpJson(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
-
-// A short, printable rendering of a JSON value for error messages.
-std::string shown(const json& v) {
-  std::string s = dumpJson(v);
-  if (s.size() > 40) s = s.substr(0, 37) + "...";
-  return s;
+std::string dumpJson(const json& j) {
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
 const char* typeName(const json& v) {
   switch (v.type()) {
-    case json::value_t::null: return "null";
-    case json::value_t::object: return "an object";
-    case json::value_t::array: return "an array";
-    case json::value_t::string: return "a string";
-    case json::value_t::boolean: return "a boolean";
+    case json::value_t::null:
+      return "null";
+    case json::value_t::object:
+      return "an object";
+    case json::value_t::array:
+      return "an array";
+    case json::value_t::string:
+      return "a string";
+    case json::value_t::boolean:
+      return "a boolean";
     case json::value_t::number_integer:
     case json::value_t::number_unsigned:
-    case json::value_t::number_float: return "a number";
-    default: return "something else";
+    case json::value_t::number_float:
+      return "a number";
+    default:
+      return "something else";
   }
 }
 
-// Thrown inside the parser only; parseTextFrame turns it into Parsed::error.
-struct Bad {
-  std::string message;
-};
-
+// The readers of one op's fields; a FieldError becomes "<op>: <path>: <what>" in parseTextFrame.
 class Reader {
  public:
-  Reader(std::string op, const ProtocolLimits& limits) : op_(std::move(op)), limits_(limits) {}
+  explicit Reader(const ProtocolLimits& limits) : limits_(limits) {}
 
-  [[noreturn]] void fail(const std::string& path, const std::string& what) const {
-    throw Bad{op_ + ": " + path + ": " + what};
+  // A list of the op, at most max_items long.
+  Field list(const Field& op, const char* key) const {
+    const Field l = op[key];
+    l.size(0, limits_.max_items);
+    return l;
   }
-
-  const json& field(const json& obj, const char* key, const std::string& path) const {
-    const auto it = obj.find(key);
-    if (it == obj.end()) fail(path.empty() ? key : path + "." + key, "missing");
-    return *it;
+  std::string string(const Field& f, bool non_empty) const {
+    return non_empty ? f.nonEmptyString(limits_.max_string_bytes)
+                     : f.string(limits_.max_string_bytes);
   }
-  static std::string at(const std::string& path, const char* key) { return path.empty() ? key : path + "." + key; }
-
-  const json& array(const json& obj, const char* key, const std::string& path = {}) const {
-    const json& v = field(obj, key, path);
-    if (!v.is_array()) fail(at(path, key), std::string("must be an array, not ") + typeName(v));
-    if (v.size() > limits_.max_items) {
-      fail(at(path, key), std::to_string(v.size()) + " entries, over the limit of " + std::to_string(limits_.max_items));
-    }
-    return v;
-  }
-
-  std::uint32_t uint32(const json& v, const std::string& path) const {
-    if (v.is_number_unsigned()) {
-      const auto u = v.get<std::uint64_t>();
-      if (u > std::numeric_limits<std::uint32_t>::max()) fail(path, "must fit in 32 bits, got " + shown(v));
-      return static_cast<std::uint32_t>(u);
-    }
-    if (v.is_number_integer()) fail(path, "must not be negative, got " + shown(v));
-    if (v.is_number_float()) fail(path, "must be an integer, got " + shown(v));
-    fail(path, std::string("must be an unsigned integer, not ") + typeName(v));
-  }
-
-  std::string string(const json& v, const std::string& path, bool non_empty) const {
-    if (!v.is_string()) fail(path, std::string("must be a string, not ") + typeName(v));
-    const auto& s = v.get_ref<const std::string&>();
-    if (non_empty && s.empty()) fail(path, "must not be empty");
-    if (s.size() > limits_.max_string_bytes) {
-      fail(path, std::to_string(s.size()) + " bytes, over the limit of " + std::to_string(limits_.max_string_bytes));
-    }
-    return s;
-  }
-
-  std::optional<std::string> optionalString(const json& obj, const char* key) const {
-    const auto it = obj.find(key);
-    if (it == obj.end()) return std::nullopt;
-    return string(*it, key, false);
+  std::optional<std::string> optionalString(const Field& op, const char* key) const {
+    const auto f = op.find(key);
+    if (!f) return std::nullopt;
+    return string(*f, false);
   }
 
  private:
-  std::string op_;
   const ProtocolLimits& limits_;
 };
 
-SubscribeOp parseSubscribe(const json& j, const Reader& r) {
+SubscribeOp parseSubscribe(const Field& j, const Reader& r) {
   SubscribeOp op;
-  const json& list = r.array(j, "subscriptions");
   std::set<std::uint32_t> ids, channels;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const std::string path = "subscriptions[" + std::to_string(i) + "]";
-    const json& s = list[i];
-    if (!s.is_object()) r.fail(path, std::string("must be an object, not ") + typeName(s));
+  r.list(j, "subscriptions").each([&](const Field& s) {
+    s.object();
     Subscription sub;
-    sub.id = r.uint32(r.field(s, "id", path), path + ".id");
-    sub.channel_id = r.uint32(r.field(s, "channelId", path), path + ".channelId");
-    if (!ids.insert(sub.id).second) r.fail(path + ".id", std::to_string(sub.id) + " is used twice");
+    sub.id = s["id"].uint32();
+    sub.channel_id = s["channelId"].uint32();
+    if (!ids.insert(sub.id).second) s["id"].fail(std::to_string(sub.id) + " is used twice");
     if (!channels.insert(sub.channel_id).second) {
-      r.fail(path + ".channelId", "channel " + std::to_string(sub.channel_id) + " is subscribed twice");
+      s["channelId"].fail("channel " + std::to_string(sub.channel_id) + " is subscribed twice");
     }
     op.subscriptions.push_back(sub);
-  }
+  });
   return op;
 }
 
-std::vector<std::uint32_t> idList(const json& j, const char* key, const Reader& r) {
+std::vector<std::uint32_t> idList(const Field& j, const char* key, const Reader& r) {
   std::vector<std::uint32_t> out;
-  const json& list = r.array(j, key);
   std::set<std::uint32_t> seen;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const std::string path = std::string(key) + "[" + std::to_string(i) + "]";
-    const std::uint32_t id = r.uint32(list[i], path);
-    if (!seen.insert(id).second) r.fail(path, std::to_string(id) + " appears twice");
+  r.list(j, key).each([&](const Field& e) {
+    const std::uint32_t id = e.uint32();
+    if (!seen.insert(id).second) e.fail(std::to_string(id) + " appears twice");
     out.push_back(id);
-  }
+  });
   return out;
 }
 
-ClientAdvertiseOp parseAdvertise(const json& j, const Reader& r) {
+ClientAdvertiseOp parseAdvertise(const Field& j, const Reader& r) {
   ClientAdvertiseOp op;
-  const json& list = r.array(j, "channels");
   std::set<std::uint32_t> ids;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const std::string path = "channels[" + std::to_string(i) + "]";
-    const json& c = list[i];
-    if (!c.is_object()) r.fail(path, std::string("must be an object, not ") + typeName(c));
+  r.list(j, "channels").each([&](const Field& c) {
+    c.object();
     ClientChannel ch;
-    ch.id = r.uint32(r.field(c, "id", path), path + ".id");
-    ch.topic = r.string(r.field(c, "topic", path), path + ".topic", true);
-    ch.encoding = r.string(r.field(c, "encoding", path), path + ".encoding", true);
-    ch.schema_name = r.string(r.field(c, "schemaName", path), path + ".schemaName", false);
-    if (!ids.insert(ch.id).second) r.fail(path + ".id", std::to_string(ch.id) + " is used twice");
+    ch.id = c["id"].uint32();
+    ch.topic = r.string(c["topic"], true);
+    ch.encoding = r.string(c["encoding"], true);
+    ch.schema_name = r.string(c["schemaName"], false);
+    if (!ids.insert(ch.id).second) c["id"].fail(std::to_string(ch.id) + " is used twice");
     op.channels.push_back(std::move(ch));
-  }
+  });
   return op;
 }
 
-GetParametersOp parseGetParameters(const json& j, const Reader& r) {
+GetParametersOp parseGetParameters(const Field& j, const Reader& r) {
   GetParametersOp op;
-  const json& list = r.array(j, "parameterNames");
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    op.names.push_back(r.string(list[i], "parameterNames[" + std::to_string(i) + "]", true));
-  }
+  r.list(j, "parameterNames").each([&](const Field& n) { op.names.push_back(r.string(n, true)); });
   op.id = r.optionalString(j, "id");
   return op;
 }
 
-SetParametersOp parseSetParameters(const json& j, const Reader& r) {
+SetParametersOp parseSetParameters(const Field& j, const Reader& r) {
   SetParametersOp op;
-  const json& list = r.array(j, "parameters");
   std::set<std::string> names;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const std::string path = "parameters[" + std::to_string(i) + "]";
-    const json& p = list[i];
-    if (!p.is_object()) r.fail(path, std::string("must be an object, not ") + typeName(p));
+  r.list(j, "parameters").each([&](const Field& p) {
+    p.object();
     Parameter param;
-    param.name = r.string(r.field(p, "name", path), path + ".name", true);
-    if (!names.insert(param.name).second) r.fail(path + ".name", "\"" + param.name + "\" is set twice");
-    if (const auto t = p.find("type"); t != p.end() && !(t->is_string() && *t == "float64")) {
-      r.fail(path + ".type", "only float64 is supported, got " + shown(*t));
+    param.name = r.string(p["name"], true);
+    if (!names.insert(param.name).second) p["name"].fail("\"" + param.name + "\" is set twice");
+    if (const auto t = p.find("type"); t && !(t->isString() && t->value() == "float64")) {
+      t->fail("only float64 is supported, got " + t->shown());
     }
     const auto v = p.find("value");
-    if (v == p.end() || v->is_null()) {
+    if (!v || v->isNull()) {
       param.value = std::monostate{};
-    } else if (v->is_boolean()) {
-      param.value = v->get<bool>();
-    } else if (v->is_number()) {
-      const double d = v->get<double>();
-      // (the parser already refuses 1e400 and NaN; kept so that no other path lets one through)
-      if (!std::isfinite(d)) r.fail(path + ".value", "must be a finite number, got " + shown(*v));
-      param.value = d;
-    } else if (v->is_string()) {
-      param.value = r.string(*v, path + ".value", false);
+    } else if (v->isBoolean()) {
+      param.value = v->boolean();
+    } else if (v->isNumber()) {
+      // (the JSON parser already refuses 1e400 and NaN; number() refuses them on any other path)
+      param.value = v->number();
+    } else if (v->isString()) {
+      param.value = r.string(*v, false);
     } else {
-      r.fail(path + ".value", std::string("must be a number, a boolean or a string, not ") + typeName(*v));
+      v->expected("a number, a boolean or a string");
     }
     op.parameters.push_back(std::move(param));
-  }
+  });
   op.id = r.optionalString(j, "id");
   return op;
 }
 
 std::uint32_t readU32(std::string_view b, std::size_t at) {
   std::uint32_t v = 0;
-  for (int k = 3; k >= 0; --k) v = (v << 8) | static_cast<std::uint8_t>(b[at + static_cast<std::size_t>(k)]);
+  for (int k = 3; k >= 0; --k)
+    v = (v << 8) | static_cast<std::uint8_t>(b[at + static_cast<std::size_t>(k)]);
   return v;
 }
 
@@ -241,37 +196,39 @@ Parsed parseTextFrame(std::string_view text, const ProtocolLimits& limits) {
     out.error = std::string("message: must be a JSON object with an \"op\", not ") + typeName(j);
     return out;
   }
-  const auto op_it = j.find("op");
-  if (op_it == j.end()) {
+  const Field root(j);
+  if (!root.has("op")) {
     out.error = "message: missing \"op\"";
     return out;
   }
-  if (!op_it->is_string()) {
-    out.error = std::string("op: must be a string, not ") + typeName(*op_it);
+  std::string op;
+  try {
+    op = root["op"].string();
+  } catch (const FieldError& e) {
+    out.error = e.what();
     return out;
   }
-  const std::string op = op_it->get<std::string>();
-  const Reader r(op, limits);
+  const Reader r(limits);
   try {
     if (op == "subscribe") {
-      out.message = parseSubscribe(j, r);
+      out.message = parseSubscribe(root, r);
     } else if (op == "unsubscribe") {
-      out.message = UnsubscribeOp{idList(j, "subscriptionIds", r)};
+      out.message = UnsubscribeOp{idList(root, "subscriptionIds", r)};
     } else if (op == "advertise") {
-      out.message = parseAdvertise(j, r);
+      out.message = parseAdvertise(root, r);
     } else if (op == "unadvertise") {
-      out.message = ClientUnadvertiseOp{idList(j, "channelIds", r)};
+      out.message = ClientUnadvertiseOp{idList(root, "channelIds", r)};
     } else if (op == "getParameters") {
-      out.message = parseGetParameters(j, r);
+      out.message = parseGetParameters(root, r);
     } else if (op == "setParameters") {
-      out.message = parseSetParameters(j, r);
+      out.message = parseSetParameters(root, r);
     } else {
-      out.error = "unknown op " + shown(*op_it) +
+      out.error = "unknown op " + root["op"].shown() +
                   " (subscribe, unsubscribe, advertise, unadvertise, getParameters, setParameters)";
     }
-  } catch (const Bad& b) {
+  } catch (const FieldError& e) {
     out.message.reset();
-    out.error = b.message;
+    out.error = op + ": " + e.what();
   }
   return out;
 }
@@ -305,8 +262,8 @@ Parsed parseBinaryFrame(std::string_view b, const ProtocolLimits& limits) {
     }
     const std::uint32_t length = readU32(b, 9);
     if (length > b.size() - 13) {
-      out.error = "service call request: encoding length " + std::to_string(length) + " runs past the frame's " +
-                  std::to_string(b.size() - 13) + " remaining bytes";
+      out.error = "service call request: encoding length " + std::to_string(length) +
+                  " runs past the frame's " + std::to_string(b.size() - 13) + " remaining bytes";
       return out;
     }
     ServiceCallRequest req;
@@ -319,7 +276,8 @@ Parsed parseBinaryFrame(std::string_view b, const ProtocolLimits& limits) {
   }
   char hex[8];
   std::snprintf(hex, sizeof hex, "0x%02x", opcode);
-  out.error = std::string("binary frame: unknown opcode ") + hex + " (0x01 message data, 0x02 service call)";
+  out.error = std::string("binary frame: unknown opcode ") + hex +
+              " (0x01 message data, 0x02 service call)";
   return out;
 }
 
@@ -333,13 +291,17 @@ std::string serverInfoMessage(const ServerInfo& info) {
 }
 
 std::string statusMessage(StatusLevel level, std::string_view message) {
-  return dumpJson(json{{"op", "status"}, {"level", static_cast<int>(level)}, {"message", std::string(message)}});
+  return dumpJson(json{
+      {"op", "status"}, {"level", static_cast<int>(level)}, {"message", std::string(message)}});
 }
 
 std::string advertiseMessage(const std::vector<Channel>& channels) {
   json list = json::array();
   for (const Channel& c : channels) {
-    list.push_back({{"id", c.id}, {"topic", c.topic}, {"encoding", c.encoding}, {"schemaName", c.schema_name},
+    list.push_back({{"id", c.id},
+                    {"topic", c.topic},
+                    {"encoding", c.encoding},
+                    {"schemaName", c.schema_name},
                     {"schema", c.schema}});
   }
   return dumpJson(json{{"op", "advertise"}, {"channels", list}});
@@ -352,13 +314,17 @@ std::string unadvertiseMessage(const std::vector<std::uint32_t>& channel_ids) {
 std::string advertiseServicesMessage(const std::vector<Service>& services) {
   json list = json::array();
   for (const Service& s : services) {
-    list.push_back({{"id", s.id}, {"name", s.name}, {"type", s.type}, {"requestSchema", s.request_schema},
+    list.push_back({{"id", s.id},
+                    {"name", s.name},
+                    {"type", s.type},
+                    {"requestSchema", s.request_schema},
                     {"responseSchema", s.response_schema}});
   }
   return dumpJson(json{{"op", "advertiseServices"}, {"services", list}});
 }
 
-std::string parameterValuesMessage(const std::vector<Parameter>& parameters, const std::optional<std::string>& id) {
+std::string parameterValuesMessage(const std::vector<Parameter>& parameters,
+                                   const std::optional<std::string>& id) {
   json list = json::array();
   for (const Parameter& p : parameters) list.push_back(parameterJson(p));
   json j{{"op", "parameterValues"}, {"parameters", list}};
@@ -366,14 +332,16 @@ std::string parameterValuesMessage(const std::vector<Parameter>& parameters, con
   return dumpJson(j);
 }
 
-std::string serviceCallFailureMessage(std::uint32_t service_id, std::uint32_t call_id, std::string_view message) {
+std::string serviceCallFailureMessage(std::uint32_t service_id, std::uint32_t call_id,
+                                      std::string_view message) {
   return dumpJson(json{{"op", "serviceCallFailure"},
                        {"serviceId", service_id},
                        {"callId", call_id},
                        {"message", std::string(message)}});
 }
 
-std::string messageDataFrame(std::uint32_t subscription_id, std::uint64_t timestamp_ns, std::string_view payload) {
+std::string messageDataFrame(std::uint32_t subscription_id, std::uint64_t timestamp_ns,
+                             std::string_view payload) {
   std::string out;
   out.reserve(13 + payload.size());
   out.push_back(static_cast<char>(0x01));
@@ -389,8 +357,8 @@ std::string timeFrame(std::uint64_t timestamp_ns) {
   return out;
 }
 
-std::string serviceCallResponseFrame(std::uint32_t service_id, std::uint32_t call_id, std::string_view encoding,
-                                     std::string_view payload) {
+std::string serviceCallResponseFrame(std::uint32_t service_id, std::uint32_t call_id,
+                                     std::string_view encoding, std::string_view payload) {
   std::string out(1, static_cast<char>(0x03));
   putU32(out, service_id);
   putU32(out, call_id);

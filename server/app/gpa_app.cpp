@@ -16,6 +16,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "hardware/json/field_reader.hpp"
 #include "hardware/sim/scenario.hpp"
 #include "server/session/messages.hpp"
 
@@ -32,11 +33,14 @@ constexpr const char* kSticksTopic = "/operator/sticks";
 constexpr const char* kClientTopics = "/operator/gaze, /operator/throttle, /operator/sticks";
 constexpr const char* kTrainingTopic = "/training/status";
 
-bool isClientTopic(const std::string& topic) { return topic == kGazeTopic || topic == kThrottleTopic || topic == kSticksTopic; }
+bool isClientTopic(const std::string& topic) {
+  return topic == kGazeTopic || topic == kThrottleTopic || topic == kSticksTopic;
+}
 
 std::uint64_t wallNowNs() {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
 }
 
 // One tunable setting of the runtime config: where it lives and its range.
@@ -46,34 +50,39 @@ struct Tunable {
   double min, max;
 };
 const std::array<Tunable, 13> kTunables = {{
-    {"planner.weights.energy", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.energy; }, 0.0, 1e9},
-    {"planner.weights.time", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.time; }, 0.0, 1e9},
-    {"planner.weights.feasibility", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.feasibility; }, 0.0, 1e9},
-    {"planner.weights.collision", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.collision; }, 0.0, 1e9},
-    {"planner.weights.visibility", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.visibility; }, 0.0, 1e9},
-    {"planner.weights.uniformity", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.uniformity; }, 0.0, 1e9},
-    {"planner.weights.speed", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.speed; }, 0.0, 1e9},
-    {"planner.drone_radius", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.drone_radius; }, 0.05, 1.0},
-    {"planner.safety_margin", [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.safety_margin; }, 0.0, 1.0},
-    {"planner.throttle.max_speed", [](runtime::RuntimeConfig& c) { return &c.planner.intent.throttle.max_speed; }, 0.1, 5.0},
-    {"runtime.stale_input_s", [](runtime::RuntimeConfig& c) { return &c.stale_input_s; }, 0.05, 5.0},
-    {"runtime.plan_deadline_s", [](runtime::RuntimeConfig& c) { return &c.plan_deadline_s; }, 0.1, 10.0},
-    {"runtime.brake_deceleration", [](runtime::RuntimeConfig& c) { return &c.brake_deceleration; }, 0.5, 10.0},
+    {"planner.weights.energy",
+     [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.energy; }, 0.0, 1e9},
+    {"planner.weights.time",
+     [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.time; }, 0.0, 1e9},
+    {"planner.weights.feasibility",
+     [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.feasibility; }, 0.0, 1e9},
+    {"planner.weights.collision",
+     [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.collision; }, 0.0, 1e9},
+    {"planner.weights.visibility",
+     [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.visibility; }, 0.0, 1e9},
+    {"planner.weights.uniformity",
+     [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.uniformity; }, 0.0, 1e9},
+    {"planner.weights.speed",
+     [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.speed; }, 0.0, 1e9},
+    {"planner.drone_radius",
+     [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.drone_radius; }, 0.05, 1.0},
+    {"planner.safety_margin",
+     [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.safety_margin; }, 0.0, 1.0},
+    {"planner.throttle.max_speed",
+     [](runtime::RuntimeConfig& c) { return &c.planner.intent.throttle.max_speed; }, 0.1, 5.0},
+    {"runtime.stale_input_s", [](runtime::RuntimeConfig& c) { return &c.stale_input_s; }, 0.05,
+     5.0},
+    {"runtime.plan_deadline_s", [](runtime::RuntimeConfig& c) { return &c.plan_deadline_s; }, 0.1,
+     10.0},
+    {"runtime.brake_deceleration", [](runtime::RuntimeConfig& c) { return &c.brake_deceleration; },
+     0.5, 10.0},
 }};
 
 // A number field of a client message: present (unless optional), a finite number, in [lo, hi].
-std::optional<std::string> numberField(const json& j, const char* key, double lo, double hi, bool required, double& out) {
-  const auto it = j.find(key);
-  if (it == j.end()) {
-    if (required) return std::string(key) + ": missing";
-    return std::nullopt;
-  }
-  if (!it->is_number()) return std::string(key) + ": expected a number, got " + std::string(it->type_name());
-  const double v = it->get<double>();
-  if (!std::isfinite(v)) return std::string(key) + ": not a finite number";
-  if (v < lo || v > hi) return std::string(key) + ": " + json(v).dump() + " is outside " + json(lo).dump() + ".." + json(hi).dump();
-  out = v;
-  return std::nullopt;
+double numberField(const fields::Field& message, const char* key, double lo, double hi,
+                   bool required, double fallback) {
+  if (!required && !message.has(key)) return fallback;
+  return message[key].number(lo, hi);
 }
 
 std::string okReply(const std::string& message, json extra = json::object()) {
@@ -83,49 +92,23 @@ std::string okReply(const std::string& message, json extra = json::object()) {
 }
 
 // training_begin's request as a program: every field checked, unknown fields refused.
-std::string parseProgram(const json& j, training::Program& p) {
-  static const std::vector<std::string> kFields = {"volunteer", "scenario", "intent", "perception_aware",
-                                                   "practice", "trials", "time_limit_s"};
-  for (const auto& [key, value] : j.items()) {
-    if (std::find(kFields.begin(), kFields.end(), key) == kFields.end()) {
-      return "unknown field \"" + key + "\" (volunteer, scenario, intent, perception_aware, practice, trials, time_limit_s)";
-    }
+training::Program parseProgram(const fields::Field& j) {
+  j.allowOnly({"volunteer", "scenario", "intent", "perception_aware", "practice", "trials",
+               "time_limit_s"});
+  training::Program p;
+  p.volunteer = j["volunteer"].string();
+  p.scenario = j["scenario"].string();
+  if (!j.has("intent")) j.failAt("intent", "missing required field (gaze or rc)");
+  p.intent = j["intent"].oneOf<sim::OperatorKind>(
+      {{"gaze", sim::OperatorKind::kGaze}, {"rc", sim::OperatorKind::kRc}});
+  p.perception_aware = j.booleanOr("perception_aware", p.perception_aware);
+  if (const auto practice = j.find("practice")) p.practice = practice->integer(0, 20);
+  if (const auto trials = j.find("trials")) p.trials = trials->integer(0, 20);
+  if (const auto t = j.find("time_limit_s"); t && !t->isNull()) {
+    if (!t->isNumber()) t->expected("a number of seconds");
+    p.time_limit_s = t->number();
   }
-  auto text = [&](const char* key, std::string& out) -> std::string {
-    const auto it = j.find(key);
-    if (it == j.end()) return std::string(key) + ": missing";
-    if (!it->is_string()) return std::string(key) + ": expected a string, got " + it->type_name();
-    out = it->get<std::string>();
-    return {};
-  };
-  if (std::string e = text("volunteer", p.volunteer); !e.empty()) return e;
-  if (std::string e = text("scenario", p.scenario); !e.empty()) return e;
-  std::string intent;
-  if (std::string e = text("intent", intent); !e.empty()) return e + " (gaze or rc)";
-  if (intent == "gaze") {
-    p.intent = sim::OperatorKind::kGaze;
-  } else if (intent == "rc") {
-    p.intent = sim::OperatorKind::kRc;
-  } else {
-    return "intent: \"" + intent + "\" is neither gaze nor rc";
-  }
-  if (const auto it = j.find("perception_aware"); it != j.end()) {
-    if (!it->is_boolean()) return std::string("perception_aware: expected true or false, got ") + it->type_name();
-    p.perception_aware = it->get<bool>();
-  }
-  for (const auto& [key, out] : {std::pair<const char*, int*>{"practice", &p.practice}, {"trials", &p.trials}}) {
-    const auto it = j.find(key);
-    if (it == j.end()) continue;
-    if (!it->is_number_integer()) return std::string(key) + ": expected a whole number, got " + it->dump();
-    const long long v = it->get<long long>();
-    if (v < 0 || v > 20) return std::string(key) + ": " + std::to_string(v) + " is outside 0..20";
-    *out = static_cast<int>(v);
-  }
-  if (const auto it = j.find("time_limit_s"); it != j.end() && !it->is_null()) {
-    if (!it->is_number()) return std::string("time_limit_s: expected a number of seconds, got ") + it->type_name();
-    p.time_limit_s = it->get<double>();
-  }
-  return {};
+  return p;
 }
 
 }  // namespace
@@ -143,7 +126,8 @@ struct GpaApp::Impl {
   api::ApiServer server;
   std::array<std::uint32_t, session::kTopicCount> channel{};
   std::uint32_t training_channel = 0;
-  std::uint32_t calibration_channel = 0, static_channel = 0;  // latched: published once, at the start
+  std::uint32_t calibration_channel = 0,
+                static_channel = 0;  // latched: published once, at the start
   std::string calibration_message, static_message;
   std::unique_ptr<training::Training> training;
   std::unique_ptr<session::Session> session;
@@ -151,7 +135,8 @@ struct GpaApp::Impl {
   std::mutex mutex;  // the pilot role and the refusal notices
   std::optional<std::uint64_t> pilot;
   std::string gaze_source = "none";
-  std::map<std::pair<std::uint64_t, std::string>, std::chrono::steady_clock::time_point> last_refusal;
+  std::map<std::pair<std::uint64_t, std::string>, std::chrono::steady_clock::time_point>
+      last_refusal;
 
   // Service calls run here, not on the I/O thread (a reset builds a new flight).
   std::mutex jobs_mutex;
@@ -185,12 +170,14 @@ struct GpaApp::Impl {
   }
 
   // The pilot role for a connection that publishes or advertises: refused (the status) or granted.
-  std::optional<HandlerStatus> pilotCheck(const api::ClientContext& client, const std::string& topic, bool advertising) {
+  std::optional<HandlerStatus> pilotCheck(const api::ClientContext& client,
+                                          const std::string& topic, bool advertising) {
     std::lock_guard lock(mutex);
     if (pilot && *pilot == client.id) return std::nullopt;
     std::string why;
     if (client.token.empty()) {
-      why = "this connection is an observer (connect with ?token=<pilot token>, or call take_pilot)";
+      why =
+          "this connection is an observer (connect with ?token=<pilot token>, or call take_pilot)";
     } else if (client.token != config.pilot_token) {
       why = "wrong pilot token";
     } else if (pilot) {
@@ -208,15 +195,18 @@ struct GpaApp::Impl {
       last = now;
     }
     spdlog::warn("connection {}: {} refused: {}", client.id, topic, why);
-    return HandlerStatus{advertising ? StatusLevel::kWarning : StatusLevel::kError,
-                         topic + (advertising ? ": publishing will be refused: " : ": refused: ") + why};
+    return HandlerStatus{
+        advertising ? StatusLevel::kWarning : StatusLevel::kError,
+        topic + (advertising ? ": publishing will be refused: " : ": refused: ") + why};
   }
 
-  std::optional<HandlerStatus> onClientMessage(const api::ClientContext& client, const api::ClientChannel& channel,
+  std::optional<HandlerStatus> onClientMessage(const api::ClientContext& client,
+                                               const api::ClientChannel& channel,
                                                std::string_view payload) {
     const std::string& topic = channel.topic;
     if (!isClientTopic(topic)) {
-      return HandlerStatus{StatusLevel::kError, topic + ": not a client channel of this server (" + kClientTopics + ")"};
+      return HandlerStatus{StatusLevel::kError,
+                           topic + ": not a client channel of this server (" + kClientTopics + ")"};
     }
     if (auto refused = pilotCheck(client, topic, false)) {
       if (refused->message.empty()) return std::nullopt;  // refused, already told this second
@@ -228,32 +218,38 @@ struct GpaApp::Impl {
     } catch (const json::exception& e) {
       return HandlerStatus{StatusLevel::kError, topic + ": not JSON: " + std::string(e.what())};
     }
-    if (!j.is_object()) return HandlerStatus{StatusLevel::kError, topic + ": expected a JSON object"};
-    auto bad = [&](const std::string& what) { return HandlerStatus{StatusLevel::kError, topic + ": " + what}; };
-    if (topic == kGazeTopic) {
-      double u = 0, v = 0, confidence = 1.0, t = 0.0;
-      if (auto e = numberField(j, "u", 0.0, 1.0, true, u)) return bad(*e);
-      if (auto e = numberField(j, "v", 0.0, 1.0, true, v)) return bad(*e);
-      if (auto e = numberField(j, "confidence", 0.0, 1.0, false, confidence)) return bad(*e);
-      if (auto e = numberField(j, "t", -1e18, 1e18, false, t)) return bad(*e);
-      if (const auto s = j.find("source"); s != j.end()) {
-        if (!s->is_string()) return bad("source: expected a string");
-        std::lock_guard lock(mutex);
-        gaze_source = s->get<std::string>().substr(0, 64);
+    if (!j.is_object())
+      return HandlerStatus{StatusLevel::kError, topic + ": expected a JSON object"};
+    auto bad = [&](const std::string& what) {
+      return HandlerStatus{StatusLevel::kError, topic + ": " + what};
+    };
+    const fields::Field message(j);
+    try {
+      if (topic == kGazeTopic) {
+        const double u = numberField(message, "u", 0.0, 1.0, true, 0.0);
+        const double v = numberField(message, "v", 0.0, 1.0, true, 0.0);
+        const double confidence = numberField(message, "confidence", 0.0, 1.0, false, 1.0);
+        numberField(message, "t", -1e18, 1e18, false, 0.0);
+        if (const auto s = message.find("source")) {
+          const std::string source = s->string();
+          std::lock_guard lock(mutex);
+          gaze_source = source.substr(0, 64);
+        }
+        if (const std::string e = session->pushGaze(u, v, confidence); !e.empty()) return bad(e);
+      } else if (topic == kSticksTopic) {
+        const double roll = numberField(message, "roll", -1.0, 1.0, true, 0.0);
+        const double pitch = numberField(message, "pitch", -1.0, 1.0, true, 0.0);
+        const double climb = numberField(message, "climb", -1.0, 1.0, true, 0.0);
+        numberField(message, "t", -1e18, 1e18, false, 0.0);
+        if (const std::string e = session->pushSticks(roll, pitch, climb); !e.empty())
+          return bad(e);
+      } else {
+        const double value = numberField(message, "value", 0.0, 1.0, true, 0.0);
+        numberField(message, "t", -1e18, 1e18, false, 0.0);
+        if (const std::string e = session->pushThrottle(value); !e.empty()) return bad(e);
       }
-      if (const std::string e = session->pushGaze(u, v, confidence); !e.empty()) return bad(e);
-    } else if (topic == kSticksTopic) {
-      double roll = 0.0, pitch = 0.0, climb = 0.0, t = 0.0;
-      if (auto e = numberField(j, "roll", -1.0, 1.0, true, roll)) return bad(*e);
-      if (auto e = numberField(j, "pitch", -1.0, 1.0, true, pitch)) return bad(*e);
-      if (auto e = numberField(j, "climb", -1.0, 1.0, true, climb)) return bad(*e);
-      if (auto e = numberField(j, "t", -1e18, 1e18, false, t)) return bad(*e);
-      if (const std::string e = session->pushSticks(roll, pitch, climb); !e.empty()) return bad(e);
-    } else {
-      double value = 0.0, t = 0.0;
-      if (auto e = numberField(j, "value", 0.0, 1.0, true, value)) return bad(*e);
-      if (auto e = numberField(j, "t", -1e18, 1e18, false, t)) return bad(*e);
-      if (const std::string e = session->pushThrottle(value); !e.empty()) return bad(e);
+    } catch (const fields::FieldError& e) {
+      return bad(e.what());
     }
     return std::nullopt;
   }
@@ -269,7 +265,8 @@ struct GpaApp::Impl {
   }
 
   std::string setParameter(const api::ClientContext& client, const api::Parameter& p) {
-    const auto it = std::find_if(kTunables.begin(), kTunables.end(), [&](const Tunable& t) { return p.name == t.name; });
+    const auto it = std::find_if(kTunables.begin(), kTunables.end(),
+                                 [&](const Tunable& t) { return p.name == t.name; });
     if (it == kTunables.end()) return "no such parameter (getParameters lists them)";
     if (!std::holds_alternative<double>(p.value)) return "expected a number";
     const double v = std::get<double>(p.value);
@@ -280,21 +277,29 @@ struct GpaApp::Impl {
     *it->field(c) = v;
     if (const std::string e = session->setRuntimeConfig(c); !e.empty()) return e;
     spdlog::info("connection {} set {} = {}", client.id, p.name, v);
-    post([this, name = p.name, v] { session->event("parameter", name + " = " + json(v).dump() + " (from the next flight: reset)"); });
+    post([this, name = p.name, v] {
+      session->event("parameter", name + " = " + json(v).dump() + " (from the next flight: reset)");
+    });
     return {};
   }
 
-  // ---- Training ----------------------------------------------------------------------------------
+  // ---- Training
+  // ----------------------------------------------------------------------------------
 
-  json trainingStatus() const { return json::parse(training::trainingStatusJson(training->status())); }
-  void publishTraining() { server.publish(training_channel, wallNowNs(), training::trainingStatusJson(training->status())); }
+  json trainingStatus() const {
+    return json::parse(training::trainingStatusJson(training->status()));
+  }
+  void publishTraining() {
+    server.publish(training_channel, wallNowNs(), training::trainingStatusJson(training->status()));
+  }
   void trainingEvent(const std::string& message) {
     spdlog::info("training: {}", message);
     session->event("training", message);
   }
   // Records a run (by `how`: Training::record or abort) and tells: the event, the status channel.
   // A row that could not be appended to the file stays in memory; the error is told, not thrown.
-  std::optional<training::ResultRow> recordRun(const session::FlightReport& report, bool aborted, std::string& note) {
+  std::optional<training::ResultRow> recordRun(const session::FlightReport& report, bool aborted,
+                                               std::string& note) {
     std::optional<training::ResultRow> row;
     const std::optional<training::Program> program = training->status().program;
     try {
@@ -307,7 +312,8 @@ struct GpaApp::Impl {
     if (row && program) {
       trainingEvent(training::describe(*row, *program) + (note.empty() ? "" : " (" + note + ")"));
       if (training->status().complete) {
-        trainingEvent("program of " + program->volunteer + " complete: " + std::to_string(program->practice) + " practice, " +
+        trainingEvent("program of " + program->volunteer +
+                      " complete: " + std::to_string(program->practice) + " practice, " +
                       std::to_string(program->trials) + " trials recorded");
       }
     }
@@ -333,106 +339,147 @@ struct GpaApp::Impl {
            ") is flying: training_abort ends it first";
   }
 
-  void addTrainingServices(const std::function<void(const std::string&, const std::string&,
-                                                    std::function<void(const api::ClientContext&, const json&, api::ServiceReply&)>)>& service) {
+  void addTrainingServices(
+      const std::function<void(const std::string&, const std::string&,
+                               std::function<void(const api::ClientContext&, const json&,
+                                                  api::ServiceReply&)>)>& service) {
     const std::string empty = R"({"type":"object","properties":{}})";
-    service("training_begin",
-            R"({"type":"object","properties":{"volunteer":{"type":"string"},"scenario":{"type":"string"},)"
-            R"("intent":{"type":"string","enum":["gaze","rc"]},"perception_aware":{"type":"boolean"},)"
-            R"("practice":{"type":"integer","minimum":0,"maximum":20},"trials":{"type":"integer","minimum":0,"maximum":20},)"
-            R"("time_limit_s":{"type":["number","null"]}},"required":["volunteer","scenario","intent"]})",
-            [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
-              training::Program program;
-              if (std::string e = parseProgram(j, program); !e.empty()) return reply(false, e);
-              const std::vector<std::string> scenarios = sim::availableScenarios();
-              if (std::string e = training::validate(program, scenarios); !e.empty()) return reply(false, e);
-              sim::Scenario scenario = sim::loadScenario(program.scenario);  // throws naming the problem
-              std::string note;
-              if (training->running()) abortRun(note);  // the program it belonged to ends
-              if (std::string e = training->begin(program, scenarios); !e.empty()) return reply(false, e);
-              session->setFlightOptions(training::flightOptions(program));
+    service(
+        "training_begin",
+        R"({"type":"object","properties":{"volunteer":{"type":"string"},"scenario":{"type":"string"},)"
+        R"("intent":{"type":"string","enum":["gaze","rc"]},"perception_aware":{"type":"boolean"},)"
+        R"("practice":{"type":"integer","minimum":0,"maximum":20},"trials":{"type":"integer","minimum":0,"maximum":20},)"
+        R"("time_limit_s":{"type":["number","null"]}},"required":["volunteer","scenario","intent"]})",
+        [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
+          training::Program program;
+          try {
+            program = parseProgram(fields::Field(j));
+          } catch (const fields::FieldError& e) {
+            return reply(false, e.what());
+          }
+          const std::vector<std::string> scenarios = sim::availableScenarios();
+          if (std::string e = training::validate(program, scenarios); !e.empty())
+            return reply(false, e);
+          sim::Scenario scenario =
+              sim::loadScenario(program.scenario);  // throws naming the problem
+          std::string note;
+          if (training->running()) abortRun(note);  // the program it belonged to ends
+          if (std::string e = training->begin(program, scenarios); !e.empty())
+            return reply(false, e);
+          session->setFlightOptions(training::flightOptions(program));
+          session->reset(std::move(scenario));
+          const std::string what =
+              "program of " + program.volunteer + ": " + program.scenario + ", " +
+              sim::toString(program.intent) +
+              (program.perception_aware ? ", perception-aware" : ", perception-unaware") + ", " +
+              std::to_string(program.practice) + " practice, " + std::to_string(program.trials) +
+              " trials";
+          trainingEvent(what);
+          publishTraining();
+          reply(true, okReply(what, trainingStatus()));
+        });
+    service("training_next", empty,
+            [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+              const training::TrainingStatus t = training->status();
+              if (!t.active) return reply(false, "no training program (training_begin first)");
+              if (t.running) return reply(false, refuseDuringRun());
+              if (!t.next)
+                return reply(false,
+                             "the program is complete: training_end, or training_begin a new one");
+              sim::Scenario scenario = sim::loadScenario(t.program->scenario);
+              session->setFlightOptions(training::flightOptions(*t.program));
               session->reset(std::move(scenario));
-              const std::string what = "program of " + program.volunteer + ": " + program.scenario + ", " +
-                                       sim::toString(program.intent) + (program.perception_aware ? ", perception-aware" : ", perception-unaware") +
-                                       ", " + std::to_string(program.practice) + " practice, " + std::to_string(program.trials) + " trials";
+              if (std::string e = training->startRun(session->status().flight, wallNowNs());
+                  !e.empty())
+                return reply(false, e);
+              session->start();
+              const int of = t.next->phase == "practice" ? t.program->practice : t.program->trials;
+              const std::string what = t.next->phase + " " + std::to_string(t.next->index) +
+                                       " of " + std::to_string(of) + " started";
               trainingEvent(what);
               publishTraining();
               reply(true, okReply(what, trainingStatus()));
             });
-    service("training_next", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
-      const training::TrainingStatus t = training->status();
-      if (!t.active) return reply(false, "no training program (training_begin first)");
-      if (t.running) return reply(false, refuseDuringRun());
-      if (!t.next) return reply(false, "the program is complete: training_end, or training_begin a new one");
-      sim::Scenario scenario = sim::loadScenario(t.program->scenario);
-      session->setFlightOptions(training::flightOptions(*t.program));
-      session->reset(std::move(scenario));
-      if (std::string e = training->startRun(session->status().flight, wallNowNs()); !e.empty()) return reply(false, e);
-      session->start();
-      const int of = t.next->phase == "practice" ? t.program->practice : t.program->trials;
-      const std::string what = t.next->phase + " " + std::to_string(t.next->index) + " of " + std::to_string(of) + " started";
-      trainingEvent(what);
-      publishTraining();
-      reply(true, okReply(what, trainingStatus()));
-    });
-    service("training_abort", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
-      if (!training->running()) return reply(false, "no training run is flying");
-      std::string note;
-      const std::optional<training::ResultRow> row = abortRun(note);
-      std::string what = row ? std::string(row->end == "aborted" ? "aborted: " : "it had ended by itself: ") + row->phase + " " +
-                                   std::to_string(row->index) + " recorded as " + row->end
-                             : "aborted";
-      if (!note.empty()) what += " (" + note + ")";
-      reply(true, okReply(what, trainingStatus()));
-    });
-    service("training_end", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
-      const training::TrainingStatus t = training->status();
-      if (!t.active) return reply(false, "no training program (training_begin first)");
-      std::string note;
-      abortRun(note);
-      const training::TrainingStatus done = training->status();
-      training->end();
-      session->setFlightOptions(session::FlightOptions{});  // the next flights as without a program
-      const std::string message = "program of " + t.program->volunteer + " ended (" + std::to_string(done.practice_done) + " practice, " +
-                                  std::to_string(done.trials_done) + " trials recorded)" + (note.empty() ? "" : " (" + note + ")");
-      trainingEvent(message);
-      publishTraining();
-      reply(true, okReply(message, trainingStatus()));
-    });
-    service("training_status", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
-      const training::TrainingStatus t = training->status();
-      const std::string what = !t.active ? "no program" : t.running ? "running" : t.complete ? "complete" : "waiting for training_next";
-      reply(true, okReply(what, trainingStatus()));
-    });
+    service(
+        "training_abort", empty,
+        [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+          if (!training->running()) return reply(false, "no training run is flying");
+          std::string note;
+          const std::optional<training::ResultRow> row = abortRun(note);
+          std::string what =
+              row ? std::string(row->end == "aborted" ? "aborted: " : "it had ended by itself: ") +
+                        row->phase + " " + std::to_string(row->index) + " recorded as " + row->end
+                  : "aborted";
+          if (!note.empty()) what += " (" + note + ")";
+          reply(true, okReply(what, trainingStatus()));
+        });
+    service("training_end", empty,
+            [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+              const training::TrainingStatus t = training->status();
+              if (!t.active) return reply(false, "no training program (training_begin first)");
+              std::string note;
+              abortRun(note);
+              const training::TrainingStatus done = training->status();
+              training->end();
+              session->setFlightOptions(
+                  session::FlightOptions{});  // the next flights as without a program
+              const std::string message = "program of " + t.program->volunteer + " ended (" +
+                                          std::to_string(done.practice_done) + " practice, " +
+                                          std::to_string(done.trials_done) + " trials recorded)" +
+                                          (note.empty() ? "" : " (" + note + ")");
+              trainingEvent(message);
+              publishTraining();
+              reply(true, okReply(message, trainingStatus()));
+            });
+    service("training_status", empty,
+            [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+              const training::TrainingStatus t = training->status();
+              const std::string what = !t.active    ? "no program"
+                                       : t.running  ? "running"
+                                       : t.complete ? "complete"
+                                                    : "waiting for training_next";
+              reply(true, okReply(what, trainingStatus()));
+            });
     service("training_results", R"({"type":"object","properties":{"volunteer":{"type":"string"}}})",
             [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
               std::string volunteer;
-              for (const auto& [key, value] : j.items()) {
-                if (key != "volunteer") return reply(false, "unknown field \"" + key + "\" (volunteer)");
-              }
-              if (const auto it = j.find("volunteer"); it != j.end() && !it->is_null()) {
-                if (!it->is_string()) return reply(false, std::string("volunteer: expected a string, got ") + it->type_name());
-                volunteer = it->get<std::string>();
-                if (std::string e = training::validateVolunteer(volunteer); !e.empty()) return reply(false, e);
+              try {
+                const fields::Field request(j);
+                request.allowOnly({"volunteer"});
+                if (const auto v = request.find("volunteer"); v && !v->isNull()) {
+                  volunteer = v->string();
+                  if (std::string e = training::validateVolunteer(volunteer); !e.empty())
+                    return reply(false, e);
+                }
+              } catch (const fields::FieldError& e) {
+                return reply(false, e.what());
               }
               const std::vector<training::ResultRow> rows = training->rows(volunteer);
               json list = json::array();
-              for (const training::ResultRow& r : rows) list.push_back(json::parse(training::resultRowJson(r)));
-              reply(true, okReply(std::to_string(rows.size()) + " rows",
-                                  {{"rows", list},
-                                   {"summary", json::parse(training::summaryJson(training->summary(volunteer)))},
-                                   {"csv", training::resultsCsv(rows)}}));
+              for (const training::ResultRow& r : rows)
+                list.push_back(json::parse(training::resultRowJson(r)));
+              reply(true,
+                    okReply(std::to_string(rows.size()) + " rows",
+                            {{"rows", list},
+                             {"summary",
+                              json::parse(training::summaryJson(training->summary(volunteer)))},
+                             {"csv", training::resultsCsv(rows)}}));
             });
   }
 
   api::HttpRouteResponse resultsCsvRoute(const api::HttpQuery& query) {
     std::string volunteer;
     for (const auto& [name, value] : query) {
-      if (name != "volunteer") return {400, "text/plain; charset=utf-8", {}, "unknown query parameter \"" + name + "\" (volunteer)\n"};
+      if (name != "volunteer")
+        return {400,
+                "text/plain; charset=utf-8",
+                {},
+                "unknown query parameter \"" + name + "\" (volunteer)\n"};
     }
     if (const auto it = query.find("volunteer"); it != query.end()) {
       volunteer = it->second;
-      if (std::string e = training::validateVolunteer(volunteer); !e.empty()) return {400, "text/plain; charset=utf-8", {}, e + "\n"};
+      if (std::string e = training::validateVolunteer(volunteer); !e.empty())
+        return {400, "text/plain; charset=utf-8", {}, e + "\n"};
     }
     return {200,
             "text/csv; charset=utf-8",
@@ -442,53 +489,64 @@ struct GpaApp::Impl {
 
   void addServices() {
     auto service = [&](const std::string& name, const std::string& request_schema,
-                       std::function<void(const api::ClientContext&, const json&, api::ServiceReply&)> body) {
-      server.addService(name, "gpa/" + name, request_schema, R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"}}})",
-                        [this, name, body](const api::ClientContext& client, std::string_view request, api::ServiceReply reply) {
-                          json j = json::object();
-                          if (!request.empty()) {
-                            try {
-                              j = json::parse(request);
-                            } catch (const json::exception& e) {
-                              return reply(false, "request: not JSON: " + std::string(e.what()));
-                            }
-                            if (!j.is_object()) return reply(false, "request: expected a JSON object");
-                          }
-                          post([this, client, j, body, reply, name]() mutable {
-                            try {
-                              body(client, j, reply);
-                            } catch (const std::exception& e) {
-                              spdlog::warn("service {}: {}", name, e.what());
-                              reply(false, e.what());
-                            }
-                          });
-                        });
+                       std::function<void(const api::ClientContext&, const json&,
+                                          api::ServiceReply&)>
+                           body) {
+      server.addService(
+          name, "gpa/" + name, request_schema,
+          R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"}}})",
+          [this, name, body](const api::ClientContext& client, std::string_view request,
+                             api::ServiceReply reply) {
+            json j = json::object();
+            if (!request.empty()) {
+              try {
+                j = json::parse(request);
+              } catch (const json::exception& e) {
+                return reply(false, "request: not JSON: " + std::string(e.what()));
+              }
+              if (!j.is_object()) return reply(false, "request: expected a JSON object");
+            }
+            post([this, client, j, body, reply, name]() mutable {
+              try {
+                body(client, j, reply);
+              } catch (const std::exception& e) {
+                spdlog::warn("service {}: {}", name, e.what());
+                reply(false, e.what());
+              }
+            });
+          });
     };
     const std::string empty = R"({"type":"object","properties":{}})";
-    service("start", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
-      session->start();
-      const session::SessionStatus s = session->status();
-      if (s.state == session::RunState::kFinished) {
-        return reply(false, "flight " + std::to_string(s.flight) + " has ended (" + s.end + "): reset for a new flight");
-      }
-      reply(true, okReply("running"));
-    });
-    service("stop", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
-      session->stop();
-      reply(true, okReply("stopped"));
-    });
-    service("reset", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
-      if (std::string e = refuseDuringRun(); !e.empty()) return reply(false, e);
-      session->reset();
-      if (config.autostart) session->start();
-      reply(true, okReply("a new flight of " + session->status().scenario));
-    });
-    service("select_scenario", R"({"type":"object","properties":{"name":{"type":"string"}},"required":["name"]})",
+    service("start", empty,
+            [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+              session->start();
+              const session::SessionStatus s = session->status();
+              if (s.state == session::RunState::kFinished) {
+                return reply(false, "flight " + std::to_string(s.flight) + " has ended (" + s.end +
+                                        "): reset for a new flight");
+              }
+              reply(true, okReply("running"));
+            });
+    service("stop", empty,
+            [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+              session->stop();
+              reply(true, okReply("stopped"));
+            });
+    service("reset", empty,
+            [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+              if (std::string e = refuseDuringRun(); !e.empty()) return reply(false, e);
+              session->reset();
+              if (config.autostart) session->start();
+              reply(true, okReply("a new flight of " + session->status().scenario));
+            });
+    service("select_scenario",
+            R"({"type":"object","properties":{"name":{"type":"string"}},"required":["name"]})",
             [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
-              const auto name = j.find("name");
-              if (name == j.end() || !name->is_string()) return reply(false, "name: expected a scenario name (a string)");
+              const auto name = fields::Field(j).find("name");
+              if (!name || !name->isString())
+                return reply(false, "name: expected a scenario name (a string)");
               const auto known = sim::availableScenarios();
-              const std::string n = name->get<std::string>();
+              const std::string n = name->string();
               if (std::string e = refuseDuringRun(); !e.empty()) return reply(false, e);
               if (std::find(known.begin(), known.end(), n) == known.end()) {
                 std::string list;
@@ -499,90 +557,118 @@ struct GpaApp::Impl {
               if (config.autostart) session->start();
               reply(true, okReply("scenario " + n));
             });
-    service("take_pilot", R"({"type":"object","properties":{"token":{"type":"string"}},"required":["token"]})",
+    service("take_pilot",
+            R"({"type":"object","properties":{"token":{"type":"string"}},"required":["token"]})",
             [this](const api::ClientContext& client, const json& j, api::ServiceReply& reply) {
-              const auto token = j.find("token");
-              if (token == j.end() || !token->is_string()) return reply(false, "token: expected the pilot token (a string)");
-              if (token->get<std::string>() != config.pilot_token) return reply(false, "token: wrong pilot token");
+              const auto token = fields::Field(j).find("token");
+              if (!token || !token->isString())
+                return reply(false, "token: expected the pilot token (a string)");
+              if (token->string() != config.pilot_token)
+                return reply(false, "token: wrong pilot token");
               {
                 std::lock_guard lock(mutex);
                 pilot = client.id;
               }
               spdlog::info("connection {} took the pilot role", client.id);
-              session->event("pilot", "connection " + std::to_string(client.id) + " took the pilot role");
+              session->event("pilot",
+                             "connection " + std::to_string(client.id) + " took the pilot role");
               reply(true, okReply("you are the pilot"));
             });
-    service("release_pilot", empty, [this](const api::ClientContext& client, const json&, api::ServiceReply& reply) {
-      {
-        std::lock_guard lock(mutex);
-        if (!pilot || *pilot != client.id) return reply(false, "this connection is not the pilot");
-        pilot.reset();
-      }
-      session->event("pilot", "connection " + std::to_string(client.id) + " released the pilot role");
-      reply(true, okReply("released"));
-    });
-    service("save_snapshot", empty, [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
-      const session::Session::Snapshot snap = session->saveSnapshot();
-      spdlog::info("replan snapshot: {}", snap.problem.string());
-      reply(true, okReply("saved: gpa-plan " + snap.problem.string() + " reproduces it",
-                          {{"problem", snap.problem.string()},
-                           {"depth", snap.depth.string()},
-                           {"t", snap.t},
-                           {"status", snap.status},
-                           {"pieces", snap.pieces.empty() ? json(nullptr) : json::parse(snap.pieces)},
-                           {"local_target", {snap.local_target.x(), snap.local_target.y(), snap.local_target.z()}},
-                           {"path", [&] {
-                              json p = json::array();
-                              for (const auto& v : snap.path) p.push_back({v.x(), v.y(), v.z()});
-                              return p;
-                            }()},
-                           {"iterations", snap.iterations},
-                           {"searched_legs", snap.searched_legs}}));
-    });
-    service("status", empty, [this](const api::ClientContext& client, const json&, api::ServiceReply& reply) {
-      const session::SessionStatus s = session->status();
-      json out = {{"scenario", s.scenario}, {"state", session::toString(s.state)}, {"t", s.t},
-                  {"flight", s.flight},     {"mode", runtime::toString(s.mode)},  {"mode_reason", s.mode_reason},
-                  {"passed", s.passed},     {"resolved", s.resolved},           {"total", s.total},
-                  {"collisions", s.collisions}, {"replans", s.replans},         {"overruns", s.overruns},
-                  {"video_frames", s.video_frames}, {"scenarios", sim::availableScenarios()},
-                  {"intent", sim::toString(s.options.intent)}, {"perception_aware", s.options.perception_aware},
-                  {"time_limit_s", s.options.time_limit_s ? json(*s.options.time_limit_s) : json(nullptr)},
-                  {"end", s.end.empty() ? json(nullptr) : json(s.end)}};
-      {
-        std::lock_guard lock(mutex);
-        out["pilot"] = pilot ? json(*pilot) : json(nullptr);
-        out["you"] = client.id;
-        out["gaze_source"] = gaze_source;
-      }
-      reply(true, okReply(std::string(session::toString(s.state)), out));
-    });
+    service("release_pilot", empty,
+            [this](const api::ClientContext& client, const json&, api::ServiceReply& reply) {
+              {
+                std::lock_guard lock(mutex);
+                if (!pilot || *pilot != client.id)
+                  return reply(false, "this connection is not the pilot");
+                pilot.reset();
+              }
+              session->event(
+                  "pilot", "connection " + std::to_string(client.id) + " released the pilot role");
+              reply(true, okReply("released"));
+            });
+    service(
+        "save_snapshot", empty,
+        [this](const api::ClientContext&, const json&, api::ServiceReply& reply) {
+          const session::Session::Snapshot snap = session->saveSnapshot();
+          spdlog::info("replan snapshot: {}", snap.problem.string());
+          reply(true,
+                okReply("saved: gpa-plan " + snap.problem.string() + " reproduces it",
+                        {{"problem", snap.problem.string()},
+                         {"depth", snap.depth.string()},
+                         {"t", snap.t},
+                         {"status", snap.status},
+                         {"pieces", snap.pieces.empty() ? json(nullptr) : json::parse(snap.pieces)},
+                         {"local_target",
+                          {snap.local_target.x(), snap.local_target.y(), snap.local_target.z()}},
+                         {"path",
+                          [&] {
+                            json p = json::array();
+                            for (const auto& v : snap.path) p.push_back({v.x(), v.y(), v.z()});
+                            return p;
+                          }()},
+                         {"iterations", snap.iterations},
+                         {"searched_legs", snap.searched_legs}}));
+        });
+    service("status", empty,
+            [this](const api::ClientContext& client, const json&, api::ServiceReply& reply) {
+              const session::SessionStatus s = session->status();
+              json out = {{"scenario", s.scenario},
+                          {"state", session::toString(s.state)},
+                          {"t", s.t},
+                          {"flight", s.flight},
+                          {"mode", runtime::toString(s.mode)},
+                          {"mode_reason", s.mode_reason},
+                          {"passed", s.passed},
+                          {"resolved", s.resolved},
+                          {"total", s.total},
+                          {"collisions", s.collisions},
+                          {"replans", s.replans},
+                          {"overruns", s.overruns},
+                          {"video_frames", s.video_frames},
+                          {"scenarios", sim::availableScenarios()},
+                          {"intent", sim::toString(s.options.intent)},
+                          {"perception_aware", s.options.perception_aware},
+                          {"time_limit_s",
+                           s.options.time_limit_s ? json(*s.options.time_limit_s) : json(nullptr)},
+                          {"end", s.end.empty() ? json(nullptr) : json(s.end)}};
+              {
+                std::lock_guard lock(mutex);
+                out["pilot"] = pilot ? json(*pilot) : json(nullptr);
+                out["you"] = client.id;
+                out["gaze_source"] = gaze_source;
+              }
+              reply(true, okReply(std::string(session::toString(s.state)), out));
+            });
     addTrainingServices(service);
     // ping answers on the I/O thread at once (the console estimates the clock offset and the
     // round trip from it): not queued behind a reset on the worker.
-    server.addService("ping", "gpa/ping", empty,
-                      R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"},"server_time_ns":{"type":"integer"}}})",
-                      [](const api::ClientContext&, std::string_view request, api::ServiceReply reply) {
-                        if (!request.empty()) {
-                          try {
-                            if (!json::parse(request).is_object()) return reply(false, "request: expected a JSON object");
-                          } catch (const json::exception& e) {
-                            return reply(false, "request: not JSON: " + std::string(e.what()));
-                          }
-                        }
-                        reply(true, okReply("pong", {{"server_time_ns", wallNowNs()}}));
-                      });
+    server.addService(
+        "ping", "gpa/ping", empty,
+        R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"},"server_time_ns":{"type":"integer"}}})",
+        [](const api::ClientContext&, std::string_view request, api::ServiceReply reply) {
+          if (!request.empty()) {
+            try {
+              if (!json::parse(request).is_object())
+                return reply(false, "request: expected a JSON object");
+            } catch (const json::exception& e) {
+              return reply(false, "request: not JSON: " + std::string(e.what()));
+            }
+          }
+          reply(true, okReply("pong", {{"server_time_ns", wallNowNs()}}));
+        });
   }
 };
 
 GpaApp::GpaApp(GpaAppConfig config) {
   if (config.pilot_token.empty()) config.pilot_token = randomToken();
-  sim::Scenario scenario = sim::loadScenario(config.scenario);  // throws naming the scenario or file
+  sim::Scenario scenario =
+      sim::loadScenario(config.scenario);  // throws naming the scenario or file
   impl_ = std::make_unique<Impl>(std::move(config));
   Impl& m = *impl_;
   using session::Topic;
   auto add = [&](Topic topic, const session::ChannelSchema& schema) {
-    m.channel[static_cast<std::size_t>(topic)] = m.server.addChannel(session::topicName(topic), "json", schema.name, schema.schema);
+    m.channel[static_cast<std::size_t>(topic)] =
+        m.server.addChannel(session::topicName(topic), "json", schema.name, schema.schema);
   };
   add(Topic::kVehicleState, session::vehicleStateSchema());
   add(Topic::kTf, session::frameTransformSchema());
@@ -592,7 +678,8 @@ GpaApp::GpaApp(GpaAppConfig config) {
   add(Topic::kPlanStats, session::planStatsSchema());
   add(Topic::kSessionMetrics, session::sessionMetricsSchema());
   add(Topic::kSessionEvents, session::sessionEventsSchema());
-  m.training_channel = m.server.addChannel(kTrainingTopic, "json", "gpa.TrainingStatus", training::trainingStatusSchema(), true);
+  m.training_channel = m.server.addChannel(kTrainingTopic, "json", "gpa.TrainingStatus",
+                                           training::trainingStatusSchema(), true);
   // The FPV camera, latched (each subscriber gets it at once): its calibration, and where it sits
   // on the body (/tf_static, as ROS and Foxglove name the transforms that never change), so that a
   // console can project the scene into the video and draw the camera's frustum.
@@ -601,25 +688,35 @@ GpaApp::GpaApp(GpaAppConfig config) {
     const geometry::PinholeIntrinsics& k = fpv.intrinsics;
     const session::ChannelSchema calibration = session::cameraCalibrationSchema();
     const session::ChannelSchema transform = session::frameTransformSchema();
-    m.calibration_channel = m.server.addChannel("/fpv/calibration", "json", calibration.name, calibration.schema, true);
-    m.static_channel = m.server.addChannel("/tf_static", "json", transform.name, transform.schema, true);
+    m.calibration_channel =
+        m.server.addChannel("/fpv/calibration", "json", calibration.name, calibration.schema, true);
+    m.static_channel =
+        m.server.addChannel("/tf_static", "json", transform.name, transform.schema, true);
     const std::uint64_t now = wallNowNs();
-    m.calibration_message = session::cameraCalibrationJson(now, "fpv", k.width, k.height, k.fx, k.fy, k.cx, k.cy);
-    m.static_message = session::frameTransformJson(now, "body", "fpv", fpv.body_from_camera.translation(),
-                                                   Eigen::Quaterniond(fpv.body_from_camera.linear()));
+    m.calibration_message =
+        session::cameraCalibrationJson(now, "fpv", k.width, k.height, k.fx, k.fy, k.cx, k.cy);
+    m.static_message =
+        session::frameTransformJson(now, "body", "fpv", fpv.body_from_camera.translation(),
+                                    Eigen::Quaterniond(fpv.body_from_camera.linear()));
   }
   m.training = std::make_unique<training::Training>(
-      m.config.results_dir.empty() ? std::filesystem::temp_directory_path() / "gpa-training" : m.config.results_dir);
+      m.config.results_dir.empty() ? std::filesystem::temp_directory_path() / "gpa-training"
+                                   : m.config.results_dir);
   for (const std::string& w : m.training->loadWarnings()) spdlog::warn("{}", w);
-  m.server.addHttpRoute("/training/results.csv", [&m](const api::HttpQuery& q) { return m.resultsCsvRoute(q); });
+  m.server.addHttpRoute("/training/results.csv",
+                        [&m](const api::HttpQuery& q) { return m.resultsCsvRoute(q); });
 
   api::ApiHandlers handlers;
-  handlers.client_message = [&m](const api::ClientContext& c, const api::ClientChannel& ch, std::string_view payload) {
+  handlers.client_message = [&m](const api::ClientContext& c, const api::ClientChannel& ch,
+                                 std::string_view payload) {
     return m.onClientMessage(c, ch, payload);
   };
-  handlers.client_advertise = [&m](const api::ClientContext& c, const api::ClientChannel& ch) -> std::optional<HandlerStatus> {
+  handlers.client_advertise = [&m](const api::ClientContext& c,
+                                   const api::ClientChannel& ch) -> std::optional<HandlerStatus> {
     if (!isClientTopic(ch.topic)) {
-      return HandlerStatus{StatusLevel::kError, "advertise: " + ch.topic + ": not a client channel of this server (" + kClientTopics + ")"};
+      return HandlerStatus{StatusLevel::kError, "advertise: " + ch.topic +
+                                                    ": not a client channel of this server (" +
+                                                    kClientTopics + ")"};
     }
     return m.pilotCheck(c, ch.topic, true);
   };
@@ -633,21 +730,29 @@ GpaApp::GpaApp(GpaAppConfig config) {
       spdlog::info("connection {} (the pilot) closed: the pilot role is free", c.id);
     }
   };
-  handlers.get_parameters = [&m](const std::vector<std::string>& names) { return m.getParameters(names); };
-  handlers.set_parameter = [&m](const api::ClientContext& c, const api::Parameter& p) { return m.setParameter(c, p); };
+  handlers.get_parameters = [&m](const std::vector<std::string>& names) {
+    return m.getParameters(names);
+  };
+  handlers.set_parameter = [&m](const api::ClientContext& c, const api::Parameter& p) {
+    return m.setParameter(c, p);
+  };
   m.server.setHandlers(std::move(handlers));
   m.addServices();
 
   auto* server = &m.server;
   auto channels = m.channel;
-  m.session = std::make_unique<session::Session>(m.config.session, std::move(scenario),
+  m.session = std::make_unique<session::Session>(
+      m.config.session, std::move(scenario),
       [server, channels](Topic topic, std::uint64_t ns, std::string payload) {
         server->publish(channels[static_cast<std::size_t>(topic)], ns, std::move(payload));
       },
-      [server, channels](Topic topic) { return server->subscriberCount(channels[static_cast<std::size_t>(topic)]) > 0; });
-  m.session->onFlightEnd([&m](const session::FlightReport& report) {  // (the control thread: hand it over)
-    m.post([&m, report] { m.onFlightEnded(report); });
-  });
+      [server, channels](Topic topic) {
+        return server->subscriberCount(channels[static_cast<std::size_t>(topic)]) > 0;
+      });
+  m.session->onFlightEnd(
+      [&m](const session::FlightReport& report) {  // (the control thread: hand it over)
+        m.post([&m, report] { m.onFlightEnded(report); });
+      });
 }
 
 GpaApp::~GpaApp() {
@@ -665,8 +770,9 @@ void GpaApp::start() {
   m.server.publish(m.calibration_channel, wallNowNs(), m.calibration_message);
   m.server.publish(m.static_channel, wallNowNs(), m.static_message);
   if (m.config.autostart) m.session->start();
-  spdlog::info("serving {} on {}:{} (session {}), scenario {}", m.config.api.web_root.string(), m.config.api.bind, m.server.port(),
-               m.server.sessionId(), m.session->status().scenario);
+  spdlog::info("serving {} on {}:{} (session {}), scenario {}", m.config.api.web_root.string(),
+               m.config.api.bind, m.server.port(), m.server.sessionId(),
+               m.session->status().scenario);
 }
 
 void GpaApp::stop() {

@@ -9,18 +9,26 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "hardware/json/field_reader.hpp"
+
 namespace gpa::training {
 namespace {
 
 using json = nlohmann::ordered_json;  // the file's fields in a readable order
 
 constexpr int kMaxRuns = 20;
+// The values a result row's string fields may take.
+const std::vector<std::string_view> kIntents = {"gaze", "rc"};
+const std::vector<std::string_view> kPhases = {"practice", "trial"};
+const std::vector<std::string_view> kEnds = {"finished", "time limit", "aborted"};
 constexpr const char* kFileName = "training-results.jsonl";
 
 json optionalJson(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
 
 std::string numberText(double v) { return json(v).dump(); }  // shortest round trip, as in the JSON
-std::string optionalText(const std::optional<double>& v) { return v ? numberText(*v) : std::string(); }
+std::string optionalText(const std::optional<double>& v) {
+  return v ? numberText(*v) : std::string();
+}
 
 json runJson(const std::optional<RunRef>& r) {
   if (!r) return nullptr;
@@ -34,81 +42,6 @@ std::optional<double> mean(const std::vector<double>& v) {
   return s / static_cast<double>(v.size());
 }
 
-// A row's fields read back from its JSON, each checked, naming the field.
-struct RowReader {
-  const json& j;
-  std::string error;
-  bool fail(const std::string& key, const std::string& why) {
-    if (error.empty()) error = key + ": " + why;
-    return false;
-  }
-  const json* get(const std::string& key) {
-    const auto it = j.find(key);
-    if (it == j.end()) {
-      fail(key, "missing");
-      return nullptr;
-    }
-    return &*it;
-  }
-  void string(const std::string& key, std::string& out) {
-    if (const json* v = get(key)) {
-      if (!v->is_string()) {
-        fail(key, std::string("expected a string, got ") + v->type_name());
-      } else {
-        out = v->get<std::string>();
-      }
-    }
-  }
-  void integer(const std::string& key, int& out, int lo) {
-    if (const json* v = get(key)) {
-      if (!v->is_number_integer() || v->get<long long>() < lo || v->get<long long>() > 1000000000) {
-        fail(key, "expected an integer of at least " + std::to_string(lo) + ", got " + v->dump());
-      } else {
-        out = static_cast<int>(v->get<long long>());
-      }
-    }
-  }
-  void boolean(const std::string& key, bool& out) {
-    if (const json* v = get(key)) {
-      if (!v->is_boolean()) {
-        fail(key, std::string("expected true or false, got ") + v->type_name());
-      } else {
-        out = v->get<bool>();
-      }
-    }
-  }
-  void number(const std::string& key, double& out) {
-    if (const json* v = get(key)) {
-      if (!v->is_number()) {
-        fail(key, std::string("expected a number, got ") + v->type_name());
-      } else {
-        out = v->get<double>();
-      }
-    }
-  }
-  void nullable(const std::string& key, std::optional<double>& out) {
-    if (const json* v = get(key)) {
-      if (v->is_null()) {
-        out.reset();
-      } else if (!v->is_number()) {
-        fail(key, std::string("expected a number or null, got ") + v->type_name());
-      } else {
-        out = v->get<double>();
-      }
-    }
-  }
-  void oneOf(const std::string& key, std::string& out, std::initializer_list<const char*> values) {
-    string(key, out);
-    if (!error.empty()) return;
-    for (const char* v : values) {
-      if (out == v) return;
-    }
-    std::string list;
-    for (const char* v : values) list += (list.empty() ? "" : ", ") + std::string(v);
-    fail(key, "\"" + out + "\" is not one of " + list);
-  }
-};
-
 }  // namespace
 
 // ---- The program --------------------------------------------------------------------------------
@@ -117,7 +50,8 @@ std::string validateVolunteer(const std::string& v) {
   if (v.empty()) return "volunteer: must not be empty (1..64 characters of A-Z a-z 0-9 _ . -)";
   if (v.size() > 64) return "volunteer: " + std::to_string(v.size()) + " characters, at most 64";
   for (char c : v) {
-    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == '-';
+    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '.' || c == '-';
     if (!ok) {
       const auto u = static_cast<unsigned char>(c);
       std::string shown = u >= 0x20 && u < 0x7f ? std::string("'") + c + "'" : "byte 0x" + [u] {
@@ -134,16 +68,22 @@ std::string validateVolunteer(const std::string& v) {
 std::string validate(const Program& p, const std::vector<std::string>& scenarios) {
   if (std::string e = validateVolunteer(p.volunteer); !e.empty()) return e;
   if (p.scenario.empty()) return "scenario: must not be empty";
-  if (!scenarios.empty() && std::find(scenarios.begin(), scenarios.end(), p.scenario) == scenarios.end()) {
+  if (!scenarios.empty() &&
+      std::find(scenarios.begin(), scenarios.end(), p.scenario) == scenarios.end()) {
     std::string list;
     for (const std::string& s : scenarios) list += (list.empty() ? "" : ", ") + s;
     return "scenario: no scenario \"" + p.scenario + "\" (" + list + ")";
   }
-  if (p.intent != sim::OperatorKind::kGaze && p.intent != sim::OperatorKind::kRc) return "intent: must be gaze or rc";
-  if (p.practice < 0 || p.practice > kMaxRuns) return "practice: " + std::to_string(p.practice) + " is outside 0..20";
-  if (p.trials < 0 || p.trials > kMaxRuns) return "trials: " + std::to_string(p.trials) + " is outside 0..20";
-  if (p.practice == 0 && p.trials == 0) return "practice and trials: both 0, there is nothing to fly";
-  if (p.time_limit_s && !(std::isfinite(*p.time_limit_s) && *p.time_limit_s > 0.0 && *p.time_limit_s <= 86400.0)) {
+  if (p.intent != sim::OperatorKind::kGaze && p.intent != sim::OperatorKind::kRc)
+    return "intent: must be gaze or rc";
+  if (p.practice < 0 || p.practice > kMaxRuns)
+    return "practice: " + std::to_string(p.practice) + " is outside 0..20";
+  if (p.trials < 0 || p.trials > kMaxRuns)
+    return "trials: " + std::to_string(p.trials) + " is outside 0..20";
+  if (p.practice == 0 && p.trials == 0)
+    return "practice and trials: both 0, there is nothing to fly";
+  if (p.time_limit_s &&
+      !(std::isfinite(*p.time_limit_s) && *p.time_limit_s > 0.0 && *p.time_limit_s <= 86400.0)) {
     return "time_limit_s: must be a positive number of seconds, at most 86400 (a day)";
   }
   return {};
@@ -165,13 +105,13 @@ std::string isoUtc(std::uint64_t ns) {
   std::tm tm{};
   gmtime_r(&seconds, &tm);
   char buf[96];
-  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03uZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday, tm.tm_hour,
-                tm.tm_min, tm.tm_sec, ms);
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03uZ", tm.tm_year + 1900,
+                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
   return buf;
 }
 
-ResultRow resultRow(const Program& program, const RunRef& run, const session::FlightReport& report, const std::string& end,
-                    std::uint64_t started_at_ns) {
+ResultRow resultRow(const Program& program, const RunRef& run, const session::FlightReport& report,
+                    const std::string& end, std::uint64_t started_at_ns) {
   const eval::TrialMetrics& m = report.metrics;
   ResultRow r;
   r.volunteer = program.volunteer;
@@ -206,15 +146,18 @@ ResultRow resultRow(const Program& program, const RunRef& run, const session::Fl
 std::string describe(const ResultRow& row, const Program& program) {
   const int of = row.phase == "practice" ? program.practice : program.trials;
   char buf[200];
-  const std::string head = row.phase + " " + std::to_string(row.index) + " of " + std::to_string(of) + ": ";
+  const std::string head =
+      row.phase + " " + std::to_string(row.index) + " of " + std::to_string(of) + ": ";
   if (row.end == "finished") {
-    std::snprintf(buf, sizeof buf, "finished in %.1f s", row.finish_time_s.value_or(row.sim_time_s));
+    std::snprintf(buf, sizeof buf, "finished in %.1f s",
+                  row.finish_time_s.value_or(row.sim_time_s));
   } else if (row.end == "time limit") {
     std::snprintf(buf, sizeof buf, "time limit %g s reached", row.sim_time_s);
   } else {
     std::snprintf(buf, sizeof buf, "%s at %.1f s", row.end.c_str(), row.sim_time_s);
   }
-  return head + buf + ", " + std::to_string(row.passed) + "/" + std::to_string(row.total) + " passed";
+  return head + buf + ", " + std::to_string(row.passed) + "/" + std::to_string(row.total) +
+         " passed";
 }
 
 std::string resultRowJson(const ResultRow& r) {
@@ -248,10 +191,10 @@ std::string resultRowJson(const ResultRow& r) {
 }
 
 std::optional<ResultRow> parseResultRow(std::string_view line, std::string& error) {
-  json j;
+  nlohmann::json j;
   try {
-    j = json::parse(line);
-  } catch (const json::exception& e) {
+    j = nlohmann::json::parse(line);
+  } catch (const nlohmann::json::exception& e) {
     error = std::string("not JSON: ") + e.what();
     return std::nullopt;
   }
@@ -259,64 +202,45 @@ std::optional<ResultRow> parseResultRow(std::string_view line, std::string& erro
     error = "expected a JSON object";
     return std::nullopt;
   }
-  ResultRow r;
-  RowReader in{j, {}};
-  in.string("volunteer", r.volunteer);
-  if (in.error.empty()) {
-    if (std::string e = validateVolunteer(r.volunteer); !e.empty()) in.fail("volunteer", e.substr(std::string("volunteer: ").size()));
-  }
-  in.string("scenario", r.scenario);
-  in.oneOf("intent", r.intent, {"gaze", "rc"});
-  in.boolean("perception_aware", r.perception_aware);
-  in.oneOf("phase", r.phase, {"practice", "trial"});
-  in.integer("index", r.index, 1);
-  in.oneOf("end", r.end, {"finished", "time limit", "aborted"});
-  in.string("started_at", r.started_at);
-  in.nullable("success_rate", r.success_rate);
-  in.integer("passed", r.passed, 0);
-  in.integer("total", r.total, 0);
-  in.nullable("topological_stability", r.topological_stability);
-  in.integer("switches", r.switches, 0);
-  in.nullable("finish_time_s", r.finish_time_s);
-  in.integer("collisions", r.collisions, 0);
-  in.nullable("min_clearance_m", r.min_clearance_m);
-  in.nullable("first_seen_m", r.first_seen_m);
-  if (const json* ids = in.get("first_seen_ids")) {
-    if (!ids->is_array()) {
-      in.fail("first_seen_ids", "expected a list of strings");
-    } else {
-      for (const json& id : *ids) {
-        if (!id.is_string()) {
-          in.fail("first_seen_ids", "expected a list of strings");
-          break;
-        }
-        r.first_seen_ids.push_back(id.get<std::string>());
-      }
+  try {
+    const fields::Field in(j);
+    constexpr int kMaxCount = 1000000000;
+    ResultRow r;
+    const fields::Field volunteer = in["volunteer"];
+    r.volunteer = volunteer.string();
+    if (std::string e = validateVolunteer(r.volunteer); !e.empty()) {
+      volunteer.fail(e.substr(std::string("volunteer: ").size()));
     }
-  }
-  if (const json* each = in.get("first_seen_each_m")) {
-    if (!each->is_array()) {
-      in.fail("first_seen_each_m", "expected a list of numbers or nulls");
-    } else {
-      for (const json& d : *each) {
-        if (!d.is_null() && !d.is_number()) {
-          in.fail("first_seen_each_m", "expected a list of numbers or nulls");
-          break;
-        }
-        r.first_seen_each_m.push_back(d.is_null() ? std::nullopt : std::optional<double>(d.get<double>()));
-      }
-    }
-  }
-  in.nullable("mean_speed_mps", r.mean_speed_mps);
-  in.nullable("mean_desired_speed_mps", r.mean_desired_speed_mps);
-  in.number("max_speed_mps", r.max_speed_mps);
-  in.number("sim_time_s", r.sim_time_s);
-  in.integer("flight", r.flight, 0);
-  if (!in.error.empty()) {
-    error = in.error;
+    r.scenario = in["scenario"].string();
+    r.intent = kIntents[in["intent"].oneOf(kIntents)];
+    r.perception_aware = in["perception_aware"].boolean();
+    r.phase = kPhases[in["phase"].oneOf(kPhases)];
+    r.index = in["index"].integer(1, kMaxCount);
+    r.end = kEnds[in["end"].oneOf(kEnds)];
+    r.started_at = in["started_at"].string();
+    r.success_rate = in["success_rate"].nullableNumber();
+    r.passed = in["passed"].integer(0, kMaxCount);
+    r.total = in["total"].integer(0, kMaxCount);
+    r.topological_stability = in["topological_stability"].nullableNumber();
+    r.switches = in["switches"].integer(0, kMaxCount);
+    r.finish_time_s = in["finish_time_s"].nullableNumber();
+    r.collisions = in["collisions"].integer(0, kMaxCount);
+    r.min_clearance_m = in["min_clearance_m"].nullableNumber();
+    r.first_seen_m = in["first_seen_m"].nullableNumber();
+    in["first_seen_ids"].each(
+        [&](const fields::Field& id) { r.first_seen_ids.push_back(id.string()); });
+    in["first_seen_each_m"].each(
+        [&](const fields::Field& d) { r.first_seen_each_m.push_back(d.nullableNumber()); });
+    r.mean_speed_mps = in["mean_speed_mps"].nullableNumber();
+    r.mean_desired_speed_mps = in["mean_desired_speed_mps"].nullableNumber();
+    r.max_speed_mps = in["max_speed_mps"].number();
+    r.sim_time_s = in["sim_time_s"].number();
+    r.flight = in["flight"].integer(0, kMaxCount);
+    return r;
+  } catch (const fields::FieldError& e) {
+    error = e.what();
     return std::nullopt;
   }
-  return r;
 }
 
 std::string programJson(const Program& p) {
@@ -363,7 +287,9 @@ std::string summaryJson(const std::vector<VolunteerSummary>& summary) {
 std::string trainingStatusSchema() {
   const json nullable_number = {{"type", {"number", "null"}}};
   const json run = {{"type", {"object", "null"}},
-                    {"properties", {{"phase", {{"type", "string"}, {"enum", {"practice", "trial"}}}}, {"index", {{"type", "integer"}}}}}};
+                    {"properties",
+                     {{"phase", {{"type", "string"}, {"enum", {"practice", "trial"}}}},
+                      {"index", {{"type", "integer"}}}}}};
   const json program = {{"type", {"object", "null"}},
                         {"properties",
                          {{"volunteer", {{"type", "string"}}},
@@ -373,45 +299,47 @@ std::string trainingStatusSchema() {
                           {"practice", {{"type", "integer"}}},
                           {"trials", {{"type", "integer"}}},
                           {"time_limit_s", nullable_number}}}};
-  const json row = {{"type", {"object", "null"}},
-                    {"properties",
-                     {{"volunteer", {{"type", "string"}}},
-                      {"scenario", {{"type", "string"}}},
-                      {"intent", {{"type", "string"}}},
-                      {"perception_aware", {{"type", "boolean"}}},
-                      {"phase", {{"type", "string"}}},
-                      {"index", {{"type", "integer"}}},
-                      {"end", {{"type", "string"}, {"enum", {"finished", "time limit", "aborted"}}}},
-                      {"started_at", {{"type", "string"}, {"format", "date-time"}}},
-                      {"success_rate", nullable_number},
-                      {"passed", {{"type", "integer"}}},
-                      {"total", {{"type", "integer"}}},
-                      {"topological_stability", nullable_number},
-                      {"switches", {{"type", "integer"}}},
-                      {"finish_time_s", nullable_number},
-                      {"collisions", {{"type", "integer"}}},
-                      {"min_clearance_m", nullable_number},
-                      {"first_seen_m", nullable_number},
-                      {"first_seen_ids", {{"type", "array"}, {"items", {{"type", "string"}}}}},
-                      {"first_seen_each_m", {{"type", "array"}, {"items", nullable_number}}},
-                      {"mean_speed_mps", nullable_number},
-                      {"mean_desired_speed_mps", nullable_number},
-                      {"max_speed_mps", {{"type", "number"}}},
-                      {"sim_time_s", {{"type", "number"}}},
-                      {"flight", {{"type", "integer"}}}}}};
-  return json{{"title", "The volunteer training program: what runs, what comes next, the last result"},
-              {"type", "object"},
-              {"properties",
-               {{"active", {{"type", "boolean"}}},
-                {"program", program},
-                {"phase", {{"type", {"string", "null"}}}},
-                {"index", {{"type", {"integer", "null"}}}},
-                {"practice_done", {{"type", "integer"}}},
-                {"trials_done", {{"type", "integer"}}},
-                {"running", {{"type", "boolean"}}},
-                {"complete", {{"type", "boolean"}}},
-                {"next", run},
-                {"last", row}}}}
+  const json row = {
+      {"type", {"object", "null"}},
+      {"properties",
+       {{"volunteer", {{"type", "string"}}},
+        {"scenario", {{"type", "string"}}},
+        {"intent", {{"type", "string"}}},
+        {"perception_aware", {{"type", "boolean"}}},
+        {"phase", {{"type", "string"}}},
+        {"index", {{"type", "integer"}}},
+        {"end", {{"type", "string"}, {"enum", {"finished", "time limit", "aborted"}}}},
+        {"started_at", {{"type", "string"}, {"format", "date-time"}}},
+        {"success_rate", nullable_number},
+        {"passed", {{"type", "integer"}}},
+        {"total", {{"type", "integer"}}},
+        {"topological_stability", nullable_number},
+        {"switches", {{"type", "integer"}}},
+        {"finish_time_s", nullable_number},
+        {"collisions", {{"type", "integer"}}},
+        {"min_clearance_m", nullable_number},
+        {"first_seen_m", nullable_number},
+        {"first_seen_ids", {{"type", "array"}, {"items", {{"type", "string"}}}}},
+        {"first_seen_each_m", {{"type", "array"}, {"items", nullable_number}}},
+        {"mean_speed_mps", nullable_number},
+        {"mean_desired_speed_mps", nullable_number},
+        {"max_speed_mps", {{"type", "number"}}},
+        {"sim_time_s", {{"type", "number"}}},
+        {"flight", {{"type", "integer"}}}}}};
+  return json{
+      {"title", "The volunteer training program: what runs, what comes next, the last result"},
+      {"type", "object"},
+      {"properties",
+       {{"active", {{"type", "boolean"}}},
+        {"program", program},
+        {"phase", {{"type", {"string", "null"}}}},
+        {"index", {{"type", {"integer", "null"}}}},
+        {"practice_done", {{"type", "integer"}}},
+        {"trials_done", {{"type", "integer"}}},
+        {"running", {{"type", "boolean"}}},
+        {"complete", {{"type", "boolean"}}},
+        {"next", run},
+        {"last", row}}}}
       .dump();
 }
 
@@ -429,10 +357,29 @@ std::string csvField(std::string_view f) {
 }
 
 std::string resultsCsv(const std::vector<ResultRow>& rows) {
-  static const char* const kHeader[] = {"volunteer", "scenario", "intent", "perception_aware", "phase", "index", "end",
-                                        "started_at", "success_rate", "passed", "total", "topological_stability", "switches",
-                                        "finish_time_s", "collisions", "min_clearance_m", "first_seen_m", "first_seen_ids",
-                                        "mean_speed_mps", "mean_desired_speed_mps", "max_speed_mps", "sim_time_s", "flight"};
+  static const char* const kHeader[] = {"volunteer",
+                                        "scenario",
+                                        "intent",
+                                        "perception_aware",
+                                        "phase",
+                                        "index",
+                                        "end",
+                                        "started_at",
+                                        "success_rate",
+                                        "passed",
+                                        "total",
+                                        "topological_stability",
+                                        "switches",
+                                        "finish_time_s",
+                                        "collisions",
+                                        "min_clearance_m",
+                                        "first_seen_m",
+                                        "first_seen_ids",
+                                        "mean_speed_mps",
+                                        "mean_desired_speed_mps",
+                                        "max_speed_mps",
+                                        "sim_time_s",
+                                        "flight"};
   std::string out;
   auto line = [&](const std::vector<std::string>& fields) {
     for (std::size_t i = 0; i < fields.size(); ++i) {
@@ -445,12 +392,29 @@ std::string resultsCsv(const std::vector<ResultRow>& rows) {
   for (const ResultRow& r : rows) {
     std::string ids;
     for (const std::string& id : r.first_seen_ids) ids += (ids.empty() ? "" : ";") + id;
-    line({r.volunteer, r.scenario, r.intent, r.perception_aware ? "true" : "false", r.phase, std::to_string(r.index), r.end,
-          r.started_at, optionalText(r.success_rate), std::to_string(r.passed), std::to_string(r.total),
-          optionalText(r.topological_stability), std::to_string(r.switches), optionalText(r.finish_time_s),
-          std::to_string(r.collisions), optionalText(r.min_clearance_m), optionalText(r.first_seen_m), ids,
-          optionalText(r.mean_speed_mps), optionalText(r.mean_desired_speed_mps), numberText(r.max_speed_mps),
-          numberText(r.sim_time_s), std::to_string(r.flight)});
+    line({r.volunteer,
+          r.scenario,
+          r.intent,
+          r.perception_aware ? "true" : "false",
+          r.phase,
+          std::to_string(r.index),
+          r.end,
+          r.started_at,
+          optionalText(r.success_rate),
+          std::to_string(r.passed),
+          std::to_string(r.total),
+          optionalText(r.topological_stability),
+          std::to_string(r.switches),
+          optionalText(r.finish_time_s),
+          std::to_string(r.collisions),
+          optionalText(r.min_clearance_m),
+          optionalText(r.first_seen_m),
+          ids,
+          optionalText(r.mean_speed_mps),
+          optionalText(r.mean_desired_speed_mps),
+          numberText(r.max_speed_mps),
+          numberText(r.sim_time_s),
+          std::to_string(r.flight)});
   }
   return out;
 }
@@ -511,9 +475,13 @@ std::optional<RunRef> Training::next() const {
 std::string Training::startRun(int flight, std::uint64_t started_at_ns) {
   std::lock_guard lock(mutex_);
   if (!program_) return "no training program (training_begin first)";
-  if (running_flight_) return current_->phase + " " + std::to_string(current_->index) + " is running (training_abort to end it)";
+  if (running_flight_)
+    return current_->phase + " " + std::to_string(current_->index) +
+           " is running (training_abort to end it)";
   const std::optional<RunRef> n = nextLocked();
-  if (!n) return "the program is complete (" + std::to_string(trials_done_) + " trials recorded): training_end or training_begin";
+  if (!n)
+    return "the program is complete (" + std::to_string(trials_done_) +
+           " trials recorded): training_end or training_begin";
   current_ = n;
   running_flight_ = flight;
   run_started_ns_ = started_at_ns;
@@ -553,7 +521,9 @@ std::optional<ResultRow> Training::recordLocked(const session::FlightReport& rep
   if (needs_newline) out << '\n';
   out << resultRowJson(row) << '\n';
   out.flush();
-  if (!out) throw std::runtime_error("cannot append the result to " + file_.string() + " (kept in memory until the server stops)");
+  if (!out)
+    throw std::runtime_error("cannot append the result to " + file_.string() +
+                             " (kept in memory until the server stops)");
   return row;
 }
 
@@ -635,6 +605,8 @@ std::vector<VolunteerSummary> Training::summary(const std::string& volunteer) co
   return out;
 }
 
-std::string Training::csv(const std::string& volunteer) const { return resultsCsv(rows(volunteer)); }
+std::string Training::csv(const std::string& volunteer) const {
+  return resultsCsv(rows(volunteer));
+}
 
 }  // namespace gpa::training

@@ -6,6 +6,7 @@
 // the connection serves on, and the services and parameters doing what they say. The timing
 // tests (frame rate, a flown course, many viewers) are in test_gpa_server_live.cpp.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <chrono>
@@ -17,7 +18,6 @@
 #include <optional>
 #include <string>
 #include <thread>
-#include <unistd.h>
 #include <vector>
 
 #include "hardware/sim/scenario.hpp"
@@ -35,7 +35,8 @@ using test::Incoming;
 constexpr const char* kToken = "test-pilot-token";
 
 std::filesystem::path makeWebRoot() {
-  const auto root = std::filesystem::temp_directory_path() / ("gpa_app_web_" + std::to_string(::getpid()));
+  const auto root =
+      std::filesystem::temp_directory_path() / ("gpa_app_web_" + std::to_string(::getpid()));
   std::filesystem::create_directories(root);
   std::ofstream(root / "index.html") << "<!doctype html><title>console</title>";
   return root;
@@ -51,7 +52,8 @@ GpaAppConfig testConfig() {
 }
 
 // The next status message (op "status"), skipping message data and other ops.
-std::optional<json> nextStatus(FoxgloveClient& c, std::chrono::milliseconds timeout = std::chrono::milliseconds(4000)) {
+std::optional<json> nextStatus(
+    FoxgloveClient& c, std::chrono::milliseconds timeout = std::chrono::milliseconds(4000)) {
   return c.untilOp("status", timeout);
 }
 
@@ -61,7 +63,9 @@ bool alive(FoxgloveClient& c, const std::string& id) {
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
   while (std::chrono::steady_clock::now() < until) {
     auto in = c.next(std::chrono::milliseconds(1000));
-    if (in && in->text && in->message.value("op", "") == "parameterValues" && in->message.value("id", "") == id) return true;
+    if (in && in->text && in->message.value("op", "") == "parameterValues" &&
+        in->message.value("id", "") == id)
+      return true;
   }
   return false;
 }
@@ -88,11 +92,16 @@ TEST_F(GpaAppTest, ConnectingClientLearnsCapabilitiesChannelsAndServices) {
   EXPECT_EQ(c.server_info["supportedEncodings"], json::array({"json"}));
   EXPECT_EQ(c.server_info["sessionId"], app_->api().sessionId());
   const std::vector<std::pair<std::string, std::string>> expected = {
-      {"/fpv/image", "foxglove.CompressedImage"}, {"/fpv/annotations", "foxglove.ImageAnnotations"},
-      {"/tf", "foxglove.FrameTransform"},         {"/scene", "foxglove.SceneUpdate"},
-      {"/vehicle/state", "gpa.VehicleState"},     {"/plan/stats", "gpa.PlanStats"},
-      {"/session/metrics", "gpa.SessionMetrics"}, {"/session/events", "gpa.SessionEvent"},
-      {"/training/status", "gpa.TrainingStatus"}, {"/fpv/calibration", "foxglove.CameraCalibration"},
+      {"/fpv/image", "foxglove.CompressedImage"},
+      {"/fpv/annotations", "foxglove.ImageAnnotations"},
+      {"/tf", "foxglove.FrameTransform"},
+      {"/scene", "foxglove.SceneUpdate"},
+      {"/vehicle/state", "gpa.VehicleState"},
+      {"/plan/stats", "gpa.PlanStats"},
+      {"/session/metrics", "gpa.SessionMetrics"},
+      {"/session/events", "gpa.SessionEvent"},
+      {"/training/status", "gpa.TrainingStatus"},
+      {"/fpv/calibration", "foxglove.CameraCalibration"},
       {"/tf_static", "foxglove.FrameTransform"}};
   EXPECT_EQ(c.channels.size(), expected.size());
   for (const auto& [topic, schema] : expected) {
@@ -101,9 +110,9 @@ TEST_F(GpaAppTest, ConnectingClientLearnsCapabilitiesChannelsAndServices) {
     EXPECT_EQ(c.channels[topic]["encoding"], "json") << topic;
     EXPECT_TRUE(json::parse(c.channels[topic]["schema"].get<std::string>()).is_object()) << topic;
   }
-  for (const char* s : {"start", "stop", "reset", "select_scenario", "take_pilot", "release_pilot", "save_snapshot", "status",
-                        "ping", "training_begin", "training_next", "training_abort", "training_end", "training_status",
-                        "training_results"}) {
+  for (const char* s : {"start", "stop", "reset", "select_scenario", "take_pilot", "release_pilot",
+                        "save_snapshot", "status", "ping", "training_begin", "training_next",
+                        "training_abort", "training_end", "training_status", "training_results"}) {
     EXPECT_EQ(c.services.count(s), 1u) << s;
   }
   // The state streams, stamped with wall-clock nanoseconds of the flight.
@@ -114,11 +123,14 @@ TEST_F(GpaAppTest, ConnectingClientLearnsCapabilitiesChannelsAndServices) {
   EXPECT_EQ(s["scenario"], "racing");
   EXPECT_EQ(s["run_state"], "running");
   EXPECT_EQ(s["mode"], "hover");  // nobody flies it
-  const auto now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const auto now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          std::chrono::system_clock::now().time_since_epoch())
+                          .count();
   EXPECT_NEAR(static_cast<double>(state->timestamp), static_cast<double>(now_ns), 10e9);
   // HTTP on the same port.
   EXPECT_EQ(test::httpGet(app_->port(), "/").result_int(), 200);
-  EXPECT_NE(test::httpGet(app_->port(), "/healthz").body().find(app_->api().sessionId()), std::string::npos);
+  EXPECT_NE(test::httpGet(app_->port(), "/healthz").body().find(app_->api().sessionId()),
+            std::string::npos);
 }
 
 // /scene: the course as the scenario has it (one line a ring or gate), the obstacles, and the
@@ -172,9 +184,10 @@ TEST_F(GpaAppTest, TheFpvCameraIsLatchedAndTheSceneNamesWhatToFlyThroughNext) {
   const json t = json::parse(tf->payload);
   EXPECT_EQ(t["parent_frame_id"], "body");
   EXPECT_EQ(t["child_frame_id"], "fpv");
-  // The optical axis (camera z) looks along the body's x, the image's right (camera x) is the body's -y.
-  const Eigen::Quaterniond q(t["rotation"]["w"].get<double>(), t["rotation"]["x"].get<double>(), t["rotation"]["y"].get<double>(),
-                             t["rotation"]["z"].get<double>());
+  // The optical axis (camera z) looks along the body's x, the image's right (camera x) is the
+  // body's -y.
+  const Eigen::Quaterniond q(t["rotation"]["w"].get<double>(), t["rotation"]["x"].get<double>(),
+                             t["rotation"]["y"].get<double>(), t["rotation"]["z"].get<double>());
   EXPECT_NEAR((q * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitX()).norm(), 0.0, 1e-9);
   EXPECT_NEAR((q * Eigen::Vector3d::UnitX() + Eigen::Vector3d::UnitY()).norm(), 0.0, 1e-9);
 
@@ -185,11 +198,13 @@ TEST_F(GpaAppTest, TheFpvCameraIsLatchedAndTheSceneNamesWhatToFlyThroughNext) {
   const json update = json::parse(scene->payload);
   for (const json& e : update["entities"]) {
     if (e["id"] != "course") continue;
-    for (const json& kv : e["metadata"]) meta[kv["key"].get<std::string>()] = kv["value"].get<std::string>();
+    for (const json& kv : e["metadata"])
+      meta[kv["key"].get<std::string>()] = kv["value"].get<std::string>();
   }
   EXPECT_EQ(meta["next_id"], "ring1");
   double x = 0, y = 0, z = 0;
-  ASSERT_EQ(std::sscanf(meta["next_center"].c_str(), "%lf,%lf,%lf", &x, &y, &z), 3) << meta["next_center"];
+  ASSERT_EQ(std::sscanf(meta["next_center"].c_str(), "%lf,%lf,%lf", &x, &y, &z), 3)
+      << meta["next_center"];
   EXPECT_NEAR(x, 5.0, 1e-3);
   EXPECT_NEAR(y, 0.0, 1e-3);
   EXPECT_NEAR(z, 1.2, 1e-3);
@@ -208,13 +223,16 @@ TEST_F(GpaAppTest, ObserverPublishIsRefusedAndTheFlightIgnoresIt) {
   const std::uint32_t th = observer.advertise("/operator/throttle");
   const auto warned = nextStatus(observer);
   ASSERT_TRUE(warned);
-  EXPECT_EQ((*warned)["level"], 1);  // a warning: advertising is allowed, publishing will be refused
+  EXPECT_EQ((*warned)["level"],
+            1);  // a warning: advertising is allowed, publishing will be refused
   EXPECT_NE((*warned)["message"].get<std::string>().find("observer"), std::string::npos) << *warned;
   observer.publish(th, R"({"value":1.0})");
   const auto refused = nextStatus(observer);
   ASSERT_TRUE(refused);
   EXPECT_EQ((*refused)["level"], 2);
-  EXPECT_NE((*refused)["message"].get<std::string>().find("/operator/throttle: refused"), std::string::npos) << *refused;
+  EXPECT_NE((*refused)["message"].get<std::string>().find("/operator/throttle: refused"),
+            std::string::npos)
+      << *refused;
 
   FoxgloveClient wrong(app_->port(), "/?token=guess");
   const std::uint32_t wth = wrong.advertise("/operator/throttle");
@@ -222,7 +240,8 @@ TEST_F(GpaAppTest, ObserverPublishIsRefusedAndTheFlightIgnoresIt) {
   wrong.publish(wth, R"({"value":1.0})");
   const auto wrong_refused = nextStatus(wrong);
   ASSERT_TRUE(wrong_refused);
-  EXPECT_NE((*wrong_refused)["message"].get<std::string>().find("wrong pilot token"), std::string::npos);
+  EXPECT_NE((*wrong_refused)["message"].get<std::string>().find("wrong pilot token"),
+            std::string::npos);
 
   // The throttle never reached the flight: the drone still hovers with no desired speed.
   for (int i = 0; i < 20; ++i) observer.publish(th, R"({"value":1.0})");
@@ -245,7 +264,9 @@ TEST_F(GpaAppTest, PilotRoleIsTakenOverAndReleased) {
   const std::uint32_t bth = b.advertise("/operator/throttle");
   const auto held = nextStatus(b);
   ASSERT_TRUE(held);
-  EXPECT_NE((*held)["message"].get<std::string>().find("held by another connection"), std::string::npos) << *held;
+  EXPECT_NE((*held)["message"].get<std::string>().find("held by another connection"),
+            std::string::npos)
+      << *held;
   EXPECT_FALSE(b.call("take_pilot", R"({"token":"nope"})").ok);
   const auto took = b.call("take_pilot", json{{"token", kToken}}.dump());
   ASSERT_TRUE(took.ok) << took.error;
@@ -280,64 +301,109 @@ std::string binary(std::initializer_list<int> bytes) {
 }
 
 TEST_F(GpaAppTest, ThirtyKindsOfBadMessageEachGetANamedErrorAndTheConnectionServesOn) {
-  auto text = [](std::string t) { return [t](FoxgloveClient& c, std::uint32_t, std::uint32_t) { c.sendText(t); }; };
-  auto gaze = [](std::string p) { return [p](FoxgloveClient& c, std::uint32_t g, std::uint32_t) { c.publish(g, p); }; };
-  auto throttle = [](std::string p) { return [p](FoxgloveClient& c, std::uint32_t, std::uint32_t t) { c.publish(t, p); }; };
-  auto bin = [](std::string b) { return [b](FoxgloveClient& c, std::uint32_t, std::uint32_t) { c.sendBinary(b); }; };
+  auto text = [](std::string t) {
+    return [t](FoxgloveClient& c, std::uint32_t, std::uint32_t) { c.sendText(t); };
+  };
+  auto gaze = [](std::string p) {
+    return [p](FoxgloveClient& c, std::uint32_t g, std::uint32_t) { c.publish(g, p); };
+  };
+  auto throttle = [](std::string p) {
+    return [p](FoxgloveClient& c, std::uint32_t, std::uint32_t t) { c.publish(t, p); };
+  };
+  auto bin = [](std::string b) {
+    return [b](FoxgloveClient& c, std::uint32_t, std::uint32_t) { c.sendBinary(b); };
+  };
   auto call = [](std::string service, std::string request, std::string encoding = "json") {
-    return [=](FoxgloveClient& c, std::uint32_t, std::uint32_t) { c.sendCall(service, request, encoding); };
+    return [=](FoxgloveClient& c, std::uint32_t, std::uint32_t) {
+      c.sendCall(service, request, encoding);
+    };
   };
   const std::vector<BadCase> cases = {
       {"not JSON", text("{\"op\":"), "not JSON: syntax error"},
       {"not an object", text("[1,2,3]"), "must be a JSON object"},
       {"no op", text(R"({"subscriptions":[]})"), "missing \"op\""},
-      {"op not a string", text(R"({"op":7})"), "op: must be a string"},
+      {"op not a string", text(R"({"op":7})"), "op: expected a string, got 7"},
       {"unknown op", text(R"({"op":"fly"})"), "unknown op \"fly\""},
-      {"number beyond double", text(R"({"op":"subscribe","subscriptions":[{"id":1e400,"channelId":1}]})"), "beyond the range"},
-      {"subscribe: id a string", text(R"({"op":"subscribe","subscriptions":[{"id":"a","channelId":1}]})"), "subscriptions[0].id"},
-      {"subscribe: negative id", text(R"({"op":"subscribe","subscriptions":[{"id":-1,"channelId":1}]})"), "must not be negative"},
-      {"subscribe: unknown channel", text(R"({"op":"subscribe","subscriptions":[{"id":5,"channelId":4242}]})"), "no channel 4242"},
-      {"unsubscribe: unknown", text(R"({"op":"unsubscribe","subscriptionIds":[77]})"), "no subscription 77"},
-      {"advertise: not json", text(R"({"op":"advertise","channels":[{"id":50,"topic":"/operator/gaze","encoding":"protobuf","schemaName":"x"}]})"),
+      {"number beyond double",
+       text(R"({"op":"subscribe","subscriptions":[{"id":1e400,"channelId":1}]})"),
+       "beyond the range"},
+      {"subscribe: id a string",
+       text(R"({"op":"subscribe","subscriptions":[{"id":"a","channelId":1}]})"),
+       "subscriptions[0].id"},
+      {"subscribe: negative id",
+       text(R"({"op":"subscribe","subscriptions":[{"id":-1,"channelId":1}]})"),
+       "must not be negative"},
+      {"subscribe: unknown channel",
+       text(R"({"op":"subscribe","subscriptions":[{"id":5,"channelId":4242}]})"),
+       "no channel 4242"},
+      {"unsubscribe: unknown", text(R"({"op":"unsubscribe","subscriptionIds":[77]})"),
+       "no subscription 77"},
+      {"advertise: not json",
+       text(
+           R"({"op":"advertise","channels":[{"id":50,"topic":"/operator/gaze","encoding":"protobuf","schemaName":"x"}]})"),
        "only json"},
-      {"advertise: unknown topic", text(R"({"op":"advertise","channels":[{"id":51,"topic":"/motors","encoding":"json","schemaName":"x"}]})"),
+      {"advertise: unknown topic",
+       text(
+           R"({"op":"advertise","channels":[{"id":51,"topic":"/motors","encoding":"json","schemaName":"x"}]})"),
        "/motors: not a client channel"},
-      {"advertise: id in use", text(R"({"op":"advertise","channels":[{"id":1,"topic":"/operator/gaze","encoding":"json","schemaName":"x"}]})"),
+      {"advertise: id in use",
+       text(
+           R"({"op":"advertise","channels":[{"id":1,"topic":"/operator/gaze","encoding":"json","schemaName":"x"}]})"),
        "already advertised"},
-      {"unadvertise: unknown", text(R"({"op":"unadvertise","channelIds":[99]})"), "client channel 99 is not advertised"},
-      {"data on an unadvertised channel", bin(binary({1, 9, 0, 0, 0, '{', '}'})), "channel 9 is not advertised"},
+      {"unadvertise: unknown", text(R"({"op":"unadvertise","channelIds":[99]})"),
+       "client channel 99 is not advertised"},
+      {"data on an unadvertised channel", bin(binary({1, 9, 0, 0, 0, '{', '}'})),
+       "channel 9 is not advertised"},
       {"gaze: not JSON", gaze("{u:0.5}"), "/operator/gaze: not JSON"},
       {"gaze: NaN", gaze(R"({"u":NaN,"v":0.5})"), "/operator/gaze: not JSON"},
       {"gaze: not an object", gaze("[0.5,0.5]"), "/operator/gaze: expected a JSON object"},
-      {"gaze: u a string", gaze(R"({"u":"left","v":0.5})"), "u: expected a number, got string"},
-      {"gaze: v missing", gaze(R"({"u":0.5})"), "v: missing"},
+      {"gaze: u a string", gaze(R"({"u":"left","v":0.5})"), "u: expected a number, got \"left\""},
+      {"gaze: v missing", gaze(R"({"u":0.5})"), "v: missing required field"},
       {"gaze: u out of range", gaze(R"({"u":1.5,"v":0.5})"), "u: 1.5 is outside 0.0..1.0"},
-      {"gaze: confidence out of range", gaze(R"({"u":0.5,"v":0.5,"confidence":2})"), "confidence: 2"},
-      {"gaze: source not a string", gaze(R"({"u":0.5,"v":0.5,"source":5})"), "source: expected a string"},
+      {"gaze: confidence out of range", gaze(R"({"u":0.5,"v":0.5,"confidence":2})"),
+       "confidence: 2"},
+      {"gaze: source not a string", gaze(R"({"u":0.5,"v":0.5,"source":5})"),
+       "source: expected a string, got 5"},
       {"throttle: above 1", throttle(R"({"value":1.5})"), "value: 1.5 is outside"},
       {"throttle: negative", throttle(R"({"value":-0.1})"), "value: -0.1 is outside"},
-      {"throttle: a string", throttle(R"({"value":"full"})"), "value: expected a number"},
+      {"throttle: a string", throttle(R"({"value":"full"})"),
+       "value: expected a number, got \"full\""},
       {"throttle: infinite", throttle(R"({"value":Infinity})"), "/operator/throttle: not JSON"},
       {"throttle: huge exponent", throttle(R"({"value":1e999})"), "/operator/throttle: not JSON"},
       {"binary: empty", bin(""), "binary frame: empty"},
       {"binary: unknown opcode", bin(binary({0x7f, 1, 2, 3})), "unknown opcode 0x7f"},
       {"binary: truncated message data", bin(binary({1, 2})), "needs at least 5"},
       {"binary: truncated service call", bin(binary({2, 1, 0, 0, 0})), "needs at least 13"},
-      {"oversized text frame", text(std::string(R"({"op":"subscribe","x":")") + std::string(70000, 'a') + "\"}"), "over the limit"},
-      {"getParameters: unknown name", text(R"({"op":"getParameters","parameterNames":["warp.factor"]})"), "no parameter \"warp.factor\""},
-      {"setParameters: unknown name", text(R"({"op":"setParameters","parameters":[{"name":"warp","value":9}]})"), "no such parameter"},
-      {"setParameters: out of range", text(R"({"op":"setParameters","parameters":[{"name":"planner.drone_radius","value":7}]})"),
+      {"oversized text frame",
+       text(std::string(R"({"op":"subscribe","x":")") + std::string(70000, 'a') + "\"}"),
+       "over the limit"},
+      {"getParameters: unknown name",
+       text(R"({"op":"getParameters","parameterNames":["warp.factor"]})"),
+       "no parameter \"warp.factor\""},
+      {"setParameters: unknown name",
+       text(R"({"op":"setParameters","parameters":[{"name":"warp","value":9}]})"),
+       "no such parameter"},
+      {"setParameters: out of range",
+       text(R"({"op":"setParameters","parameters":[{"name":"planner.drone_radius","value":7}]})"),
        "7.0 is outside"},
-      {"setParameters: a string", text(R"({"op":"setParameters","parameters":[{"name":"planner.weights.time","value":"x"}]})"),
+      {"setParameters: a string",
+       text(R"({"op":"setParameters","parameters":[{"name":"planner.weights.time","value":"x"}]})"),
        "expected a number"},
-      {"service: unknown id", [](FoxgloveClient& c, std::uint32_t, std::uint32_t) { c.sendCallId(4242, "{}"); }, "no service 4242", true},
+      {"service: unknown id",
+       [](FoxgloveClient& c, std::uint32_t, std::uint32_t) { c.sendCallId(4242, "{}"); },
+       "no service 4242", true},
       {"service: bad encoding", call("status", "{}", "cbor"), "\"cbor\" is not supported", true},
       {"service: request not JSON", call("select_scenario", "{name"), "request: not JSON", true},
-      {"service: unknown scenario", call("select_scenario", R"({"name":"moon"})"), "no scenario \"moon\"", true},
-      {"service: scenario name missing", call("select_scenario", "{}"), "name: expected a scenario name", true},
-      {"service: wrong pilot token", call("take_pilot", R"({"token":"x"})"), "wrong pilot token", true},
-      {"service: token not a string", call("take_pilot", R"({"token":5})"), "token: expected the pilot token", true},
-      {"service: snapshot while nobody flies", call("save_snapshot", "{}"), "no replan within", true},
+      {"service: unknown scenario", call("select_scenario", R"({"name":"moon"})"),
+       "no scenario \"moon\"", true},
+      {"service: scenario name missing", call("select_scenario", "{}"),
+       "name: expected a scenario name", true},
+      {"service: wrong pilot token", call("take_pilot", R"({"token":"x"})"), "wrong pilot token",
+       true},
+      {"service: token not a string", call("take_pilot", R"({"token":5})"),
+       "token: expected the pilot token", true},
+      {"service: snapshot while nobody flies", call("save_snapshot", "{}"), "no replan within",
+       true},
   };
   ASSERT_GE(cases.size(), 30u);  // the issue's bar: at least 30 kinds
 
@@ -357,7 +423,8 @@ TEST_F(GpaAppTest, ThirtyKindsOfBadMessageEachGetANamedErrorAndTheConnectionServ
       auto in = pilot.next(std::chrono::milliseconds(1000));
       if (!in || !in->text) continue;
       const std::string op = in->message.value("op", "");
-      if ((bad.service && op == "serviceCallFailure") || (!bad.service && op == "status")) answer = in->message.value("message", "");
+      if ((bad.service && op == "serviceCallFailure") || (!bad.service && op == "status"))
+        answer = in->message.value("message", "");
     }
     ASSERT_TRUE(answer) << "no answer";
     EXPECT_NE(answer->find(bad.expected), std::string::npos) << "answer: " << *answer;
@@ -374,7 +441,8 @@ TEST_F(GpaAppTest, TextThatIsNotUtf8ClosesOnlyThatConnection) {
   FoxgloveClient watcher(app_->port());
   watcher.subscribe("/vehicle/state");
   FoxgloveClient bad(app_->port());
-  bad.sendText(std::string("{\"op\":\"subscribe\",\"x\":\"\xc3\x28\"}"));  // 0xC3 0x28: an invalid sequence
+  bad.sendText(
+      std::string("{\"op\":\"subscribe\",\"x\":\"\xc3\x28\"}"));  // 0xC3 0x28: an invalid sequence
   std::optional<Incoming> after;
   for (int i = 0; i < 5 && (after = bad.next(std::chrono::milliseconds(1000))); ++i) {
   }
@@ -431,7 +499,8 @@ TEST_F(GpaAppTest, ServicesControlTheFlightAndParametersAreListedAndSet) {
   const auto values = c.untilOp("parameterValues");
   ASSERT_TRUE(values);
   EXPECT_GE((*values)["parameters"].size(), 10u);
-  c.sendText(R"({"op":"setParameters","parameters":[{"name":"planner.weights.visibility","value":0}],"id":"set"})");
+  c.sendText(
+      R"({"op":"setParameters","parameters":[{"name":"planner.weights.visibility","value":0}],"id":"set"})");
   const auto set = c.untilOp("parameterValues");
   ASSERT_TRUE(set);
   ASSERT_EQ((*set)["parameters"].size(), 1u);

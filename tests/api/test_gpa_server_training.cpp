@@ -6,6 +6,7 @@
 // over HTTP with its headers; a run that reaches its time limit is recorded by itself; ping; the
 // RC sticks channel. (A run flown to the end of the course is in test_gpa_server_live.cpp.)
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
@@ -13,7 +14,6 @@
 #include <optional>
 #include <string>
 #include <thread>
-#include <unistd.h>
 #include <vector>
 
 #include "server/app/gpa_app.hpp"
@@ -28,7 +28,8 @@ using test::FoxgloveClient;
 constexpr const char* kToken = "training-token";
 
 std::filesystem::path freshDir(const std::string& name) {
-  const auto d = std::filesystem::temp_directory_path() / ("gpa_app_training_" + name + "_" + std::to_string(::getpid()));
+  const auto d = std::filesystem::temp_directory_path() /
+                 ("gpa_app_training_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   return d;
 }
@@ -43,7 +44,8 @@ class TrainingApiTest : public ::testing::Test {
     std::ofstream(c.api.web_root / "index.html") << "<!doctype html><title>console</title>";
     c.pilot_token = kToken;
     c.scenario = "racing";
-    results_ = freshDir(std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    results_ =
+        freshDir(std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     c.results_dir = results_;
     app_.emplace(c);
     app_->start();
@@ -51,7 +53,8 @@ class TrainingApiTest : public ::testing::Test {
   void TearDown() override { app_->stop(); }
 
   // The next /training/status message (its JSON).
-  static std::optional<json> nextTrainingStatus(FoxgloveClient& c, std::chrono::milliseconds timeout = std::chrono::milliseconds(5000)) {
+  static std::optional<json> nextTrainingStatus(
+      FoxgloveClient& c, std::chrono::milliseconds timeout = std::chrono::milliseconds(5000)) {
     const auto in = c.untilTopic("/training/status", timeout);
     if (!in) return std::nullopt;
     return json::parse(in->payload);
@@ -64,7 +67,10 @@ class TrainingApiTest : public ::testing::Test {
 TEST_F(TrainingApiTest, BadTrainingRequestsGetErrorsNamingTheFieldAndTheServerGoesOn) {
   FoxgloveClient c(app_->port());
   ASSERT_EQ(c.services.count("training_begin"), 1u);
-  const json good = {{"volunteer", "vol-1"}, {"scenario", "racing"}, {"intent", "gaze"}, {"perception_aware", true}};
+  const json good = {{"volunteer", "vol-1"},
+                     {"scenario", "racing"},
+                     {"intent", "gaze"},
+                     {"perception_aware", true}};
   auto with = [&](const char* key, json value) {
     json j = good;
     if (value.is_discarded()) {
@@ -76,24 +82,37 @@ TEST_F(TrainingApiTest, BadTrainingRequestsGetErrorsNamingTheFieldAndTheServerGo
   };
   const json missing = json(json::value_t::discarded);
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {with("volunteer", "bad id!"), "training_begin: volunteer: ' ' is not allowed (1..64 characters of A-Z a-z 0-9 _ . -)"},
-      {with("volunteer", std::string(65, 'v')), "training_begin: volunteer: 65 characters, at most 64"},
+      {with("volunteer", "bad id!"),
+       "training_begin: volunteer: ' ' is not allowed (1..64 characters of A-Z a-z 0-9 _ . -)"},
+      {with("volunteer", std::string(65, 'v')),
+       "training_begin: volunteer: 65 characters, at most 64"},
       {with("volunteer", ""), "training_begin: volunteer: must not be empty"},
-      {with("volunteer", 7), "training_begin: volunteer: expected a string, got number"},
-      {with("volunteer", missing), "training_begin: volunteer: missing"},
-      {with("scenario", "moon"), "training_begin: scenario: no scenario \"moon\" (forest, indoor, maze, outdoor, racing)"},
-      {with("scenario", missing), "training_begin: scenario: missing"},
-      {with("intent", "eyes"), "training_begin: intent: \"eyes\" is neither gaze nor rc"},
-      {with("intent", missing), "training_begin: intent: missing (gaze or rc)"},
-      {with("perception_aware", "yes"), "training_begin: perception_aware: expected true or false, got string"},
+      {with("volunteer", 7), "training_begin: volunteer: expected a string, got 7"},
+      {with("volunteer", missing), "training_begin: volunteer: missing required field"},
+      {with("scenario", "moon"),
+       "training_begin: scenario: no scenario \"moon\" (forest, indoor, maze, outdoor, racing)"},
+      {with("scenario", missing), "training_begin: scenario: missing required field"},
+      {with("intent", "eyes"), "training_begin: intent: \"eyes\" is not one of gaze, rc"},
+      {with("intent", missing), "training_begin: intent: missing required field (gaze or rc)"},
+      {with("perception_aware", "yes"),
+       "training_begin: perception_aware: expected true or false, got \"yes\""},
       {with("practice", -1), "training_begin: practice: -1 is outside 0..20"},
       {with("trials", 21), "training_begin: trials: 21 is outside 0..20"},
-      {with("practice", 1.5), "training_begin: practice: expected a whole number, got 1.5"},
-      {json{{"volunteer", "v"}, {"scenario", "racing"}, {"intent", "rc"}, {"practice", 0}, {"trials", 0}}.dump(),
+      {with("practice", 1.5), "training_begin: practice: expected an integer, got 1.5"},
+      {json{{"volunteer", "v"},
+            {"scenario", "racing"},
+            {"intent", "rc"},
+            {"practice", 0},
+            {"trials", 0}}
+           .dump(),
        "training_begin: practice and trials: both 0, there is nothing to fly"},
-      {with("time_limit_s", -3), "training_begin: time_limit_s: must be a positive number of seconds"},
-      {with("time_limit_s", "long"), "training_begin: time_limit_s: expected a number of seconds, got string"},
-      {with("trial", 2), "training_begin: unknown field \"trial\""},
+      {with("time_limit_s", -3),
+       "training_begin: time_limit_s: must be a positive number of seconds"},
+      {with("time_limit_s", "long"),
+       "training_begin: time_limit_s: expected a number of seconds, got \"long\""},
+      {with("trial", 2),
+       "training_begin: trial: unknown field (volunteer, scenario, intent, perception_aware, "
+       "practice, trials, time_limit_s)"},
       {"{volunteer", "training_begin: request: not JSON"},
       {"[1]", "training_begin: request: expected a JSON object"},
   };
@@ -107,9 +126,11 @@ TEST_F(TrainingApiTest, BadTrainingRequestsGetErrorsNamingTheFieldAndTheServerGo
       {"training_next", "{}", "training_next: no training program (training_begin first)"},
       {"training_abort", "{}", "training_abort: no training run is flying"},
       {"training_end", "{}", "training_end: no training program (training_begin first)"},
-      {"training_results", R"({"volunteer":"a b"})", "training_results: volunteer: ' ' is not allowed"},
-      {"training_results", R"({"volunteer":3})", "training_results: volunteer: expected a string, got number"},
-      {"training_results", R"({"who":"x"})", "training_results: unknown field \"who\" (volunteer)"},
+      {"training_results", R"({"volunteer":"a b"})",
+       "training_results: volunteer: ' ' is not allowed"},
+      {"training_results", R"({"volunteer":3})",
+       "training_results: volunteer: expected a string, got 3"},
+      {"training_results", R"({"who":"x"})", "training_results: who: unknown field (volunteer)"},
   };
   for (const auto& [service, request, expected] : others) {
     SCOPED_TRACE(service + " " + request);
@@ -154,7 +175,10 @@ TEST_F(TrainingApiTest, BeginNextAbortResultsRoundTripWithTheStatusChannelAndThe
   const json& b = begun.response;
   EXPECT_EQ(b["ok"], true);
   EXPECT_EQ(b["active"], true);
-  EXPECT_EQ(b["program"], json::parse(R"({"volunteer":"api-vol","scenario":"indoor","intent":"rc","perception_aware":false,
+  EXPECT_EQ(
+      b["program"],
+      json::parse(
+          R"({"volunteer":"api-vol","scenario":"indoor","intent":"rc","perception_aware":false,
                                           "practice":1,"trials":1,"time_limit_s":60.0})"));
   EXPECT_EQ(b["running"], false);
   EXPECT_EQ(b["complete"], false);
@@ -171,10 +195,12 @@ TEST_F(TrainingApiTest, BeginNextAbortResultsRoundTripWithTheStatusChannelAndThe
   EXPECT_EQ(status.response["perception_aware"], false);
   EXPECT_EQ(status.response["time_limit_s"], 60.0);
   std::optional<json> heard;
-  for (int i = 0; i < 5 && !(heard && (*heard)["active"] == true); ++i) heard = nextTrainingStatus(watcher);
+  for (int i = 0; i < 5 && !(heard && (*heard)["active"] == true); ++i)
+    heard = nextTrainingStatus(watcher);
   ASSERT_TRUE(heard);
   EXPECT_EQ((*heard)["active"], true);
-  EXPECT_EQ((*heard)["program"], b["program"]);  // the channel carries the training_status reply's fields
+  EXPECT_EQ((*heard)["program"],
+            b["program"]);  // the channel carries the training_status reply's fields
 
   const auto next = c.call("training_next");
   ASSERT_TRUE(next.ok) << next.error;
@@ -187,10 +213,12 @@ TEST_F(TrainingApiTest, BeginNextAbortResultsRoundTripWithTheStatusChannelAndThe
   const int flight = app_->session().status().flight;
   const auto again = c.call("training_next");
   EXPECT_FALSE(again.ok);
-  EXPECT_EQ(again.error, "training_next: a training run (practice 1) is flying: training_abort ends it first");
+  EXPECT_EQ(again.error,
+            "training_next: a training run (practice 1) is flying: training_abort ends it first");
   const auto reset = c.call("reset");
   EXPECT_FALSE(reset.ok);
-  EXPECT_EQ(reset.error, "reset: a training run (practice 1) is flying: training_abort ends it first");
+  EXPECT_EQ(reset.error,
+            "reset: a training run (practice 1) is flying: training_abort ends it first");
   EXPECT_FALSE(c.call("select_scenario", R"({"name":"maze"})").ok);
   EXPECT_EQ(app_->session().status().flight, flight);  // the run's flight is still the one flying
 
@@ -214,7 +242,8 @@ TEST_F(TrainingApiTest, BeginNextAbortResultsRoundTripWithTheStatusChannelAndThe
   EXPECT_EQ(last["passed"], 0);
   EXPECT_TRUE(last["finish_time_s"].is_null());
   EXPECT_GT(last["sim_time_s"].get<double>(), 0.0);
-  EXPECT_EQ(last["started_at"].get<std::string>().size(), std::string("2024-05-01T12:34:56.789Z").size());
+  EXPECT_EQ(last["started_at"].get<std::string>().size(),
+            std::string("2024-05-01T12:34:56.789Z").size());
   EXPECT_EQ(app_->session().status().state, session::RunState::kStopped);
 
   const auto results = c.call("training_results");
@@ -226,17 +255,22 @@ TEST_F(TrainingApiTest, BeginNextAbortResultsRoundTripWithTheStatusChannelAndThe
   EXPECT_EQ(results.response["summary"][0]["trials"], 0);  // practice only: no trial yet
   EXPECT_TRUE(results.response["summary"][0]["success_rate_mean"].is_null());
   const std::string csv = results.response["csv"].get<std::string>();
-  EXPECT_EQ(csv.rfind("volunteer,scenario,intent,perception_aware,phase,index,end,started_at,", 0), 0u) << csv;
-  EXPECT_NE(csv.find("\r\napi-vol,indoor,rc,false,practice,1,aborted," + last["started_at"].get<std::string>() + ",0.0,0,6,"),
+  EXPECT_EQ(csv.rfind("volunteer,scenario,intent,perception_aware,phase,index,end,started_at,", 0),
+            0u)
+      << csv;
+  EXPECT_NE(csv.find("\r\napi-vol,indoor,rc,false,practice,1,aborted," +
+                     last["started_at"].get<std::string>() + ",0.0,0,6,"),
             std::string::npos)
       << csv;
-  EXPECT_EQ(c.call("training_results", R"({"volunteer":"someone-else"})").response["rows"].size(), 0u);
+  EXPECT_EQ(c.call("training_results", R"({"volunteer":"someone-else"})").response["rows"].size(),
+            0u);
 
   // The CSV over HTTP, as a download.
   const auto http = test::httpGet(app_->port(), "/training/results.csv");
   EXPECT_EQ(http.result_int(), 200);
   EXPECT_EQ(http[boost::beast::http::field::content_type], "text/csv; charset=utf-8");
-  EXPECT_EQ(http[boost::beast::http::field::content_disposition], "attachment; filename=\"gpa-training-results.csv\"");
+  EXPECT_EQ(http[boost::beast::http::field::content_disposition],
+            "attachment; filename=\"gpa-training-results.csv\"");
   EXPECT_EQ(http.body(), csv);
   EXPECT_EQ(test::httpGet(app_->port(), "/training/results.csv?volunteer=api-vol").body(), csv);
   const auto nobody = test::httpGet(app_->port(), "/training/results.csv?volunteer=nobody");
@@ -248,7 +282,8 @@ TEST_F(TrainingApiTest, BeginNextAbortResultsRoundTripWithTheStatusChannelAndThe
   const auto unknown = test::httpGet(app_->port(), "/training/results.csv?who=x");
   EXPECT_EQ(unknown.result_int(), 400);
   EXPECT_EQ(unknown.body(), "unknown query parameter \"who\" (volunteer)\n");
-  const auto head = test::httpGet(app_->port(), "/training/results.csv", boost::beast::http::verb::head);
+  const auto head =
+      test::httpGet(app_->port(), "/training/results.csv", boost::beast::http::verb::head);
   EXPECT_EQ(head.result_int(), 200);
   EXPECT_EQ(head[boost::beast::http::field::content_length], std::to_string(csv.size()));
   EXPECT_TRUE(head.body().empty());
@@ -264,7 +299,8 @@ TEST_F(TrainingApiTest, BeginNextAbortResultsRoundTripWithTheStatusChannelAndThe
   ASSERT_TRUE(ended.ok) << ended.error;
   EXPECT_EQ(ended.response["active"], false);
   EXPECT_EQ(ended.response["message"], "program of api-vol ended (0 practice, 0 trials recorded)");
-  EXPECT_EQ(app_->session().nextFlightOptions().intent, sim::OperatorKind::kGaze);  // plain flights again
+  EXPECT_EQ(app_->session().nextFlightOptions().intent,
+            sim::OperatorKind::kGaze);  // plain flights again
   // A new subscriber hears the newest status at once.
   FoxgloveClient late(app_->port());
   late.subscribe("/training/status");
@@ -278,7 +314,9 @@ TEST_F(TrainingApiTest, BeginNextAbortResultsRoundTripWithTheStatusChannelAndThe
 TEST_F(TrainingApiTest, ARunThatReachesItsTimeLimitIsRecordedByItself) {
   FoxgloveClient c(app_->port());
   c.subscribe("/session/events");
-  const auto begun = c.call("training_begin", R"({"volunteer":"t1","scenario":"indoor","intent":"gaze","practice":1,"trials":0,"time_limit_s":0.5})");
+  const auto begun = c.call(
+      "training_begin",
+      R"({"volunteer":"t1","scenario":"indoor","intent":"gaze","practice":1,"trials":0,"time_limit_s":0.5})");
   ASSERT_TRUE(begun.ok) << begun.error;
   EXPECT_EQ(begun.response["program"]["perception_aware"], true);  // the default
   ASSERT_TRUE(c.call("training_next").ok);
@@ -289,8 +327,11 @@ TEST_F(TrainingApiTest, ARunThatReachesItsTimeLimitIsRecordedByItself) {
     const auto in = c.untilTopic("/session/events", std::chrono::milliseconds(1000));
     if (!in) continue;
     const json e = json::parse(in->payload);
-    if (e["kind"] == "flight") flight_event = e["message"] == "time limit 0.5 s reached, 0/6 passed";
-    if (e["kind"] == "training" && e["message"].get<std::string>().rfind("practice 1 of 1: ", 0) == 0) recorded = e["message"];
+    if (e["kind"] == "flight")
+      flight_event = e["message"] == "time limit 0.5 s reached, 0/6 passed";
+    if (e["kind"] == "training" &&
+        e["message"].get<std::string>().rfind("practice 1 of 1: ", 0) == 0)
+      recorded = e["message"];
   }
   ASSERT_TRUE(recorded);
   EXPECT_EQ(*recorded, "practice 1 of 1: time limit 0.5 s reached, 0/6 passed");
@@ -304,7 +345,8 @@ TEST_F(TrainingApiTest, ARunThatReachesItsTimeLimitIsRecordedByItself) {
   EXPECT_EQ(app_->session().status().state, session::RunState::kFinished);
   const auto next = c.call("training_next");
   EXPECT_FALSE(next.ok);
-  EXPECT_EQ(next.error, "training_next: the program is complete: training_end, or training_begin a new one");
+  EXPECT_EQ(next.error,
+            "training_next: the program is complete: training_end, or training_begin a new one");
   const auto start = c.call("start");  // a finished flight does not start again
   EXPECT_FALSE(start.ok);
   EXPECT_NE(start.error.find("reset for a new flight"), std::string::npos) << start.error;
@@ -312,9 +354,13 @@ TEST_F(TrainingApiTest, ARunThatReachesItsTimeLimitIsRecordedByItself) {
 
 TEST_F(TrainingApiTest, PingAnswersTheServersWallClock) {
   FoxgloveClient c(app_->port());
-  const auto before = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const auto before = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          std::chrono::system_clock::now().time_since_epoch())
+                          .count();
   const auto r = c.call("ping");
-  const auto after = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const auto after = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                         std::chrono::system_clock::now().time_since_epoch())
+                         .count();
   ASSERT_TRUE(r.ok) << r.error;
   ASSERT_TRUE(r.response["server_time_ns"].is_number_unsigned()) << r.response.dump();
   const auto t = r.response["server_time_ns"].get<std::int64_t>();
@@ -326,14 +372,16 @@ TEST_F(TrainingApiTest, PingAnswersTheServersWallClock) {
 TEST_F(TrainingApiTest, TheSticksChannelTakesThePilotsSticksAndRefusesBadOnes) {
   FoxgloveClient pilot(app_->port(), std::string("/?token=") + kToken);
   const std::uint32_t sticks = pilot.advertise("/operator/sticks", "gpa.SticksInput");
-  pilot.publish(sticks, R"({"roll":0.2,"pitch":1,"climb":-0.5})");  // accepted: no status comes back
+  pilot.publish(sticks,
+                R"({"roll":0.2,"pitch":1,"climb":-0.5})");  // accepted: no status comes back
   pilot.sendText(R"({"op":"getParameters","parameterNames":[],"id":"ok"})");
   const auto values = pilot.untilOp("parameterValues");
   ASSERT_TRUE(values);
   const std::vector<std::pair<std::string, std::string>> cases = {
       {R"({"roll":1.5,"pitch":0,"climb":0})", "/operator/sticks: roll: 1.5 is outside -1.0..1.0"},
-      {R"({"roll":0,"climb":0})", "/operator/sticks: pitch: missing"},
-      {R"({"roll":0,"pitch":"up","climb":0})", "/operator/sticks: pitch: expected a number, got string"},
+      {R"({"roll":0,"climb":0})", "/operator/sticks: pitch: missing required field"},
+      {R"({"roll":0,"pitch":"up","climb":0})",
+       "/operator/sticks: pitch: expected a number, got \"up\""},
       {R"({"roll":0,"pitch":0,"climb":-2})", "/operator/sticks: climb: -2.0 is outside -1.0..1.0"},
       {R"([0,0,0])", "/operator/sticks: expected a JSON object"},
   };
@@ -349,7 +397,8 @@ TEST_F(TrainingApiTest, TheSticksChannelTakesThePilotsSticksAndRefusesBadOnes) {
   observer.publish(o, R"({"roll":0,"pitch":1,"climb":0})");
   const auto refused = observer.untilOp("status");
   ASSERT_TRUE(refused);
-  EXPECT_NE((*refused)["message"].get<std::string>().find("/operator/sticks: refused"), std::string::npos);
+  EXPECT_NE((*refused)["message"].get<std::string>().find("/operator/sticks: refused"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -18,3 +18,4 @@ target_include_directories(test_global_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS
 target_link_libraries(test_map_files PRIVATE opencv_core opencv_imgcodecs)
 target_include_directories(test_map_files SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(test_session_flight PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(test_field_reader PRIVATE gpa_json nlohmann_json::nlohmann_json)

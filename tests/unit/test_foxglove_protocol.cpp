@@ -35,14 +35,16 @@ std::string bytes(std::initializer_list<int> b) {
 }
 
 TEST(FoxgloveProtocol, ParsesTheSpecsClientMessages) {
-  const SubscribeOp sub =
-      as<SubscribeOp>(parseTextFrame(R"({"op":"subscribe","subscriptions":[{"id":0,"channelId":3},{"id":1,"channelId":5}]})"));
+  const SubscribeOp sub = as<SubscribeOp>(parseTextFrame(
+      R"({"op":"subscribe","subscriptions":[{"id":0,"channelId":3},{"id":1,"channelId":5}]})"));
   ASSERT_EQ(sub.subscriptions.size(), 2u);
   EXPECT_EQ(sub.subscriptions[1].id, 1u);
   EXPECT_EQ(sub.subscriptions[1].channel_id, 5u);
 
-  EXPECT_EQ(as<UnsubscribeOp>(parseTextFrame(R"({"op":"unsubscribe","subscriptionIds":[0,4294967295]})")).subscription_ids,
-            (std::vector<std::uint32_t>{0u, 4294967295u}));
+  EXPECT_EQ(
+      as<UnsubscribeOp>(parseTextFrame(R"({"op":"unsubscribe","subscriptionIds":[0,4294967295]})"))
+          .subscription_ids,
+      (std::vector<std::uint32_t>{0u, 4294967295u}));
 
   const ClientAdvertiseOp adv = as<ClientAdvertiseOp>(parseTextFrame(
       R"({"op":"advertise","channels":[{"id":7,"topic":"/operator/gaze","encoding":"json","schemaName":"gpa.Gaze","extra":1}]})"));
@@ -52,10 +54,12 @@ TEST(FoxgloveProtocol, ParsesTheSpecsClientMessages) {
   EXPECT_EQ(adv.channels[0].encoding, "json");
   EXPECT_EQ(adv.channels[0].schema_name, "gpa.Gaze");
 
-  EXPECT_EQ(as<ClientUnadvertiseOp>(parseTextFrame(R"({"op":"unadvertise","channelIds":[7]})")).channel_ids,
+  EXPECT_EQ(as<ClientUnadvertiseOp>(parseTextFrame(R"({"op":"unadvertise","channelIds":[7]})"))
+                .channel_ids,
             std::vector<std::uint32_t>{7u});
 
-  const GetParametersOp get = as<GetParametersOp>(parseTextFrame(R"({"op":"getParameters","parameterNames":[],"id":"r1"})"));
+  const GetParametersOp get = as<GetParametersOp>(
+      parseTextFrame(R"({"op":"getParameters","parameterNames":[],"id":"r1"})"));
   EXPECT_TRUE(get.names.empty());
   EXPECT_EQ(get.id, "r1");
 
@@ -73,13 +77,14 @@ TEST(FoxgloveProtocol, ParsesTheSpecsClientMessages) {
 
 TEST(FoxgloveProtocol, ParsesBinaryClientFrames) {
   // 0x01, channel id 0x04030201, payload "{}"
-  const ClientMessageData data = as<ClientMessageData>(parseBinaryFrame(bytes({0x01, 0x01, 0x02, 0x03, 0x04, '{', '}'})));
+  const ClientMessageData data =
+      as<ClientMessageData>(parseBinaryFrame(bytes({0x01, 0x01, 0x02, 0x03, 0x04, '{', '}'})));
   EXPECT_EQ(data.channel_id, 0x04030201u);
   EXPECT_EQ(data.payload, "{}");
   EXPECT_EQ(as<ClientMessageData>(parseBinaryFrame(bytes({0x01, 9, 0, 0, 0}))).payload, "");
   // 0x02, service 2, call 0x100, encoding "json" (4), payload "{}"
-  const ServiceCallRequest call = as<ServiceCallRequest>(
-      parseBinaryFrame(bytes({0x02, 2, 0, 0, 0, 0, 1, 0, 0, 4, 0, 0, 0, 'j', 's', 'o', 'n', '{', '}'})));
+  const ServiceCallRequest call = as<ServiceCallRequest>(parseBinaryFrame(
+      bytes({0x02, 2, 0, 0, 0, 0, 1, 0, 0, 4, 0, 0, 0, 'j', 's', 'o', 'n', '{', '}'})));
   EXPECT_EQ(call.service_id, 2u);
   EXPECT_EQ(call.call_id, 0x100u);
   EXPECT_EQ(call.encoding, "json");
@@ -101,52 +106,63 @@ TEST(FoxgloveProtocol, RefusesBadFramesNamingTheProblem) {
       {"[1,2]", "message: must be a JSON object with an \"op\", not an array"},
       {"42", "message: must be a JSON object with an \"op\", not a number"},
       {"{}", "message: missing \"op\""},
-      {R"({"op":3})", "op: must be a string, not a number"},
+      {R"({"op":3})", "op: expected a string, got 3"},
       {R"({"op":"fly"})", "unknown op \"fly\""},
-      {R"({"op":"subscribe"})", "subscribe: subscriptions: missing"},
-      {R"({"op":"subscribe","subscriptions":{}})", "subscribe: subscriptions: must be an array, not an object"},
-      {R"({"op":"subscribe","subscriptions":[1]})", "subscribe: subscriptions[0]: must be an object, not a number"},
-      {R"({"op":"subscribe","subscriptions":[{"channelId":1}]})", "subscribe: subscriptions[0].id: missing"},
-      {R"({"op":"subscribe","subscriptions":[{"id":1}]})", "subscribe: subscriptions[0].channelId: missing"},
+      {R"({"op":"subscribe"})", "subscribe: subscriptions: missing required field"},
+      {R"({"op":"subscribe","subscriptions":{}})",
+       "subscribe: subscriptions: expected an array, got {}"},
+      {R"({"op":"subscribe","subscriptions":[1]})",
+       "subscribe: subscriptions[0]: expected an object, got 1"},
+      {R"({"op":"subscribe","subscriptions":[{"channelId":1}]})",
+       "subscribe: subscriptions[0].id: missing required field"},
+      {R"({"op":"subscribe","subscriptions":[{"id":1}]})",
+       "subscribe: subscriptions[0].channelId: missing required field"},
       {R"({"op":"subscribe","subscriptions":[{"id":-1,"channelId":1}]})",
        "subscribe: subscriptions[0].id: must not be negative, got -1"},
       {R"({"op":"subscribe","subscriptions":[{"id":1.5,"channelId":1}]})",
-       "subscribe: subscriptions[0].id: must be an integer, got 1.5"},
+       "subscribe: subscriptions[0].id: expected an unsigned integer, got 1.5"},
       {R"({"op":"subscribe","subscriptions":[{"id":"1","channelId":1}]})",
-       "subscribe: subscriptions[0].id: must be an unsigned integer, not a string"},
+       "subscribe: subscriptions[0].id: expected an unsigned integer, got \"1\""},
       {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":4294967296}]})",
        "subscribe: subscriptions[0].channelId: must fit in 32 bits, got 4294967296"},
       {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1e400}]})",
        "not JSON: a number beyond the range of a double"},
-      {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":NaN}]})", "not JSON: syntax error"},
-      {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":Infinity}]})", "not JSON: syntax error"},
+      {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":NaN}]})",
+       "not JSON: syntax error"},
+      {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":Infinity}]})",
+       "not JSON: syntax error"},
       {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1},{"id":1,"channelId":2}]})",
        "subscribe: subscriptions[1].id: 1 is used twice"},
       {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":2},{"id":3,"channelId":2}]})",
        "subscribe: subscriptions[1].channelId: channel 2 is subscribed twice"},
       {R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1},{"id":2,"channelId":2},{"id":3,"channelId":3},{"id":4,"channelId":4},{"id":5,"channelId":5}]})",
        "subscribe: subscriptions: 5 entries, over the limit of 4"},
-      {R"({"op":"unsubscribe"})", "unsubscribe: subscriptionIds: missing"},
+      {R"({"op":"unsubscribe"})", "unsubscribe: subscriptionIds: missing required field"},
       {R"({"op":"unsubscribe","subscriptionIds":[true]})",
-       "unsubscribe: subscriptionIds[0]: must be an unsigned integer, not a boolean"},
-      {R"({"op":"unsubscribe","subscriptionIds":[2,2]})", "unsubscribe: subscriptionIds[1]: 2 appears twice"},
+       "unsubscribe: subscriptionIds[0]: expected an unsigned integer, got true"},
+      {R"({"op":"unsubscribe","subscriptionIds":[2,2]})",
+       "unsubscribe: subscriptionIds[1]: 2 appears twice"},
       {R"({"op":"advertise","channels":[{"id":1,"encoding":"json","schemaName":""}]})",
-       "advertise: channels[0].topic: missing"},
+       "advertise: channels[0].topic: missing required field"},
       {R"({"op":"advertise","channels":[{"id":1,"topic":"","encoding":"json","schemaName":""}]})",
        "advertise: channels[0].topic: must not be empty"},
       {R"({"op":"advertise","channels":[{"id":1,"topic":"/a/very/long/topic/name","encoding":"json","schemaName":""}]})",
        "advertise: channels[0].topic: 23 bytes, over the limit of 16"},
       {R"({"op":"advertise","channels":[{"id":1,"topic":"/a","encoding":null,"schemaName":""}]})",
-       "advertise: channels[0].encoding: must be a string, not null"},
+       "advertise: channels[0].encoding: expected a string, got null"},
       {R"({"op":"advertise","channels":[{"id":1,"topic":"/a","encoding":"json","schemaName":""},{"id":1,"topic":"/b","encoding":"json","schemaName":""}]})",
        "advertise: channels[1].id: 1 is used twice"},
-      {R"({"op":"unadvertise","channelIds":"7"})", "unadvertise: channelIds: must be an array, not a string"},
-      {R"({"op":"getParameters"})", "getParameters: parameterNames: missing"},
-      {R"({"op":"getParameters","parameterNames":[""]})", "getParameters: parameterNames[0]: must not be empty"},
-      {R"({"op":"getParameters","parameterNames":[],"id":5})", "getParameters: id: must be a string, not a number"},
-      {R"({"op":"setParameters","parameters":[{"value":1}]})", "setParameters: parameters[0].name: missing"},
+      {R"({"op":"unadvertise","channelIds":"7"})",
+       "unadvertise: channelIds: expected an array, got \"7\""},
+      {R"({"op":"getParameters"})", "getParameters: parameterNames: missing required field"},
+      {R"({"op":"getParameters","parameterNames":[""]})",
+       "getParameters: parameterNames[0]: must not be empty"},
+      {R"({"op":"getParameters","parameterNames":[],"id":5})",
+       "getParameters: id: expected a string, got 5"},
+      {R"({"op":"setParameters","parameters":[{"value":1}]})",
+       "setParameters: parameters[0].name: missing required field"},
       {R"({"op":"setParameters","parameters":[{"name":"/a","value":[1,2]}]})",
-       "setParameters: parameters[0].value: must be a number, a boolean or a string, not an array"},
+       "setParameters: parameters[0].value: expected a number, a boolean or a string, got [1,2]"},
       {R"({"op":"setParameters","parameters":[{"name":"/a","value":-1e999}]})",
        "not JSON: a number beyond the range of a double"},
       {R"({"op":"setParameters","parameters":[{"name":"/a","value":"QQ==","type":"byte_array"}]})",
@@ -158,14 +174,16 @@ TEST(FoxgloveProtocol, RefusesBadFramesNamingTheProblem) {
   for (const auto& [frame, expected] : text) {
     const Parsed p = parseTextFrame(frame, small);
     EXPECT_FALSE(p.message.has_value()) << frame;
-    EXPECT_EQ(p.error.rfind(expected, 0), 0u) << "frame " << frame << "\n  error    " << p.error << "\n  expected " << expected;
+    EXPECT_EQ(p.error.rfind(expected, 0), 0u)
+        << "frame " << frame << "\n  error    " << p.error << "\n  expected " << expected;
   }
   const std::vector<std::pair<std::string, std::string>> binary = {
       {"", "binary frame: empty (no opcode)"},
       {bytes({0x07, 1, 2}), "binary frame: unknown opcode 0x07"},
       {bytes({0x00}), "binary frame: unknown opcode 0x00"},
       {bytes({0x01, 1, 2, 3}), "client message data: 4 bytes, needs at least 5"},
-      {bytes({0x02, 1, 0, 0, 0, 2, 0, 0, 0, 4, 0}), "service call request: 11 bytes, needs at least 13"},
+      {bytes({0x02, 1, 0, 0, 0, 2, 0, 0, 0, 4, 0}),
+       "service call request: 11 bytes, needs at least 13"},
       {bytes({0x02, 1, 0, 0, 0, 2, 0, 0, 0, 9, 0, 0, 0, 'j', 's'}),
        "service call request: encoding length 9 runs past the frame's 2 remaining bytes"},
       {std::string(65, '\x01'), "binary frame: 65 bytes, over the limit of 64"},
@@ -173,16 +191,19 @@ TEST(FoxgloveProtocol, RefusesBadFramesNamingTheProblem) {
   for (const auto& [frame, expected] : binary) {
     const Parsed p = parseBinaryFrame(frame, small);
     EXPECT_FALSE(p.message.has_value());
-    EXPECT_EQ(p.error.rfind(expected, 0), 0u) << "error    " << p.error << "\n  expected " << expected;
+    EXPECT_EQ(p.error.rfind(expected, 0), 0u)
+        << "error    " << p.error << "\n  expected " << expected;
   }
   EXPECT_GE(text.size() + binary.size(), 45u);
   // Deep nesting within the default size limit parses (and is freed) without exhausting the stack.
   const std::string deep = std::string(30000, '[') + std::string(30000, ']');
-  EXPECT_EQ(parseTextFrame(deep).error, "message: must be a JSON object with an \"op\", not an array");
+  EXPECT_EQ(parseTextFrame(deep).error,
+            "message: must be a JSON object with an \"op\", not an array");
 }
 
 TEST(FoxgloveProtocol, ServerMessagesAreTheSpecsJson) {
-  const json info = json::parse(serverInfoMessage({"gpa-server", {"clientPublish", "services"}, {"json"}, "s-42"}));
+  const json info = json::parse(
+      serverInfoMessage({"gpa-server", {"clientPublish", "services"}, {"json"}, "s-42"}));
   EXPECT_EQ(info["op"], "serverInfo");
   EXPECT_EQ(info["name"], "gpa-server");
   EXPECT_EQ(info["capabilities"], json({"clientPublish", "services"}));
@@ -195,7 +216,8 @@ TEST(FoxgloveProtocol, ServerMessagesAreTheSpecsJson) {
   EXPECT_EQ(status["level"], 2);
   EXPECT_EQ(status["message"].get<std::string>().rfind("unknown op \"", 0), 0u);
 
-  const json adv = json::parse(advertiseMessage({{3, "/fpv/image", "json", "foxglove.CompressedImage", "{}"}}));
+  const json adv =
+      json::parse(advertiseMessage({{3, "/fpv/image", "json", "foxglove.CompressedImage", "{}"}}));
   EXPECT_EQ(adv["op"], "advertise");
   ASSERT_EQ(adv["channels"].size(), 1u);
   EXPECT_EQ(adv["channels"][0]["id"], 3);
@@ -204,29 +226,38 @@ TEST(FoxgloveProtocol, ServerMessagesAreTheSpecsJson) {
   EXPECT_EQ(adv["channels"][0]["schemaName"], "foxglove.CompressedImage");
   EXPECT_EQ(adv["channels"][0]["schema"], "{}");
 
-  EXPECT_EQ(json::parse(unadvertiseMessage({1, 2})), json::parse(R"({"op":"unadvertise","channelIds":[1,2]})"));
-  const json services = json::parse(advertiseServicesMessage({{1, "/session/start", "gpa.Start", "{}", "{}"}}));
+  EXPECT_EQ(json::parse(unadvertiseMessage({1, 2})),
+            json::parse(R"({"op":"unadvertise","channelIds":[1,2]})"));
+  const json services =
+      json::parse(advertiseServicesMessage({{1, "/session/start", "gpa.Start", "{}", "{}"}}));
   EXPECT_EQ(services["services"][0]["name"], "/session/start");
   EXPECT_EQ(services["services"][0]["requestSchema"], "{}");
-  const json values = json::parse(parameterValuesMessage({{"/a", 1.5}, {"/b", true}, {"/c", std::string("x")}}, "r1"));
+  const json values = json::parse(
+      parameterValuesMessage({{"/a", 1.5}, {"/b", true}, {"/c", std::string("x")}}, "r1"));
   EXPECT_EQ(values["op"], "parameterValues");
   EXPECT_EQ(values["id"], "r1");
   EXPECT_EQ(values["parameters"][0], json::parse(R"({"name":"/a","value":1.5,"type":"float64"})"));
   EXPECT_EQ(values["parameters"][1], json::parse(R"({"name":"/b","value":true})"));
   const json failure = json::parse(serviceCallFailureMessage(4, 9, "no such scenario"));
-  EXPECT_EQ(failure, json::parse(R"({"op":"serviceCallFailure","serviceId":4,"callId":9,"message":"no such scenario"})"));
+  EXPECT_EQ(
+      failure,
+      json::parse(
+          R"({"op":"serviceCallFailure","serviceId":4,"callId":9,"message":"no such scenario"})"));
 }
 
 TEST(FoxgloveProtocol, BinaryServerFramesAreLittleEndian) {
   EXPECT_EQ(messageDataFrame(0x0a0b0c0d, 0x0102030405060708ull, "hi"),
-            bytes({0x01, 0x0d, 0x0c, 0x0b, 0x0a, 0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01, 'h', 'i'}));
+            bytes({0x01, 0x0d, 0x0c, 0x0b, 0x0a, 0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01,
+                   'h', 'i'}));
   EXPECT_EQ(timeFrame(1), bytes({0x02, 1, 0, 0, 0, 0, 0, 0, 0}));
   EXPECT_EQ(serviceCallResponseFrame(1, 2, "json", "{}"),
             bytes({0x03, 1, 0, 0, 0, 2, 0, 0, 0, 4, 0, 0, 0, 'j', 's', 'o', 'n', '{', '}'}));
   // What a client sends comes back out as the same fields.
-  const std::string request = bytes({0x02, 1, 0, 0, 0, 2, 0, 0, 0, 4, 0, 0, 0, 'j', 's', 'o', 'n', '{', '}'});
+  const std::string request =
+      bytes({0x02, 1, 0, 0, 0, 2, 0, 0, 0, 4, 0, 0, 0, 'j', 's', 'o', 'n', '{', '}'});
   const ServiceCallRequest r = as<ServiceCallRequest>(parseBinaryFrame(request));
-  EXPECT_EQ(serviceCallResponseFrame(r.service_id, r.call_id, r.encoding, r.payload).substr(1), request.substr(1));
+  EXPECT_EQ(serviceCallResponseFrame(r.service_id, r.call_id, r.encoding, r.payload).substr(1),
+            request.substr(1));
 }
 
 }  // namespace

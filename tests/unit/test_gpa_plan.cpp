@@ -11,8 +11,8 @@
 #include "common/minco_oracle.hpp"
 #include "common/scenes.hpp"
 
-using nlohmann::json;
 using Eigen::Vector3d;
+using nlohmann::json;
 
 namespace {
 
@@ -30,8 +30,10 @@ json state(const Eigen::Matrix3d& s) { return {vec3(s.col(0)), vec3(s.col(1)), v
 json slalomProblem(const gpa::test::Scene& scene) {
   json obstacles = json::array();
   for (const auto& c : scene.field.cylinders) {
-    obstacles.push_back({{"type", "cylinder"}, {"center", {c.center.x(), c.center.y()}},
-                         {"radius", c.radius}, {"z", {c.z_min, c.z_max}}});
+    obstacles.push_back({{"type", "cylinder"},
+                         {"center", {c.center.x(), c.center.y()}},
+                         {"radius", c.radius},
+                         {"z", {c.z_min, c.z_max}}});
   }
   json path = json::array();
   for (const auto& p : scene.problem.path) path.push_back(vec3(p));
@@ -65,13 +67,17 @@ double maxSpeed(const gpa::traj::Trajectory& t) {
 
 TEST(GpaPlan, MincoModeEqualsTheUniqueMinimumJerkSpline) {
   for (int M = 1; M <= 40; ++M) {
-    const gpa::test::MincoProblem p = gpa::test::randomMincoProblem(M, 1000u + static_cast<unsigned>(M));
+    const gpa::test::MincoProblem p =
+        gpa::test::randomMincoProblem(M, 1000u + static_cast<unsigned>(M));
     json waypoints = json::array();
     for (int i = 0; i + 1 < M; ++i) waypoints.push_back(vec3(p.q.col(i)));
     json durations = json::array();
     for (int i = 0; i < M; ++i) durations.push_back(p.T(i));
-    const json problem = {{"mode", "minco"}, {"head", state(p.head)}, {"tail", state(p.tail)},
-                          {"waypoints", waypoints}, {"durations", durations}};
+    const json problem = {{"mode", "minco"},
+                          {"head", state(p.head)},
+                          {"tail", state(p.tail)},
+                          {"waypoints", waypoints},
+                          {"durations", durations}};
     const PlanRun run = runGpaPlan(problem.dump());
     ASSERT_EQ(run.exit_code, 0) << run.err;
     const json result = json::parse(run.out);
@@ -84,7 +90,9 @@ TEST(GpaPlan, MincoModeEqualsTheUniqueMinimumJerkSpline) {
       EXPECT_DOUBLE_EQ(piece["duration"].get<double>(), p.T(i));
       for (int axis = 0; axis < 3; ++axis) {
         for (int k = 0; k < 6; ++k) {
-          const double got = piece["coefficients"][static_cast<size_t>(axis)][static_cast<size_t>(k)].get<double>();
+          const double got =
+              piece["coefficients"][static_cast<size_t>(axis)][static_cast<size_t>(k)]
+                  .get<double>();
           worst = std::max(worst, std::abs(got - truth(6 * i + k, axis)) / scale);
         }
       }
@@ -110,7 +118,8 @@ TEST(GpaPlan, OptimizeIsSafeOnSlalomsItHasNeverSeen) {
     for (const char* key : {"min_clearance", "max_v", "max_a", "max_j", "collision_free"}) {
       EXPECT_TRUE(result["check"].contains(key)) << key;
     }
-    for (const char* key : {"iterations", "solve_ms", "cost"}) EXPECT_TRUE(result.contains(key)) << key;
+    for (const char* key : {"iterations", "solve_ms", "cost"})
+      EXPECT_TRUE(result.contains(key)) << key;
   }
 }
 
@@ -119,7 +128,8 @@ TEST(GpaPlan, OptimizeHonoursTheWarmStartTopology) {
     gpa::test::Scene scene = gpa::test::randomSlalom(seed, 4);
     for (const auto& c : scene.field.cylinders) {
       const double side = c.center.y() > 0 ? 1.0 : -1.0;  // the side the straight line avoids
-      scene.problem.path.push_back(Vector3d(c.center.x(), c.center.y() + side * (c.radius + 0.45), 1.0));
+      scene.problem.path.push_back(
+          Vector3d(c.center.x(), c.center.y() + side * (c.radius + 0.45), 1.0));
     }
     const PlanRun run = runGpaPlan(slalomProblem(scene).dump());
     ASSERT_EQ(run.exit_code, 0) << run.err;
@@ -157,22 +167,29 @@ TEST(GpaPlan, BadInputNamesTheOffendingField) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"{", "malformed JSON"},
       {R"({"mode":"fly"})", "mode: unknown mode 'fly'"},
-      {R"({"head":[]})", "mode: missing"},
+      {R"({"head":[]})", "mode: missing required field"},
       {R"({"mode":"minco",)" + head + R"(,"waypoints":[[0,0]],"durations":[1,1]})", "waypoints[0]"},
-      {R"({"mode":"minco",)" + head + R"(,"waypoints":[],"durations":[-1]})", "durations[0]: must be positive"},
-      {R"({"mode":"minco",)" + head + R"(,"waypoints":[],"durations":[1,2]})", "durations: expected 1"},
+      {R"({"mode":"minco",)" + head + R"(,"waypoints":[],"durations":[-1]})",
+       "durations[0]: must be positive, got -1"},
+      {R"({"mode":"minco",)" + head + R"(,"waypoints":[],"durations":[1,2]})",
+       "durations: expected 1"},
       {R"({"mode":"minco","head":[[0,0,0],[0,"x",0],[0,0,0]],"tail":[[1,0,0],[0,0,0],[0,0,0]],"waypoints":[],"durations":[1]})",
-       "head[1][1]: expected a number"},
-      {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[5,0,1]})", "desired_speed: missing"},
+       "head[1][1]: expected a number, got \"x\""},
+      {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[5,0,1]})",
+       "desired_speed: missing required field"},
       {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[5,0,1],"desired_speed":1,"obstacles":[{"type":"cone"}]})",
        "obstacles[0].type: unknown obstacle type 'cone'"},
       {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[5,0,1],"desired_speed":1,"obstacles":[{"type":"sphere","center":[1,1,1]}]})",
-       "obstacles[0].radius: missing"},
-      {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[0,0,1],"desired_speed":1})", "target coincides"},
+       "obstacles[0].radius: missing required field"},
+      {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[0,0,1],"desired_speed":1})",
+       "target coincides"},
       {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[5,0,1],"desired_speed":1,"weights":{"tiem":1}})",
-       "weights.tiem: unknown field"},
-      {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[5,0,1],"desired_speed":1e999})", "number overflow"},
-      {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[5,0,1],"desired_speed":-2})", "desired_speed: must be positive"},
+       "weights.tiem: unknown field (energy, time, feasibility, collision, visibility, uniformity, "
+       "speed)"},
+      {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[5,0,1],"desired_speed":1e999})",
+       "number overflow"},
+      {R"({"mode":"optimize","start":{"p":[0,0,1]},"target":[5,0,1],"desired_speed":-2})",
+       "desired_speed: must be positive, got -2"},
   };
   for (const auto& [input, expected] : cases) {
     const PlanRun run = runGpaPlan(input);

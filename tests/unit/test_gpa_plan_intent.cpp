@@ -13,9 +13,9 @@
 #include "common/intent_scenes.hpp"
 #include "server/mapio/map_files.hpp"
 
-using nlohmann::json;
 using Eigen::Vector2d;
 using Eigen::Vector3d;
+using nlohmann::json;
 
 namespace {
 
@@ -51,7 +51,8 @@ CameraModel offsetFpv() {
   fpv.intrinsics = {800, 600, 420.0, 420.0, 399.5, 299.5};
   fpv.body_from_camera.translation() = Vector3d(0.05, 0.03, 0.05);
   fpv.body_from_camera.linear() =
-      Eigen::AngleAxisd(4.0 * M_PI / 180.0, Vector3d::UnitY()).toRotationMatrix() * gpa::geometry::defaultBodyFromCamera().linear();
+      Eigen::AngleAxisd(4.0 * M_PI / 180.0, Vector3d::UnitY()).toRotationMatrix() *
+      gpa::geometry::defaultBodyFromCamera().linear();
   return fpv;
 }
 
@@ -65,11 +66,16 @@ json gazeTrace(std::mt19937& rng, const Vector2d& pixel) {
     if (i == 12) {
       trace.push_back({{"t", t}, {"u", nullptr}, {"v", nullptr}, {"confidence", 0.0}});
     } else if (i == 13) {
-      trace.push_back({{"t", t}, {"u", pixel.x() + 40.0}, {"v", pixel.y() - 90.0}, {"confidence", 0.1}});
+      trace.push_back(
+          {{"t", t}, {"u", pixel.x() + 40.0}, {"v", pixel.y() - 90.0}, {"confidence", 0.1}});
     } else if (i == 16 || i == 17) {
-      trace.push_back({{"t", t}, {"u", pixel.x() + 150.0}, {"v", pixel.y() + 20.0}, {"confidence", 0.95}});
+      trace.push_back(
+          {{"t", t}, {"u", pixel.x() + 150.0}, {"v", pixel.y() + 20.0}, {"confidence", 0.95}});
     } else {
-      trace.push_back({{"t", t}, {"u", pixel.x() + noise(rng)}, {"v", pixel.y() + noise(rng)}, {"confidence", 0.95}});
+      trace.push_back({{"t", t},
+                       {"u", pixel.x() + noise(rng)},
+                       {"v", pixel.y() + noise(rng)},
+                       {"confidence", 0.95}});
     }
   }
   return trace;
@@ -82,13 +88,17 @@ struct Scene {
 };
 
 // Writes the depth image of `world` and returns the intent problem for a fixation on `look_at`.
-json intentProblem(Scene& s, const gpa::traj::AnalyticDistanceField& world, const Vector3d& look_at, std::mt19937& rng) {
-  gpa::server::writeDepthPng((s.dir.path / "depth.png").string(), gpa::test::renderDepth(world, s.depth_camera, s.pose));
-  json problem = {{"mode", "intent"},
-                  {"depth", {{"image", "depth.png"}, {"camera", gpa::test::cameraJson(s.depth_camera)}}},
-                  {"pose", gpa::test::poseJson(s.pose)},
-                  {"gaze", gazeTrace(rng, gpa::test::pixelOf(look_at, s.fpv, s.pose))}};
-  if (s.fpv.intrinsics.width != s.depth_camera.intrinsics.width || !s.fpv.body_from_camera.isApprox(s.depth_camera.body_from_camera)) {
+json intentProblem(Scene& s, const gpa::traj::AnalyticDistanceField& world, const Vector3d& look_at,
+                   std::mt19937& rng) {
+  gpa::server::writeDepthPng((s.dir.path / "depth.png").string(),
+                             gpa::test::renderDepth(world, s.depth_camera, s.pose));
+  json problem = {
+      {"mode", "intent"},
+      {"depth", {{"image", "depth.png"}, {"camera", gpa::test::cameraJson(s.depth_camera)}}},
+      {"pose", gpa::test::poseJson(s.pose)},
+      {"gaze", gazeTrace(rng, gpa::test::pixelOf(look_at, s.fpv, s.pose))}};
+  if (s.fpv.intrinsics.width != s.depth_camera.intrinsics.width ||
+      !s.fpv.body_from_camera.isApprox(s.depth_camera.body_from_camera)) {
     problem["fpv"] = {{"camera", gpa::test::cameraJson(s.fpv)}};
   }
   return problem;
@@ -103,7 +113,9 @@ json run(const Scene& s, const json& problem, int expect_exit = 0) {
   return json::parse(r.out);
 }
 
-Vector3d vec(const json& j) { return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()}; }
+Vector3d vec(const json& j) {
+  return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()};
+}
 
 // The local target lies on the filtered gaze ray at the perception range: 4.5 m from the FPV
 // camera's centre, and seen by the FPV camera exactly at the filtered pixel.
@@ -111,7 +123,8 @@ void expectTargetOnFilteredGazeRay(const Scene& s, const json& r, double range =
   const Vector3d target = vec(r.at("local_target"));
   const Eigen::Isometry3d world_from_fpv = s.pose.worldFromBody() * s.fpv.body_from_camera;
   EXPECT_NEAR((target - world_from_fpv.translation()).norm(), range, 1e-6);
-  const Vector2d filtered(r["gaze_filtered"]["u"].get<double>(), r["gaze_filtered"]["v"].get<double>());
+  const Vector2d filtered(r["gaze_filtered"]["u"].get<double>(),
+                          r["gaze_filtered"]["v"].get<double>());
   EXPECT_LT((gpa::test::pixelOf(target, s.fpv, s.pose) - filtered).norm(), 1e-6);
 }
 
@@ -130,7 +143,9 @@ int countRole(const json& r, const std::string& role) {
   return n;
 }
 
-double axisDistance(const Vector3d& p, const gpa::traj::VerticalCylinder& c) { return (p.head<2>() - c.center).norm(); }
+double axisDistance(const Vector3d& p, const gpa::traj::VerticalCylinder& c) {
+  return (p.head<2>() - c.center).norm();
+}
 
 void setUpScene(Scene& s, std::mt19937& rng, unsigned seed) {
   std::uniform_real_distribution<double> uh(0.8, 1.4), uyaw(-0.15, 0.15);
@@ -186,10 +201,12 @@ TEST(GpaPlanIntent, GazeBesideBothPutsTheWaypointOnThatSide) {
       const auto& c = side > 0 ? p.left : p.right;
       return Vector3d(p.x, c.center.y() + side * (c.radius + 0.6), s.pose.position.z());
     };
-    const double side = std::abs(gpa::test::pixelOf(lookBeside(1.0), s.fpv, s.pose).x() - s.fpv.intrinsics.cx) <
-                                std::abs(gpa::test::pixelOf(lookBeside(-1.0), s.fpv, s.pose).x() - s.fpv.intrinsics.cx)
-                            ? 1.0
-                            : -1.0;
+    const double side =
+        std::abs(gpa::test::pixelOf(lookBeside(1.0), s.fpv, s.pose).x() - s.fpv.intrinsics.cx) <
+                std::abs(gpa::test::pixelOf(lookBeside(-1.0), s.fpv, s.pose).x() -
+                         s.fpv.intrinsics.cx)
+            ? 1.0
+            : -1.0;
     const auto& near = side > 0 ? p.left : p.right;
     const Vector3d look = lookBeside(side);
     ASSERT_TRUE(s.fpv.inImage(gpa::test::pixelOf(look, s.fpv, s.pose)));
@@ -207,7 +224,8 @@ TEST(GpaPlanIntent, GazeBesideBothPutsTheWaypointOnThatSide) {
     const Vector3d w = vec(r["waypoints"][0]);
     // on the gaze's side of the near pillar, clear of its surface (the waypoint sits at the
     // cluster's depth on the gaze ray, which converges toward the drone)
-    EXPECT_GT(side * (w.y() - near.center.y()), near.radius + 0.1) << "the waypoint is on the gaze's side";
+    EXPECT_GT(side * (w.y() - near.center.y()), near.radius + 0.1)
+        << "the waypoint is on the gaze's side";
     EXPECT_GT(axisDistance(w, near), near.radius + 0.1);
     expectTargetOnFilteredGazeRay(s, r);
   }
@@ -257,9 +275,12 @@ TEST(GpaPlanIntent, GazeThroughARingMarksItAsHitAndPutsTheWaypointInTheHole) {
     const double hole = uh(rng), bar = 0.12;
     gpa::traj::AnalyticDistanceField world;
     gpa::test::addFloor(world);
-    const double h = 0.5 * hole, x0 = center.x() - 0.05, x1 = center.x() + 0.05, y = center.y(), z = center.z();
-    world.boxes.push_back({Vector3d(x0, y - h - bar, z + h), Vector3d(x1, y + h + bar, z + h + bar)});
-    world.boxes.push_back({Vector3d(x0, y - h - bar, z - h - bar), Vector3d(x1, y + h + bar, z - h)});
+    const double h = 0.5 * hole, x0 = center.x() - 0.05, x1 = center.x() + 0.05, y = center.y(),
+                 z = center.z();
+    world.boxes.push_back(
+        {Vector3d(x0, y - h - bar, z + h), Vector3d(x1, y + h + bar, z + h + bar)});
+    world.boxes.push_back(
+        {Vector3d(x0, y - h - bar, z - h - bar), Vector3d(x1, y + h + bar, z - h)});
     world.boxes.push_back({Vector3d(x0, y + h, z - h), Vector3d(x1, y + h + bar, z + h)});
     world.boxes.push_back({Vector3d(x0, y - h - bar, z - h), Vector3d(x1, y - h, z + h)});
     const json r = run(s, intentProblem(s, world, center, rng));
@@ -288,7 +309,8 @@ TEST(GpaPlanIntent, ABlinkOrAGlanceAtTheEndDoesNotMoveTheIntent) {
       if (std::string(ending) == "blink") {
         p["gaze"].push_back({{"t", t + i / 120.0}, {"u", 5.0}, {"v", 5.0}, {"confidence", 0.05}});
       } else {
-        p["gaze"].push_back({{"t", t + i / 120.0}, {"u", 600.0}, {"v", 100.0}, {"confidence", 0.95}});
+        p["gaze"].push_back(
+            {{"t", t + i / 120.0}, {"u", 600.0}, {"v", 100.0}, {"confidence", 0.95}});
       }
     }
     const json r = run(s, p);
@@ -300,9 +322,14 @@ TEST(GpaPlanIntent, ABlinkOrAGlanceAtTheEndDoesNotMoveTheIntent) {
   json p = problem;
   const double t = p["gaze"].back()["t"].get<double>();
   const Vector2d beside = gpa::test::pixelOf({3.0, 1.5, 1.0}, s.fpv, s.pose);
-  for (int i = 1; i <= 8; ++i) p["gaze"].push_back({{"t", t + i / 120.0}, {"u", beside.x()}, {"v", beside.y()}});
+  for (int i = 1; i <= 8; ++i)
+    p["gaze"].push_back({{"t", t + i / 120.0}, {"u", beside.x()}, {"v", beside.y()}});
   const json shifted = run(s, p);
-  EXPECT_LT((Vector2d(shifted["gaze_filtered"]["u"].get<double>(), shifted["gaze_filtered"]["v"].get<double>()) - beside).norm(), 1e-6);
+  EXPECT_LT((Vector2d(shifted["gaze_filtered"]["u"].get<double>(),
+                      shifted["gaze_filtered"]["v"].get<double>()) -
+             beside)
+                .norm(),
+            1e-6);
   EXPECT_GT(vec(shifted["local_target"]).y(), 1.5);
 }
 
@@ -312,7 +339,8 @@ TEST(GpaPlanIntent, LostGazeHasNoIntentAndSaysWhy) {
   s.pose = gpa::test::poseAt(gpa::test::kDronePosition);
   s.fpv = s.depth_camera;
   json problem = intentProblem(s, gpa::test::twoPillars(), {3.0, 0.0, 1.0}, rng);
-  problem["time"] = problem["gaze"].back()["t"].get<double>() + 1.0;  // a second after the last sample
+  problem["time"] =
+      problem["gaze"].back()["t"].get<double>() + 1.0;  // a second after the last sample
   const json r = run(s, problem);
   EXPECT_FALSE(r["valid"].get<bool>());
   EXPECT_EQ(r["reason"], "gaze lost");
@@ -323,15 +351,19 @@ TEST(GpaPlanIntent, LostGazeHasNoIntentAndSaysWhy) {
 TEST(GpaPlanIntent, TheRcBaselineFliesAlongTheSticks) {
   Scene s;
   s.pose = gpa::test::poseAt(gpa::test::kDronePosition, 0.3);
-  gpa::server::writeDepthPng((s.dir.path / "depth.png").string(), gpa::test::renderDepth(gpa::test::emptyScene(), s.depth_camera, s.pose));
-  const json problem = {{"mode", "intent"},
-                        {"depth", {{"image", "depth.png"}, {"camera", gpa::test::cameraJson(s.depth_camera)}}},
-                        {"pose", gpa::test::poseJson(s.pose)},
-                        {"rc", {{"pitch", 0.6}, {"roll", 0.6}}}};
+  gpa::server::writeDepthPng(
+      (s.dir.path / "depth.png").string(),
+      gpa::test::renderDepth(gpa::test::emptyScene(), s.depth_camera, s.pose));
+  const json problem = {
+      {"mode", "intent"},
+      {"depth", {{"image", "depth.png"}, {"camera", gpa::test::cameraJson(s.depth_camera)}}},
+      {"pose", gpa::test::poseJson(s.pose)},
+      {"rc", {{"pitch", 0.6}, {"roll", 0.6}}}};
   const json r = run(s, problem);
   EXPECT_EQ(r["source"], "rc");
   // forward-right at 45 degrees from the heading 0.3 rad, 4.5 m away, straight there
-  const Vector3d expected = s.pose.position + 4.5 * Vector3d(std::cos(0.3 - M_PI / 4), std::sin(0.3 - M_PI / 4), 0.0);
+  const Vector3d expected =
+      s.pose.position + 4.5 * Vector3d(std::cos(0.3 - M_PI / 4), std::sin(0.3 - M_PI / 4), 0.0);
   EXPECT_LT((vec(r["local_target"]) - expected).norm(), 1e-9);
   EXPECT_EQ(r["path"].size(), 2u);
   EXPECT_TRUE(r["clusters"].empty());
@@ -365,7 +397,8 @@ TEST(GpaPlanReplan, FliesThroughTheGapTheGazeChose) {
       const Vector3d q = t.position(u);
       clearance = std::min(clearance, p.world.evaluate(q, 0.0).distance);
       if (std::abs(q.x() - p.x) < 0.01) {
-        crossed_in_gap = crossed_in_gap || (q.y() < p.left.center.y() - p.left.radius && q.y() > p.right.center.y() + p.right.radius);
+        crossed_in_gap = crossed_in_gap || (q.y() < p.left.center.y() - p.left.radius &&
+                                            q.y() > p.right.center.y() + p.right.radius);
       }
     }
     EXPECT_GE(clearance, 0.2) << "the drone (radius 0.2 m) touches a pillar";
@@ -394,7 +427,7 @@ TEST(GpaPlanIntent, BadInputNamesTheField) {
   EXPECT_NE(errorOf(p).find("gaze: give one of gaze (samples), fixation"), std::string::npos);
   p = good;
   p["gaze"][3]["confidence"] = 1.5;
-  EXPECT_NE(errorOf(p).find("gaze[3].confidence: expected a number in [0, 1]"), std::string::npos);
+  EXPECT_NE(errorOf(p).find("gaze[3].confidence: 1.5 is outside 0.0..1.0"), std::string::npos);
   p = good;
   p["gaze"][5]["t"] = 0.0;
   EXPECT_NE(errorOf(p).find("gaze[5].t: samples must come oldest first"), std::string::npos);
@@ -406,15 +439,25 @@ TEST(GpaPlanIntent, BadInputNamesTheField) {
   EXPECT_NE(errorOf(p).find("missing.png"), std::string::npos);
   p = good;
   p["intent"] = {{"topology", {{"eps", -1}}}};
-  EXPECT_NE(errorOf(p).find("intent.topology.eps: must be positive"), std::string::npos);
+  EXPECT_NE(errorOf(p).find("intent.topology.eps: must be positive, got -1"), std::string::npos);
   p = good;
   p["mode"] = "replan";
-  EXPECT_NE(errorOf(p).find("throttle: missing"), std::string::npos);
+  EXPECT_NE(errorOf(p).find("throttle: missing required field"), std::string::npos);
   p["throttle"] = 1.5;
-  EXPECT_NE(errorOf(p).find("throttle: expected a number in [0, 1]"), std::string::npos);
+  EXPECT_NE(errorOf(p).find("throttle: 1.5 is outside 0.0..1.0"), std::string::npos);
+  // The optimiser's settings inside a replan problem: errors carry the whole path.
+  p["throttle"] = 0.5;
+  p["optimizer"] = {{"weights", {{"collision", -1}}}};
+  EXPECT_NE(errorOf(p).find("optimizer.weights.collision: must not be negative, got -1"),
+            std::string::npos);
+  p["optimizer"] = {{"solver", {{"memroy", 8}}}};
+  EXPECT_NE(errorOf(p).find("optimizer.solver.memroy: unknown field (memory, g_epsilon,"),
+            std::string::npos);
   p = good;
   p["throttle"] = 0.5;  // not a field of intent mode
-  EXPECT_NE(errorOf(p).find("throttle: unknown field"), std::string::npos);
+  EXPECT_NE(
+      errorOf(p).find("throttle: unknown field (mode, depth, fpv, pose, gaze, rc, time, intent)"),
+      std::string::npos);
 }
 
 }  // namespace

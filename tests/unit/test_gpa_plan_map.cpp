@@ -16,8 +16,8 @@
 #include "planner/map/global/global_map.hpp"
 #include "server/mapio/map_files.hpp"
 
-using nlohmann::json;
 using Eigen::Vector3d;
+using nlohmann::json;
 namespace fs = std::filesystem;
 
 namespace {
@@ -54,7 +54,8 @@ World randomWorld(unsigned seed) {
     if ((c.center - w.start.head<2>()).norm() < c.radius + 0.8) continue;
     auto silhouette = [&](const gpa::traj::VerticalCylinder& k) {  // azimuth interval, radians
       const Eigen::Vector2d d = k.center - w.start.head<2>();
-      const double mid = std::atan2(d.y(), d.x()), half = std::asin(k.radius / d.norm()) + 3.0 * M_PI / 180.0;
+      const double mid = std::atan2(d.y(), d.x()),
+                   half = std::asin(k.radius / d.norm()) + 3.0 * M_PI / 180.0;
       return std::pair<double, double>(mid - half, mid + half);
     };
     const auto own = silhouette(c);  // inside the camera's horizontal field of view (+-39.6 deg)
@@ -111,10 +112,11 @@ void expectSafeAgainstTruth(const PlanRun& run, const World& w) {
   }
   std::string world;
   for (const auto& c : w.truth.cylinders) {
-    world += " (" + std::to_string(c.center.x()) + ", " + std::to_string(c.center.y()) + ", r " + std::to_string(c.radius) + ")";
+    world += " (" + std::to_string(c.center.x()) + ", " + std::to_string(c.center.y()) + ", r " +
+             std::to_string(c.radius) + ")";
   }
-  EXPECT_GE(clearance, 0.2) << "the drone (radius 0.2 m) touches the true geometry at " << worst.transpose()
-                            << "; pillars" << world;
+  EXPECT_GE(clearance, 0.2) << "the drone (radius 0.2 m) touches the true geometry at "
+                            << worst.transpose() << "; pillars" << world;
   EXPECT_LE(speed, vmax * 1.05);
   EXPECT_LE(accel, amax * 1.05);
   EXPECT_LT((t.position(t.duration()) - w.target).norm(), 1e-6);
@@ -130,7 +132,8 @@ TEST(GpaPlanMap, OptimizeOnDepthImagesItHasNeverSeenIsSafeAgainstTheTruth) {
     TempDir dir;
     gpa::geometry::Pose pose;
     pose.position = w.start;
-    gpa::server::writeDepthPng((dir.path / "depth.png").string(), gpa::test::renderDepth(w.truth, camera, pose));
+    gpa::server::writeDepthPng((dir.path / "depth.png").string(),
+                               gpa::test::renderDepth(w.truth, camera, pose));
     const json map = {{"depth_frames",
                        {{{"image", "depth.png"},  // relative to the problem file
                          {"camera", cameraJson(camera.intrinsics)},
@@ -153,18 +156,21 @@ TEST(GpaPlanMap, SeveralFramesWithAnOffsetCameraAndExplicitExtrinsics) {
   for (int i = 0; i < 3; ++i) {
     gpa::geometry::Pose pose;
     pose.position = w.start + Vector3d(0.0, 0.3 * (i - 1), 0.0);
-    pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.25 * (i - 1), Eigen::Vector3d::UnitZ()));
+    pose.orientation =
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.25 * (i - 1), Eigen::Vector3d::UnitZ()));
     // (built in steps: "d" + to_string(i) + ".png" trips GCC 12's false -Wrestrict)
     std::string name = "d";
     name += std::to_string(i);
     name += ".png";
-    gpa::server::writeDepthPng((dir.path / name).string(), gpa::test::renderDepth(w.truth, camera, pose));
+    gpa::server::writeDepthPng((dir.path / name).string(),
+                               gpa::test::renderDepth(w.truth, camera, pose));
     json cam = cameraJson(camera.intrinsics);
     cam["T_body_camera"] = T;
     const Eigen::Quaterniond& q = pose.orientation;
-    frames.push_back({{"image", (dir.path / name).string()},  // absolute this time
-                      {"camera", cam},
-                      {"pose", {{"p", gpa::test::vec3(pose.position)}, {"q", {q.w(), q.x(), q.y(), q.z()}}}}});
+    frames.push_back(
+        {{"image", (dir.path / name).string()},  // absolute this time
+         {"camera", cam},
+         {"pose", {{"p", gpa::test::vec3(pose.position)}, {"q", {q.w(), q.x(), q.y(), q.z()}}}}});
   }
   const PlanRun run = runProblem(dir, problemFor(w, {{"depth_frames", frames}}));
   expectSafeAgainstTruth(run, w);
@@ -178,12 +184,14 @@ std::vector<Eigen::Vector3f> surfacePoints(const World& w) {
     for (double z = 0.0; z <= 3.0; z += 0.02) {
       for (double a = 0.0; a < 2 * M_PI; a += 0.02 / c.radius) {
         pts.emplace_back(static_cast<float>(c.center.x() + c.radius * std::cos(a)),
-                         static_cast<float>(c.center.y() + c.radius * std::sin(a)), static_cast<float>(z));
+                         static_cast<float>(c.center.y() + c.radius * std::sin(a)),
+                         static_cast<float>(z));
       }
     }
   }
   for (double x = -1.0; x <= 6.0; x += 0.05)
-    for (double y = -3.0; y <= 3.0; y += 0.05) pts.emplace_back(static_cast<float>(x), static_cast<float>(y), 0.0f);
+    for (double y = -3.0; y <= 3.0; y += 0.05)
+      pts.emplace_back(static_cast<float>(x), static_cast<float>(y), 0.0f);
   return pts;
 }
 
@@ -211,9 +219,13 @@ TEST(GpaPlanMap, BadMapInputNamesTheFieldAndTheFile) {
   const gpa::geometry::CameraModel camera;
   gpa::geometry::Pose pose;
   pose.position = w.start;
-  gpa::server::writeDepthPng((dir.path / "depth.png").string(), gpa::test::renderDepth(w.truth, camera, pose));
+  gpa::server::writeDepthPng((dir.path / "depth.png").string(),
+                             gpa::test::renderDepth(w.truth, camera, pose));
   auto frame = [&](const std::string& image, json cam, json q) {
-    return json{{"depth_frames", {{{"image", image}, {"camera", cam}, {"pose", {{"p", gpa::test::vec3(w.start)}, {"q", q}}}}}}};
+    return json{{"depth_frames",
+                 {{{"image", image},
+                   {"camera", cam},
+                   {"pose", {{"p", gpa::test::vec3(w.start)}, {"q", q}}}}}}};
   };
   const json good_cam = cameraJson(camera.intrinsics);
   json small_cam = good_cam;
@@ -222,17 +234,24 @@ TEST(GpaPlanMap, BadMapInputNamesTheFieldAndTheFile) {
   json bad_T = good_cam;
   bad_T["T_body_camera"] = {{2, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
   const std::vector<std::pair<json, std::string>> cases = {
-      {frame("missing.png", good_cam, {1, 0, 0, 0}), "map.depth_frames[0].image: " + (dir.path / "missing.png").string() + ": cannot read"},
+      {frame("missing.png", good_cam, {1, 0, 0, 0}),
+       "map.depth_frames[0].image: " + (dir.path / "missing.png").string() + ": cannot read"},
       {frame("depth.png", small_cam, {1, 0, 0, 0}), "is 640 x 480, the camera is 320 x 240"},
-      {frame("depth.png", good_cam, {1, 1, 0, 0}), "map.depth_frames[0].pose.q: not a unit quaternion"},
-      {frame("depth.png", bad_T, {1, 0, 0, 0}), "map.depth_frames[0].camera.T_body_camera: not a rigid transform"},
-      {frame("depth.png", json{{"width", 640}}, {1, 0, 0, 0}), "map.depth_frames[0].camera.height: missing"},
-      {{{"file", "map.obj"}}, "map.file: '" + (dir.path / "map.obj").string() + "': expected a .pcd or .bt file"},
+      {frame("depth.png", good_cam, {1, 1, 0, 0}),
+       "map.depth_frames[0].pose.q: not a unit quaternion"},
+      {frame("depth.png", bad_T, {1, 0, 0, 0}),
+       "map.depth_frames[0].camera.T_body_camera: not a rigid transform"},
+      {frame("depth.png", json{{"width", 640}}, {1, 0, 0, 0}),
+       "map.depth_frames[0].camera.height: missing required field"},
+      {{{"file", "map.obj"}},
+       "map.file: '" + (dir.path / "map.obj").string() + "': expected a .pcd or .bt file"},
       {{{"file", "none.pcd"}}, "map.file: " + (dir.path / "none.pcd").string() + ": cannot read"},
       {{{"file", "none.bt"}}, "none.bt: cannot read"},
       {{{"grid", {{"resolution", 0.1}}}}, "map: expected depth_frames, file, or both"},
-      {{{"file", "x.pcd"}, {"grid", {{"resolution", -1}}}}, "map.grid.resolution: must be positive"},
-      {{{"file", "x.pcd"}, {"colour", 1}}, "map.colour: unknown field"},
+      {{{"file", "x.pcd"}, {"grid", {{"resolution", -1}}}},
+       "map.grid.resolution: must be positive, got -1"},
+      {{{"file", "x.pcd"}, {"colour", 1}},
+       "map.colour: unknown field (depth_frames, file, grid, center)"},
   };
   for (const auto& [map, expected] : cases) {
     const PlanRun run = runProblem(dir, problemFor(w, map));
@@ -244,7 +263,8 @@ TEST(GpaPlanMap, BadMapInputNamesTheFieldAndTheFile) {
   both["obstacles"] = json::array();
   const PlanRun run = runProblem(dir, both);
   EXPECT_EQ(run.exit_code, 2);
-  EXPECT_NE(run.err.find("map: give either obstacles or map, not both"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("map: give either obstacles or map, not both"), std::string::npos)
+      << run.err;
 }
 
 }  // namespace

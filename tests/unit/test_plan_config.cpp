@@ -10,7 +10,8 @@ using gpa::server::parseOptimizerConfig;
 
 TEST(PlanConfig, ShippedFileEqualsTheDefaults) {
   const gpa::traj::OptimizerConfig d;
-  const gpa::traj::OptimizerConfig c = loadOptimizerConfig(GPA_SOURCE_DIR "/assets/config/planner.json");
+  const gpa::traj::OptimizerConfig c =
+      loadOptimizerConfig(GPA_SOURCE_DIR "/assets/config/planner.json");
   EXPECT_EQ(c.drone_radius, d.drone_radius);
   EXPECT_EQ(c.safety_margin, d.safety_margin);
   EXPECT_EQ(c.limits.v, d.limits.v);
@@ -43,7 +44,8 @@ TEST(PlanConfig, ShippedFileEqualsTheDefaults) {
 }
 
 TEST(PlanConfig, OverridesApplyOnTopOfTheBase) {
-  const auto c = parseOptimizerConfig(R"({"weights":{"visibility":0},"visibility":{"form":"iros2021"},"kappa":20})");
+  const auto c = parseOptimizerConfig(
+      R"({"weights":{"visibility":0},"visibility":{"form":"iros2021"},"kappa":20})");
   EXPECT_EQ(c.weights.visibility, 0.0);
   EXPECT_EQ(c.visibility.form, gpa::traj::VisibilityForm::kIros2021);
   EXPECT_EQ(c.kappa, 20);
@@ -61,8 +63,10 @@ TEST(PlanConfig, ErrorsNameTheField) {
   };
   EXPECT_NE(message(R"({"wieghts":{}})").find("wieghts: unknown field"), std::string::npos);
   EXPECT_NE(message(R"({"weights":{"time":-1}})").find("weights.time"), std::string::npos);
-  EXPECT_NE(message(R"({"limits":{"v":"fast"}})").find("limits.v: expected a number"), std::string::npos);
-  EXPECT_NE(message(R"({"visibility":{"form":"cone"}})").find("visibility.form"), std::string::npos);
+  EXPECT_NE(message(R"({"limits":{"v":"fast"}})").find("limits.v: expected a number, got \"fast\""),
+            std::string::npos);
+  EXPECT_NE(message(R"({"visibility":{"form":"cone"}})").find("visibility.form"),
+            std::string::npos);
   EXPECT_NE(message(R"({"kappa":2.5})").find("kappa"), std::string::npos);
   EXPECT_NE(message("{not json").find("malformed JSON"), std::string::npos);
 }
@@ -111,8 +115,9 @@ TEST(PlanConfig, WrittenConfigParsesBackToItself) {
 
 // A replan problem's filtered gaze ("fixation") and inline optimiser config are checked by name.
 TEST(PlanConfig, ReplanFixationAndOptimizerErrorsNameTheField) {
-  const std::string head = R"({"mode":"replan","throttle":0.5,"pose":{"p":[0,0,1],"q":[1,0,0,0]},)"
-                           R"("depth":{"image":"none.png","camera":{"width":64,"height":48,"fx":50,"fy":50,"cx":31.5,"cy":23.5}},)";
+  const std::string head =
+      R"({"mode":"replan","throttle":0.5,"pose":{"p":[0,0,1],"q":[1,0,0,0]},)"
+      R"("depth":{"image":"none.png","camera":{"width":64,"height":48,"fx":50,"fy":50,"cx":31.5,"cy":23.5}},)";
   auto error = [&](const std::string& rest) {
     try {
       gpa::server::solvePlanProblem(head + rest, {});
@@ -121,10 +126,20 @@ TEST(PlanConfig, ReplanFixationAndOptimizerErrorsNameTheField) {
     }
     return std::string("(no error)");
   };
-  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"dreaming","support":3}})").find("fixation.state"), std::string::npos);
-  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"fixating","support":-1}})").find("fixation.support"), std::string::npos);
-  EXPECT_NE(error(R"("fixation":{"u":1,"t":0,"state":"fixating","support":1}})").find("fixation.v"), std::string::npos);
-  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"fixating","support":1},"gaze":[]})").find("give one of"), std::string::npos);
-  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"fixating","support":1},"optimizer":{"kappa":0}})").find("optimizer.kappa"),
+  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"dreaming","support":3}})")
+                .find("fixation.state"),
             std::string::npos);
+  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"fixating","support":-1}})")
+                .find("fixation.support"),
+            std::string::npos);
+  EXPECT_NE(error(R"("fixation":{"u":1,"t":0,"state":"fixating","support":1}})").find("fixation.v"),
+            std::string::npos);
+  EXPECT_NE(error(R"("fixation":{"u":1,"v":2,"t":0,"state":"fixating","support":1},"gaze":[]})")
+                .find("give one of"),
+            std::string::npos);
+  EXPECT_NE(
+      error(
+          R"("fixation":{"u":1,"v":2,"t":0,"state":"fixating","support":1},"optimizer":{"kappa":0}})")
+          .find("optimizer.kappa"),
+      std::string::npos);
 }

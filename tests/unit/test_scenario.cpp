@@ -75,14 +75,19 @@ std::vector<Vector3d> flightLine(const Scenario& s, const Vector3d& from) {
 bool connected(const World& w, const Vector2d& a, const Vector2d& b, double z, double clearance,
                const Vector2d& lo, const Vector2d& hi) {
   const double h = 0.05;
-  const int nx = static_cast<int>((hi.x() - lo.x()) / h), ny = static_cast<int>((hi.y() - lo.y()) / h);
+  const int nx = static_cast<int>((hi.x() - lo.x()) / h),
+            ny = static_cast<int>((hi.y() - lo.y()) / h);
   const auto index = [&](const Vector2d& p) {
-    return std::make_pair(static_cast<int>((p.x() - lo.x()) / h), static_cast<int>((p.y() - lo.y()) / h));
+    return std::make_pair(static_cast<int>((p.x() - lo.x()) / h),
+                          static_cast<int>((p.y() - lo.y()) / h));
   };
-  std::vector<signed char> state(static_cast<std::size_t>(nx) * ny, -1);  // -1 unknown, 0 blocked, 1 seen
+  std::vector<signed char> state(static_cast<std::size_t>(nx) * ny,
+                                 -1);  // -1 unknown, 0 blocked, 1 seen
   const auto free = [&](int i, int j) {
     signed char& s = state[static_cast<std::size_t>(j) * nx + i];
-    if (s < 0) s = w.signedDistance(Vector3d(lo.x() + (i + 0.5) * h, lo.y() + (j + 0.5) * h, z)).distance >= clearance;
+    if (s < 0)
+      s = w.signedDistance(Vector3d(lo.x() + (i + 0.5) * h, lo.y() + (j + 0.5) * h, z)).distance >=
+          clearance;
     return s == 1;
   };
   auto [ai, aj] = index(a);
@@ -102,7 +107,8 @@ bool connected(const World& w, const Vector2d& a, const Vector2d& b, double z, d
     const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
     for (int k = 0; k < 4; ++k) {
       const int x = i + di[k], y = j + dj[k];
-      if (x < 0 || y < 0 || x >= nx || y >= ny || seen[static_cast<std::size_t>(y) * nx + x]) continue;
+      if (x < 0 || y < 0 || x >= nx || y >= ny || seen[static_cast<std::size_t>(y) * nx + x])
+        continue;
       seen[static_cast<std::size_t>(y) * nx + x] = 1;
       if (free(x, y)) push(x, y);
     }
@@ -148,8 +154,8 @@ TEST(Scenario, ShippedScenariosMatchThePaper) {
     pitch_max = std::max(pitch_max, std::abs(std::asin(r.normal.z())));
     yaws.insert(std::lround(std::atan2(r.normal.y(), r.normal.x()) * 10));
   }
-  EXPECT_GE(zmax - zmin, 1.0);     // varied heights
-  EXPECT_GE(pitch_max, 0.1);       // and angles
+  EXPECT_GE(zmax - zmin, 1.0);  // varied heights
+  EXPECT_GE(pitch_max, 0.1);    // and angles
   EXPECT_EQ(yaws.size(), racing.course.size());
 
   const Scenario maze = loadScenario("maze");
@@ -190,8 +196,10 @@ TEST(Scenario, ShippedScenariosMatchThePaper) {
   std::vector<double> gate_widths, ring_openings;
   for (int i : indoor.course) {
     const Primitive& p = indoor.world.primitive(i);
-    if (p.kind() == PrimitiveKind::kGate) gate_widths.push_back(std::get<Gate>(p.shape).inner_width);
-    if (p.kind() == PrimitiveKind::kRing) ring_openings.push_back(2 * std::get<Ring>(p.shape).inner_radius);
+    if (p.kind() == PrimitiveKind::kGate)
+      gate_widths.push_back(std::get<Gate>(p.shape).inner_width);
+    if (p.kind() == PrimitiveKind::kRing)
+      ring_openings.push_back(2 * std::get<Ring>(p.shape).inner_radius);
   }
   EXPECT_EQ(gate_widths, std::vector<double>({2.0, 2.0}));
   EXPECT_EQ(ring_openings, std::vector<double>({1.0, 1.0, 0.8, 0.8}));
@@ -213,7 +221,8 @@ TEST(Scenario, ShippedScenariosMatchThePaper) {
   const Vector3d ext = outdoor.world.bounds().max - outdoor.world.bounds().min;
   EXPECT_EQ(Vector2d(ext.head<2>()), Vector2d(35, 35));
   int og = 0, orr = 0;
-  for (int i : outdoor.course) (outdoor.world.primitive(i).kind() == PrimitiveKind::kGate ? og : orr)++;
+  for (int i : outdoor.course)
+    (outdoor.world.primitive(i).kind() == PrimitiveKind::kGate ? og : orr)++;
   EXPECT_GE(og, 3);
   EXPECT_GE(orr, 3);
 }
@@ -240,8 +249,10 @@ TEST(Scenario, ShippedScenariosAreFlyable) {
         for (std::size_t e = 0; e < s.course.size(); ++e) {
           const Pass pass = s.world.passes(s.course[e], prev, p, kDroneRadius);
           if (pass.direction == 0 || pass.clearance < -1.0) continue;  // not near the element
-          EXPECT_EQ(e, next) << name << ": crossed " << s.world.primitive(s.course[e]).id << " out of order";
-          EXPECT_TRUE(pass.through && pass.direction == 1) << name << ": " << s.world.primitive(s.course[e]).id;
+          EXPECT_EQ(e, next) << name << ": crossed " << s.world.primitive(s.course[e]).id
+                             << " out of order";
+          EXPECT_TRUE(pass.through && pass.direction == 1)
+              << name << ": " << s.world.primitive(s.course[e]).id;
           if (e == next) ++next;
         }
         prev = p;
@@ -311,7 +322,8 @@ TEST(Scenario, ForestGeneratorIsSeededAtTheRequestedDensity) {
   double min_gap = 1e9;
   for (std::size_t i = 0; i < trees.size(); ++i) {
     const Cylinder& t = trees[i];
-    EXPECT_TRUE((t.center.array() >= f.area_min.array()).all() && (t.center.array() <= f.area_max.array()).all());
+    EXPECT_TRUE((t.center.array() >= f.area_min.array()).all() &&
+                (t.center.array() <= f.area_max.array()).all());
     EXPECT_GE(t.radius, f.radius(0));
     EXPECT_LE(t.radius, f.radius(1));
     EXPECT_EQ(t.z_min, 0.0);
@@ -321,8 +333,8 @@ TEST(Scenario, ForestGeneratorIsSeededAtTheRequestedDensity) {
       min_gap = std::min(min_gap, (t.center - trees[j].center).norm() - t.radius - trees[j].radius);
   }
   EXPECT_GE(min_gap, f.min_gap);
-  std::cout << "forest: " << trees.size() << " trees on " << area << " m^2 = " << trees.size() / area
-            << " per m^2, least gap " << min_gap << " m\n";
+  std::cout << "forest: " << trees.size() << " trees on " << area
+            << " m^2 = " << trees.size() / area << " per m^2, least gap " << min_gap << " m\n";
   // The outdoor trees keep off the corridor and from the gates and rings.
   const Scenario o = loadScenario("outdoor");
   const ForestGenerator& g = o.generators[0];
@@ -342,8 +354,10 @@ TEST(Scenario, SeedOverrideGivesADifferentValidForest) {
     EXPECT_EQ(s.generators[0].placed, 750);
   }
   // A custom generator whose seed the file fixes, loaded through a path.
-  const std::string path = (std::filesystem::temp_directory_path() / "gpa_test_scenario.json").string();
-  std::ofstream(path) << minimal(R"("generators": [{"kind": "forest", "seed": 5, "area": {"min": [2, 2], "max": [8, 8]},
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "gpa_test_scenario.json").string();
+  std::ofstream(path) << minimal(
+      R"("generators": [{"kind": "forest", "seed": 5, "area": {"min": [2, 2], "max": [8, 8]},
                                    "density": 0.2, "corridor": {"points": [[2, 5], [8, 5]], "half_width": 1.0}}])");
   const Scenario s = loadScenario(path);
   EXPECT_EQ(s.generators[0].placed, 7);  // round(0.2 * 36)
@@ -355,70 +369,117 @@ TEST(Scenario, SeedOverrideGivesADifferentValidForest) {
 }
 
 TEST(Scenario, BadFilesNameTheProblem) {
-  EXPECT_EQ(errorOf(R"({"bounds": {"min": [0, 0, 0], "max": [1, 1, 1]}, "start": {"position": [0, 0, 0]}})"),
-            "bad.json: name: missing required field");
-  EXPECT_EQ(errorOf(R"({"name": 3, "bounds": {"min": [0, 0, 0], "max": [1, 1, 1]}, "start": {"position": [0, 0, 0]}})"),
-            "bad.json: name: must be a string");
+  EXPECT_EQ(
+      errorOf(
+          R"({"bounds": {"min": [0, 0, 0], "max": [1, 1, 1]}, "start": {"position": [0, 0, 0]}})"),
+      "bad.json: name: missing required field");
+  EXPECT_EQ(
+      errorOf(
+          R"({"name": 3, "bounds": {"min": [0, 0, 0], "max": [1, 1, 1]}, "start": {"position": [0, 0, 0]}})"),
+      "bad.json: name: expected a string, got 3");
   EXPECT_EQ(errorOf(minimal(R"("obstacles": [{"kind": "cylinder", "center": [5, 5], "radius": 0.3},
                                              {"kind": "cylinder", "center": [2, 2], "radius": 0.3},
                                              {"kind": "cylinder", "center": [3, 2], "radius": 0.3},
                                              {"kind": "cylinder", "center": [3, 3], "radius": -0.3}])"),
                     "forest.json"),
-            "forest.json: obstacles[3].radius: must be positive");
+            "forest.json: obstacles[3].radius: must be positive, got -0.3");
   EXPECT_EQ(errorOf(withObstacle(R"({"kind": "cylinder", "center": [3, 3], "radius": "big"})")),
-            "bad.json: obstacles[1].radius: must be a number");
+            "bad.json: obstacles[1].radius: expected a number, got \"big\"");
   EXPECT_EQ(errorOf(withObstacle(R"({"kind": "cylinder", "center": [3, 3, 1], "radius": 1})")),
-            "bad.json: obstacles[1].center: must be an array of 2 numbers");
-  EXPECT_EQ(errorOf(withObstacle(R"({"kind": "cylinder", "center": [3, 3], "radius": 1, "colour": [1, 0, 0]})")),
-            "bad.json: obstacles[1]: unknown field 'colour'");
-  EXPECT_EQ(errorOf(withObstacle(R"({"kind": "box", "center": [3, 3, 1], "size": [1, 1, 1], "radius": 1})")),
-            "bad.json: obstacles[1]: unknown field 'radius' for a box");
-  EXPECT_EQ(errorOf(withObstacle(R"({"kind": "cone", "center": [3, 3, 1]})")),
-            "bad.json: obstacles[1].kind: unknown obstacle kind 'cone' (cylinder, box, ring, gate)");
-  EXPECT_EQ(errorOf(withObstacle(R"({"center": [3, 3, 1]})")), "bad.json: obstacles[1].kind: missing required field");
-  EXPECT_EQ(errorOf(withObstacle(R"({"kind": "ring", "center": [3, 3, 1], "inner_radius": 0.5, "normal": [1, 0, 0], "yaw_deg": 30})")),
-            "bad.json: obstacles[1]: give either normal or yaw_deg/pitch_deg, not both");
-  EXPECT_EQ(errorOf(withObstacle(R"({"kind": "ring", "center": [3, 3, 1], "inner_radius": 0.5, "normal": [0, 0, 0]})")),
-            "bad.json: obstacles[1].normal: must not be zero");
-  EXPECT_EQ(errorOf(withObstacle(R"({"kind": "gate", "center": [3, 3, 1], "inner_width": 2, "inner_height": 1, "posts": 1})")),
-            "bad.json: obstacles[1].posts: must be true or false");
-  EXPECT_EQ(errorOf(withObstacle(R"({"kind": "cylinder", "id": "cylinder0", "center": [3, 3], "radius": 1})")),
+            "bad.json: obstacles[1].center: expected an array of 2 numbers, got [3,3,1]");
+  EXPECT_EQ(errorOf(withObstacle(
+                R"({"kind": "cylinder", "center": [3, 3], "radius": 1, "colour": [1, 0, 0]})")),
+            "bad.json: obstacles[1].colour: unknown field (id, kind, color, surprise, center, "
+            "radius, z, size, "
+            "yaw_deg, pitch_deg, normal, inner_radius, thickness, inner_width, inner_height, "
+            "bar_thickness, "
+            "bar_depth, posts)");
+  EXPECT_EQ(errorOf(withObstacle(
+                R"({"kind": "box", "center": [3, 3, 1], "size": [1, 1, 1], "radius": 1})")),
+            "bad.json: obstacles[1].radius: unknown field for a box (id, kind, color, surprise, "
+            "center, size, "
+            "yaw_deg)");
+  EXPECT_EQ(
+      errorOf(withObstacle(R"({"kind": "cone", "center": [3, 3, 1]})")),
+      "bad.json: obstacles[1].kind: unknown obstacle kind 'cone' (cylinder, box, ring, gate)");
+  EXPECT_EQ(errorOf(withObstacle(R"({"center": [3, 3, 1]})")),
+            "bad.json: obstacles[1].kind: missing required field");
+  EXPECT_EQ(
+      errorOf(withObstacle(
+          R"({"kind": "ring", "center": [3, 3, 1], "inner_radius": 0.5, "normal": [1, 0, 0], "yaw_deg": 30})")),
+      "bad.json: obstacles[1]: give either normal or yaw_deg/pitch_deg, not both");
+  EXPECT_EQ(
+      errorOf(withObstacle(
+          R"({"kind": "ring", "center": [3, 3, 1], "inner_radius": 0.5, "normal": [0, 0, 0]})")),
+      "bad.json: obstacles[1].normal: must not be zero");
+  EXPECT_EQ(
+      errorOf(withObstacle(
+          R"({"kind": "gate", "center": [3, 3, 1], "inner_width": 2, "inner_height": 1, "posts": 1})")),
+      "bad.json: obstacles[1].posts: expected true or false, got 1");
+  EXPECT_EQ(errorOf(withObstacle(
+                R"({"kind": "cylinder", "id": "cylinder0", "center": [3, 3], "radius": 1})")),
             "bad.json: obstacles[1].id: duplicate id 'cylinder0'");
-  EXPECT_EQ(errorOf(withObstacle(R"({"kind": "cylinder", "center": [3, 3], "radius": 1, "z": [2, 1]})")),
-            "bad.json: obstacles[1].z: max must exceed min");
-  EXPECT_EQ(errorOf(withObstacle(R"({"kind": "cylinder", "center": [3, 3], "radius": 1, "color": [2, 0, 0]})")),
+  EXPECT_EQ(
+      errorOf(withObstacle(R"({"kind": "cylinder", "center": [3, 3], "radius": 1, "z": [2, 1]})")),
+      "bad.json: obstacles[1].z: max must exceed min");
+  EXPECT_EQ(errorOf(withObstacle(
+                R"({"kind": "cylinder", "center": [3, 3], "radius": 1, "color": [2, 0, 0]})")),
             "bad.json: obstacles[1].color: components must lie in [0, 1]");
-  EXPECT_EQ(errorOf(minimal(R"("speed": 3)")), "bad.json: unknown field 'speed'");
-  EXPECT_EQ(errorOf(minimal(R"("task": {"desired_speed": 0})")), "bad.json: task.desired_speed: must be positive");
-  EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": 0.8})")), "bad.json: task.ceiling: must lie above the start");
-  EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": -2})")), "bad.json: task.ceiling: must be positive");
-  EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": "high"})")), "bad.json: task.ceiling: must be a number");
+  EXPECT_EQ(
+      errorOf(minimal(R"("speed": 3)")),
+      "bad.json: speed: unknown field ($schema, name, description, bounds, floor, start, task, "
+      "obstacles, generators, course)");
+  EXPECT_EQ(errorOf(minimal(R"("task": {"desired_speed": 0})")),
+            "bad.json: task.desired_speed: must be positive, got 0");
+  EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": 0.8})")),
+            "bad.json: task.ceiling: must lie above the start");
+  EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": -2})")),
+            "bad.json: task.ceiling: must be positive, got -2");
+  EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": "high"})")),
+            "bad.json: task.ceiling: expected a number, got \"high\"");
   EXPECT_EQ(errorOf(minimal(R"("task": {"goal": {"position": [1, 2]}})")),
-            "bad.json: task.goal.position: must be an array of 3 numbers");
-  EXPECT_EQ(errorOf(minimal(R"("course": ["nothing"])")), "bad.json: course[0]: unknown obstacle id 'nothing'");
-  EXPECT_EQ(errorOf(minimal(R"("obstacles": [{"kind": "cylinder", "id": "c", "center": [5, 5], "radius": 0.3}], "course": ["c"])")),
-            "bad.json: course[0]: 'c' is a cylinder, not a ring or a gate");
-  EXPECT_EQ(errorOf(minimal(R"("obstacles": [{"kind": "cylinder", "id": "c", "center": [1, 1], "radius": 0.3}])")),
-            "bad.json: start.position: inside obstacle 'c'");
-  EXPECT_EQ(errorOf(R"({"name": "t", "bounds": {"min": [0, 0, 0], "max": [10, 10, 3]}, "start": {"position": [11, 1, 1]}})"),
-            "bad.json: start.position: outside the bounds");
-  EXPECT_EQ(errorOf(R"({"name": "t", "bounds": {"min": [0, 0, 0], "max": [0, 10, 3]}, "start": {"position": [0, 1, 1]}})"),
-            "bad.json: bounds.max: must exceed min on every axis");
+            "bad.json: task.goal.position: expected an array of 3 numbers, got [1,2]");
+  EXPECT_EQ(errorOf(minimal(R"("course": ["nothing"])")),
+            "bad.json: course[0]: unknown obstacle id 'nothing'");
+  EXPECT_EQ(
+      errorOf(minimal(
+          R"("obstacles": [{"kind": "cylinder", "id": "c", "center": [5, 5], "radius": 0.3}], "course": ["c"])")),
+      "bad.json: course[0]: 'c' is a cylinder, not a ring or a gate");
+  EXPECT_EQ(
+      errorOf(minimal(
+          R"("obstacles": [{"kind": "cylinder", "id": "c", "center": [1, 1], "radius": 0.3}])")),
+      "bad.json: start.position: inside obstacle 'c'");
+  EXPECT_EQ(
+      errorOf(
+          R"({"name": "t", "bounds": {"min": [0, 0, 0], "max": [10, 10, 3]}, "start": {"position": [11, 1, 1]}})"),
+      "bad.json: start.position: outside the bounds");
+  EXPECT_EQ(
+      errorOf(
+          R"({"name": "t", "bounds": {"min": [0, 0, 0], "max": [0, 10, 3]}, "start": {"position": [0, 1, 1]}})"),
+      "bad.json: bounds.max: must exceed min on every axis");
   EXPECT_EQ(errorOf(minimal(R"("generators": [{"kind": "meadow"}])")),
             "bad.json: generators[0].kind: unknown generator kind 'meadow' (forest)");
-  EXPECT_EQ(errorOf(minimal(R"("generators": [{"kind": "forest", "seed": -1, "area": {"min": [0, 0], "max": [1, 1]}, "density": 1}])")),
-            "bad.json: generators[0].seed: must be a non-negative integer");
-  EXPECT_EQ(errorOf(minimal(R"("generators": [{"kind": "forest", "seed": 1, "area": {"min": [0, 0], "max": [1, 1]}}])")),
-            "bad.json: generators[0].density: missing required field");
+  EXPECT_EQ(
+      errorOf(minimal(
+          R"("generators": [{"kind": "forest", "seed": -1, "area": {"min": [0, 0], "max": [1, 1]}, "density": 1}])")),
+      "bad.json: generators[0].seed: must not be negative, got -1");
+  EXPECT_EQ(
+      errorOf(minimal(
+          R"("generators": [{"kind": "forest", "seed": 1, "area": {"min": [0, 0], "max": [1, 1]}}])")),
+      "bad.json: generators[0].density: missing required field");
   const std::string crowded = errorOf(minimal(R"("generators": [{"kind": "forest", "seed": 1,
       "area": {"min": [0, 0], "max": [4, 4]}, "density": 5, "max_attempts_per_obstacle": 10}])"));
   EXPECT_EQ(crowded.rfind("bad.json: generators[0]: placed only ", 0), 0u) << crowded;
   EXPECT_NE(crowded.find(" of 80 obstacles in 800 attempts (lower density, min_gap or radius)"),
-            std::string::npos) << crowded;
-  EXPECT_EQ(errorOf(minimal(R"("generators": [{"kind": "forest", "seed": 1, "area": {"min": [0, 0], "max": [4, 4]},
+            std::string::npos)
+      << crowded;
+  EXPECT_EQ(
+      errorOf(minimal(
+          R"("generators": [{"kind": "forest", "seed": 1, "area": {"min": [0, 0], "max": [4, 4]},
                                 "density": 0.5, "radius": [0.3, 0.1]}])")),
-            "bad.json: generators[0].radius: max must not be below min");
-  EXPECT_EQ(errorOf("{\"name\": \"t\",", "broken.json").rfind("broken.json: invalid JSON: ", 0), 0u);
+      "bad.json: generators[0].radius: max must not be below min");
+  EXPECT_EQ(errorOf("{\"name\": \"t\",", "broken.json").rfind("broken.json: invalid JSON: ", 0),
+            0u);
   EXPECT_EQ(errorOf("[1, 2]"), "bad.json: the document must be an object");
 }
 
@@ -464,12 +525,23 @@ TEST(Scenario, SchemaListsWhatTheParserAccepts) {
   for (const std::string kind : {"cylinder", "box", "ring", "gate"}) {
     std::set<std::string> props;
     for (const auto& [k, v] : defs.at(kind).at("properties").items()) props.insert(k);
-    nlohmann::json o = {{"kind", kind}, {"id", "x"}, {"color", {0.5, 0.5, 0.5}}, {"surprise", true}};
+    nlohmann::json o = {
+        {"kind", kind}, {"id", "x"}, {"color", {0.5, 0.5, 0.5}}, {"surprise", true}};
     const std::map<std::string, nlohmann::json> sample = {
         {"center", kind == "cylinder" ? nlohmann::json({5, 5}) : nlohmann::json({5, 5, 1.5})},
-        {"radius", 0.3}, {"z", {0, 2}}, {"size", {1, 1, 1}}, {"yaw_deg", 10}, {"pitch_deg", 5},
-        {"inner_radius", 0.5}, {"thickness", 0.1}, {"inner_width", 1.0}, {"inner_height", 1.0},
-        {"bar_thickness", 0.1}, {"bar_depth", 0.1}, {"posts", true}, {"normal", {1, 0, 0}}};
+        {"radius", 0.3},
+        {"z", {0, 2}},
+        {"size", {1, 1, 1}},
+        {"yaw_deg", 10},
+        {"pitch_deg", 5},
+        {"inner_radius", 0.5},
+        {"thickness", 0.1},
+        {"inner_width", 1.0},
+        {"inner_height", 1.0},
+        {"bar_thickness", 0.1},
+        {"bar_depth", 0.1},
+        {"posts", true},
+        {"normal", {1, 0, 0}}};
     for (const std::string& p : props) {
       if (o.contains(p) || p == "normal") continue;
       ASSERT_TRUE(sample.count(p)) << kind << "." << p;
@@ -495,16 +567,19 @@ TEST(Scenario, ForestQueryCost) {
   int hits = 0;
   auto t0 = std::chrono::steady_clock::now();
   for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u) hits += s.world.raycast(o, Vector3d(f, -(u - W / 2 + 0.5), -(v - H / 2 + 0.5)), 10.0).hit;
+    for (int u = 0; u < W; ++u)
+      hits += s.world.raycast(o, Vector3d(f, -(u - W / 2 + 0.5), -(v - H / 2 + 0.5)), 10.0).hit;
   const double ray_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> x(0, 60), y(-10, 10), z(0.2, 1.8);
   double sum = 0.0;
   t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < queries; ++i) sum += s.world.signedDistance(Vector3d(x(rng), y(rng), z(rng))).distance;
+  for (int i = 0; i < queries; ++i)
+    sum += s.world.signedDistance(Vector3d(x(rng), y(rng), z(rng))).distance;
   const double sdf_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::cout << "forest (" << s.world.size() << " primitives): " << W << " x " << H << " rays in " << ray_s * 1e3
-            << " ms (" << ray_s * 1e9 / (W * H) << " ns per ray, " << hits << " hits); "
-            << sdf_s * 1e6 / queries << " us per distance query (mean " << sum / queries << " m)\n";
+  std::cout << "forest (" << s.world.size() << " primitives): " << W << " x " << H << " rays in "
+            << ray_s * 1e3 << " ms (" << ray_s * 1e9 / (W * H) << " ns per ray, " << hits
+            << " hits); " << sdf_s * 1e6 / queries << " us per distance query (mean "
+            << sum / queries << " m)\n";
   EXPECT_GT(hits, W * H / 2);
 }
