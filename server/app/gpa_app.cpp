@@ -16,6 +16,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "hardware/json/field_reader.hpp"
 #include "hardware/sim/scenario.hpp"
 #include "server/session/messages.hpp"
 
@@ -78,22 +79,10 @@ const std::array<Tunable, 13> kTunables = {{
 }};
 
 // A number field of a client message: present (unless optional), a finite number, in [lo, hi].
-std::optional<std::string> numberField(const json& j, const char* key, double lo, double hi,
-                                       bool required, double& out) {
-  const auto it = j.find(key);
-  if (it == j.end()) {
-    if (required) return std::string(key) + ": missing";
-    return std::nullopt;
-  }
-  if (!it->is_number())
-    return std::string(key) + ": expected a number, got " + std::string(it->type_name());
-  const double v = it->get<double>();
-  if (!std::isfinite(v)) return std::string(key) + ": not a finite number";
-  if (v < lo || v > hi)
-    return std::string(key) + ": " + json(v).dump() + " is outside " + json(lo).dump() + ".." +
-           json(hi).dump();
-  out = v;
-  return std::nullopt;
+double numberField(const fields::Field& message, const char* key, double lo, double hi,
+                   bool required, double fallback) {
+  if (!required && !message.has(key)) return fallback;
+  return message[key].number(lo, hi);
 }
 
 std::string okReply(const std::string& message, json extra = json::object()) {
@@ -103,54 +92,23 @@ std::string okReply(const std::string& message, json extra = json::object()) {
 }
 
 // training_begin's request as a program: every field checked, unknown fields refused.
-std::string parseProgram(const json& j, training::Program& p) {
-  static const std::vector<std::string> kFields = {
-      "volunteer", "scenario", "intent", "perception_aware", "practice", "trials", "time_limit_s"};
-  for (const auto& [key, value] : j.items()) {
-    if (std::find(kFields.begin(), kFields.end(), key) == kFields.end()) {
-      return "unknown field \"" + key +
-             "\" (volunteer, scenario, intent, perception_aware, practice, trials, time_limit_s)";
-    }
+training::Program parseProgram(const fields::Field& j) {
+  j.allowOnly({"volunteer", "scenario", "intent", "perception_aware", "practice", "trials",
+               "time_limit_s"});
+  training::Program p;
+  p.volunteer = j["volunteer"].string();
+  p.scenario = j["scenario"].string();
+  if (!j.has("intent")) j.failAt("intent", "missing required field (gaze or rc)");
+  p.intent = j["intent"].oneOf<sim::OperatorKind>(
+      {{"gaze", sim::OperatorKind::kGaze}, {"rc", sim::OperatorKind::kRc}});
+  p.perception_aware = j.booleanOr("perception_aware", p.perception_aware);
+  if (const auto practice = j.find("practice")) p.practice = practice->integer(0, 20);
+  if (const auto trials = j.find("trials")) p.trials = trials->integer(0, 20);
+  if (const auto t = j.find("time_limit_s"); t && !t->isNull()) {
+    if (!t->isNumber()) t->expected("a number of seconds");
+    p.time_limit_s = t->number();
   }
-  auto text = [&](const char* key, std::string& out) -> std::string {
-    const auto it = j.find(key);
-    if (it == j.end()) return std::string(key) + ": missing";
-    if (!it->is_string()) return std::string(key) + ": expected a string, got " + it->type_name();
-    out = it->get<std::string>();
-    return {};
-  };
-  if (std::string e = text("volunteer", p.volunteer); !e.empty()) return e;
-  if (std::string e = text("scenario", p.scenario); !e.empty()) return e;
-  std::string intent;
-  if (std::string e = text("intent", intent); !e.empty()) return e + " (gaze or rc)";
-  if (intent == "gaze") {
-    p.intent = sim::OperatorKind::kGaze;
-  } else if (intent == "rc") {
-    p.intent = sim::OperatorKind::kRc;
-  } else {
-    return "intent: \"" + intent + "\" is neither gaze nor rc";
-  }
-  if (const auto it = j.find("perception_aware"); it != j.end()) {
-    if (!it->is_boolean())
-      return std::string("perception_aware: expected true or false, got ") + it->type_name();
-    p.perception_aware = it->get<bool>();
-  }
-  for (const auto& [key, out] :
-       {std::pair<const char*, int*>{"practice", &p.practice}, {"trials", &p.trials}}) {
-    const auto it = j.find(key);
-    if (it == j.end()) continue;
-    if (!it->is_number_integer())
-      return std::string(key) + ": expected a whole number, got " + it->dump();
-    const long long v = it->get<long long>();
-    if (v < 0 || v > 20) return std::string(key) + ": " + std::to_string(v) + " is outside 0..20";
-    *out = static_cast<int>(v);
-  }
-  if (const auto it = j.find("time_limit_s"); it != j.end() && !it->is_null()) {
-    if (!it->is_number())
-      return std::string("time_limit_s: expected a number of seconds, got ") + it->type_name();
-    p.time_limit_s = it->get<double>();
-  }
-  return {};
+  return p;
 }
 
 }  // namespace
@@ -265,30 +223,33 @@ struct GpaApp::Impl {
     auto bad = [&](const std::string& what) {
       return HandlerStatus{StatusLevel::kError, topic + ": " + what};
     };
-    if (topic == kGazeTopic) {
-      double u = 0, v = 0, confidence = 1.0, t = 0.0;
-      if (auto e = numberField(j, "u", 0.0, 1.0, true, u)) return bad(*e);
-      if (auto e = numberField(j, "v", 0.0, 1.0, true, v)) return bad(*e);
-      if (auto e = numberField(j, "confidence", 0.0, 1.0, false, confidence)) return bad(*e);
-      if (auto e = numberField(j, "t", -1e18, 1e18, false, t)) return bad(*e);
-      if (const auto s = j.find("source"); s != j.end()) {
-        if (!s->is_string()) return bad("source: expected a string");
-        std::lock_guard lock(mutex);
-        gaze_source = s->get<std::string>().substr(0, 64);
+    const fields::Field message(j);
+    try {
+      if (topic == kGazeTopic) {
+        const double u = numberField(message, "u", 0.0, 1.0, true, 0.0);
+        const double v = numberField(message, "v", 0.0, 1.0, true, 0.0);
+        const double confidence = numberField(message, "confidence", 0.0, 1.0, false, 1.0);
+        numberField(message, "t", -1e18, 1e18, false, 0.0);
+        if (const auto s = message.find("source")) {
+          const std::string source = s->string();
+          std::lock_guard lock(mutex);
+          gaze_source = source.substr(0, 64);
+        }
+        if (const std::string e = session->pushGaze(u, v, confidence); !e.empty()) return bad(e);
+      } else if (topic == kSticksTopic) {
+        const double roll = numberField(message, "roll", -1.0, 1.0, true, 0.0);
+        const double pitch = numberField(message, "pitch", -1.0, 1.0, true, 0.0);
+        const double climb = numberField(message, "climb", -1.0, 1.0, true, 0.0);
+        numberField(message, "t", -1e18, 1e18, false, 0.0);
+        if (const std::string e = session->pushSticks(roll, pitch, climb); !e.empty())
+          return bad(e);
+      } else {
+        const double value = numberField(message, "value", 0.0, 1.0, true, 0.0);
+        numberField(message, "t", -1e18, 1e18, false, 0.0);
+        if (const std::string e = session->pushThrottle(value); !e.empty()) return bad(e);
       }
-      if (const std::string e = session->pushGaze(u, v, confidence); !e.empty()) return bad(e);
-    } else if (topic == kSticksTopic) {
-      double roll = 0.0, pitch = 0.0, climb = 0.0, t = 0.0;
-      if (auto e = numberField(j, "roll", -1.0, 1.0, true, roll)) return bad(*e);
-      if (auto e = numberField(j, "pitch", -1.0, 1.0, true, pitch)) return bad(*e);
-      if (auto e = numberField(j, "climb", -1.0, 1.0, true, climb)) return bad(*e);
-      if (auto e = numberField(j, "t", -1e18, 1e18, false, t)) return bad(*e);
-      if (const std::string e = session->pushSticks(roll, pitch, climb); !e.empty()) return bad(e);
-    } else {
-      double value = 0.0, t = 0.0;
-      if (auto e = numberField(j, "value", 0.0, 1.0, true, value)) return bad(*e);
-      if (auto e = numberField(j, "t", -1e18, 1e18, false, t)) return bad(*e);
-      if (const std::string e = session->pushThrottle(value); !e.empty()) return bad(e);
+    } catch (const fields::FieldError& e) {
+      return bad(e.what());
     }
     return std::nullopt;
   }
@@ -391,7 +352,11 @@ struct GpaApp::Impl {
         R"("time_limit_s":{"type":["number","null"]}},"required":["volunteer","scenario","intent"]})",
         [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
           training::Program program;
-          if (std::string e = parseProgram(j, program); !e.empty()) return reply(false, e);
+          try {
+            program = parseProgram(fields::Field(j));
+          } catch (const fields::FieldError& e) {
+            return reply(false, e.what());
+          }
           const std::vector<std::string> scenarios = sim::availableScenarios();
           if (std::string e = training::validate(program, scenarios); !e.empty())
             return reply(false, e);
@@ -478,17 +443,16 @@ struct GpaApp::Impl {
     service("training_results", R"({"type":"object","properties":{"volunteer":{"type":"string"}}})",
             [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
               std::string volunteer;
-              for (const auto& [key, value] : j.items()) {
-                if (key != "volunteer")
-                  return reply(false, "unknown field \"" + key + "\" (volunteer)");
-              }
-              if (const auto it = j.find("volunteer"); it != j.end() && !it->is_null()) {
-                if (!it->is_string())
-                  return reply(false,
-                               std::string("volunteer: expected a string, got ") + it->type_name());
-                volunteer = it->get<std::string>();
-                if (std::string e = training::validateVolunteer(volunteer); !e.empty())
-                  return reply(false, e);
+              try {
+                const fields::Field request(j);
+                request.allowOnly({"volunteer"});
+                if (const auto v = request.find("volunteer"); v && !v->isNull()) {
+                  volunteer = v->string();
+                  if (std::string e = training::validateVolunteer(volunteer); !e.empty())
+                    return reply(false, e);
+                }
+              } catch (const fields::FieldError& e) {
+                return reply(false, e.what());
               }
               const std::vector<training::ResultRow> rows = training->rows(volunteer);
               json list = json::array();
@@ -578,11 +542,11 @@ struct GpaApp::Impl {
     service("select_scenario",
             R"({"type":"object","properties":{"name":{"type":"string"}},"required":["name"]})",
             [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
-              const auto name = j.find("name");
-              if (name == j.end() || !name->is_string())
+              const auto name = fields::Field(j).find("name");
+              if (!name || !name->isString())
                 return reply(false, "name: expected a scenario name (a string)");
               const auto known = sim::availableScenarios();
-              const std::string n = name->get<std::string>();
+              const std::string n = name->string();
               if (std::string e = refuseDuringRun(); !e.empty()) return reply(false, e);
               if (std::find(known.begin(), known.end(), n) == known.end()) {
                 std::string list;
@@ -596,10 +560,10 @@ struct GpaApp::Impl {
     service("take_pilot",
             R"({"type":"object","properties":{"token":{"type":"string"}},"required":["token"]})",
             [this](const api::ClientContext& client, const json& j, api::ServiceReply& reply) {
-              const auto token = j.find("token");
-              if (token == j.end() || !token->is_string())
+              const auto token = fields::Field(j).find("token");
+              if (!token || !token->isString())
                 return reply(false, "token: expected the pilot token (a string)");
-              if (token->get<std::string>() != config.pilot_token)
+              if (token->string() != config.pilot_token)
                 return reply(false, "token: wrong pilot token");
               {
                 std::lock_guard lock(mutex);

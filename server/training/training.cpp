@@ -9,12 +9,18 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "hardware/json/field_reader.hpp"
+
 namespace gpa::training {
 namespace {
 
 using json = nlohmann::ordered_json;  // the file's fields in a readable order
 
 constexpr int kMaxRuns = 20;
+// The values a result row's string fields may take.
+const std::vector<std::string_view> kIntents = {"gaze", "rc"};
+const std::vector<std::string_view> kPhases = {"practice", "trial"};
+const std::vector<std::string_view> kEnds = {"finished", "time limit", "aborted"};
 constexpr const char* kFileName = "training-results.jsonl";
 
 json optionalJson(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
@@ -35,81 +41,6 @@ std::optional<double> mean(const std::vector<double>& v) {
   for (double x : v) s += x;
   return s / static_cast<double>(v.size());
 }
-
-// A row's fields read back from its JSON, each checked, naming the field.
-struct RowReader {
-  const json& j;
-  std::string error;
-  bool fail(const std::string& key, const std::string& why) {
-    if (error.empty()) error = key + ": " + why;
-    return false;
-  }
-  const json* get(const std::string& key) {
-    const auto it = j.find(key);
-    if (it == j.end()) {
-      fail(key, "missing");
-      return nullptr;
-    }
-    return &*it;
-  }
-  void string(const std::string& key, std::string& out) {
-    if (const json* v = get(key)) {
-      if (!v->is_string()) {
-        fail(key, std::string("expected a string, got ") + v->type_name());
-      } else {
-        out = v->get<std::string>();
-      }
-    }
-  }
-  void integer(const std::string& key, int& out, int lo) {
-    if (const json* v = get(key)) {
-      if (!v->is_number_integer() || v->get<long long>() < lo || v->get<long long>() > 1000000000) {
-        fail(key, "expected an integer of at least " + std::to_string(lo) + ", got " + v->dump());
-      } else {
-        out = static_cast<int>(v->get<long long>());
-      }
-    }
-  }
-  void boolean(const std::string& key, bool& out) {
-    if (const json* v = get(key)) {
-      if (!v->is_boolean()) {
-        fail(key, std::string("expected true or false, got ") + v->type_name());
-      } else {
-        out = v->get<bool>();
-      }
-    }
-  }
-  void number(const std::string& key, double& out) {
-    if (const json* v = get(key)) {
-      if (!v->is_number()) {
-        fail(key, std::string("expected a number, got ") + v->type_name());
-      } else {
-        out = v->get<double>();
-      }
-    }
-  }
-  void nullable(const std::string& key, std::optional<double>& out) {
-    if (const json* v = get(key)) {
-      if (v->is_null()) {
-        out.reset();
-      } else if (!v->is_number()) {
-        fail(key, std::string("expected a number or null, got ") + v->type_name());
-      } else {
-        out = v->get<double>();
-      }
-    }
-  }
-  void oneOf(const std::string& key, std::string& out, std::initializer_list<const char*> values) {
-    string(key, out);
-    if (!error.empty()) return;
-    for (const char* v : values) {
-      if (out == v) return;
-    }
-    std::string list;
-    for (const char* v : values) list += (list.empty() ? "" : ", ") + std::string(v);
-    fail(key, "\"" + out + "\" is not one of " + list);
-  }
-};
 
 }  // namespace
 
@@ -260,10 +191,10 @@ std::string resultRowJson(const ResultRow& r) {
 }
 
 std::optional<ResultRow> parseResultRow(std::string_view line, std::string& error) {
-  json j;
+  nlohmann::json j;
   try {
-    j = json::parse(line);
-  } catch (const json::exception& e) {
+    j = nlohmann::json::parse(line);
+  } catch (const nlohmann::json::exception& e) {
     error = std::string("not JSON: ") + e.what();
     return std::nullopt;
   }
@@ -271,66 +202,45 @@ std::optional<ResultRow> parseResultRow(std::string_view line, std::string& erro
     error = "expected a JSON object";
     return std::nullopt;
   }
-  ResultRow r;
-  RowReader in{j, {}};
-  in.string("volunteer", r.volunteer);
-  if (in.error.empty()) {
-    if (std::string e = validateVolunteer(r.volunteer); !e.empty())
-      in.fail("volunteer", e.substr(std::string("volunteer: ").size()));
-  }
-  in.string("scenario", r.scenario);
-  in.oneOf("intent", r.intent, {"gaze", "rc"});
-  in.boolean("perception_aware", r.perception_aware);
-  in.oneOf("phase", r.phase, {"practice", "trial"});
-  in.integer("index", r.index, 1);
-  in.oneOf("end", r.end, {"finished", "time limit", "aborted"});
-  in.string("started_at", r.started_at);
-  in.nullable("success_rate", r.success_rate);
-  in.integer("passed", r.passed, 0);
-  in.integer("total", r.total, 0);
-  in.nullable("topological_stability", r.topological_stability);
-  in.integer("switches", r.switches, 0);
-  in.nullable("finish_time_s", r.finish_time_s);
-  in.integer("collisions", r.collisions, 0);
-  in.nullable("min_clearance_m", r.min_clearance_m);
-  in.nullable("first_seen_m", r.first_seen_m);
-  if (const json* ids = in.get("first_seen_ids")) {
-    if (!ids->is_array()) {
-      in.fail("first_seen_ids", "expected a list of strings");
-    } else {
-      for (const json& id : *ids) {
-        if (!id.is_string()) {
-          in.fail("first_seen_ids", "expected a list of strings");
-          break;
-        }
-        r.first_seen_ids.push_back(id.get<std::string>());
-      }
+  try {
+    const fields::Field in(j);
+    constexpr int kMaxCount = 1000000000;
+    ResultRow r;
+    const fields::Field volunteer = in["volunteer"];
+    r.volunteer = volunteer.string();
+    if (std::string e = validateVolunteer(r.volunteer); !e.empty()) {
+      volunteer.fail(e.substr(std::string("volunteer: ").size()));
     }
-  }
-  if (const json* each = in.get("first_seen_each_m")) {
-    if (!each->is_array()) {
-      in.fail("first_seen_each_m", "expected a list of numbers or nulls");
-    } else {
-      for (const json& d : *each) {
-        if (!d.is_null() && !d.is_number()) {
-          in.fail("first_seen_each_m", "expected a list of numbers or nulls");
-          break;
-        }
-        r.first_seen_each_m.push_back(d.is_null() ? std::nullopt
-                                                  : std::optional<double>(d.get<double>()));
-      }
-    }
-  }
-  in.nullable("mean_speed_mps", r.mean_speed_mps);
-  in.nullable("mean_desired_speed_mps", r.mean_desired_speed_mps);
-  in.number("max_speed_mps", r.max_speed_mps);
-  in.number("sim_time_s", r.sim_time_s);
-  in.integer("flight", r.flight, 0);
-  if (!in.error.empty()) {
-    error = in.error;
+    r.scenario = in["scenario"].string();
+    r.intent = kIntents[in["intent"].oneOf(kIntents)];
+    r.perception_aware = in["perception_aware"].boolean();
+    r.phase = kPhases[in["phase"].oneOf(kPhases)];
+    r.index = in["index"].integer(1, kMaxCount);
+    r.end = kEnds[in["end"].oneOf(kEnds)];
+    r.started_at = in["started_at"].string();
+    r.success_rate = in["success_rate"].nullableNumber();
+    r.passed = in["passed"].integer(0, kMaxCount);
+    r.total = in["total"].integer(0, kMaxCount);
+    r.topological_stability = in["topological_stability"].nullableNumber();
+    r.switches = in["switches"].integer(0, kMaxCount);
+    r.finish_time_s = in["finish_time_s"].nullableNumber();
+    r.collisions = in["collisions"].integer(0, kMaxCount);
+    r.min_clearance_m = in["min_clearance_m"].nullableNumber();
+    r.first_seen_m = in["first_seen_m"].nullableNumber();
+    in["first_seen_ids"].each(
+        [&](const fields::Field& id) { r.first_seen_ids.push_back(id.string()); });
+    in["first_seen_each_m"].each(
+        [&](const fields::Field& d) { r.first_seen_each_m.push_back(d.nullableNumber()); });
+    r.mean_speed_mps = in["mean_speed_mps"].nullableNumber();
+    r.mean_desired_speed_mps = in["mean_desired_speed_mps"].nullableNumber();
+    r.max_speed_mps = in["max_speed_mps"].number();
+    r.sim_time_s = in["sim_time_s"].number();
+    r.flight = in["flight"].integer(0, kMaxCount);
+    return r;
+  } catch (const fields::FieldError& e) {
+    error = e.what();
     return std::nullopt;
   }
-  return r;
 }
 
 std::string programJson(const Program& p) {

@@ -87,18 +87,18 @@ TEST_F(TrainingApiTest, BadTrainingRequestsGetErrorsNamingTheFieldAndTheServerGo
       {with("volunteer", std::string(65, 'v')),
        "training_begin: volunteer: 65 characters, at most 64"},
       {with("volunteer", ""), "training_begin: volunteer: must not be empty"},
-      {with("volunteer", 7), "training_begin: volunteer: expected a string, got number"},
-      {with("volunteer", missing), "training_begin: volunteer: missing"},
+      {with("volunteer", 7), "training_begin: volunteer: expected a string, got 7"},
+      {with("volunteer", missing), "training_begin: volunteer: missing required field"},
       {with("scenario", "moon"),
        "training_begin: scenario: no scenario \"moon\" (forest, indoor, maze, outdoor, racing)"},
-      {with("scenario", missing), "training_begin: scenario: missing"},
-      {with("intent", "eyes"), "training_begin: intent: \"eyes\" is neither gaze nor rc"},
-      {with("intent", missing), "training_begin: intent: missing (gaze or rc)"},
+      {with("scenario", missing), "training_begin: scenario: missing required field"},
+      {with("intent", "eyes"), "training_begin: intent: \"eyes\" is not one of gaze, rc"},
+      {with("intent", missing), "training_begin: intent: missing required field (gaze or rc)"},
       {with("perception_aware", "yes"),
-       "training_begin: perception_aware: expected true or false, got string"},
+       "training_begin: perception_aware: expected true or false, got \"yes\""},
       {with("practice", -1), "training_begin: practice: -1 is outside 0..20"},
       {with("trials", 21), "training_begin: trials: 21 is outside 0..20"},
-      {with("practice", 1.5), "training_begin: practice: expected a whole number, got 1.5"},
+      {with("practice", 1.5), "training_begin: practice: expected an integer, got 1.5"},
       {json{{"volunteer", "v"},
             {"scenario", "racing"},
             {"intent", "rc"},
@@ -109,8 +109,10 @@ TEST_F(TrainingApiTest, BadTrainingRequestsGetErrorsNamingTheFieldAndTheServerGo
       {with("time_limit_s", -3),
        "training_begin: time_limit_s: must be a positive number of seconds"},
       {with("time_limit_s", "long"),
-       "training_begin: time_limit_s: expected a number of seconds, got string"},
-      {with("trial", 2), "training_begin: unknown field \"trial\""},
+       "training_begin: time_limit_s: expected a number of seconds, got \"long\""},
+      {with("trial", 2),
+       "training_begin: trial: unknown field (volunteer, scenario, intent, perception_aware, "
+       "practice, trials, time_limit_s)"},
       {"{volunteer", "training_begin: request: not JSON"},
       {"[1]", "training_begin: request: expected a JSON object"},
   };
@@ -127,8 +129,8 @@ TEST_F(TrainingApiTest, BadTrainingRequestsGetErrorsNamingTheFieldAndTheServerGo
       {"training_results", R"({"volunteer":"a b"})",
        "training_results: volunteer: ' ' is not allowed"},
       {"training_results", R"({"volunteer":3})",
-       "training_results: volunteer: expected a string, got number"},
-      {"training_results", R"({"who":"x"})", "training_results: unknown field \"who\" (volunteer)"},
+       "training_results: volunteer: expected a string, got 3"},
+      {"training_results", R"({"who":"x"})", "training_results: who: unknown field (volunteer)"},
   };
   for (const auto& [service, request, expected] : others) {
     SCOPED_TRACE(service + " " + request);
@@ -377,9 +379,9 @@ TEST_F(TrainingApiTest, TheSticksChannelTakesThePilotsSticksAndRefusesBadOnes) {
   ASSERT_TRUE(values);
   const std::vector<std::pair<std::string, std::string>> cases = {
       {R"({"roll":1.5,"pitch":0,"climb":0})", "/operator/sticks: roll: 1.5 is outside -1.0..1.0"},
-      {R"({"roll":0,"climb":0})", "/operator/sticks: pitch: missing"},
+      {R"({"roll":0,"climb":0})", "/operator/sticks: pitch: missing required field"},
       {R"({"roll":0,"pitch":"up","climb":0})",
-       "/operator/sticks: pitch: expected a number, got string"},
+       "/operator/sticks: pitch: expected a number, got \"up\""},
       {R"({"roll":0,"pitch":0,"climb":-2})", "/operator/sticks: climb: -2.0 is outside -1.0..1.0"},
       {R"([0,0,0])", "/operator/sticks: expected a JSON object"},
   };

@@ -427,7 +427,7 @@ TEST(GpaPlanIntent, BadInputNamesTheField) {
   EXPECT_NE(errorOf(p).find("gaze: give one of gaze (samples), fixation"), std::string::npos);
   p = good;
   p["gaze"][3]["confidence"] = 1.5;
-  EXPECT_NE(errorOf(p).find("gaze[3].confidence: expected a number in [0, 1]"), std::string::npos);
+  EXPECT_NE(errorOf(p).find("gaze[3].confidence: 1.5 is outside 0.0..1.0"), std::string::npos);
   p = good;
   p["gaze"][5]["t"] = 0.0;
   EXPECT_NE(errorOf(p).find("gaze[5].t: samples must come oldest first"), std::string::npos);
@@ -439,15 +439,25 @@ TEST(GpaPlanIntent, BadInputNamesTheField) {
   EXPECT_NE(errorOf(p).find("missing.png"), std::string::npos);
   p = good;
   p["intent"] = {{"topology", {{"eps", -1}}}};
-  EXPECT_NE(errorOf(p).find("intent.topology.eps: must be positive"), std::string::npos);
+  EXPECT_NE(errorOf(p).find("intent.topology.eps: must be positive, got -1"), std::string::npos);
   p = good;
   p["mode"] = "replan";
-  EXPECT_NE(errorOf(p).find("throttle: missing"), std::string::npos);
+  EXPECT_NE(errorOf(p).find("throttle: missing required field"), std::string::npos);
   p["throttle"] = 1.5;
-  EXPECT_NE(errorOf(p).find("throttle: expected a number in [0, 1]"), std::string::npos);
+  EXPECT_NE(errorOf(p).find("throttle: 1.5 is outside 0.0..1.0"), std::string::npos);
+  // The optimiser's settings inside a replan problem: errors carry the whole path.
+  p["throttle"] = 0.5;
+  p["optimizer"] = {{"weights", {{"collision", -1}}}};
+  EXPECT_NE(errorOf(p).find("optimizer.weights.collision: must not be negative, got -1"),
+            std::string::npos);
+  p["optimizer"] = {{"solver", {{"memroy", 8}}}};
+  EXPECT_NE(errorOf(p).find("optimizer.solver.memroy: unknown field (memory, g_epsilon,"),
+            std::string::npos);
   p = good;
   p["throttle"] = 0.5;  // not a field of intent mode
-  EXPECT_NE(errorOf(p).find("throttle: unknown field"), std::string::npos);
+  EXPECT_NE(
+      errorOf(p).find("throttle: unknown field (mode, depth, fpv, pose, gaze, rc, time, intent)"),
+      std::string::npos);
 }
 
 }  // namespace

@@ -242,15 +242,16 @@ TEST(GpaPlanMap, BadMapInputNamesTheFieldAndTheFile) {
       {frame("depth.png", bad_T, {1, 0, 0, 0}),
        "map.depth_frames[0].camera.T_body_camera: not a rigid transform"},
       {frame("depth.png", json{{"width", 640}}, {1, 0, 0, 0}),
-       "map.depth_frames[0].camera.height: missing"},
+       "map.depth_frames[0].camera.height: missing required field"},
       {{{"file", "map.obj"}},
        "map.file: '" + (dir.path / "map.obj").string() + "': expected a .pcd or .bt file"},
       {{{"file", "none.pcd"}}, "map.file: " + (dir.path / "none.pcd").string() + ": cannot read"},
       {{{"file", "none.bt"}}, "none.bt: cannot read"},
       {{{"grid", {{"resolution", 0.1}}}}, "map: expected depth_frames, file, or both"},
       {{{"file", "x.pcd"}, {"grid", {{"resolution", -1}}}},
-       "map.grid.resolution: must be positive"},
-      {{{"file", "x.pcd"}, {"colour", 1}}, "map.colour: unknown field"},
+       "map.grid.resolution: must be positive, got -1"},
+      {{{"file", "x.pcd"}, {"colour", 1}},
+       "map.colour: unknown field (depth_frames, file, grid, center)"},
   };
   for (const auto& [map, expected] : cases) {
     const PlanRun run = runProblem(dir, problemFor(w, map));

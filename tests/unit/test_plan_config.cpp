@@ -63,7 +63,7 @@ TEST(PlanConfig, ErrorsNameTheField) {
   };
   EXPECT_NE(message(R"({"wieghts":{}})").find("wieghts: unknown field"), std::string::npos);
   EXPECT_NE(message(R"({"weights":{"time":-1}})").find("weights.time"), std::string::npos);
-  EXPECT_NE(message(R"({"limits":{"v":"fast"}})").find("limits.v: expected a number"),
+  EXPECT_NE(message(R"({"limits":{"v":"fast"}})").find("limits.v: expected a number, got \"fast\""),
             std::string::npos);
   EXPECT_NE(message(R"({"visibility":{"form":"cone"}})").find("visibility.form"),
             std::string::npos);

@@ -376,23 +376,29 @@ TEST(Scenario, BadFilesNameTheProblem) {
   EXPECT_EQ(
       errorOf(
           R"({"name": 3, "bounds": {"min": [0, 0, 0], "max": [1, 1, 1]}, "start": {"position": [0, 0, 0]}})"),
-      "bad.json: name: must be a string");
+      "bad.json: name: expected a string, got 3");
   EXPECT_EQ(errorOf(minimal(R"("obstacles": [{"kind": "cylinder", "center": [5, 5], "radius": 0.3},
                                              {"kind": "cylinder", "center": [2, 2], "radius": 0.3},
                                              {"kind": "cylinder", "center": [3, 2], "radius": 0.3},
                                              {"kind": "cylinder", "center": [3, 3], "radius": -0.3}])"),
                     "forest.json"),
-            "forest.json: obstacles[3].radius: must be positive");
+            "forest.json: obstacles[3].radius: must be positive, got -0.3");
   EXPECT_EQ(errorOf(withObstacle(R"({"kind": "cylinder", "center": [3, 3], "radius": "big"})")),
-            "bad.json: obstacles[1].radius: must be a number");
+            "bad.json: obstacles[1].radius: expected a number, got \"big\"");
   EXPECT_EQ(errorOf(withObstacle(R"({"kind": "cylinder", "center": [3, 3, 1], "radius": 1})")),
-            "bad.json: obstacles[1].center: must be an array of 2 numbers");
+            "bad.json: obstacles[1].center: expected an array of 2 numbers, got [3,3,1]");
   EXPECT_EQ(errorOf(withObstacle(
                 R"({"kind": "cylinder", "center": [3, 3], "radius": 1, "colour": [1, 0, 0]})")),
-            "bad.json: obstacles[1]: unknown field 'colour'");
+            "bad.json: obstacles[1].colour: unknown field (id, kind, color, surprise, center, "
+            "radius, z, size, "
+            "yaw_deg, pitch_deg, normal, inner_radius, thickness, inner_width, inner_height, "
+            "bar_thickness, "
+            "bar_depth, posts)");
   EXPECT_EQ(errorOf(withObstacle(
                 R"({"kind": "box", "center": [3, 3, 1], "size": [1, 1, 1], "radius": 1})")),
-            "bad.json: obstacles[1]: unknown field 'radius' for a box");
+            "bad.json: obstacles[1].radius: unknown field for a box (id, kind, color, surprise, "
+            "center, size, "
+            "yaw_deg)");
   EXPECT_EQ(
       errorOf(withObstacle(R"({"kind": "cone", "center": [3, 3, 1]})")),
       "bad.json: obstacles[1].kind: unknown obstacle kind 'cone' (cylinder, box, ring, gate)");
@@ -409,7 +415,7 @@ TEST(Scenario, BadFilesNameTheProblem) {
   EXPECT_EQ(
       errorOf(withObstacle(
           R"({"kind": "gate", "center": [3, 3, 1], "inner_width": 2, "inner_height": 1, "posts": 1})")),
-      "bad.json: obstacles[1].posts: must be true or false");
+      "bad.json: obstacles[1].posts: expected true or false, got 1");
   EXPECT_EQ(errorOf(withObstacle(
                 R"({"kind": "cylinder", "id": "cylinder0", "center": [3, 3], "radius": 1})")),
             "bad.json: obstacles[1].id: duplicate id 'cylinder0'");
@@ -419,17 +425,20 @@ TEST(Scenario, BadFilesNameTheProblem) {
   EXPECT_EQ(errorOf(withObstacle(
                 R"({"kind": "cylinder", "center": [3, 3], "radius": 1, "color": [2, 0, 0]})")),
             "bad.json: obstacles[1].color: components must lie in [0, 1]");
-  EXPECT_EQ(errorOf(minimal(R"("speed": 3)")), "bad.json: unknown field 'speed'");
+  EXPECT_EQ(
+      errorOf(minimal(R"("speed": 3)")),
+      "bad.json: speed: unknown field ($schema, name, description, bounds, floor, start, task, "
+      "obstacles, generators, course)");
   EXPECT_EQ(errorOf(minimal(R"("task": {"desired_speed": 0})")),
-            "bad.json: task.desired_speed: must be positive");
+            "bad.json: task.desired_speed: must be positive, got 0");
   EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": 0.8})")),
             "bad.json: task.ceiling: must lie above the start");
   EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": -2})")),
-            "bad.json: task.ceiling: must be positive");
+            "bad.json: task.ceiling: must be positive, got -2");
   EXPECT_EQ(errorOf(minimal(R"("task": {"ceiling": "high"})")),
-            "bad.json: task.ceiling: must be a number");
+            "bad.json: task.ceiling: expected a number, got \"high\"");
   EXPECT_EQ(errorOf(minimal(R"("task": {"goal": {"position": [1, 2]}})")),
-            "bad.json: task.goal.position: must be an array of 3 numbers");
+            "bad.json: task.goal.position: expected an array of 3 numbers, got [1,2]");
   EXPECT_EQ(errorOf(minimal(R"("course": ["nothing"])")),
             "bad.json: course[0]: unknown obstacle id 'nothing'");
   EXPECT_EQ(
@@ -453,7 +462,7 @@ TEST(Scenario, BadFilesNameTheProblem) {
   EXPECT_EQ(
       errorOf(minimal(
           R"("generators": [{"kind": "forest", "seed": -1, "area": {"min": [0, 0], "max": [1, 1]}, "density": 1}])")),
-      "bad.json: generators[0].seed: must be a non-negative integer");
+      "bad.json: generators[0].seed: must not be negative, got -1");
   EXPECT_EQ(
       errorOf(minimal(
           R"("generators": [{"kind": "forest", "seed": 1, "area": {"min": [0, 0], "max": [1, 1]}}])")),
