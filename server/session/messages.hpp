@@ -74,7 +74,8 @@ struct FpvAnnotations {  // everything in the FPV camera's pixels (our conventio
       fixation_window = 0;  // the window's samples that support the fixation, of how many
   std::vector<Eigen::Vector2d> waypoints;  // topology waypoints in front of the camera
   std::optional<Eigen::Vector2d> local_target;
-  std::vector<std::vector<Eigen::Vector2d>> trajectory;  // the plan, split where it leaves the view
+  std::vector<std::vector<Eigen::Vector2d>>
+      trajectory;  // the plan, cut at the near plane (fpv_overlay.hpp)
 };
 std::string imageAnnotationsJson(std::uint64_t timestamp_ns, const FpvAnnotations& a);
 

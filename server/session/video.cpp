@@ -1,9 +1,9 @@
 #include "server/session/video.hpp"
 
-#include <cmath>
 #include <utility>
 
 #include "hardware/sim/renderer.hpp"
+#include "server/session/fpv_overlay.hpp"
 #include "server/session/jpeg.hpp"
 
 namespace gpa::session {
@@ -31,17 +31,7 @@ FpvAnnotations annotate(const FrameRequest& r, const geometry::CameraModel& fpv)
     if (auto px = project(w)) a.waypoints.push_back(*px);
   }
   if (r.local_target) a.local_target = project(*r.local_target);
-  std::vector<Eigen::Vector2d> piece;
-  for (const Eigen::Vector3d& w : r.trajectory) {
-    if (auto px = project(w); px && std::abs(px->x()) < 4 * fpv.intrinsics.width &&
-                              std::abs(px->y()) < 4 * fpv.intrinsics.height) {
-      piece.push_back(*px);
-    } else if (!piece.empty()) {
-      a.trajectory.push_back(std::move(piece));
-      piece.clear();
-    }
-  }
-  if (!piece.empty()) a.trajectory.push_back(std::move(piece));
+  a.trajectory = projectPolyline(fpv, camera_from_world, r.trajectory);
   return a;
 }
 

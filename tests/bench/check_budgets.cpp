@@ -26,13 +26,14 @@
 
 namespace {
 
-// BM_MachineSpeed's fastest repetition on the reference machine (CPU time, ms): the fastest of
-// four quiet runs there (0.910-0.987 ms).
+// BM_MachineSpeed's fastest repetition on the reference machine (CPU time, ms). In six readings
+// over three quiet runs there it read 0.84-0.99 ms (a run's draw of physical pages moves its
+// memory gathers), and the slowest Algorithm 1 scene 0.97-1.00 ms.
 constexpr double kReferenceMachineSpeedMs = 0.91;
-// A machine-scaled budget compares two minima, each within about 5 % of its true value on a
-// quiet machine (BM_MachineSpeed's and BM_TopologicalPath's spread over repeated runs): the
-// gate allows the ratio that much noise, so it fails on a regression, not on a draw.
-constexpr double kRatioNoise = 1.10;
+// A machine-scaled budget compares two minima that each move between runs by that much (the
+// kernel by up to 8 % either way of its reference): the gate allows the ratio 15 % of noise, so
+// it fails on a regression, not on a draw.
+constexpr double kRatioNoise = 1.15;
 
 struct Figure {
   double real_ns = -1.0;    // fastest repetition's real time per iteration
