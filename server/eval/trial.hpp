@@ -22,8 +22,9 @@ namespace gpa::eval {
 
 // The cameras of the simulated drone. The depth camera: a D435-like stereo depth stream; in
 // headless trials 320 x 240 at 10 Hz by default (TrialConfig::depth_rate) (a mode the D435 offers),
-// which keeps a trial more than 5x faster than real time on one core; gpa-server is to render 640 x
-// 480 at 30 Hz. The FPV camera: its own intrinsics, 3 cm above and 2 cm left of the depth camera.
+// which keeps a trial more than 5x faster than real time on one core; gpa-server flies the same
+// depth stream, and its FPV camera renders 640 x 480 at 30 Hz. The FPV camera: its own intrinsics,
+// 3 cm above and 2 cm left of the depth camera.
 geometry::CameraModel defaultDepthCamera(int width = 320, int height = 240);
 geometry::CameraModel defaultFpvCamera();
 

@@ -1,4 +1,4 @@
-// gpa-plan's JSON problem format (see README "gpa-plan") and the planner config files
+// gpa-plan's JSON problem format (server/README.md, gpa-plan) and the planner config files
 // (assets/config/*.json). nlohmann-json stays inside plan_io.cpp.
 #pragma once
 

@@ -32,7 +32,8 @@ ChannelSchema sceneUpdateSchema();
 ChannelSchema planStatsSchema();
 ChannelSchema sessionMetricsSchema();
 ChannelSchema sessionEventsSchema();
-// The client channels' message schemas (documented in the README; the console advertises them).
+// The client channels' message schemas (server/README.md, Client channels; the console
+// advertises them).
 ChannelSchema gazeInputSchema();
 ChannelSchema throttleInputSchema();
 ChannelSchema sticksInputSchema();

@@ -1,5 +1,5 @@
-// Volunteer training sessions (DESIGN.md, "Users": instructors running practice runs and recorded
-// trials): a volunteer's program, which run comes next, and the results store.
+// Volunteer training sessions (server/README.md, Training: instructors running practice runs and
+// recorded trials): a volunteer's program, which run comes next, and the results store.
 //
 // A program is `practice` practice runs then `trials` recorded trials of one scenario, flown with
 // one intent (gaze, or the RC-only baseline) with or without perception awareness. Each run is a

@@ -238,7 +238,7 @@ test("a volunteer flies a practice run and a recorded trial of racing and sees t
     rows.map((r) => [...r.cells].map((c) => c.textContent)).find((c) => c[0] === "V01 practice 1")), 10000);
   await shot(page, "07-practice-result");
   // The run ends by itself: at the goal, or at its time limit (a scripted trainee does not fly as
-  // well as a person: see the README).
+  // well as a person).
   assert.ok(["finished", "time limit"].includes(practiceRow[1]), `the practice run ended by itself: ${practiceRow.join(" | ")}`);
   assert.ok(await page.$eval("#recording", (e) => e.hidden), "a practice run is not a recorded trial");
 

@@ -1,6 +1,6 @@
 // The browser tests' harness: gpa-server on an ephemeral loopback port (its own results and
-// snapshot folders), Debian's /usr/bin/chromium driven by playwright-core with the flags and the
-// fresh profile DESIGN.md names (never a downloaded browser), a page that records every console
+// snapshot folders), Debian's /usr/bin/chromium driven by playwright-core with the flags below and
+// a fresh profile (never a downloaded browser), a page that records every console
 // error, page error and request, and aborts (and records) any request off the machine.
 
 import { spawn } from "node:child_process";

@@ -41,8 +41,8 @@ export class FpvView {
     const canvas = root.querySelector("canvas");
     this.canvas = canvas;
     // A canvas in main memory: without a GPU (SwiftShader) an accelerated 2D canvas costs a round
-    // trip to the GPU process for every frame drawn (measured here: drawImage took 16 % of the main
-    // thread, and the frames fell behind).
+    // trip to the GPU process for every frame drawn (in a profile of headless Chromium drawImage
+    // took 16 % of the main thread, and the frames fell behind).
     this.ctx = canvas.getContext("2d", { willReadFrequently: true });
     this.image = null;          // the decoded frame: {source, width, height, close}
     this.imageStampNs = 0n;
