@@ -1,6 +1,7 @@
 // The API server: HTTP and foxglove.websocket.v1 on one port, on Boost.Beast (modelled on the
 // Boost 1.74 examples advanced_server and websocket chat-multi, with their unbounded queues
-// bounded). Beast stays inside api_server.cpp (a pimpl), so this header is cheap to include.
+// bounded). Beast stays behind a pimpl in server/api's seams (listener, http_session,
+// websocket_session, shared_state: see shared_state.hpp), so this header is cheap to include.
 //
 // HTTP: GET/HEAD /healthz (JSON status and the session id), the application's routes
 // (addHttpRoute), the files of the web root
@@ -144,7 +145,7 @@ class ApiServer {
   // Closes the listener and every connection and joins the I/O thread (idempotent).
   void stop();
 
-  struct Impl;  // (opaque: api_server.cpp's sessions use it)
+  struct Impl;  // (opaque: shared_state.hpp defines it for the Beast seams)
 
  private:
   std::shared_ptr<Impl> impl_;  // shared: service replies may outlive the server
