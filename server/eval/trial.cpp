@@ -9,6 +9,7 @@
 
 #include "hardware/sim/sim_sensors.hpp"
 #include "hardware/sim/sim_vehicle.hpp"
+#include "server/eval/flight_recorder.hpp"
 
 namespace gpa::eval {
 namespace {
@@ -108,18 +109,19 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   runtime::Runtime runtime(runtime_config, vehicle, depth, config.fpv_camera, person.throttle(),
                            gaze ? &person.gaze() : nullptr, gaze ? nullptr : &person.sticks());
 
-  const double time_limit = config.time_limit_s.value_or(scenario.task.time_limit_s);
+  RecorderConfig recording;
+  recording.fpv_camera = config.fpv_camera;
+  recording.fpv_rate = config.fpv_rate;
+  recording.settle_s = config.settle_s;
+  recording.time_limit_s = config.time_limit_s.value_or(scenario.task.time_limit_s);
+  recording.throttle = runtime_config.planner.intent.throttle;
+  recording.metrics = config.metrics;
+  recording.metrics.drone_radius = runtime_config.planner.optimizer.drone_radius;  // the true one
+  FlightRecorder recorder(scenario, recording);
   const double dt = 1.0 / config.control_rate;
-  const long ticks = static_cast<long>(std::ceil(time_limit / dt));
-  double next_view = 0.0;
-  int planned_seen = 0;
-  double replan_ms_sum = 0.0;
-  Trace& trace = result.trace;
-  trace.samples.reserve(static_cast<std::size_t>(ticks) + 1);
-  const intent::ThrottleConfig& throttle = runtime_config.planner.intent.throttle;
-  std::optional<double> end_t;
+  recorder.reserve(static_cast<std::size_t>(std::ceil(recording.time_limit_s / dt)) + 1);
   int lent = 1;
-  for (long k = 0; k <= ticks; ++k) {
+  for (long k = 0;; ++k) {
     const double t = k * dt;
     if (config.threads) {
       if (const int n = std::clamp(config.threads(), 1, 16); n != lent) {
@@ -130,43 +132,19 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
     }
     vehicle.advanceTo(t);
     runtime.tick(t);
-    const link::VehicleState s = vehicle.state();
-    TraceSample sample;
-    sample.t = t;
-    sample.position = s.position;
-    sample.velocity = s.velocity;
-    if (const auto& th = runtime.throttleSample())
-      sample.desired_speed = intent::desiredSpeed(std::clamp(th->value, 0.0, 1.0), throttle);
-    sample.flying = runtime.mode() == runtime::Mode::kFlying;
-    const Eigen::Vector3d forward = s.attitude * Eigen::Vector3d::UnitX();
-    sample.yaw = std::atan2(forward.y(), forward.x());
-    trace.samples.push_back(sample);
-    if (t + 1e-9 >= next_view) {
-      FpvView view;
-      view.t = t;
-      view.pose.position = s.position;
-      view.pose.orientation = s.attitude;
-      trace.views.push_back(view);
-      next_view += 1.0 / config.fpv_rate;
-    }
-    if (runtime.stats().planned > planned_seen) {  // a new plan is being flown
-      planned_seen = runtime.stats().planned;
-      PlannedPath path;
-      path.t = t;
-      path.target = person.follower().nextElement();
-      const traj::Trajectory& traj = runtime.trajectory();
-      const double duration = traj.duration();
-      const int n = std::max(1, static_cast<int>(std::ceil(duration / 0.05)));
-      for (int i = 0; i <= n; ++i) path.points.push_back(traj.position(duration * i / n));
-      trace.plans.push_back(std::move(path));
-    }
-    if (person.done() && !end_t) end_t = t + config.settle_s;
-    if (end_t && t >= *end_t) break;
+    recorder.tick(t, vehicle.state(), runtime.throttleSample(),
+                  runtime.mode() == runtime::Mode::kFlying);
+    // A new plan is being flown: the element the operator means to take is its target.
+    if (recorder.newPlan(runtime.stats().planned))
+      recorder.plan(t, person.follower().nextElement(), runtime.trajectory());
+    if (person.done()) recorder.done(t);
+    if (!recorder.end(t).empty()) break;
   }
   result.finished = person.done();
   result.end = result.finished ? "finished" : "time limit";
-  result.sim_time_s = trace.samples.back().t;
+  result.sim_time_s = recorder.samples().back().t;
   result.stats = runtime.stats();
+  double replan_ms_sum = 0.0;
   for (const runtime::ReplanRecord& r : result.stats.history) {
     const double ms = r.esdf_ms + r.intent_ms + r.optimize_ms;
     replan_ms_sum += ms;
@@ -177,9 +155,8 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   result.blinks = person.blinks();
   result.glances = person.glances();
   result.saccades = person.saccades();
-  MetricsConfig metrics = config.metrics;
-  metrics.drone_radius = runtime_config.planner.optimizer.drone_radius;
-  result.metrics = computeMetrics(scenario, trace, config.fpv_camera, metrics);
+  result.metrics = recorder.metrics();
+  result.trace = recorder.takeTrace();
   result.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return result;

@@ -3,8 +3,9 @@
 // seed. One thread steps everything in a fixed order at the control rate (100 Hz): the vehicle's
 // physics to the tick's time, then the runtime's tick (sensors, operator, planner, setpoint).
 // The depth camera renders from the world at the vehicle's true pose; no FPV video is rendered
-// (nobody watches), but the FPV camera's poses are kept at its frame rate for the metrics.
-// The trace and the ground-truth metrics (metrics.hpp) come back with the runtime's statistics.
+// (nobody watches), but the FPV camera's poses are kept at its frame rate for the metrics. The
+// trace is recorded by the flight recorder a live session records with (flight_recorder.hpp);
+// it and the ground-truth metrics (metrics.hpp) come back with the runtime's statistics.
 #pragma once
 
 #include <cstdint>
@@ -49,7 +50,7 @@ struct TrialConfig {
   sim::DepthNoise depth_noise = defaultDepthNoise();
   double control_rate = 100.0;         // Hz: vehicle setpoints and runtime ticks
   double fpv_rate = 30.0;              // Hz: FPV poses kept for the metrics
-  double settle_s = 0.5;               // s flown on after the operator is done
+  double settle_s = 0.5;               // s flown on after the operator is done (FlightRecorder)
   std::optional<double> time_limit_s;  // default: the scenario's task
   MetricsConfig metrics;
   // How many threads the trial may use now, asked every tick (empty: 1). Beyond the first they

@@ -1,7 +1,8 @@
 // One flight of a live session: a scenario flown from its start, with everything the control
-// thread steps (the simulated vehicle and depth camera, the pilot's inputs, the runtime) and the
-// bookkeeping of the channels and of the trace its report is computed from. Owned and touched
-// by the control thread only, but for `inputs`, which any thread may push to.
+// thread steps (the simulated vehicle and depth camera, the pilot's inputs, the runtime), its
+// flight recorder (eval::FlightRecorder, as a trial's: the trace its report is computed from)
+// and the bookkeeping of the channels. Owned and touched by the control thread only, but for
+// `inputs`, which any thread may push to.
 #pragma once
 
 #include <Eigen/Core>
@@ -13,7 +14,7 @@
 
 #include "hardware/sim/scenario.hpp"
 #include "hardware/sim/sim_vehicle.hpp"
-#include "server/eval/metrics.hpp"
+#include "server/eval/flight_recorder.hpp"
 #include "server/runtime/runtime.hpp"
 #include "server/session/millimetre_depth.hpp"
 #include "server/session/pilot_inputs.hpp"
@@ -41,20 +42,15 @@ struct Flight {
   std::unique_ptr<runtime::Runtime> runtime;
   int flight = 0;
   std::uint64_t epoch_ns = 0;
-  FlightOptions options;            // time_limit_s filled in
+  FlightOptions options;  // time_limit_s filled in
+  // The trace, the contact episodes, the course and the end (as a trial's): the report's inputs.
+  eval::FlightRecorder recorder;
   std::uint64_t started_at_ns = 0;  // wall clock of the first start
   std::string end;                  // "finished" or "time limit" once it ended by itself
-  // s (eval::finishTime), once the course is done and the goal reached.
-  std::optional<double> finish_time;
-  long k = 0;               // ticks run
-  double next_frame = 0.0;  // time of the next FPV frame
-  double t = 0.0;           // the last tick's time
+  long k = 0;                       // ticks run
+  double t = 0.0;                   // the last tick's time
   RunState state = RunState::kReady;
-  // Bookkeeping for the channels and events, and the trace of the metrics (samples, plans, views).
-  std::vector<eval::TraceSample> samples;
-  std::vector<eval::PlannedPath> plans;  // every successful replan's trajectory
-  std::vector<eval::FpvView> views;      // the body pose at every FPV frame
-  int planned_seen = 0;
+  // Bookkeeping for the channels and events.
   std::vector<Eigen::Vector3d> flown;  // every 0.1 s
   std::size_t replans_seen = 0;
   int depth_frames_seen = 0;
@@ -62,13 +58,7 @@ struct Flight {
   runtime::Mode last_mode = runtime::Mode::kHover;
   std::string last_mode_reason;
   int resolved_seen = 0;
-  eval::CourseResult course;
-  bool in_contact = false;
-  int collisions = 0;
-  std::optional<double> min_clearance;
-  double distance = 0.0;
   double last_throttle = 0.0;
-  std::optional<double> clearance;  // m, the newest tick's (ground truth)
 };
 
 }  // namespace gpa::session

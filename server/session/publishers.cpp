@@ -29,7 +29,7 @@ void Publishers::state(const Flight& f) {
   m.v = s.velocity;
   m.q = s.attitude;
   m.throttle = f.last_throttle;
-  m.desired_speed = f.samples.empty() ? 0.0 : f.samples.back().desired_speed;
+  m.desired_speed = f.recorder.samples().back().desired_speed;
   m.mode = runtime::toString(f.runtime->mode());
   m.mode_reason = f.runtime->modeReason();
   m.run_state = toString(f.state);
@@ -37,7 +37,7 @@ void Publishers::state(const Flight& f) {
   m.flight = f.flight;
   m.intent = sim::toString(f.options.intent);
   m.perception_aware = f.options.perception_aware;
-  m.clearance = f.clearance;
+  m.clearance = f.recorder.clearance();
   const std::uint64_t ns = f.ns(f.t);
   sink_(Topic::kVehicleState, ns, vehicleStateJson(m));
   sink_(Topic::kTf, ns, frameTransformJson(ns, "world", "body", s.position, s.attitude));
@@ -108,20 +108,20 @@ void Publishers::replans(Flight& f) {
 }
 
 void Publishers::course(Flight& f) {
-  f.course = eval::course(f.scenario->world, f.scenario->course, f.samples);
+  const eval::CourseResult& course = f.recorder.trackCourse();
   // A resolved element changes what the pilot flies through next: the scene says so at once,
   // not at its next 2 Hz update (half a second of looking at a ring already behind the drone).
-  if (f.resolved_seen < f.course.resolved) scene(f);
-  for (; f.resolved_seen < f.course.resolved; ++f.resolved_seen) {
-    const eval::ElementResult& e = f.course.elements[static_cast<std::size_t>(f.resolved_seen)];
+  if (f.resolved_seen < course.resolved) scene(f);
+  for (; f.resolved_seen < course.resolved; ++f.resolved_seen) {
+    const eval::ElementResult& e = course.elements[static_cast<std::size_t>(f.resolved_seen)];
     const std::string id = f.scenario->world.primitive(e.primitive).id;
     char buf[160];
     if (e.success) {
       std::snprintf(buf, sizeof buf, "passed %s (%d of %d), %.2f m inside the edge", id.c_str(),
-                    f.resolved_seen + 1, f.course.total, e.clearance);
+                    f.resolved_seen + 1, course.total, e.clearance);
     } else {
       std::snprintf(buf, sizeof buf, "missed %s (%d of %d), %.2f m outside the edge", id.c_str(),
-                    f.resolved_seen + 1, f.course.total, -e.clearance);
+                    f.resolved_seen + 1, course.total, -e.clearance);
     }
     event(f, "course", buf);
   }
@@ -132,10 +132,10 @@ void Publishers::scene(const Flight& f) {
   SceneContent scene;
   scene.world = &f.scenario->world;
   scene.course = f.scenario->course;
-  scene.next_element = f.course.resolved;
-  if (f.course.resolved <
-      static_cast<int>(f.scenario->course.size())) {  // (f.course is brought up to date at 10 Hz)
-    const int i = f.scenario->course[static_cast<std::size_t>(f.course.resolved)];
+  scene.next_element = f.recorder.course().resolved;
+  if (f.recorder.course().resolved <
+      static_cast<int>(f.scenario->course.size())) {  // (the course is brought up to date at 10 Hz)
+    const int i = f.scenario->course[static_cast<std::size_t>(f.recorder.course().resolved)];
     const sim::Aabb b = f.scenario->world.primitiveBounds(i);
     scene.next_id = f.scenario->world.primitive(i).id;
     // The opening's centre: rings and gates are symmetric about it.
@@ -157,20 +157,21 @@ void Publishers::scene(const Flight& f) {
 }
 
 void Publishers::metrics(const Flight& f, long overruns) {
+  const eval::CourseResult& course = f.recorder.course();
   SessionMetricsMessage m;
   m.t = f.t;
   m.scenario = f.scenario->name;
   m.flight = f.flight;
-  m.passed = f.course.passed;
-  m.resolved = f.course.resolved;
-  m.total = f.course.total;
-  m.collisions = f.collisions;
-  m.min_clearance = f.min_clearance;
-  const eval::SpeedResult speed = eval::speed(f.samples);
+  m.passed = course.passed;
+  m.resolved = course.resolved;
+  m.total = course.total;
+  m.collisions = f.recorder.collisions();
+  m.min_clearance = f.recorder.minClearance();
+  const eval::SpeedResult speed = eval::speed(f.recorder.samples());
   m.mean_speed = speed.mean;
   m.mean_desired_speed = speed.mean_desired;
-  m.finish_time = eval::finishTime(f.course, f.scenario->task.goal, f.samples);
-  m.distance = f.distance;
+  m.finish_time = eval::finishTime(course, f.scenario->task.goal, f.recorder.samples());
+  m.distance = f.recorder.distance();
   const runtime::RuntimeStats& stats = f.runtime->stats();
   m.replans = stats.replans;
   m.planned = stats.planned;

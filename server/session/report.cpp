@@ -2,7 +2,7 @@
 
 namespace gpa::session {
 
-FlightReport makeReport(const Flight& f, const geometry::CameraModel& fpv) {
+FlightReport makeReport(const Flight& f) {
   FlightReport r;
   r.scenario = f.scenario->name;
   r.flight = f.flight;
@@ -11,14 +11,7 @@ FlightReport makeReport(const Flight& f, const geometry::CameraModel& fpv) {
   r.sim_time_s = f.t;
   r.started_at_ns = f.started_at_ns;
   r.desired_speed = f.scenario->task.desired_speed;
-  eval::Trace trace;
-  trace.samples = f.samples;
-  trace.plans = f.plans;
-  trace.views = f.views;
-  eval::MetricsConfig metrics;
-  metrics.drone_radius =
-      f.runtime->config().planner.optimizer.drone_radius;  // the true one, as in a trial
-  r.metrics = eval::computeMetrics(*f.scenario, trace, fpv, metrics);
+  r.metrics = f.recorder.metrics();
   const runtime::RuntimeStats& stats = f.runtime->stats();
   r.replans = stats.replans;
   r.failures = stats.failures;

@@ -1,5 +1,5 @@
 // A flight's report: its outcome so far (or at its end) with the paper's ground-truth metrics
-// (eval::computeMetrics) over the trace recorded while it flew.
+// (eval::computeMetrics) over the trace its flight recorder kept while it flew.
 #pragma once
 
 #include "server/session/flight.hpp"
@@ -7,8 +7,8 @@
 
 namespace gpa::session {
 
-// The metrics with the FPV camera `fpv` and the flight's true drone radius (without the map's
-// allowance), as a trial's. Control thread.
-FlightReport makeReport(const Flight& f, const geometry::CameraModel& fpv);
+// The metrics are the flight recorder's, as a trial's: the session's FPV camera and the
+// flight's true drone radius (without the map's allowance). Control thread.
+FlightReport makeReport(const Flight& f);
 
 }  // namespace gpa::session

@@ -145,7 +145,7 @@ struct Session::Impl {
 
   void run();
   void tick(Flight& f);
-  void recordTrace(Flight& f);
+  void recordPlan(Flight& f);
   void checkEnd(Flight& f);
   void finish(Flight& f, const std::string& end);
   void newFlight(std::shared_ptr<const sim::Scenario> scenario);
@@ -180,10 +180,10 @@ void Session::Impl::updateStatus() {
   status.flight = f.flight;
   status.mode = f.runtime->mode();
   status.mode_reason = f.runtime->modeReason();
-  status.passed = f.course.passed;
-  status.resolved = f.course.resolved;
-  status.total = f.course.total;
-  status.collisions = f.collisions;
+  status.passed = f.recorder.course().passed;
+  status.resolved = f.recorder.course().resolved;
+  status.total = f.recorder.course().total;
+  status.collisions = f.recorder.collisions();
   status.replans = f.runtime->stats().replans;
   status.overruns = overruns;
   status.video_frames = video.frames();
@@ -344,7 +344,7 @@ FlightOptions Session::nextFlightOptions() const {
 
 FlightReport Session::report() {
   FlightReport out;
-  impl_->call([&] { out = makeReport(*impl_->flight, impl_->config.fpv_camera); });
+  impl_->call([&] { out = makeReport(*impl_->flight); });
   return out;
 }
 
@@ -452,7 +452,6 @@ void Session::Impl::tick(Flight& f) {
   const double dt = 1.0 / config.control_rate;
   ++f.k;
   const double t = static_cast<double>(f.k) * dt;
-  const Eigen::Vector3d before = f.vehicle.state().position;
   f.vehicle.advanceTo(t);
   const int replans_before = f.runtime->stats().replans + f.runtime->stats().failures;
   f.runtime->tick(t);
@@ -468,38 +467,16 @@ void Session::Impl::tick(Flight& f) {
   f.t = t;
   clock = t;
   const link::VehicleState s = f.vehicle.state();
-  f.distance += (s.position - before).norm();
-
-  eval::TraceSample sample;
-  sample.t = t;
-  sample.position = s.position;
-  sample.velocity = s.velocity;
-  const intent::ThrottleConfig& throttle = f.runtime->planner().config().intent.throttle;
-  if (const auto& th = f.runtime->throttleSample()) {
-    f.last_throttle = th->value;
-    sample.desired_speed = intent::desiredSpeed(std::clamp(th->value, 0.0, 1.0), throttle);
-  }
-  sample.flying = f.runtime->mode() == runtime::Mode::kFlying;
-  const Eigen::Vector3d forward = s.attitude * Eigen::Vector3d::UnitX();
-  sample.yaw = std::atan2(forward.y(), forward.x());
-  f.samples.push_back(sample);
+  const auto& throttle = f.runtime->throttleSample();
+  if (throttle) f.last_throttle = throttle->value;
+  const eval::TickRecord record =
+      f.recorder.tick(t, s, throttle, f.runtime->mode() == runtime::Mode::kFlying);
   if (f.k % 10 == 0) f.flown.push_back(s.position);
-
-  // Contact with the world (ground truth), one episode per run of contact ticks.
-  // The true radius (not with the map allowance).
-  const double radius = f.runtime->config().planner.optimizer.drone_radius;
-  const sim::WorldDistance d = f.scenario->world.signedDistance(s.position);
-  const double clearance = d.distance - radius;
-  if (!f.min_clearance || clearance < *f.min_clearance) f.min_clearance = clearance;
-  f.clearance = clearance;
-  const bool contact = clearance < 0.0;
-  if (contact && !f.in_contact) {
-    ++f.collisions;
+  if (record.contact_began) {  // ground truth: one event per contact episode
     const std::string what =
-        d.primitive >= 0 ? f.scenario->world.primitive(d.primitive).id : "the world";
+        record.primitive >= 0 ? f.scenario->world.primitive(record.primitive).id : "the world";
     publish.event(f, "collision", "contact with " + what);
   }
-  f.in_contact = contact;
 
   if (f.runtime->mode() != f.last_mode || f.runtime->modeReason() != f.last_mode_reason) {
     f.last_mode = f.runtime->mode();
@@ -512,7 +489,7 @@ void Session::Impl::tick(Flight& f) {
     }
   }
   publish.replans(f);
-  recordTrace(f);
+  recordPlan(f);
   if (f.runtime->stats().depth_frames != f.depth_frames_seen) {  // a new depth frame was fused
     f.depth_frames_seen = f.runtime->stats().depth_frames;
     if (t + 1e-9 >= f.next_map && f.runtime->depthFrame()) {
@@ -526,22 +503,11 @@ void Session::Impl::tick(Flight& f) {
     return f.k % n == 0;
   };
   if (every(config.state_rate)) publish.state(f);
-  // FPV frames at fpv_rate exactly (30 Hz is no whole number of ticks).
-  if (t + 1e-9 >= f.next_frame) {
-    f.next_frame += 1.0 / config.fpv_rate;
-    eval::FpvView view;  // for the metrics (first seen), whether or not anybody watches
-    view.t = t;
-    view.pose.position = s.position;
-    view.pose.orientation = s.attitude;
-    f.views.push_back(view);
-    publish.frame(f);
-  }
+  // FPV frames at fpv_rate exactly (30 Hz is no whole number of ticks); the recorder keeps their
+  // poses for the metrics (first seen), whether or not anybody watches.
+  if (record.view) publish.frame(f);
   if (every(config.scene_rate)) publish.scene(f);
-  if (every(10.0)) {
-    publish.course(f);
-    if (!f.finish_time && f.course.complete())
-      f.finish_time = eval::finishTime(f.course, f.scenario->task.goal, f.samples);
-  }
+  if (every(10.0)) publish.course(f);  // the flight is done once the course is and the goal reached
   if (every(config.metrics_rate)) publish.metrics(f, overruns);
   if (every(10.0)) updateStatus();
   checkEnd(f);
@@ -549,29 +515,16 @@ void Session::Impl::tick(Flight& f) {
 
 // Every successful replan's trajectory, with the course element it was made for (the next one
 // not yet resolved; -1 once the course is done), for the topological stability.
-void Session::Impl::recordTrace(Flight& f) {
-  const int planned = f.runtime->stats().planned;
-  if (planned <= f.planned_seen) return;
-  f.planned_seen = planned;
+void Session::Impl::recordPlan(Flight& f) {
+  if (!f.recorder.newPlan(f.runtime->stats().planned)) return;
   publish.course(f);  // the course as of this tick
-  eval::PlannedPath path;
-  path.t = f.t;
-  path.target = f.course.complete() ? -1 : f.course.resolved;
-  const traj::Trajectory& traj = f.runtime->trajectory();
-  const double duration = traj.duration();
-  const int n = std::max(1, static_cast<int>(std::ceil(duration / 0.05)));
-  for (int i = 0; i <= n && traj.pieceCount() > 0; ++i)
-    path.points.push_back(traj.position(duration * i / n));
-  f.plans.push_back(std::move(path));
+  f.recorder.plan(f.t, f.recorder.nextElement(), f.runtime->trajectory());
 }
 
-// The flight ends by itself: 0.5 s after the course is done and the goal reached (as a trial
-// settles), or when its time limit passes.
+// The flight ends by itself (eval::FlightRecorder::end): 0.5 s after the course is done and the
+// goal reached, as a trial settles, or when its time limit passes.
 void Session::Impl::checkEnd(Flight& f) {
-  constexpr double kSettle = 0.5;
-  if (f.finish_time && f.t + 1e-9 >= f.samples.front().t + *f.finish_time + kSettle)
-    return finish(f, "finished");
-  if (f.t + 1e-9 >= *f.options.time_limit_s) finish(f, "time limit");
+  if (const std::string end = f.recorder.end(f.t); !end.empty()) finish(f, end);
 }
 
 void Session::Impl::finish(Flight& f, const std::string& end) {
@@ -580,11 +533,12 @@ void Session::Impl::finish(Flight& f, const std::string& end) {
   publish.course(f);
   char buf[160];
   if (end == "finished") {
-    std::snprintf(buf, sizeof buf, "finished in %.1f s, %d/%d passed", f.finish_time.value_or(f.t),
-                  f.course.passed, f.course.total);
+    std::snprintf(buf, sizeof buf, "finished in %.1f s, %d/%d passed",
+                  f.recorder.finishTime().value_or(f.t), f.recorder.course().passed,
+                  f.recorder.course().total);
   } else {
     std::snprintf(buf, sizeof buf, "time limit %g s reached, %d/%d passed", *f.options.time_limit_s,
-                  f.course.passed, f.course.total);
+                  f.recorder.course().passed, f.recorder.course().total);
   }
   publish.event(f, "flight", buf);
   publish.state(f);
@@ -595,7 +549,7 @@ void Session::Impl::finish(Flight& f, const std::string& end) {
     std::lock_guard lock(status_mutex);
     callback = on_flight_end;
   }
-  if (callback) callback(makeReport(f, config.fpv_camera));
+  if (callback) callback(makeReport(f));
 }
 
 }  // namespace gpa::session
