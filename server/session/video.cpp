@@ -38,46 +38,23 @@ FpvAnnotations annotate(const FrameRequest& r, const geometry::CameraModel& fpv)
 VideoThread::VideoThread(const SessionConfig& config, const Sink& sink)
     : fpv_(config.fpv_camera),
       jpeg_quality_(config.jpeg_quality),
-      render_threads_(config.render_threads),
       sink_(sink),
-      thread_([this] { loop(); }) {}
+      render_([&] {
+        sim::RenderConfig c;
+        c.threads = config.render_threads;
+        return c;
+      }()),
+      worker_([this](FrameRequest& r) { make(r); }) {}
 
-VideoThread::~VideoThread() {
-  {
-    std::lock_guard lock(mutex_);
-    quit_ = true;
-  }
-  wake_.notify_all();
-  thread_.join();
-}
+void VideoThread::submit(FrameRequest request) { worker_.submit(std::move(request)); }
 
-void VideoThread::submit(FrameRequest request) {
-  {
-    std::lock_guard lock(mutex_);
-    request_ = std::move(request);  // newest wins: a frame not yet begun is replaced
-  }
-  wake_.notify_one();
-}
-
-void VideoThread::loop() {
-  sim::RenderConfig render;
-  render.threads = render_threads_;
-  for (;;) {
-    FrameRequest r;
-    {
-      std::unique_lock lock(mutex_);
-      wake_.wait(lock, [&] { return quit_ || request_.has_value(); });
-      if (quit_) return;
-      r = std::move(*request_);
-      request_.reset();
-    }
-    const link::RgbImage image = sim::renderFpv(r.scenario->world, fpv_, r.pose, {}, render);
-    std::string jpeg = encodeJpeg(image, jpeg_quality_);
-    const FpvAnnotations a = annotate(r, fpv_);  // projected with the frame's own pose
-    sink_(Topic::kFpvImage, r.ns, compressedImageJson(r.ns, "fpv", jpeg));
-    sink_(Topic::kFpvAnnotations, r.ns, imageAnnotationsJson(r.ns, a));
-    ++frames_;
-  }
+void VideoThread::make(FrameRequest& r) {
+  const link::RgbImage image = sim::renderFpv(r.scenario->world, fpv_, r.pose, {}, render_);
+  std::string jpeg = encodeJpeg(image, jpeg_quality_);
+  const FpvAnnotations a = annotate(r, fpv_);  // projected with the frame's own pose
+  sink_(Topic::kFpvImage, r.ns, compressedImageJson(r.ns, "fpv", jpeg));
+  sink_(Topic::kFpvAnnotations, r.ns, imageAnnotationsJson(r.ns, a));
+  ++frames_;
 }
 
 }  // namespace gpa::session

@@ -1,23 +1,23 @@
 // The video thread: renders and JPEG-encodes the FPV frames the control thread asks for, with
-// their annotations projected at the frame's own pose, and sends both to the sink. Newest wins:
-// a frame asked for while another is being made replaces any frame not yet begun, so video never
-// delays the control loop.
+// their annotations projected at the frame's own pose, and sends both to the sink. Newest wins
+// (a NewestWins worker): a frame asked for while another is being made replaces any frame not
+// yet begun, so video never delays the control loop. An exception while making a frame ends the
+// process (NewestWins without on_error), as one escaping any thread does.
 #pragma once
 
 #include <Eigen/Core>
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <optional>
-#include <thread>
 #include <vector>
 
+#include "hardware/sim/renderer.hpp"
 #include "hardware/sim/scenario.hpp"
 #include "planner/geometry/camera.hpp"
 #include "planner/intent/gaze_filter.hpp"
 #include "server/session/messages.hpp"
+#include "server/session/newest_wins.hpp"
 #include "server/session/session.hpp"
 
 namespace gpa::session {
@@ -44,7 +44,7 @@ class VideoThread {
   // fpv_camera, jpeg_quality and render_threads from the config; `sink` (called on the video
   // thread) must outlive the VideoThread.
   VideoThread(const SessionConfig& config, const Sink& sink);
-  ~VideoThread();  // a frame not yet begun is dropped
+  ~VideoThread() = default;  // a frame not yet begun is dropped, the one being made finished
   VideoThread(const VideoThread&) = delete;
   VideoThread& operator=(const VideoThread&) = delete;
 
@@ -52,17 +52,14 @@ class VideoThread {
   long frames() const { return frames_; }  // frames sent to the sink
 
  private:
-  void loop();
+  void make(FrameRequest& request);  // on the worker's thread
 
   const geometry::CameraModel fpv_;
-  const int jpeg_quality_, render_threads_;
+  const int jpeg_quality_;
   const Sink& sink_;
+  const sim::RenderConfig render_;
   std::atomic<long> frames_{0};
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  std::optional<FrameRequest> request_;
-  bool quit_ = false;
-  std::thread thread_;
+  NewestWins<FrameRequest> worker_;  // last: it runs make() once everything above is made
 };
 
 }  // namespace gpa::session
