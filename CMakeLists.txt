@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-# C is enabled as well as C++: PCL's VTK config needs it (PCL: planner/map/global, server/mapio).
+# C is enabled as well as C++: PCL's VTK config needs it (PCL: planner/map/global, server/files).
 project(gpa_console VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -38,7 +38,7 @@ find_package(spdlog 1.10 REQUIRED)  # gpa-server's log
 find_package(octomap 1.9 REQUIRED)
 find_package(dynamicEDT3D 1.9 REQUIRED)  # the ESDF's reference in gpa-bench only
 # PCL without VTK (we use no visualisation); its targets are linked only by the libraries that
-# need them (planner/map/global, server/mapio), so its flags stay out of every other file.
+# need them (planner/map/global, server/files), so its flags stay out of every other file.
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io filters)
 

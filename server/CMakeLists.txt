@@ -1,40 +1,60 @@
-# libgpa_server and the executables: the JSON problem format (plan/), map and depth files
-# (mapio/), the onboard runtime (runtime/), trials and metrics (eval/), the foxglove.websocket.v1
-# codec and the Beast server (api/), the live flight (session/), volunteer training (training/),
-# gpa-server's wiring of them (app/), and gpa-plan, gpa-eval and gpa-server.
+# The server's folders say where their code runs (server/README.md):
+#   onboard/  gpa-server, what runs on the drone: the runtime, the live session, the API, the app,
+#             volunteer training, and the flight recorder with its ground-truth metrics;
+#   offline/  the tools on the desk: gpa-plan (one planning problem) and gpa-eval (headless trials);
+#   files/    the formats both read and write: map and depth files, gpa-plan's problem documents,
+#             the planner config files, replan snapshots.
+# Dependencies run one way: offline -> onboard -> files (and all of them -> hardware, planner).
 
-# Files on disk (OpenCV imgcodecs, PCL io, OctoMap) in a library of their own, so those headers
-# and flags reach only map_files.cpp.
-file(GLOB GPA_MAPIO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mapio/*.cpp)
-add_library(gpa_mapio STATIC ${GPA_MAPIO_SOURCES})
+# Map and depth files (OpenCV imgcodecs, PCL io, OctoMap) in a library of their own, so those
+# headers and flags reach only map_files.cpp.
+add_library(gpa_mapio STATIC files/map_files.cpp)
 target_include_directories(gpa_mapio PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gpa_mapio PUBLIC gpa_planner gpa_global_map
   PRIVATE opencv_core opencv_imgcodecs octomap octomath ${PCL_LIBRARIES})
 target_include_directories(gpa_mapio SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
 target_compile_definitions(gpa_mapio PRIVATE ${PCL_DEFINITIONS})
 
-# Volunteer training programs and the results store (training/): no Beast, nlohmann-json only in
-# its .cpp; the session's report types are plain structs (headers only, no link to gpa_server).
-add_library(gpa_training STATIC training/training.cpp)
+# The problem documents, the planner config files and replan snapshots (nlohmann-json inside).
+add_library(gpa_files STATIC files/problem_io.cpp files/optimizer_config_io.cpp files/replan_snapshot.cpp)
+target_include_directories(gpa_files PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gpa_files PUBLIC gpa_planner gpa_mapio PRIVATE gpa_json nlohmann_json::nlohmann_json)
+
+# Volunteer training programs and the results store (onboard/training/): no Beast, nlohmann-json
+# only in its .cpp; the session's report types are plain structs (headers only, no link to
+# gpa_onboard).
+add_library(gpa_training STATIC onboard/training/training.cpp)
 target_include_directories(gpa_training PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gpa_training PUBLIC gpa_planner gpa_hardware PRIVATE gpa_json nlohmann_json::nlohmann_json)
 
-file(GLOB GPA_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plan/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/session/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
-add_library(gpa_server STATIC ${GPA_SERVER_SOURCES})
-target_include_directories(gpa_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gpa_server PUBLIC gpa_planner gpa_hardware gpa_mapio gpa_training
+file(GLOB GPA_ONBOARD_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/onboard/runtime/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/onboard/record/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/onboard/api/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/onboard/session/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/onboard/app/*.cpp)
+add_library(gpa_onboard STATIC ${GPA_ONBOARD_SOURCES})
+target_include_directories(gpa_onboard PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gpa_onboard PUBLIC gpa_planner gpa_hardware gpa_files gpa_mapio gpa_training
   PRIVATE gpa_json nlohmann_json::nlohmann_json Boost::headers Threads::Threads spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
-target_include_directories(gpa_server SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_include_directories(gpa_onboard SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-add_executable(gpa-plan gpa_plan_main.cpp)
-target_link_libraries(gpa-plan PRIVATE gpa_server)
+file(GLOB GPA_OFFLINE_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/offline/plan/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/offline/eval/*.cpp)
+add_library(gpa_offline STATIC ${GPA_OFFLINE_SOURCES})
+target_include_directories(gpa_offline PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gpa_offline PUBLIC gpa_onboard gpa_files
+  PRIVATE gpa_json nlohmann_json::nlohmann_json Threads::Threads)
 
-add_executable(gpa-server gpa_server_main.cpp)
-target_link_libraries(gpa-server PRIVATE gpa_server spdlog::spdlog)
+# Everything above, for the tests.
+add_library(gpa_server INTERFACE)
+target_link_libraries(gpa_server INTERFACE gpa_offline gpa_onboard gpa_files gpa_mapio gpa_training)
+
+add_executable(gpa-plan offline/gpa_plan_main.cpp)
+target_link_libraries(gpa-plan PRIVATE gpa_offline)
+
+add_executable(gpa-server onboard/gpa_server_main.cpp)
+target_link_libraries(gpa-server PRIVATE gpa_onboard spdlog::spdlog)
 # The console's default location; the environment variable GPA_WEB_DIR or --web-root override it.
 target_compile_definitions(gpa-server PRIVATE GPA_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 
-add_executable(gpa-eval gpa_eval_main.cpp)
-target_link_libraries(gpa-eval PRIVATE gpa_server nlohmann_json::nlohmann_json)
+add_executable(gpa-eval offline/gpa_eval_main.cpp)
+target_link_libraries(gpa-eval PRIVATE gpa_offline nlohmann_json::nlohmann_json)

@@ -3,7 +3,7 @@
 // sticks. Each is polled by the runtime with the current time and hands over what arrived since
 // the last poll, stamped with its capture time (never the time it was read), so the runtime can
 // judge staleness honestly. The simulator's cameras and operators implement them, and so do
-// gpa-server's network inputs for the pilot's gaze, throttle and sticks (server/session).
+// gpa-server's network inputs for the pilot's gaze, throttle and sticks (server/onboard/session).
 #pragma once
 
 #include <cstdint>

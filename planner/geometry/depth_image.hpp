@@ -1,6 +1,6 @@
 // A metric depth image: row-major, depth along the optical axis in metres, 0 = no return.
 // Decoding from files (16-bit PNG in millimetres) lives outside the planner
-// (server/mapio/map_files).
+// (server/files/map_files).
 #pragma once
 
 #include <cstddef>

@@ -1,8 +1,8 @@
-// The API server (server/api/api_server.hpp) in process on an ephemeral loopback port, driven by a
-// Beast client as Foxglove's would: the handshake (subprotocol echoed, serverInfo, advertise),
-// subscribe and the binary message data it brings, bad messages answered by status errors with
-// the connection still serving, a client that never reads while another keeps receiving, and
-// HTTP (/healthz, the console's files, traversal refused, methods).
+// The API server (server/onboard/api/api_server.hpp) in process on an ephemeral loopback port,
+// driven by a Beast client as Foxglove's would: the handshake (subprotocol echoed, serverInfo,
+// advertise), subscribe and the binary message data it brings, bad messages answered by status
+// errors with the connection still serving, a client that never reads while another keeps
+// receiving, and HTTP (/healthz, the console's files, traversal refused, methods).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -21,7 +21,7 @@
 #include <utility>
 #include <vector>
 
-#include "server/api/api_server.hpp"
+#include "server/onboard/api/api_server.hpp"
 #include "tests/common/ws_client.hpp"
 
 namespace gpa::api {

@@ -1,5 +1,5 @@
-// gpa-server's application (server/app: the live flight behind the API server) in process on an
-// ephemeral loopback port, driven by a protocol client written from Foxglove's spec: what a
+// gpa-server's application (server/onboard/app: the live flight behind the API server) in process
+// on an ephemeral loopback port, driven by a protocol client written from Foxglove's spec: what a
 // client learns on connecting (capabilities, the channels with their schemas, the services), the
 // pilot and the observers (an observer's publish refused, the role taken over and released),
 // more than 30 kinds of bad message each answered by a status error or a service failure while
@@ -21,8 +21,8 @@
 #include <vector>
 
 #include "hardware/sim/scenario.hpp"
-#include "server/app/gpa_app.hpp"
-#include "server/eval/trial.hpp"
+#include "server/offline/eval/trial.hpp"
+#include "server/onboard/app/gpa_app.hpp"
 #include "tests/common/foxglove_client.hpp"
 
 namespace gpa::app {

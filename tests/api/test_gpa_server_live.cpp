@@ -23,8 +23,8 @@
 
 #include "hardware/sim/operators.hpp"
 #include "hardware/sim/scenario.hpp"
-#include "server/app/gpa_app.hpp"
-#include "server/eval/trial.hpp"
+#include "server/offline/eval/trial.hpp"
+#include "server/onboard/app/gpa_app.hpp"
 #include "tests/common/foxglove_client.hpp"
 #include "tests/common/gpa_plan_runner.hpp"
 

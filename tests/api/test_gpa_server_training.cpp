@@ -1,10 +1,10 @@
-// gpa-server's volunteer training over the protocol (server/app + server/training), in process on
-// an ephemeral loopback port, with the protocol client written from Foxglove's spec: bad
-// training_begin requests each get an error naming the field while the server goes on; a
-// begin / next / abort / results round trip with /training/status (latched: a new subscriber
-// hears it at once), the refusals in between, the results as rows, summary and CSV, and the CSV
-// over HTTP with its headers; a run that reaches its time limit is recorded by itself; ping; the
-// RC sticks channel. (A run flown to the end of the course is in test_gpa_server_live.cpp.)
+// gpa-server's volunteer training over the protocol (server/onboard/app + server/onboard/training),
+// in process on an ephemeral loopback port, with the protocol client written from Foxglove's spec:
+// bad training_begin requests each get an error naming the field while the server goes on; a begin
+// / next / abort / results round trip with /training/status (latched: a new subscriber hears it at
+// once), the refusals in between, the results as rows, summary and CSV, and the CSV over HTTP with
+// its headers; a run that reaches its time limit is recorded by itself; ping; the RC sticks
+// channel. (A run flown to the end of the course is in test_gpa_server_live.cpp.)
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -16,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-#include "server/app/gpa_app.hpp"
+#include "server/onboard/app/gpa_app.hpp"
 #include "tests/common/foxglove_client.hpp"
 
 namespace gpa::app {

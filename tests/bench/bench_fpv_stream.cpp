@@ -23,10 +23,10 @@
 #include "bench/forest_world.hpp"
 #include "common/poses.hpp"
 #include "hardware/sim/renderer.hpp"
-#include "server/api/api_server.hpp"
-#include "server/eval/trial.hpp"
-#include "server/session/jpeg.hpp"
-#include "server/session/messages.hpp"
+#include "server/offline/eval/trial.hpp"
+#include "server/onboard/api/api_server.hpp"
+#include "server/onboard/session/jpeg.hpp"
+#include "server/onboard/session/messages.hpp"
 
 namespace {
 

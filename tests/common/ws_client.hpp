@@ -14,7 +14,7 @@
 #include <optional>
 #include <string>
 
-#include "server/api/foxglove_protocol.hpp"
+#include "server/onboard/api/foxglove_protocol.hpp"
 
 namespace gpa::test {
 

@@ -1,5 +1,5 @@
-// The flight recorder (server/eval/flight_recorder.hpp) fed by hand-scripted flights whose
-// answers follow from the geometry: contact episodes from a scripted height over the floor
+// The flight recorder (server/onboard/record/flight_recorder.hpp) fed by hand-scripted flights
+// whose answers follow from the geometry: contact episodes from a scripted height over the floor
 // (their start, end and duration to the tick), the end and settle rule on a scripted speed
 // profile towards a goal (the goal reached at a tick worked out by hand, the end exactly
 // settle_s later; the time limit otherwise), and the course's progress along a straight line of
@@ -12,7 +12,7 @@
 #include <optional>
 #include <vector>
 
-#include "server/eval/flight_recorder.hpp"
+#include "server/onboard/record/flight_recorder.hpp"
 
 namespace gpa::eval {
 namespace {

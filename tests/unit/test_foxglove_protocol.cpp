@@ -1,7 +1,7 @@
-// foxglove.websocket.v1 codec (server/api/foxglove_protocol.hpp): the client messages of the spec
-// parsed into their fields; a table of bad frames, each refused with a message naming the op, the
-// field and the fault; the server's messages as JSON a reader sees; the binary frames' bytes laid
-// out by hand (little-endian, spec "Binary messages").
+// foxglove.websocket.v1 codec (server/onboard/api/foxglove_protocol.hpp): the client messages of
+// the spec parsed into their fields; a table of bad frames, each refused with a message naming the
+// op, the field and the fault; the server's messages as JSON a reader sees; the binary frames'
+// bytes laid out by hand (little-endian, spec "Binary messages").
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "server/api/foxglove_protocol.hpp"
+#include "server/onboard/api/foxglove_protocol.hpp"
 
 namespace gpa::api {
 namespace {

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "planner/geometry/camera.hpp"
-#include "server/session/fpv_overlay.hpp"
+#include "server/onboard/session/fpv_overlay.hpp"
 
 namespace {
 

@@ -11,7 +11,7 @@
 #include "common/depth_raycast.hpp"
 #include "common/gpa_plan_runner.hpp"
 #include "common/intent_scenes.hpp"
-#include "server/mapio/map_files.hpp"
+#include "server/files/map_files.hpp"
 
 using Eigen::Vector2d;
 using Eigen::Vector3d;

@@ -14,7 +14,7 @@
 #include "common/depth_raycast.hpp"
 #include "common/gpa_plan_runner.hpp"
 #include "planner/map/global/global_map.hpp"
-#include "server/mapio/map_files.hpp"
+#include "server/files/map_files.hpp"
 
 using Eigen::Vector3d;
 using nlohmann::json;

@@ -13,7 +13,7 @@
 #include <random>
 #include <string>
 
-#include "server/mapio/map_files.hpp"
+#include "server/files/map_files.hpp"
 
 using Eigen::Vector3d;
 using Eigen::Vector3f;

@@ -9,7 +9,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "server/eval/metrics.hpp"
+#include "server/onboard/record/metrics.hpp"
 
 using namespace gpa;
 using namespace gpa::eval;

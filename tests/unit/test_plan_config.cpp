@@ -2,7 +2,7 @@
 // defaults (so neither drifts), overrides apply, and bad files are named in the error.
 #include <gtest/gtest.h>
 
-#include "server/plan/plan_io.hpp"
+#include "server/offline/plan/plan_io.hpp"
 
 using gpa::server::InputError;
 using gpa::server::loadOptimizerConfig;

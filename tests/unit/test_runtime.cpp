@@ -13,7 +13,7 @@
 #include "common/depth_raycast.hpp"
 #include "common/intent_scenes.hpp"
 #include "hardware/sim/sim_vehicle.hpp"
-#include "server/runtime/runtime.hpp"
+#include "server/onboard/runtime/runtime.hpp"
 
 namespace gpa::runtime {
 namespace {

@@ -1,6 +1,6 @@
-// A session's flight options and its end (server/session): bad options and sticks get messages
-// naming the problem; an rc, perception-unaware flight says so on /vehicle/state; a flight whose
-// time limit passes ends by itself (run state finished, the clock standing still, a "flight"
+// A session's flight options and its end (server/onboard/session): bad options and sticks get
+// messages naming the problem; an rc, perception-unaware flight says so on /vehicle/state; a flight
+// whose time limit passes ends by itself (run state finished, the clock standing still, a "flight"
 // event, the report's end "time limit") with metrics checked against what is known of a drone
 // hovering at racing's start (1 m above the floor, 5 m from the first ring, nobody flying it).
 // The session runs with realtime = false (as fast as the CPU allows); no timing is asserted.
@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "hardware/sim/scenario.hpp"
-#include "server/session/session.hpp"
+#include "server/onboard/session/session.hpp"
 
 namespace gpa::session {
 namespace {

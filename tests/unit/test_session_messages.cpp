@@ -1,12 +1,12 @@
-// gpa-server's channel messages (server/session/messages.hpp) against independent truth: base64
-// against RFC 4648's test vectors, Foxglove's time and annotation conventions (nanoseconds split
-// into sec and nsec; image coordinates from the top-left pixel's corner, so +0.5 on our pixel
+// gpa-server's channel messages (server/onboard/session/messages.hpp) against independent truth:
+// base64 against RFC 4648's test vectors, Foxglove's time and annotation conventions (nanoseconds
+// split into sec and nsec; image coordinates from the top-left pixel's corner, so +0.5 on our pixel
 // centres), and every schema a JSON object that names its fields.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
-#include "server/session/messages.hpp"
+#include "server/onboard/session/messages.hpp"
 
 namespace gpa::session {
 namespace {

@@ -1,6 +1,6 @@
-// Static files of the console (server/api/static_files.hpp): a web root made for the test, beside
-// a secret file and a symlink out of it; every way out of the root (.., its escapes, a symlink)
-// refused, malformed targets refused as such, and the MIME types by extension.
+// Static files of the console (server/onboard/api/static_files.hpp): a web root made for the test,
+// beside a secret file and a symlink out of it; every way out of the root (.., its escapes, a
+// symlink) refused, malformed targets refused as such, and the MIME types by extension.
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -8,7 +8,7 @@
 #include <fstream>
 #include <string>
 
-#include "server/api/static_files.hpp"
+#include "server/onboard/api/static_files.hpp"
 
 namespace gpa::api {
 namespace {

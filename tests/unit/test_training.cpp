@@ -1,9 +1,9 @@
-// Volunteer training (server/training): a program's validation names the field; practice runs
-// come before trials, an aborted run is flown again, the program completes after its last trial;
-// rows persist as JSON lines, read back by a new store, a line that cannot be read is reported
-// with its number, skipped and kept in the file; nulls stay null; the CSV is RFC 4180 (checked
-// against hand-written text); the per-volunteer summary is over recorded trials only (means
-// worked out by hand).
+// Volunteer training (server/onboard/training): a program's validation names the field; practice
+// runs come before trials, an aborted run is flown again, the program completes after its last
+// trial; rows persist as JSON lines, read back by a new store, a line that cannot be read is
+// reported with its number, skipped and kept in the file; nulls stay null; the CSV is RFC 4180
+// (checked against hand-written text); the per-volunteer summary is over recorded trials only
+// (means worked out by hand).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "server/training/training.hpp"
+#include "server/onboard/training/training.hpp"
 
 namespace gpa::training {
 namespace {

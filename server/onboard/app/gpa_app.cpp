@@ -1,0 +1,216 @@
+#include "server/onboard/app/gpa_app.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <stdexcept>
+
+#include "hardware/sim/scenario.hpp"
+#include "server/onboard/app/app_impl.hpp"
+#include "server/onboard/app/parameters.hpp"
+#include "server/onboard/session/messages.hpp"
+
+namespace gpa::app {
+namespace {
+
+using json = nlohmann::json;
+
+constexpr const char* kTrainingTopic = "/training/status";
+
+}  // namespace
+
+std::uint64_t wallNowNs() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+
+std::string okReply(const std::string& message) { return okReply(message, json::object()); }
+
+std::string okReply(const std::string& message, json extra) {
+  extra["ok"] = true;
+  extra["message"] = message;
+  return extra.dump();
+}
+
+std::string randomToken() {
+  std::random_device rd;
+  std::uniform_int_distribution<int> digit(0, 15);
+  std::string t;
+  for (int i = 0; i < 16; ++i) t.push_back("0123456789abcdef"[digit(rd)]);
+  return t;
+}
+
+GpaApp::Impl::Impl(GpaAppConfig c)
+    : config(std::move(c)), server(config.api), pilot(config.pilot_token) {}
+
+void GpaApp::Impl::post(std::function<void()> job) {
+  if (!worker.submit(std::move(job))) spdlog::warn("gpa-server is stopping: a job was not run");
+}
+
+void GpaApp::Impl::addServices() {
+  const AddService service = [this](const std::string& name, const std::string& request_schema,
+                                    ServiceBody body) {
+    server.addService(
+        name, "gpa/" + name, request_schema,
+        R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"}}})",
+        [this, name, body](const api::ClientContext& client, std::string_view request,
+                           api::ServiceReply reply) {
+          json j = json::object();
+          if (!request.empty()) {
+            try {
+              j = json::parse(request);
+            } catch (const json::exception& e) {
+              return reply(false, "request: not JSON: " + std::string(e.what()));
+            }
+            if (!j.is_object()) return reply(false, "request: expected a JSON object");
+          }
+          post([this, client, j, body, reply, name]() mutable {
+            try {
+              body(client, j, reply);
+            } catch (const std::exception& e) {
+              spdlog::warn("service {}: {}", name, e.what());
+              reply(false, e.what());
+            }
+          });
+        });
+  };
+  addSessionServices(service);
+  addTrainingServices(service);
+  // ping answers on the I/O thread at once (the console estimates the clock offset and the
+  // round trip from it): not queued behind a reset on the worker.
+  server.addService(
+      "ping", "gpa/ping", kEmptySchema,
+      R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"},"server_time_ns":{"type":"integer"}}})",
+      [](const api::ClientContext&, std::string_view request, api::ServiceReply reply) {
+        if (!request.empty()) {
+          try {
+            if (!json::parse(request).is_object())
+              return reply(false, "request: expected a JSON object");
+          } catch (const json::exception& e) {
+            return reply(false, "request: not JSON: " + std::string(e.what()));
+          }
+        }
+        reply(true, okReply("pong", {{"server_time_ns", wallNowNs()}}));
+      });
+}
+
+GpaApp::GpaApp(GpaAppConfig config) {
+  if (config.pilot_token.empty()) config.pilot_token = randomToken();
+  sim::Scenario scenario =
+      sim::loadScenario(config.scenario);  // throws naming the scenario or file
+  impl_ = std::make_unique<Impl>(std::move(config));
+  Impl& m = *impl_;
+  using session::Topic;
+  auto add = [&](Topic topic, const session::ChannelSchema& schema) {
+    m.channel[static_cast<std::size_t>(topic)] =
+        m.server.addChannel(session::topicName(topic), "json", schema.name, schema.schema);
+  };
+  add(Topic::kVehicleState, session::vehicleStateSchema());
+  add(Topic::kTf, session::frameTransformSchema());
+  add(Topic::kFpvImage, session::compressedImageSchema());
+  add(Topic::kFpvAnnotations, session::imageAnnotationsSchema());
+  add(Topic::kScene, session::sceneUpdateSchema());
+  add(Topic::kPlanStats, session::planStatsSchema());
+  add(Topic::kSessionMetrics, session::sessionMetricsSchema());
+  add(Topic::kSessionEvents, session::sessionEventsSchema());
+  m.training_channel = m.server.addChannel(kTrainingTopic, "json", "gpa.TrainingStatus",
+                                           training::trainingStatusSchema(), true);
+  // The FPV camera, latched (each subscriber gets it at once): its calibration, and where it sits
+  // on the body (/tf_static, as ROS and Foxglove name the transforms that never change), so that a
+  // console can project the scene into the video and draw the camera's frustum.
+  {
+    const geometry::CameraModel& fpv = m.config.session.fpv_camera;
+    const geometry::PinholeIntrinsics& k = fpv.intrinsics;
+    const session::ChannelSchema calibration = session::cameraCalibrationSchema();
+    const session::ChannelSchema transform = session::frameTransformSchema();
+    m.calibration_channel =
+        m.server.addChannel("/fpv/calibration", "json", calibration.name, calibration.schema, true);
+    m.static_channel =
+        m.server.addChannel("/tf_static", "json", transform.name, transform.schema, true);
+    const std::uint64_t now = wallNowNs();
+    m.calibration_message =
+        session::cameraCalibrationJson(now, "fpv", k.width, k.height, k.fx, k.fy, k.cx, k.cy);
+    m.static_message =
+        session::frameTransformJson(now, "body", "fpv", fpv.body_from_camera.translation(),
+                                    Eigen::Quaterniond(fpv.body_from_camera.linear()));
+  }
+  m.training = std::make_unique<training::Training>(
+      m.config.results_dir.empty() ? std::filesystem::temp_directory_path() / "gpa-training"
+                                   : m.config.results_dir);
+  for (const std::string& w : m.training->loadWarnings()) spdlog::warn("{}", w);
+  m.server.addHttpRoute("/training/results.csv",
+                        [&m](const api::HttpQuery& q) { return m.resultsCsvRoute(q); });
+
+  api::ApiHandlers handlers;
+  handlers.client_message = [&m](const api::ClientContext& c, const api::ClientChannel& ch,
+                                 std::string_view payload) {
+    return m.pilot.onMessage(*m.session, c, ch, payload);
+  };
+  handlers.client_advertise = [&m](const api::ClientContext& c, const api::ClientChannel& ch) {
+    return m.pilot.onAdvertise(c, ch);
+  };
+  handlers.client_closed = [&m](const api::ClientContext& c) { m.pilot.closed(c.id); };
+  handlers.get_parameters = [&m](const std::vector<std::string>& names) {
+    return getParameters(*m.session, names);
+  };
+  handlers.set_parameter = [&m](const api::ClientContext& c, const api::Parameter& p) {
+    return setParameter(*m.session, c, p,
+                        [&m](std::function<void()> job) { m.post(std::move(job)); });
+  };
+  m.server.setHandlers(std::move(handlers));
+  m.addServices();
+
+  auto* server = &m.server;
+  auto channels = m.channel;
+  m.session = std::make_unique<session::Session>(
+      m.config.session, std::move(scenario),
+      [server, channels](Topic topic, std::uint64_t ns, std::string payload) {
+        server->publish(channels[static_cast<std::size_t>(topic)], ns, std::move(payload));
+      },
+      [server, channels](Topic topic) {
+        return server->subscriberCount(channels[static_cast<std::size_t>(topic)]) > 0;
+      });
+  m.session->onFlightEnd(
+      [&m](const session::FlightReport& report) {  // (the control thread: hand it over)
+        m.post([&m, report] { m.onFlightEnded(report); });
+      });
+}
+
+GpaApp::~GpaApp() {
+  stop();
+  impl_->session.reset();  // its control thread (and the flight-end callback) first
+}
+
+void GpaApp::start() {
+  Impl& m = *impl_;
+  if (m.started) throw std::logic_error("GpaApp::start called twice");
+  m.started = true;
+  m.server.start();
+  m.publishTraining();  // latched: every subscriber gets the status at once
+  m.server.publish(m.calibration_channel, wallNowNs(), m.calibration_message);
+  m.server.publish(m.static_channel, wallNowNs(), m.static_message);
+  if (m.config.autostart) m.session->start();
+  spdlog::info("serving {} on {}:{} (session {}), scenario {}", m.config.api.web_root.string(),
+               m.config.api.bind, m.server.port(), m.server.sessionId(),
+               m.session->status().scenario);
+}
+
+void GpaApp::stop() {
+  Impl& m = *impl_;
+  if (!m.started || m.stopped) return;
+  m.stopped = true;
+  m.server.stop();   // no more calls come in
+  m.worker.close();  // the calls already posted run first
+  m.session->stop();
+}
+
+unsigned short GpaApp::port() const { return impl_->server.port(); }
+const std::string& GpaApp::pilotToken() const { return impl_->config.pilot_token; }
+session::Session& GpaApp::session() { return *impl_->session; }
+training::Training& GpaApp::training() { return *impl_->training; }
+api::ApiServer& GpaApp::api() { return impl_->server; }
+
+}  // namespace gpa::app

@@ -1,0 +1,63 @@
+// gpa-server's application: one live flight (session/) behind the API server (api/). It
+// advertises the session's channels, accepts the pilot's gaze, throttle and RC sticks on the client
+// channels /operator/gaze, /operator/throttle and /operator/sticks, offers the session's services
+// and the tunable planner settings as parameters, and logs (spdlog, with levels) what a person
+// running it needs to know.
+//
+// The pilot: the connection whose upgrade URL carries ?token=<pilot token> becomes the pilot when
+// it first advertises or publishes, if no other connection holds the role; the take_pilot service
+// (with the token) takes it over, release_pilot gives it up, and closing the connection releases
+// it. Every other connection is an observer: what it publishes on the operator channels is refused
+// with a status error (at most one a second per channel), and the flight goes on.
+//
+// Training (training/): the training_* services run a volunteer's program on the session (each
+// run a fresh flight, recorded when it ends by itself or is aborted), /training/status (latched)
+// tells every change, GET /training/results.csv exports the results.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "server/onboard/api/api_server.hpp"
+#include "server/onboard/session/session.hpp"
+#include "server/onboard/training/training.hpp"
+
+namespace gpa::app {
+
+struct GpaAppConfig {
+  api::ApiServerConfig api;
+  session::SessionConfig session;
+  std::string scenario = "racing";  // a name (assets/scenarios) or a file
+  std::string pilot_token;          // "": a random one
+  bool autostart = true;  // run the clock from the start (the drone hovers until a pilot flies)
+  std::filesystem::path
+      results_dir;  // training results (training-results.jsonl); "": <temp>/gpa-training
+};
+
+class GpaApp {
+ public:
+  // Loads the scenario and builds the session (throws std::invalid_argument naming what is wrong).
+  explicit GpaApp(GpaAppConfig config);
+  ~GpaApp();
+  GpaApp(const GpaApp&) = delete;
+  GpaApp& operator=(const GpaApp&) = delete;
+
+  void start();  // listens (throws std::runtime_error naming the address) and runs the flight
+  void stop();   // idempotent
+  unsigned short port() const;
+  const std::string& pilotToken() const;
+  session::Session& session();
+  api::ApiServer& api();
+  training::Training& training();
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// A random token of 16 hex digits (std::random_device).
+std::string randomToken();
+
+}  // namespace gpa::app

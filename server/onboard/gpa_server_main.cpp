@@ -1,0 +1,165 @@
+// gpa-server: the onboard server. One live flight on the embedded simulator, the console (web/)
+// and the foxglove.websocket.v1 API on one port (server/README.md, gpa-server and The protocol).
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+#include "hardware/sim/scenario.hpp"
+#include "server/files/optimizer_config_io.hpp"
+#include "server/onboard/app/gpa_app.hpp"
+
+namespace {
+
+const char* const kUsage =
+    "usage: gpa-server [--config FILE] [--scenario NAME|FILE] [--bind ADDR] [--port N]\n"
+    "                  [--pilot-token T] [--realtime|--fast] [--web-root DIR] [--snapshot-dir "
+    "DIR]\n"
+    "                  [--results-dir DIR] [--log-level LEVEL]\n"
+    "\n"
+    "Runs one live flight of the scenario (default racing) on the embedded simulator and serves "
+    "the\n"
+    "console and the foxglove.websocket.v1 API on http://ADDR:PORT (default 127.0.0.1:8080; --port "
+    "0\n"
+    "picks a free port). Prints \"listening on http://ADDR:PORT\" and the pilot token (random "
+    "unless\n"
+    "given): the connection whose URL carries ?token=<T> flies the drone by /operator/gaze (or\n"
+    "/operator/sticks in an rc flight) and /operator/throttle. --realtime (default) paces the\n"
+    "simulation to the wall clock; --fast runs it as fast as the CPU allows. --config: a planner "
+    "config (assets/config/planner.json's format).\n"
+    "--snapshot-dir: where the save_snapshot service writes replans as gpa-plan problems\n"
+    "(default: <temp>/gpa-snapshots).\n"
+    "--results-dir: where volunteer training results are kept (training-results.jsonl, appended;\n"
+    "GET /training/results.csv exports them); created if missing (default: "
+    "$XDG_DATA_HOME/gpa-console\n"
+    "or ~/.local/share/gpa-console).\n"
+    "--log-level: trace, debug, info (default), warn, error, off. SIGINT/SIGTERM stop it "
+    "cleanly.\n";
+
+[[noreturn]] void usageError(const std::string& message) {
+  std::cerr << "gpa-server: " << message << "\n" << kUsage;
+  std::exit(2);
+}
+
+std::string defaultWebRoot() {
+  if (const char* e = std::getenv("GPA_WEB_DIR"); e != nullptr && *e != '\0') return e;
+#ifdef GPA_WEB_DIR
+  return GPA_WEB_DIR;
+#else
+  return "web";
+#endif
+}
+
+// $XDG_DATA_HOME/gpa-console, else ~/.local/share/gpa-console ("" when neither is set).
+std::filesystem::path defaultResultsDir() {
+  if (const char* x = std::getenv("XDG_DATA_HOME"); x != nullptr && *x == '/')
+    return std::filesystem::path(x) / "gpa-console";
+  if (const char* h = std::getenv("HOME"); h != nullptr && *h != '\0')
+    return std::filesystem::path(h) / ".local" / "share" / "gpa-console";
+  return {};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // The log goes to standard error; standard output carries only what a script reads (the address).
+  spdlog::set_default_logger(spdlog::stderr_color_mt("gpa-server"));
+  gpa::app::GpaAppConfig config;
+  config.api.port = 8080;
+  config.api.web_root = defaultWebRoot();
+  std::string planner_config;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usageError(a + ": needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::cout << kUsage;
+      return 0;
+    } else if (a == "--config") {
+      planner_config = value();
+    } else if (a == "--scenario") {
+      config.scenario = value();
+    } else if (a == "--bind") {
+      config.api.bind = value();
+    } else if (a == "--port") {
+      const std::string v = value();
+      std::size_t used = 0;
+      long port = -1;
+      try {
+        port = std::stol(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != v.size() || port < 0 || port > 65535)
+        usageError("--port: expected 0..65535, got \"" + v + "\"");
+      config.api.port = static_cast<unsigned short>(port);
+    } else if (a == "--pilot-token") {
+      config.pilot_token = value();
+      if (config.pilot_token.empty()) usageError("--pilot-token: must not be empty");
+    } else if (a == "--realtime") {
+      config.session.realtime = true;
+    } else if (a == "--fast") {
+      config.session.realtime = false;
+    } else if (a == "--snapshot-dir") {
+      config.session.snapshot_dir = value();
+    } else if (a == "--results-dir") {
+      config.results_dir = value();
+      if (config.results_dir.empty()) usageError("--results-dir: must not be empty");
+    } else if (a == "--web-root") {
+      config.api.web_root = value();
+    } else if (a == "--log-level") {
+      const std::string v = value();
+      const auto level = spdlog::level::from_str(v);
+      if (level == spdlog::level::off && v != "off")
+        usageError("--log-level: expected trace, debug, info, warn, error or off, got \"" + v +
+                   "\"");
+      spdlog::set_level(level);
+    } else {
+      usageError("unknown argument \"" + a + "\"");
+    }
+  }
+  if (!std::filesystem::is_directory(config.api.web_root)) {
+    std::cerr << "gpa-server: --web-root: " << config.api.web_root << " is not a directory\n";
+    return 2;
+  }
+  if (config.results_dir.empty()) {
+    config.results_dir = defaultResultsDir();
+    if (config.results_dir.empty()) {
+      std::cerr << "gpa-server: --results-dir: no default (neither XDG_DATA_HOME nor HOME is set): "
+                   "give one\n";
+      return 2;
+    }
+  }
+  // SIGINT and SIGTERM are waited for below, by this thread alone: block them before any thread
+  // starts.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  try {
+    if (!planner_config.empty())
+      config.session.runtime.planner.optimizer = gpa::server::loadOptimizerConfig(planner_config);
+    gpa::app::GpaApp app(config);
+    app.start();
+    std::cout << "listening on http://" << config.api.bind << ":" << app.port() << "\n"
+              << "pilot token: " << app.pilotToken() << "\n"
+              << "pilot URL: http://" << config.api.bind << ":" << app.port()
+              << "/?token=" << app.pilotToken() << std::endl;
+    int received = 0;
+    sigwait(&signals, &received);
+    spdlog::info("{}: shutting down", received == SIGINT ? "SIGINT" : "SIGTERM");
+    app.stop();
+  } catch (const std::exception& e) {
+    std::cerr << "gpa-server: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,76 @@
+#include "server/onboard/session/flight.hpp"
+
+#include <chrono>
+#include <utility>
+
+#include "server/onboard/record/sim_drone.hpp"
+
+namespace gpa::session {
+
+std::uint64_t wallNowNs() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+
+namespace {
+
+FlightOptions withTimeLimit(FlightOptions options, const sim::Scenario& scenario) {
+  if (!options.time_limit_s) options.time_limit_s = scenario.task.time_limit_s;
+  return options;
+}
+
+// The runtime config of the flight: the scenario's (its floor and ceiling), with J_vis off for a
+// perception-unaware flight, as eval::runTrial flies it.
+runtime::RuntimeConfig flightRuntimeConfig(const sim::Scenario& scenario,
+                                           const SessionConfig& config,
+                                           const FlightOptions& options) {
+  runtime::RuntimeConfig c = eval::scenarioRuntimeConfig(scenario, config.runtime);
+  if (!options.perception_aware) c.planner.optimizer.weights.visibility = 0.0;
+  return c;
+}
+
+// The recorder of a flight: its FPV frames' rate, a trial's settle time (0.5 s), its time limit,
+// its throttle and its true drone radius (without the map's allowance).
+eval::RecorderConfig recorderConfig(const SessionConfig& config, const FlightOptions& options,
+                                    const runtime::RuntimeConfig& runtime_config) {
+  eval::RecorderConfig c;
+  c.fpv_camera = config.fpv_camera;
+  c.fpv_rate = config.fpv_rate;
+  c.settle_s = 0.5;
+  c.time_limit_s = *options.time_limit_s;
+  c.throttle = runtime_config.planner.intent.throttle;
+  c.metrics.drone_radius = runtime_config.planner.optimizer.drone_radius;
+  return c;
+}
+
+}  // namespace
+
+Flight::Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& config, int number,
+               const FlightOptions& flight_options)
+    : scenario(std::move(s)),
+      inputs(config.fpv_camera),
+      throttle(inputs),
+      sticks(inputs),
+      flight(number),
+      epoch_ns(wallNowNs()),
+      options(withTimeLimit(flight_options, *scenario)),
+      recorder(*scenario,
+               recorderConfig(config, options, flightRuntimeConfig(*scenario, config, options))) {
+  vehicle.reset(scenario->start.position, scenario->start.yaw, 0.0);
+  sim::SimCameraConfig camera;
+  camera.rate = config.depth_rate;
+  camera.render.threads = 1;
+  depth = std::make_unique<MillimetreDepthCamera>(std::make_unique<sim::SimDepthCamera>(
+      scenario->world, vehicle, config.depth_camera, config.depth_noise,
+      (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull, camera));
+  const bool gaze = options.intent == sim::OperatorKind::kGaze;
+  runtime = std::make_unique<runtime::Runtime>(flightRuntimeConfig(*scenario, config, options),
+                                               vehicle, *depth, config.fpv_camera, throttle,
+                                               gaze ? &inputs : nullptr, gaze ? nullptr : &sticks);
+  last_mode_reason = runtime->modeReason();
+  // At rest at the start, as a trial's trace begins at t = 0.
+  recorder.start(0.0, vehicle.state().position, scenario->start.yaw);
+}
+
+}  // namespace gpa::session

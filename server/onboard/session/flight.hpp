@@ -1,0 +1,64 @@
+// One flight of a live session: a scenario flown from its start, with everything the control
+// thread steps (the simulated vehicle and depth camera, the pilot's inputs, the runtime), its
+// flight recorder (eval::FlightRecorder, as a trial's: the trace its report is computed from)
+// and the bookkeeping of the channels. Owned and touched by the control thread only, but for
+// `inputs`, which any thread may push to.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hardware/sim/scenario.hpp"
+#include "hardware/sim/sim_vehicle.hpp"
+#include "server/onboard/record/flight_recorder.hpp"
+#include "server/onboard/runtime/runtime.hpp"
+#include "server/onboard/session/millimetre_depth.hpp"
+#include "server/onboard/session/pilot_inputs.hpp"
+#include "server/onboard/session/session.hpp"
+
+namespace gpa::session {
+
+std::uint64_t wallNowNs();  // the wall clock, ns since the epoch
+
+struct Flight {
+  // At the scenario's start, at rest; options.time_limit_s filled in from the scenario's task.
+  Flight(std::shared_ptr<const sim::Scenario> scenario, const SessionConfig& config, int number,
+         const FlightOptions& options);
+  // The capture time of simulation time t: the flight's start on the wall clock plus t.
+  std::uint64_t ns(double t) const {
+    return epoch_ns + static_cast<std::uint64_t>(std::llround(t * 1e9));
+  }
+
+  std::shared_ptr<const sim::Scenario> scenario;
+  sim::SimVehicle vehicle;
+  std::unique_ptr<MillimetreDepthCamera> depth;
+  PilotInputs inputs;
+  PilotThrottle throttle;
+  PilotSticks sticks;
+  std::unique_ptr<runtime::Runtime> runtime;
+  int flight = 0;
+  std::uint64_t epoch_ns = 0;
+  FlightOptions options;  // time_limit_s filled in
+  // The trace, the contact episodes, the course and the end (as a trial's): the report's inputs.
+  eval::FlightRecorder recorder;
+  std::uint64_t started_at_ns = 0;  // wall clock of the first start
+  std::string end;                  // "finished" or "time limit" once it ended by itself
+  long k = 0;                       // ticks run
+  double t = 0.0;                   // the last tick's time
+  RunState state = RunState::kReady;
+  // Bookkeeping for the channels and events.
+  std::vector<Eigen::Vector3d> flown;  // every 0.1 s
+  std::size_t replans_seen = 0;
+  int depth_frames_seen = 0;
+  double next_map = 0.0;  // time the global map takes its next frame
+  runtime::Mode last_mode = runtime::Mode::kHover;
+  std::string last_mode_reason;
+  int resolved_seen = 0;
+  double last_throttle = 0.0;
+};
+
+}  // namespace gpa::session
