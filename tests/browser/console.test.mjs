@@ -92,22 +92,32 @@ test("mouse gaze moves the overlay and the plan", async () => {
   const box = await canvas.boundingBox();
   // The annotations of a gaze held at (u, v): the fixation ring (36 px circle) and the plan's local
   // target (the orange 16 px circle) in image pixels.
-  // The first frame that shows both is the plan made for this gaze: the drone hovered, planless,
-  // before it (a hovering drone shows no plan), and has not yet turned towards it.
+  // The drone hovers, planless (throttle zero), until the fixation filter has taken the new look:
+  // the ring is then where the mouse was pressed, as the drone has not turned. Only then does the
+  // throttle rise, so the first plan is made for this look and not for the one before it (the
+  // filter keeps an old fixation until a new one holds, and a plan towards it would turn the drone,
+  // and with it the held look, away from the pressed pixel).
+  const annotations = (x) => page.evaluate((x) => {
+    const a = window.gpaConsole.fpv.annotations;
+    const ring = a?.circles.find((c) => c.diameter === 36 && (x === null || Math.abs(c.position.x - x) < 40));
+    const target = a?.circles.find((c) => c.diameter === 16);
+    return { ring: ring?.position ?? null, target: target?.position ?? null };
+  }, x);
   const lookAt = async (u, v, name) => {
     await page.mouse.move(box.x + u * box.width, box.y + v * box.height);
     await page.mouse.down();
-    for (let i = 0; i < 8; ++i) await page.keyboard.press("w");  // a slow 0.4: the target stays near
     try {
-      // The fixation on the new point (the filter keeps the old one until the new one holds).
-      const seen = await until(`a fixation and a plan at u = ${u}`, () => page.evaluate((x) => {
-        const a = window.gpaConsole.fpv.annotations;
-        const ring = a?.circles.find((c) => c.diameter === 36 && Math.abs(c.position.x - x) < 40);
-        const target = a?.circles.find((c) => c.diameter === 16);
-        return ring && target ? { ring: ring.position, target: target.position } : null;
-      }, u * 640), 10000, 20);
+      const { ring } = await until(`a fixation at u = ${u}`, async () => {
+        const seen = await annotations(u * 640);
+        return seen.ring && !seen.target ? seen : null;
+      }, 10000, 20);
+      for (let i = 0; i < 8; ++i) await page.keyboard.press("w");  // a slow 0.4: the target stays near
+      const { target } = await until(`a plan for the look at u = ${u}`, async () => {
+        const seen = await annotations(null);
+        return seen.ring && seen.target ? seen : null;
+      }, 10000, 20);
       await shot(page, name);
-      return seen;
+      return { ring, target };
     } finally {
       await page.keyboard.press(" ");
       await page.mouse.up();
