@@ -136,6 +136,15 @@ TEST_F(ApiServerTest, SubscribersReceiveBinaryMessageDataOnlyForTheirChannels) {
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   server_->publish(state_, 6, "{}");
   EXPECT_FALSE(c.read(std::chrono::milliseconds(300)));
+  // A quiet read ends nothing: subscribed again, the same connection gets the next message.
+  c.sendText(R"({"op":"subscribe","subscriptions":[{"id":43,"channelId":)" +
+             std::to_string(state_) + "}]}");
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  server_->publish(state_, 7, "{\"speed\":2.5}");
+  const std::optional<Frame> again = c.read();
+  ASSERT_TRUE(again) << "the connection ended after a read timed out";
+  EXPECT_EQ(again->bytes.substr(1, 4), std::string("\x2b\0\0\0", 4));  // subscription 43
+  EXPECT_EQ(again->bytes.substr(13), "{\"speed\":2.5}");
 }
 
 TEST_F(ApiServerTest, BadMessagesGetStatusErrorsAndTheConnectionServesOn) {

@@ -29,6 +29,7 @@ namespace gpa::app {
 namespace {
 
 using nlohmann::json;
+using test::FlightDeadline;
 using test::FoxgloveClient;
 using test::Incoming;
 
@@ -78,6 +79,10 @@ class GpaAppTest : public ::testing::Test {
   }
   void TearDown() override { app_->stop(); }
   std::string pilotTarget() const { return std::string("/?token=") + kToken; }
+  // A deadline `s` seconds of this session's flight from now.
+  FlightDeadline inFlight(double s) {
+    return FlightDeadline([this] { return app_->session().status().t; }, s);
+  }
 
   std::optional<GpaApp> app_;
 };
@@ -141,9 +146,11 @@ TEST_F(GpaAppTest, SceneCarriesTheCourseAndTheGlobalMapsVoxels) {
   c.subscribe("/scene");
   json scene;
   std::size_t cubes = 0;
-  for (int i = 0; i < 10 && cubes == 0; ++i) {
-    const auto in = c.untilTopic("/scene");
-    ASSERT_TRUE(in);
+  FlightDeadline deadline = inFlight(5.0);  // ten 2 Hz updates
+  while (cubes == 0) {
+    const auto in = c.untilTopic("/scene", deadline);
+    ASSERT_TRUE(in) << "no /scene with the map's voxels in " << deadline.advanced()
+                    << " s of the flight";
     scene = json::parse(in->payload);
     for (const json& e : scene["entities"]) {
       if (e["id"] == "map") cubes = e["cubes"].size();
@@ -192,8 +199,9 @@ TEST_F(GpaAppTest, TheFpvCameraIsLatchedAndTheSceneNamesWhatToFlyThroughNext) {
   EXPECT_NEAR((q * Eigen::Vector3d::UnitX() + Eigen::Vector3d::UnitY()).norm(), 0.0, 1e-9);
 
   c.subscribe("/scene");
-  const auto scene = c.untilTopic("/scene");
-  ASSERT_TRUE(scene);
+  FlightDeadline deadline = inFlight(2.0);  // a 2 Hz update
+  const auto scene = c.untilTopic("/scene", deadline);
+  ASSERT_TRUE(scene) << "no /scene in " << deadline.advanced() << " s of the flight";
   std::map<std::string, std::string> meta;
   const json update = json::parse(scene->payload);
   for (const json& e : update["entities"]) {

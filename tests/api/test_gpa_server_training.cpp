@@ -322,10 +322,11 @@ TEST_F(TrainingApiTest, ARunThatReachesItsTimeLimitIsRecordedByItself) {
   ASSERT_TRUE(c.call("training_next").ok);
   std::optional<std::string> recorded;
   bool flight_event = false;
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (!recorded && std::chrono::steady_clock::now() < until) {
-    const auto in = c.untilTopic("/session/events", std::chrono::milliseconds(1000));
-    if (!in) continue;
+  // The practice flies 0.5 s; the wait gives its flight 5 s, or 10 s of the wall once it stops.
+  test::FlightDeadline deadline([this] { return app_->session().status().t; }, 5.0);
+  while (!recorded) {
+    const auto in = c.untilTopic("/session/events", deadline);
+    if (!in) break;
     const json e = json::parse(in->payload);
     if (e["kind"] == "flight")
       flight_event = e["message"] == "time limit 0.5 s reached, 0/6 passed";
@@ -333,7 +334,7 @@ TEST_F(TrainingApiTest, ARunThatReachesItsTimeLimitIsRecordedByItself) {
         e["message"].get<std::string>().rfind("practice 1 of 1: ", 0) == 0)
       recorded = e["message"];
   }
-  ASSERT_TRUE(recorded);
+  ASSERT_TRUE(recorded) << "no practice recorded in " << deadline.advanced() << " s of flight";
   EXPECT_EQ(*recorded, "practice 1 of 1: time limit 0.5 s reached, 0/6 passed");
   EXPECT_TRUE(flight_event);
   const auto status = c.call("training_status");

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/common/flight_deadline.hpp"
 #include "tests/common/ws_client.hpp"
 
 namespace gpa::test {
@@ -181,6 +182,14 @@ class FoxgloveClient {
     const auto until = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < until) {
       auto in = next(std::chrono::milliseconds(1000));
+      if (in && !in->text && in->opcode == 1 && in->topic == topic) return in;
+    }
+    return std::nullopt;
+  }
+  // Reads until message data of this topic arrives or the flight's deadline expires.
+  std::optional<Incoming> untilTopic(const std::string& topic, FlightDeadline& deadline) {
+    while (!deadline.expired()) {
+      auto in = next(std::chrono::milliseconds(200));
       if (in && !in->text && in->opcode == 1 && in->topic == topic) return in;
     }
     return std::nullopt;

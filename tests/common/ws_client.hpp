@@ -47,20 +47,23 @@ class Client {
   }
   const websocket::response_type& response() const { return response_; }
 
+  // The next frame, or nullopt when none came within `timeout` or the connection is closed. A read
+  // that runs out of time stays pending for the next call: cancelling a websocket read leaves the
+  // stream closed (Beast fails the stream on an aborted read), so a quiet second would end the
+  // connection.
   std::optional<Frame> read(std::chrono::milliseconds timeout = std::chrono::milliseconds(3000)) {
-    beast::flat_buffer buffer;
-    std::optional<beast::error_code> done;
-    ws_.async_read(buffer, [&](beast::error_code ec, std::size_t) { done = ec; });
+    if (!reading_) {
+      reading_ = true;
+      done_.reset();
+      buffer_.clear();
+      ws_.async_read(buffer_, [this](beast::error_code ec, std::size_t) { done_ = ec; });
+    }
     ioc_.restart();
     ioc_.run_for(timeout);
-    if (!done) {
-      beast::get_lowest_layer(ws_).cancel();
-      ioc_.restart();
-      ioc_.run();  // let the cancelled read finish
-      return std::nullopt;
-    }
-    if (*done) return std::nullopt;
-    return Frame{ws_.got_text(), beast::buffers_to_string(buffer.data())};
+    if (!done_) return std::nullopt;  // (still reading)
+    reading_ = false;
+    if (*done_) return std::nullopt;
+    return Frame{ws_.got_text(), beast::buffers_to_string(buffer_.data())};
   }
   json readJson() {
     const std::optional<Frame> f = read();
@@ -80,6 +83,9 @@ class Client {
   net::io_context ioc_;
   websocket::stream<beast::tcp_stream> ws_;
   websocket::response_type response_;
+  beast::flat_buffer buffer_;              // the pending read's
+  std::optional<beast::error_code> done_;  // its outcome, once it has one
+  bool reading_ = false;
 };
 
 inline http::response<http::string_body> httpGet(unsigned short port, const std::string& target,
