@@ -97,12 +97,13 @@ test("mouse gaze moves the overlay and the plan", async () => {
   // throttle rise, so the first plan is made for this look and not for the one before it (the
   // filter keeps an old fixation until a new one holds, and a plan towards it would turn the drone,
   // and with it the held look, away from the pressed pixel).
-  const annotations = (x) => page.evaluate((x) => {
+  // The ring near image column `near` (any ring when null) and the target, as the FPV draws them.
+  const annotations = (near) => page.evaluate((x) => {
     const a = window.gpaConsole.fpv.annotations;
     const ring = a?.circles.find((c) => c.diameter === 36 && (x === null || Math.abs(c.position.x - x) < 40));
     const target = a?.circles.find((c) => c.diameter === 16);
     return { ring: ring?.position ?? null, target: target?.position ?? null };
-  }, x);
+  }, near);
   const lookAt = async (u, v, name) => {
     await page.mouse.move(box.x + u * box.width, box.y + v * box.height);
     await page.mouse.down();
