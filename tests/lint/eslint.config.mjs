@@ -1,6 +1,6 @@
 // ESLint for the console and its JavaScript tests, run from the repository's root:
-//   npx --prefix tests/lint eslint --config tests/lint/eslint.config.mjs web/js tests/browser tests/web
-// web/js runs in the browser; tests/web runs in Node; tests/browser runs in Node, and the functions
+//   npx --prefix tests/lint eslint --config tests/lint/eslint.config.mjs web/js tests/browser tests/web tests/oracle
+// web/js runs in the browser; tests/web and tests/oracle run in Node; tests/browser runs in Node, and the functions
 // it hands to page.evaluate run in the page, so it sees both sets of globals.
 
 import js from "@eslint/js";
@@ -23,6 +23,6 @@ export default [
     },
   },
   { files: ["web/js/**"], languageOptions: { globals: globals.browser } },
-  { files: ["tests/web/**"], languageOptions: { globals: globals.node } },
+  { files: ["tests/web/**", "tests/oracle/**"], languageOptions: { globals: globals.node } },
   { files: ["tests/browser/**"], languageOptions: { globals: { ...globals.node, ...globals.browser } } },
 ];

@@ -6,7 +6,7 @@ if(NOT EXISTS ${eslint})
                       "run `npm ci --prefix tests/lint` in the repository's root first")
 endif()
 execute_process(
-  COMMAND ${NODE} ${eslint} --max-warnings 0 --config tests/lint/eslint.config.mjs web/js tests/browser tests/web
+  COMMAND ${NODE} ${eslint} --max-warnings 0 --config tests/lint/eslint.config.mjs web/js tests/browser tests/web tests/oracle
   WORKING_DIRECTORY ${ROOT}
   RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
