@@ -263,8 +263,22 @@ TEST(Runtime, ALongBlinkBrakesToAHoverAndSaysGazeLost) {
   Runtime runtime({}, vehicle, depth, geometry::CameraModel{}, throttle, &eye);
   fly(runtime, vehicle, world, 0.0, 2.0);
   const bool flying_at_2 = runtime.mode() == Mode::kFlying;
-  fly(runtime, vehicle, world, 2.01, 5.0);
+  const double speed_at_2 = vehicle.state().velocity.norm();
+  // Nobody steers: the drone hovers within stale_input_s + lost_input_stop_s (+ a tick) of the
+  // last sample, whatever its speed (the brake's 2 v / a at 3 m/s^2 would take longer above
+  // 0.9 m/s).
+  double hover_at = -1.0;
+  for (int k = 201; k <= 500 && hover_at < 0.0; ++k) {
+    fly(runtime, vehicle, world, k * 0.01, k * 0.01);
+    if (runtime.mode() == Mode::kHover) hover_at = k * 0.01;
+  }
+  fly(runtime, vehicle, world, 4.0, 5.0);
   EXPECT_TRUE(flying_at_2);
+  EXPECT_GT(speed_at_2, 1.2) << "fast enough that the gentle brake alone would be late";
+  ASSERT_GT(hover_at, 0.0) << "no hover by 5 s";
+  const RuntimeConfig c;
+  EXPECT_LE(hover_at - 2.0, c.stale_input_s + c.lost_input_stop_s + 0.011)
+      << "hovering " << hover_at - 2.0 << " s after the eyes closed, from " << speed_at_2 << " m/s";
   EXPECT_EQ(runtime.mode(), Mode::kHover);
   EXPECT_EQ(runtime.modeReason(), "gaze lost");
   EXPECT_LT(vehicle.state().velocity.norm(), 0.1) << "it stopped";

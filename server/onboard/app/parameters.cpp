@@ -21,7 +21,7 @@ struct Tunable {
   double* (*field)(runtime::RuntimeConfig&);
   double min, max;
 };
-const std::array<Tunable, 13> kTunables = {{
+const std::array<Tunable, 14> kTunables = {{
     {"planner.weights.energy",
      [](runtime::RuntimeConfig& c) { return &c.planner.optimizer.weights.energy; }, 0.0, 1e9},
     {"planner.weights.time",
@@ -48,6 +48,8 @@ const std::array<Tunable, 13> kTunables = {{
      10.0},
     {"runtime.brake_deceleration", [](runtime::RuntimeConfig& c) { return &c.brake_deceleration; },
      0.5, 10.0},
+    {"runtime.lost_input_stop_s", [](runtime::RuntimeConfig& c) { return &c.lost_input_stop_s; },
+     0.2, 5.0},
 }};
 
 }  // namespace

@@ -32,6 +32,7 @@ std::string validate(const RuntimeConfig& c) {
     return "check_horizon_s: must not be negative";
   if (!positive(c.check_spacing_s)) return "check_spacing_s: must be positive";
   if (!positive(c.brake_deceleration)) return "brake_deceleration: must be positive";
+  if (!positive(c.lost_input_stop_s)) return "lost_input_stop_s: must be positive";
   if (!positive(c.new_fixation_px)) return "new_fixation_px: must be positive";
   if (!positive(c.escape_speed)) return "escape_speed: must be positive";
   return {};
@@ -133,7 +134,7 @@ bool fliesOnAfterFailure(const RuntimeConfig& c, planner::PlanStatus status, Mod
          mode == Mode::kFlying && since_last_plan_s <= c.plan_deadline_s && ahead_clear;
 }
 
-void Runtime::brake(double now, const std::string& why) {
+void Runtime::brake(double now, const std::string& why, double within_s) {
   const link::TrajectorySetpoint s = sample(now);
   ++stats_.brakes;
   const double speed = s.velocity.norm();
@@ -142,9 +143,12 @@ void Runtime::brake(double now, const std::string& why) {
     return;
   }
   const double hardest = std::max(config_.brake_deceleration, config_.planner.optimizer.limits.a);
-  trajectory_ = brakeTrajectory(
-      s, {config_.brake_deceleration, 0.5 * (config_.brake_deceleration + hardest), hardest},
-      [&](const traj::Trajectory& t) { return isClear(t, 0.0, t.duration()); });
+  // brakeTrajectory's stop lasts 2 v / a.
+  const double gentle = std::min(
+      hardest, std::max(config_.brake_deceleration, within_s > 0.0 ? 2.0 * speed / within_s : 0.0));
+  trajectory_ =
+      brakeTrajectory(s, {gentle, 0.5 * (gentle + hardest), hardest},
+                      [&](const traj::Trajectory& t) { return isClear(t, 0.0, t.duration()); });
   trajectory_t0_ = now;
   mode_ = Mode::kBraking;
   mode_reason_ = why;
@@ -229,7 +233,8 @@ void Runtime::tick(double now) {
       gaze_ ? gaze_estimate_.state != intent::GazeState::kLost
             : sticks_sample_.has_value() && now - sticks_t_ <= config_.stale_input_s;
   if (mode_ == Mode::kFlying && (!throttle_fresh || !intent_fresh)) {
-    brake(now, !throttle_fresh ? "throttle stale" : (gaze_ ? "gaze lost" : "sticks stale"));
+    brake(now, !throttle_fresh ? "throttle stale" : (gaze_ ? "gaze lost" : "sticks stale"),
+          config_.lost_input_stop_s);
   }
 
   // 3. Replan at a new depth frame or a new fixation.
@@ -247,6 +252,7 @@ void Runtime::tick(double now) {
     }
     ReplanRecord record;
     record.t = now;
+    if (gaze_) record.gaze_age = now - gaze_estimate_.t;
     // The fixation this replan answers (planned or not: a failed one is retried at the next depth
     // frame, not at every tick).
     if (gaze_) last_planned_fixation_ = gaze_estimate_.pixel;

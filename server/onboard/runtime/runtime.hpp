@@ -2,9 +2,9 @@
 // operator's inputs, fuses each new depth frame, filters the gaze, replans at every new depth frame
 // or new fixation (whichever comes first), checks the trajectory ahead against the newest map, and
 // streams the trajectory setpoint and the topology-facing yaw to the vehicle. Watchdogs: stale
-// gaze or throttle (> 300 ms), a failed plan (unless the current trajectory may fly on:
-// fliesOnAfterFailure), no plan for too long, or a predicted collision on the current trajectory
-// lead to a controlled brake and hover, never to flying on blind. A hover
+// gaze or throttle (> 300 ms, then at rest within 0.6 s), a failed plan (unless the current
+// trajectory may fly on: fliesOnAfterFailure), no plan for too long, or a predicted collision on
+// the current trajectory lead to a controlled brake and hover, never to flying on blind. A hover
 // the map puts within an obstacle's reach (where no plan can start) moves slowly out of it.
 // The clock and the thread are the caller's, and a replan runs inside the tick: gpa-eval's trials
 // (server/offline/eval/trial.cpp) and the tests tick it as fast as possible in a fixed order
@@ -44,6 +44,10 @@ struct RuntimeConfig {
   double check_spacing_s = 0.02;  // s between checked points
   double brake_deceleration = 3.0;  // m/s^2 of the controlled brake (harder, up to the vehicle's
                                     // limit, when the map says the gentle one runs into something)
+  double lost_input_stop_s = 0.6;   // s: a brake for stale gaze, throttle or sticks comes to rest
+                                    // within this (harder than brake_deceleration when fast, up
+                                    // to the vehicle's limit): nobody steers, so the drone hovers
+                                    // within stale_input_s + this of the last sample
   double new_fixation_px = 20.0;    // a fixation that moved this far is a new gaze (replan)
   double escape_speed = 0.5;        // m/s, the peak of the move out of an obstacle's reach (below)
 };
@@ -86,6 +90,9 @@ struct ReplanRecord {
   int target_passed = 0;       // narrow obstacles the ray was let through
   double head_clearance = 0.0;  // m, the optimised trajectory's start from the map's obstacles
   double min_clearance = 0.0;   // m, and its whole path (the post-check's figures)
+  // s from the capture of the newest gaze sample the fixation rests on to the replan (none in an
+  // rc flight): with an eye tracker's own capture times, the whole latency of the eye's input.
+  std::optional<double> gaze_age;
 };
 
 struct RuntimeStats {
@@ -145,7 +152,9 @@ class Runtime {
   void setWorkers(map::Workers workers) { planner_.setWorkers(std::move(workers)); }
 
  private:
-  void brake(double now, const std::string& why);
+  // The controlled stop; within_s > 0: to rest within that long (the brake's deceleration raised
+  // to 2 v / within_s when that is harder, up to the vehicle's limit).
+  void brake(double now, const std::string& why, double within_s = 0.0);
   void hover(double now, const std::string& why);
   void escape(double now);
   bool trajectoryAheadIsClear(double now) const;

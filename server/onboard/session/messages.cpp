@@ -223,6 +223,7 @@ ChannelSchema planStatsSchema() {
             {"head_clearance", {{"type", "number"}}},
             {"min_clearance", {{"type", "number"}}},
             {"duration", {{"type", {"number", "null"}}}},
+            {"gaze_age_ms", {{"type", {"number", "null"}}}},
             {"cost", {{"type", {"object", "null"}}}}};
   return objectSchema("gpa.PlanStats",
                       "One replan: its status, the optimiser's iterations, the time per stage (ms) "
@@ -559,6 +560,7 @@ std::string planStatsJson(const PlanStatsMessage& m) {
               {"head_clearance", number(m.head_clearance)},
               {"min_clearance", number(m.min_clearance)},
               {"duration", optional(m.duration)},
+              {"gaze_age_ms", m.gaze_age ? number(*m.gaze_age * 1e3) : json(nullptr)},
               {"cost", std::move(cost)}}
       .dump();
 }

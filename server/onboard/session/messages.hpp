@@ -108,6 +108,7 @@ struct PlanStatsMessage {
   double desired_speed = 0.0, target_range = 0.0, head_clearance = 0.0, min_clearance = 0.0;
   bool target_moved = false;
   std::optional<double> duration;  // s of the planned trajectory
+  std::optional<double> gaze_age;  // s (ReplanRecord::gaze_age)
   // Eq. 7's terms (and J_s) of the optimised trajectory, when the optimiser ran.
   std::optional<double> energy, time, feasibility, collision, visibility, uniformity, speed;
 };

@@ -90,6 +90,7 @@ void Publishers::replans(Flight& f) {
     m.target_moved = r.target_moved;
     m.head_clearance = r.head_clearance;
     m.min_clearance = r.min_clearance;
+    m.gaze_age = r.gaze_age;
     const auto& plan = f.runtime->lastPlan();
     // The newest: its cost terms.
     if (f.replans_seen + 1 == history.size() && plan && plan->optimized) {
