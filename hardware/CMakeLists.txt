@@ -16,3 +16,12 @@ target_link_libraries(gpa_hardware PUBLIC gpa_planner PRIVATE gpa_json nlohmann_
 # The scenarios' default location (sim/scenario.cpp); the environment variable GPA_ASSETS_DIR
 # overrides it at run time.
 target_compile_definitions(gpa_hardware PRIVATE GPA_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+
+# libgpa_pupil: the Pupil Core network API client (pupil/): Pupil Remote and the data socket over
+# ZeroMQ (Debian's libzmq3-dev and cppzmq-dev), the gaze messages read from MessagePack through
+# nlohmann-json and the FieldReader, and the surface's AprilTag markers (libapriltag-dev).
+# ZeroMQ's and AprilTag's headers stay in its .cpp files.
+file(GLOB pupil_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pupil/*.cpp)
+add_library(gpa_pupil STATIC ${pupil_sources})
+target_include_directories(gpa_pupil PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gpa_pupil PRIVATE cppzmq apriltag::apriltag gpa_json nlohmann_json::nlohmann_json Threads::Threads)

@@ -34,7 +34,7 @@ file(GLOB GPA_ONBOARD_SOURCES CONFIGURE_DEPENDS
 add_library(gpa_onboard STATIC ${GPA_ONBOARD_SOURCES})
 target_include_directories(gpa_onboard PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gpa_onboard PUBLIC gpa_planner gpa_hardware gpa_files gpa_mapio gpa_training
-  PRIVATE gpa_json nlohmann_json::nlohmann_json Boost::headers Threads::Threads spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE gpa_pupil gpa_json nlohmann_json::nlohmann_json Boost::headers Threads::Threads spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(gpa_onboard SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 file(GLOB GPA_OFFLINE_SOURCES CONFIGURE_DEPENDS
@@ -52,7 +52,7 @@ add_executable(gpa-plan offline/gpa_plan_main.cpp)
 target_link_libraries(gpa-plan PRIVATE gpa_offline)
 
 add_executable(gpa-server onboard/gpa_server_main.cpp)
-target_link_libraries(gpa-server PRIVATE gpa_onboard spdlog::spdlog)
+target_link_libraries(gpa-server PRIVATE gpa_onboard gpa_pupil spdlog::spdlog)
 # The console's default location; the environment variable GPA_WEB_DIR or --web-root override it.
 target_compile_definitions(gpa-server PRIVATE GPA_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 

@@ -10,6 +10,7 @@
 #include <iostream>
 #include <string>
 
+#include "hardware/pupil/pupil_client.hpp"
 #include "hardware/sim/scenario.hpp"
 #include "server/files/optimizer_config_io.hpp"
 #include "server/onboard/app/gpa_app.hpp"
@@ -20,7 +21,9 @@ const char* const kUsage =
     "usage: gpa-server [--config FILE] [--scenario NAME|FILE] [--bind ADDR] [--port N]\n"
     "                  [--pilot-token T] [--realtime|--fast] [--web-root DIR] [--snapshot-dir "
     "DIR]\n"
-    "                  [--results-dir DIR] [--log-level LEVEL]\n"
+    "                  [--results-dir DIR] [--gaze "
+    "browser|pupil:tcp://HOST[:PORT][?surface=NAME]]\n"
+    "                  [--log-level LEVEL]\n"
     "\n"
     "Runs one live flight of the scenario (default racing) on the embedded simulator and serves "
     "the\n"
@@ -38,6 +41,11 @@ const char* const kUsage =
     "GET /training/results.csv exports them); created if missing (default: "
     "$XDG_DATA_HOME/gpa-console\n"
     "or ~/.local/share/gpa-console).\n"
+    "--gaze: where the pilot's gaze comes from: browser (default: the pilot connection's\n"
+    "/operator/gaze) or a Pupil Core eye tracker through Pupil Capture's network API (Pupil\n"
+    "Remote's port, 50020 by default; surface=NAME: the gaze on that surface, the FPV panel; "
+    "without\n"
+    "it, the world camera's gaze). The console's mouse gaze is then refused.\n"
     "--log-level: trace, debug, info (default), warn, error, off. SIGINT/SIGTERM stop it "
     "cleanly.\n";
 
@@ -112,6 +120,15 @@ int main(int argc, char** argv) {
     } else if (a == "--results-dir") {
       config.results_dir = value();
       if (config.results_dir.empty()) usageError("--results-dir: must not be empty");
+    } else if (a == "--gaze") {
+      config.gaze = value();
+      if (config.gaze != "browser") {
+        try {
+          gpa::pupil::parsePupilEndpoint(config.gaze);
+        } catch (const std::invalid_argument& e) {
+          usageError(e.what());
+        }
+      }
     } else if (a == "--web-root") {
       config.api.web_root = value();
     } else if (a == "--log-level") {

@@ -5,7 +5,10 @@
 // more than 30 kinds of bad message each answered by a status error or a service failure while
 // the connection serves on, and the services and parameters doing what they say. The timing
 // tests (frame rate, a flown course, many viewers) are in test_gpa_server_live.cpp.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <Eigen/Geometry>
@@ -514,6 +517,79 @@ TEST_F(GpaAppTest, ServicesControlTheFlightAndParametersAreListedAndSet) {
   EXPECT_EQ((*set)["parameters"][0]["name"], "planner.weights.visibility");
   EXPECT_EQ((*set)["parameters"][0]["value"], 0.0);
   EXPECT_EQ(app_->session().runtimeConfig().planner.optimizer.weights.visibility, 0.0);
+}
+
+// An eye tracker as the gaze source (--gaze pupil:...) that never answers: a loopback port whose
+// connections the kernel accepts but nobody serves, so Pupil Remote's requests time out. The gaze
+// is lost and told (once), the status service says so, the mouse gaze is refused, the drone hovers;
+// a --gaze that cannot be read stops the app before it starts, naming the fault.
+TEST(GpaAppEyeTracker, ADeviceThatNeverAnswersIsToldAsGazeLostAndTheMouseGazeIsRefused) {
+  const int silent = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(silent, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(silent, reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+  ASSERT_EQ(::listen(silent, 8), 0);
+  socklen_t length = sizeof address;
+  ASSERT_EQ(::getsockname(silent, reinterpret_cast<sockaddr*>(&address), &length), 0);
+  const std::string spec =
+      "pupil:tcp://127.0.0.1:" + std::to_string(ntohs(address.sin_port)) + "?surface=fpv";
+
+  GpaAppConfig c = testConfig();
+  c.gaze = spec;
+  GpaApp app(c);
+  app.start();
+  FoxgloveClient pilot(app.port(), std::string("/?token=") + kToken);
+  pilot.subscribe("/session/events");
+  std::optional<json> lost;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(8);
+  while (!lost && std::chrono::steady_clock::now() < until) {
+    const auto in = pilot.untilTopic("/session/events", std::chrono::milliseconds(1000));
+    if (!in) continue;
+    const json e = json::parse(in->payload);
+    if (e["kind"] == "gaze") lost = e;
+  }
+  ASSERT_TRUE(lost) << "no \"gaze\" event within 8 s";
+  EXPECT_NE(lost->at("message").get<std::string>().find("does not answer: gaze lost"),
+            std::string::npos)
+      << *lost;
+  const auto status = pilot.call("status");
+  ASSERT_TRUE(status.ok) << status.error;
+  EXPECT_EQ(status.response["gaze_source"], "pupil");
+  const json& gaze = status.response["gaze"];
+  EXPECT_EQ(gaze["endpoint"], spec);
+  EXPECT_EQ(gaze["connected"], false);
+  EXPECT_EQ(gaze["connections"], 0);
+  EXPECT_TRUE(gaze["clock_offset_s"].is_null());
+  EXPECT_NE(gaze["last_error"].get<std::string>().find("does not answer"), std::string::npos);
+
+  const std::uint32_t g = pilot.advertise("/operator/gaze");
+  pilot.publish(g, R"({"u":0.5,"v":0.5,"confidence":1})");
+  const auto refused = nextStatus(pilot);
+  ASSERT_TRUE(refused);
+  EXPECT_EQ((*refused)["level"], 2);
+  EXPECT_NE((*refused)["message"].get<std::string>().find(
+                "/operator/gaze: refused: the gaze comes from the pupil eye tracker"),
+            std::string::npos)
+      << *refused;
+  EXPECT_EQ(app.session().status().mode, runtime::Mode::kHover);
+  app.stop();
+  ::close(silent);
+
+  for (const auto& [bad, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"eyes", "--gaze eyes: expected browser or pupil:tcp://HOST[:PORT][?surface=NAME]"},
+           {"pupil:tcp://127.0.0.1:0", "port: expected 1..65535, got \"0\""},
+           {"pupil:tcp://127.0.0.1?surface=a b", "surface: expected a name"}}) {
+    GpaAppConfig b = testConfig();
+    b.gaze = bad;
+    try {
+      GpaApp refused_app(b);
+      ADD_FAILURE() << bad << ": accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace

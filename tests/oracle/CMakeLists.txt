@@ -14,3 +14,11 @@ find_program(NODE node REQUIRED)
 add_test(NAME foxglove_ws_protocol_oracle
          COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_ws/oracle.mjs $<TARGET_FILE:gpa-server>)
 set_tests_properties(foxglove_ws_protocol_oracle PROPERTIES LABELS oracle RUN_SERIAL TRUE TIMEOUT 120)
+
+# The Pupil Core gaze source against an independent Pupil Capture stand-in (npm zeromq +
+# @msgpack/msgpack: tests/oracle/pupil_capture/capture.mjs), flown by a real gpa-server with
+# --gaze pupil:...; its packages: npm ci --prefix tests/oracle/pupil_capture (tests/run does it),
+# the harness's from tests/oracle/foxglove_ws. Serial: it times the brake into a hover.
+add_test(NAME pupil_gaze_flight_oracle
+         COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/pupil_capture/flight.mjs $<TARGET_FILE:gpa-server>)
+set_tests_properties(pupil_gaze_flight_oracle PROPERTIES LABELS oracle RUN_SERIAL TRUE TIMEOUT 300)

@@ -19,3 +19,5 @@ target_link_libraries(test_map_files PRIVATE opencv_core opencv_imgcodecs)
 target_include_directories(test_map_files SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(test_session_flight PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(test_field_reader PRIVATE gpa_json nlohmann_json::nlohmann_json)
+# AprilTag's own detector finds the surface markers (tests/unit/test_pupil.cpp).
+target_link_libraries(test_pupil PRIVATE gpa_pupil apriltag::apriltag nlohmann_json::nlohmann_json)

@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 
+#include "hardware/pupil/pupil_client.hpp"
 #include "server/onboard/app/gpa_app.hpp"
 #include "server/onboard/app/pilot_role.hpp"
 #include "server/onboard/session/job_worker.hpp"
@@ -48,6 +49,7 @@ struct GpaApp::Impl {
   std::unique_ptr<training::Training> training;
   std::unique_ptr<session::Session> session;
   PilotRole pilot;
+  std::unique_ptr<pupil::PupilClient> eye;  // the eye tracker, when it is the gaze source
 
   bool started = false, stopped = false;
 

@@ -2,11 +2,14 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <stdexcept>
 
+#include "hardware/pupil/surface_markers.hpp"
 #include "hardware/sim/scenario.hpp"
 #include "server/onboard/app/app_impl.hpp"
 #include "server/onboard/app/parameters.hpp"
@@ -43,8 +46,43 @@ std::string randomToken() {
   return t;
 }
 
+namespace {
+
+// "" for the browser's gaze, else the eye tracker's name; throws std::invalid_argument.
+std::string deviceGaze(const std::string& gaze) {
+  if (gaze == "browser") return {};
+  if (gaze.starts_with("pupil:")) return "pupil";
+  throw std::invalid_argument("--gaze " + gaze +
+                              ": expected browser or pupil:tcp://HOST[:PORT][?surface=NAME]");
+}
+
+// GET /surface/marker.svg?id=N: the tag36h11 AprilTag N (0..586), for an eye tracker's surface
+// tracker to find the console's FPV panel (hardware/pupil/surface_markers.hpp).
+api::HttpRouteResponse markerRoute(const api::HttpQuery& query) {
+  auto bad = [](const std::string& why) {
+    return api::HttpRouteResponse{400, "text/plain; charset=utf-8", {}, why + "\n"};
+  };
+  for (const auto& [name, value] : query)
+    if (name != "id") return bad("unknown query parameter \"" + name + "\" (id)");
+  const auto it = query.find("id");
+  if (it == query.end()) return bad("id: missing (a tag36h11 id, 0..586)");
+  int id = -1;
+  const std::string& v = it->second;
+  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), id);
+  if (ec != std::errc() || end != v.data() + v.size() || id < 0 || id >= pupil::kTag36h11Count)
+    return bad("id: expected a tag36h11 id, 0..586, got \"" + v.substr(0, 40) + "\"");
+  return {200,
+          "image/svg+xml",
+          {{"Cache-Control", "max-age=86400"}},
+          pupil::markerSvg(pupil::tag36h11Marker(id))};
+}
+
+}  // namespace
+
 GpaApp::Impl::Impl(GpaAppConfig c)
-    : config(std::move(c)), server(config.api), pilot(config.pilot_token) {}
+    : config(std::move(c)),
+      server(config.api),
+      pilot(config.pilot_token, deviceGaze(config.gaze)) {}
 
 void GpaApp::Impl::post(std::function<void()> job) {
   if (!worker.submit(std::move(job))) spdlog::warn("gpa-server is stopping: a job was not run");
@@ -143,6 +181,7 @@ GpaApp::GpaApp(GpaAppConfig config) {
   for (const std::string& w : m.training->loadWarnings()) spdlog::warn("{}", w);
   m.server.addHttpRoute("/training/results.csv",
                         [&m](const api::HttpQuery& q) { return m.resultsCsvRoute(q); });
+  m.server.addHttpRoute("/surface/marker.svg", markerRoute);
 
   api::ApiHandlers handlers;
   handlers.client_message = [&m](const api::ClientContext& c, const api::ClientChannel& ch,
@@ -177,6 +216,26 @@ GpaApp::GpaApp(GpaAppConfig config) {
       [&m](const session::FlightReport& report) {  // (the control thread: hand it over)
         m.post([&m, report] { m.onFlightEnded(report); });
       });
+  if (m.config.gaze != "browser") {
+    pupil::PupilClientConfig eye;
+    eye.endpoint = pupil::parsePupilEndpoint(m.config.gaze);
+    m.eye = std::make_unique<pupil::PupilClient>(
+        eye,
+        [&m](const std::vector<pupil::PupilSample>& samples) {
+          const double now = pupil::steadyNow();
+          for (const pupil::PupilSample& s : samples) {
+            // A capture time a little ahead of ours is the offset's error (at most half a round
+            // trip): no age.
+            const double age = std::max(0.0, now - s.capture_s);
+            if (const std::string e = m.session->pushGaze(s.u, s.v, s.confidence, age); !e.empty())
+              spdlog::warn("pupil: a gaze sample refused: {}", e);
+          }
+        },
+        [&m](const std::string& line) {
+          spdlog::info("{}", line);
+          m.session->event("gaze", line);
+        });
+  }
 }
 
 GpaApp::~GpaApp() {
@@ -193,6 +252,7 @@ void GpaApp::start() {
   m.server.publish(m.calibration_channel, wallNowNs(), m.calibration_message);
   m.server.publish(m.static_channel, wallNowNs(), m.static_message);
   if (m.config.autostart) m.session->start();
+  if (m.eye) m.eye->start();
   spdlog::info("serving {} on {}:{} (session {}), scenario {}", m.config.api.web_root.string(),
                m.config.api.bind, m.server.port(), m.server.sessionId(),
                m.session->status().scenario);
@@ -202,8 +262,9 @@ void GpaApp::stop() {
   Impl& m = *impl_;
   if (!m.started || m.stopped) return;
   m.stopped = true;
-  m.server.stop();   // no more calls come in
-  m.worker.close();  // the calls already posted run first
+  if (m.eye) m.eye->stop();  // no more gaze or events for the session
+  m.server.stop();           // no more calls come in
+  m.worker.close();          // the calls already posted run first
   m.session->stop();
 }
 

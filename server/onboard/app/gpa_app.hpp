@@ -13,6 +13,10 @@
 // Training (training/): the training_* services run a volunteer's program on the session (each
 // run a fresh flight, recorded when it ends by itself or is aborted), /training/status (latched)
 // tells every change, GET /training/results.csv exports the results.
+//
+// An eye tracker (GpaAppConfig::gaze): its gaze goes to the session stamped with its own capture
+// time; what it tells (connected, lost, stalled, dropped messages) goes to /session/events (kind
+// "gaze") and the log; the status service reports it under "gaze".
 #pragma once
 
 #include <filesystem>
@@ -30,6 +34,9 @@ struct GpaAppConfig {
   session::SessionConfig session;
   std::string scenario = "racing";  // a name (assets/scenarios) or a file
   std::string pilot_token;          // "": a random one
+  // The pilot's gaze: "browser" (the pilot connection's /operator/gaze) or an eye tracker,
+  // "pupil:tcp://HOST[:PORT][?surface=NAME]" (Pupil Capture's network API, hardware/pupil).
+  std::string gaze = "browser";
   bool autostart = true;  // run the clock from the start (the drone hovers until a pilot flies)
   std::filesystem::path
       results_dir;  // training results (training-results.jsonl); "": <temp>/gpa-training

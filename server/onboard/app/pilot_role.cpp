@@ -32,7 +32,18 @@ double numberField(const fields::Field& message, const char* key, double lo, dou
 
 }  // namespace
 
-PilotRole::PilotRole(std::string token) : token_(std::move(token)) {}
+PilotRole::PilotRole(std::string token, std::string device_gaze)
+    : token_(std::move(token)), device_gaze_(std::move(device_gaze)) {
+  if (!device_gaze_.empty()) gaze_source_ = device_gaze_;
+}
+
+bool PilotRole::toldRecently(std::uint64_t client, const std::string& topic) {
+  const auto now = std::chrono::steady_clock::now();
+  auto& last = last_refusal_[{client, topic}];
+  if (now - last < std::chrono::seconds(1)) return true;
+  last = now;
+  return false;
+}
 
 std::optional<HandlerStatus> PilotRole::check(const api::ClientContext& client,
                                               const std::string& topic, bool advertising) {
@@ -51,12 +62,7 @@ std::optional<HandlerStatus> PilotRole::check(const api::ClientContext& client,
     return std::nullopt;
   }
   // Observers are told at most once a second per channel (not for every sample they send).
-  if (!advertising) {
-    const auto now = std::chrono::steady_clock::now();
-    auto& last = last_refusal_[{client.id, topic}];
-    if (now - last < std::chrono::seconds(1)) return HandlerStatus{StatusLevel::kError, {}};
-    last = now;
-  }
+  if (!advertising && toldRecently(client.id, topic)) return HandlerStatus{StatusLevel::kError, {}};
   spdlog::warn("connection {}: {} refused: {}", client.id, topic, why);
   return HandlerStatus{
       advertising ? StatusLevel::kWarning : StatusLevel::kError,
@@ -75,6 +81,13 @@ std::optional<HandlerStatus> PilotRole::onMessage(session::Session& session,
   if (auto refused = check(client, topic, false)) {
     if (refused->message.empty()) return std::nullopt;  // refused, already told this second
     return refused;
+  }
+  if (topic == kGazeTopic && !device_gaze_.empty()) {
+    std::lock_guard lock(mutex_);
+    if (toldRecently(client.id, topic)) return std::nullopt;
+    return HandlerStatus{StatusLevel::kError, topic + ": refused: the gaze comes from the " +
+                                                  device_gaze_ +
+                                                  " eye tracker (gpa-server --gaze)"};
   }
   json j;
   try {

@@ -6,6 +6,8 @@
 // take_pilot service, after checking the token), release() gives it up, closing the connection
 // frees it. Every other connection is an observer: what it publishes on the operator channels is
 // refused with a status error, at most once a second per channel, and the flight goes on.
+// With an eye tracker as the gaze source (gpa-server --gaze pupil:...), /operator/gaze is refused
+// (the console's mouse is then no gaze), the same way: told at most once a second.
 // Thread-safe (one mutex: the role, the refusal notices and the gaze source).
 #pragma once
 
@@ -28,7 +30,9 @@ namespace gpa::app {
 
 class PilotRole {
  public:
-  explicit PilotRole(std::string token);
+  // device_gaze: "" when the pilot's /operator/gaze is the gaze, else the eye tracker's name
+  // ("pupil"), reported as the gaze source.
+  explicit PilotRole(std::string token, std::string device_gaze = {});
 
   // A message on a client channel: a channel of ours, from the pilot, a JSON object whose fields
   // are in range, handed to the session. nullopt: accepted, or refused and already told this
@@ -57,8 +61,12 @@ class PilotRole {
   // The role for a connection that publishes or advertises: refused (the status) or granted.
   std::optional<api::HandlerStatus> check(const api::ClientContext& client,
                                           const std::string& topic, bool advertising);
+  // Whether this connection was told about this channel within the last second (else it is now);
+  // under mutex_.
+  bool toldRecently(std::uint64_t client, const std::string& topic);
 
   const std::string token_;
+  const std::string device_gaze_;
   mutable std::mutex mutex_;
   std::optional<std::uint64_t> pilot_;
   std::string gaze_source_ = "none";

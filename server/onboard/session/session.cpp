@@ -231,14 +231,15 @@ Session::~Session() {
   // Then the video and mapper threads, with the Impl.
 }
 
-std::string Session::pushGaze(double u, double v, double confidence) {
+std::string Session::pushGaze(double u, double v, double confidence, double age_s) {
   if (!std::isfinite(u) || !std::isfinite(v)) return "u and v must be finite numbers";
   if (u < 0.0 || u > 1.0 || v < 0.0 || v > 1.0)
     return "u and v must lie in 0..1 (the FPV image, normalised)";
   if (!std::isfinite(confidence) || confidence < 0.0 || confidence > 1.0)
     return "confidence must lie in 0..1";
+  if (!std::isfinite(age_s) || age_s < 0.0) return "age must be a finite number of seconds, >= 0";
   std::lock_guard lock(impl_->mutex);  // the flight may be replaced by a reset
-  impl_->flight->inputs.pushGaze(u, v, confidence, impl_->clock);
+  impl_->flight->inputs.pushGaze(u, v, confidence, impl_->clock - age_s);
   return {};
 }
 

@@ -144,8 +144,10 @@ class Session {
   Session& operator=(const Session&) = delete;
 
   // Pilot input (any thread), stamped with the simulation clock on arrival. u, v: the FPV image,
-  // normalised (0..1, origin top-left); confidence 0..1. throttle 0..1. Return "" or why refused.
-  std::string pushGaze(double u, double v, double confidence);
+  // normalised (0..1, origin top-left); confidence 0..1; age_s: how long ago the sample was
+  // captured (an eye tracker's own capture time, on our clock), so it is stamped with the
+  // simulation clock minus its age. throttle 0..1. Return "" or why refused.
+  std::string pushGaze(double u, double v, double confidence, double age_s = 0.0);
   std::string pushThrottle(double value);
   // The RC sticks (roll, pitch, climb, each in -1..1): the intent of an rc flight
   // (FlightOptions::intent); kept but unused in a gaze flight.

@@ -1,0 +1,332 @@
+#!/usr/bin/env node
+// Oracle test of gpa-server's Pupil Core gaze source (ctest label `oracle`): a real gpa-server
+// with --gaze pupil:tcp://127.0.0.1:PORT?surface=fpv, an independent Pupil Capture stand-in
+// (capture.mjs: npm zeromq + @msgpack/msgpack) as the eye, and the pilot's throttle through
+// Foxglove's own client library (../foxglove_ws/harness.mjs). No mouse and no simulated operator:
+// the drone's intent comes from the "device" alone.
+//
+// It checks that the server measures the stand-in's clock offset (known exactly: the stand-in's
+// Pupil time is CLOCK_MONOTONIC plus it) within 1 ms; refuses the console's mouse gaze; flies
+// toward where the eye looks at the throttle's speed, turning when the look moves, with each
+// replan's gaze age in /plan/stats; drops malformed messages, counts and tells them while the
+// flight goes on; is hovering within 1 s of the stand-in's stop, with no contact; flies again
+// once a new stand-in answers on the same port; and, with an eye that looks at the next ring,
+// flies the racing course to its end with every ring passed and no contact.
+//
+// Usage: node flight.mjs /path/to/gpa-server        (exit 0 only if every check passes)
+
+import { rmSync } from "node:fs";
+
+import {
+  assert, assertHealthy, CheckFailed, connect, describeExit, encode, expectStatus, json, now, printServerLog, ready,
+  sleep, startServer, StatusLevel, stopServer, subscribe, textDecoder, TOKEN, until, waitForListening,
+} from "../foxglove_ws/harness.mjs";
+import { startCapture } from "./capture.mjs";
+
+const OVERALL_TIMEOUT_MS = 200_000;
+const THROTTLE = 0.6;
+// Pupil time as a fresh Pupil Capture shows it (about 100 s since it started), far from our clock.
+const CLOCK_OFFSET = 100 - Number(process.hrtime.bigint()) / 1e9;
+
+const TOPICS = ["/vehicle/state", "/plan/stats", "/session/events", "/session/metrics", "/fpv/calibration", "/tf",
+  "/tf_static", "/scene"];
+const heading = (s) => Math.atan2(s.v.y, s.v.x);
+const angleBetween = (a, b) => Math.atan2(Math.sin(a - b), Math.cos(a - b));
+const deg = (rad) => (rad * 180) / Math.PI;
+
+async function callService(conn, name, request = {}) {
+  const service = conn.services.get(name);
+  assert(service, `no service ${name} advertised`);
+  const callId = (conn.nextCallId = (conn.nextCallId ?? 1000) + 1);
+  conn.client.sendServiceCallRequest({ serviceId: service.id, callId, encoding: "json", data: encode(request) });
+  const answer = await until(() => conn.responses.find((r) => r.callId === callId) ??
+                                   conn.failures.find((f) => f.callId === callId), 5000, `the ${name} service's answer`);
+  assert(answer.op !== "serviceCallFailure", `${name} service failed: ${answer.message}`);
+  return JSON.parse(textDecoder.decode(answer.data));
+}
+
+// ---------------------------------------------------------------------------------------------
+
+async function checkConnectedWithTheClockOffset(ctx) {
+  const pilot = connect(ctx.port, { token: TOKEN });
+  ctx.pilot = pilot;
+  await ready(pilot, TOPICS);
+  ctx.states = [];
+  ctx.stats = [];
+  ctx.events = [];
+  subscribe(pilot, "/vehicle/state", (m) => ctx.states.push({ at: m.at, ...m.payload }));
+  subscribe(pilot, "/plan/stats", (m) => ctx.stats.push({ at: m.at, ...m.payload }));
+  subscribe(pilot, "/session/events", (m) => ctx.events.push({ at: m.at, ...m.payload }));
+  subscribe(pilot, "/fpv/calibration", (m) => { ctx.calibration = m.payload; });
+  subscribe(pilot, "/session/metrics", (m) => { ctx.metrics = m.payload; });
+  subscribe(pilot, "/tf", (m) => { ctx.worldFromBody = m.payload; });
+  subscribe(pilot, "/tf_static", (m) => { ctx.bodyFromCamera = m.payload; });
+  subscribe(pilot, "/scene", (m) => {
+    const course = m.payload.entities?.find((e) => e.id === "course");
+    const meta = Object.fromEntries((course?.metadata ?? []).map((kv) => [kv.key, kv.value]));
+    if (meta.next_center) ctx.next = { id: meta.next_id, center: meta.next_center.split(",").map(Number) };
+  });
+  const connected = await until(() => ctx.events.find((e) => e.kind === "gaze" && /connected to Pupil Capture/.test(e.message)),
+                                10_000, () => `a "gaze" event "connected to Pupil Capture" (events: ${json(ctx.events.map((e) => e.message))})`);
+  const status = await callService(pilot, "status");
+  assert(status.gaze_source === "pupil", `status: gaze_source ${json(status.gaze_source)}, expected "pupil"`);
+  const g = status.gaze;
+  assert(g && g.connected === true, `status: gaze ${json(g)}, expected connected`);
+  assert(g.sub_port === ctx.capture.subPort, `status: sub_port ${g.sub_port}, the stand-in's SUB_PORT is ${ctx.capture.subPort}`);
+  assert(g.version === "3.6.0", `status: version ${json(g.version)}, the stand-in answers "3.6.0"`);
+  const error = Math.abs(g.clock_offset_s - CLOCK_OFFSET);
+  assert(error < 1e-3, `the measured clock offset ${g.clock_offset_s} s is ${(error * 1e3).toFixed(3)} ms from the ` +
+                       `stand-in's true ${CLOCK_OFFSET.toFixed(6)} s (allowed: 1 ms)`);
+  assert(ctx.capture.requests.includes("SUB_PORT") && ctx.capture.requests.filter((r) => r === "t").length >= 10,
+         `the stand-in heard ${json(ctx.capture.requests.slice(0, 15))}, expected SUB_PORT and at least 10 t`);
+  return `connected (${json(connected.message)}); offset ${g.clock_offset_s.toFixed(6)} s, ` +
+         `${(error * 1e3).toFixed(3)} ms from the truth, round trip ${g.round_trip_ms.toFixed(3)} ms`;
+}
+
+async function checkMouseGazeRefused(ctx) {
+  const pilot = ctx.pilot;
+  const since = now();
+  ctx.gazeChannel = pilot.client.advertise({ topic: "/operator/gaze", encoding: "json", schemaName: "gpa.GazeInput" });
+  ctx.throttleChannel = pilot.client.advertise({ topic: "/operator/throttle", encoding: "json", schemaName: "gpa.ThrottleInput" });
+  pilot.client.sendMessage(ctx.gazeChannel, encode({ u: 0.1, v: 0.1, confidence: 1, source: "mouse" }));
+  const refused = await expectStatus(pilot, { level: StatusLevel.ERROR, pattern: /gaze comes from the pupil eye tracker/,
+                                              since, what: "the pilot's mouse gaze with --gaze pupil" });
+  return `mouse gaze refused (${json(refused.message)})`;
+}
+
+// Holds the throttle (every 30 ms) until the returned stop() is called.
+function holdThrottle(ctx, value) {
+  const timer = setInterval(() => ctx.pilot.client.sendMessage(ctx.throttleChannel, encode({ value })), 30);
+  return () => clearInterval(timer);
+}
+
+async function checkFliesWhereTheEyeLooks(ctx) {
+  const capture = ctx.capture;
+  // The look: the FPV panel's centre (surface coordinates, origin bottom-left).
+  capture.look = { x: 0.5, y: 0.5 };
+  const start = now();
+  const flying = await until(() => ctx.states.find((s) => s.at > start && s.mode === "flying" && s.speed > 0.5),
+                             10_000, () => `the drone to fly (last state ${json(ctx.states.at(-1))})`);
+  await sleep(1500);
+  const recent = ctx.states.filter((s) => s.at > now() - 1000);
+  const speed = recent.reduce((a, s) => a + s.speed, 0) / recent.length;
+  const desired = recent.at(-1).desired_speed;
+  assert(desired > 0 && Math.abs(recent.at(-1).throttle - THROTTLE) < 0.02,
+         `throttle ${recent.at(-1).throttle}, desired speed ${desired}: the throttle did not reach the drone`);
+  assert(speed > 0.6 * desired && speed < 1.3 * desired,
+         `mean speed ${speed.toFixed(2)} m/s over the last second, desired ${desired.toFixed(2)} m/s`);
+  const before = heading(recent.at(-1));
+  // The look moves to the panel's left third: the drone turns left (counter-clockwise from above).
+  capture.look = { x: 0.2, y: 0.5 };
+  const turnStart = now();
+  await sleep(2000);
+  const after = ctx.states.filter((s) => s.at > turnStart + 1500);
+  const turn = angleBetween(heading(after.at(-1)), before);
+  assert(turn > (10 * Math.PI) / 180, `the look moved left but the drone's heading turned ${deg(turn).toFixed(1)} deg in 2 s ` +
+                                      "(expected more than 10 deg to the left)");
+  // Every replan flown by the eye tells the age of its gaze: Pupil's own capture time on our clock.
+  const ages = ctx.stats.filter((s) => s.at > start && s.status === "planned").map((s) => s.gaze_age_ms);
+  assert(ages.length >= 5, `only ${ages.length} planned replans while flying`);
+  assert(ages.every((a) => Number.isFinite(a) && a >= 0 && a < 300), `gaze ages out of 0..300 ms: ${json(ages.slice(0, 20))}`);
+  const sorted = [...ages].sort((a, b) => a - b);
+  const median = sorted[Math.floor(sorted.length / 2)];
+  // Gaze comes in 30 Hz batches of 120 Hz samples and a replan runs at a 10 Hz depth frame or a
+  // new fixation: the newest supporting sample is at most a batch and a tick old, plus transport.
+  assert(median < 100, `median gaze age ${median.toFixed(1)} ms over ${ages.length} replans (expected under 100 ms)`);
+  return `flying after ${((flying.at - start) / 1000).toFixed(1)} s at ${speed.toFixed(2)} m/s (desired ` +
+         `${desired.toFixed(2)}); look left -> turned ${deg(turn).toFixed(0)} deg left in 2 s; gaze age median ` +
+         `${median.toFixed(1)} ms, max ${sorted.at(-1).toFixed(1)} ms over ${ages.length} replans`;
+}
+
+async function checkBadMessagesAreDropped(ctx) {
+  const capture = ctx.capture;
+  capture.look = { x: 0.5, y: 0.5 };
+  const before = (await callService(ctx.pilot, "status")).gaze.bad_messages;
+  const since = now();
+  const bad = [
+    ["surfaces.fpv", new Uint8Array([0xc1])],                                        // not MessagePack
+    ["surfaces.fpv", capture.encode({ name: "fpv", gaze_on_surfaces: [{ norm_pos: [NaN, 0.5], confidence: 1, on_surf: true, timestamp: capture.pupilTime() }] })],
+    ["surfaces.fpv", capture.encode({ name: "fpv", gaze_on_surfaces: [{ norm_pos: [0.5, 0.5], confidence: 1.5, on_surf: true, timestamp: capture.pupilTime() }] })],
+    ["surfaces.fpv", capture.encode({ name: "fpv", gaze_on_surfaces: [{ norm_pos: [0.5, 0.5], on_surf: true, timestamp: capture.pupilTime() }] })],
+    ["surfaces.fpv", capture.encode({ name: "screen", gaze_on_surfaces: [] })],
+  ];
+  for (let round = 0; round < 4; ++round) {
+    for (const [topic, payload] of bad) await capture.sendRaw(topic, payload);
+    await sleep(250);
+  }
+  const told = await until(() => ctx.events.filter((e) => e.at > since && e.kind === "gaze" && /bad messages? dropped/.test(e.message)),
+                           3000, "a \"bad messages dropped\" gaze event").then((events) => events);
+  await sleep(1200);
+  const events = ctx.events.filter((e) => e.at > since && e.kind === "gaze" && /bad messages? dropped/.test(e.message));
+  const seconds = (now() - since) / 1000;
+  assert(events.length <= Math.ceil(seconds) + 1,
+         `${events.length} "dropped" events in ${seconds.toFixed(1)} s (at most one a second)`);
+  const after = (await callService(ctx.pilot, "status")).gaze.bad_messages;
+  assert(after - before === bad.length * 4, `bad_messages rose by ${after - before}, ${bad.length * 4} were sent`);
+  const flying = ctx.states.filter((s) => s.at > since);
+  assert(flying.length > 0 && flying.every((s) => s.mode === "flying"),
+         `the flight did not go on through the bad messages: modes ${json([...new Set(flying.map((s) => s.mode_reason || s.mode))])}`);
+  return `${after - before} bad messages dropped and counted, told ${events.length} time(s) in ${seconds.toFixed(1)} s ` +
+         `(${json(told[0].message.slice(0, 90))}); the flight went on`;
+}
+
+async function checkStopBrakesIntoAHover(ctx) {
+  await ctx.capture.close();
+  const stopped = now();
+  const hover = await until(() => ctx.states.find((s) => s.at > stopped && s.mode === "hover" && s.speed < 0.1),
+                            3000, () => `a hover after the stand-in stopped (last state ${json(ctx.states.at(-1))})`);
+  const seconds = (hover.at - stopped) / 1000;
+  const braking = ctx.states.find((s) => s.at > stopped && s.mode === "braking");
+  // The runtime's contract: at rest within stale_input_s + lost_input_stop_s (0.9 s) of the last
+  // sample; the issue's bar is 1 s.
+  assert(seconds <= 1.0, `hovering ${seconds.toFixed(2)} s after the stand-in stopped (allowed: 1 s)`);
+  const status = await callService(ctx.pilot, "status");
+  assert(status.collisions === 0, `${status.collisions} contact(s)`);
+  await until(() => ctx.events.find((e) => e.at > stopped && e.kind === "gaze" && /gaze lost/.test(e.message)), 4000,
+              "the \"gaze lost\" event of the pupil client");
+  return `stand-in stopped -> ${braking ? `braking (${json(braking.mode_reason)}), ` : ""}hovering after ` +
+         `${seconds.toFixed(2)} s, no contact`;
+}
+
+async function checkRestartResumes(ctx) {
+  const throttleStart = now();
+  ctx.capture = await startCapture({ remotePort: ctx.remotePort, clockOffset: CLOCK_OFFSET });
+  ctx.capture.look = { x: 0.5, y: 0.5 };
+  await until(() => ctx.events.find((e) => e.at > throttleStart && e.kind === "gaze" && /connected to Pupil Capture/.test(e.message)),
+              8000, "the client to reconnect by itself");
+  const resumed = await until(() => ctx.states.find((s) => s.at > throttleStart && s.mode === "flying" && s.speed > 0.3),
+                              8000, () => `the flight to resume (last state ${json(ctx.states.at(-1))})`);
+  const status = await callService(ctx.pilot, "status");
+  assert(status.gaze.connections === 2, `status: ${status.gaze.connections} connections, expected 2`);
+  assert(status.collisions === 0, `${status.collisions} contact(s)`);
+  return `a new stand-in on port ${ctx.remotePort}: reconnected and flying again after ` +
+         `${((resumed.at - throttleStart) / 1000).toFixed(1)} s`;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The eye of the course flight: it looks at the next course element's opening, as a person
+// flying it does (the console marks it; /scene names it). The projection is written here from the
+// pinhole model and the transforms' definitions (a FrameTransform of parent -> child is the
+// child's pose in the parent; the optical frame has z forward, x right, y down), not taken from
+// the server or the console.
+
+function rotate(q, v) {  // the unit quaternion {x, y, z, w} applied to v = [x, y, z]
+  const [x, y, z] = v;
+  const tx = 2 * (q.y * z - q.z * y), ty = 2 * (q.z * x - q.x * z), tz = 2 * (q.x * y - q.y * x);
+  return [x + q.w * tx + (q.y * tz - q.z * ty), y + q.w * ty + (q.z * tx - q.x * tz), z + q.w * tz + (q.x * ty - q.y * tx)];
+}
+const conjugate = (q) => ({ x: -q.x, y: -q.y, z: -q.z, w: q.w });
+const sub3 = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+const vec = (t) => [t.x, t.y, t.z];
+
+// Where the eye looks on the surface (0..1, origin bottom-left): the world point's pixel, or, when
+// it is behind or outside the image, the image's edge towards it.
+function lookAt(ctx, point) {
+  const wb = ctx.worldFromBody, bc = ctx.bodyFromCamera, k = ctx.calibration;
+  const inBody = rotate(conjugate(wb.rotation), sub3(point, vec(wb.translation)));
+  const c = rotate(conjugate(bc.rotation), sub3(inBody, vec(bc.translation)));
+  const [fx, , cx, , fy, cy] = k.K;
+  const W = k.width, H = k.height;
+  let u, v;
+  if (c[2] > 0.05) {
+    u = fx * (c[0] / c[2]) + cx;
+    v = fy * (c[1] / c[2]) + cy;
+  } else {  // behind: the side edge towards it
+    u = c[0] >= 0 ? W : 0;
+    v = H / 2;
+  }
+  const du = u - W / 2, dv = v - H / 2;
+  const s = Math.min(1, (W / 2 - 1) / Math.max(Math.abs(du), 1e-9), (H / 2 - 1) / Math.max(Math.abs(dv), 1e-9));
+  return { x: (W / 2 + du * s) / W, y: 1 - (H / 2 + dv * s) / H };
+}
+
+async function checkFliesTheRacingCourse(ctx) {
+  const since = now();
+  for (const command of ["reset", "start"]) {
+    const answer = await callService(ctx.pilot, command);
+    assert(answer.ok, `${command}: ${json(answer)}`);
+  }
+  const start = await until(() => ctx.metrics && ctx.next && ctx.states.find((s) => s.at > since && s.run_state === "running"),
+                            5000, "the new flight to run");
+  const eye = setInterval(() => {
+    if (ctx.next && ctx.worldFromBody && ctx.bodyFromCamera && ctx.calibration) ctx.capture.look = lookAt(ctx, ctx.next.center);
+  }, 1000 / 60);
+  try {
+    const end = await until(() => ctx.events.find((e) => e.at > since && e.kind === "flight"), 110_000,
+                            () => `the flight's end (metrics ${json(ctx.metrics)}, next ${json(ctx.next)})`);
+    const status = await callService(ctx.pilot, "status");
+    assert(status.end === "finished", `the flight ended "${status.end}" (${json(end.message)}), not finished`);
+    assert(status.passed === status.total, `${status.passed} of ${status.total} course elements passed`);
+    assert(status.collisions === 0, `${status.collisions} contact(s)`);
+    return `racing flown by the eye alone: ${status.passed}/${status.total} rings, finished in ` +
+           `${status.t.toFixed(1)} s of flight (${((now() - start.at) / 1000).toFixed(1)} s), no contact`;
+  } finally {
+    clearInterval(eye);
+  }
+}
+
+const CHECKS = [
+  ["clock offset", checkConnectedWithTheClockOffset],
+  ["mouse refused", checkMouseGazeRefused],
+  ["flies where the eye looks", checkFliesWhereTheEyeLooks],
+  ["bad messages", checkBadMessagesAreDropped],
+  ["stop -> hover", checkStopBrakesIntoAHover],
+  ["restart -> resume", checkRestartResumes],
+  ["the racing course", checkFliesTheRacingCourse],
+];
+
+async function main() {
+  const binary = process.argv[2];
+  if (!binary) {
+    console.error("usage: node flight.mjs /path/to/gpa-server");
+    process.exit(2);
+  }
+  const ctx = {};
+  ctx.capture = await startCapture({ clockOffset: CLOCK_OFFSET });
+  ctx.remotePort = ctx.capture.remotePort;
+  let server;
+  try {
+    server = startServer(binary, ["--gaze", `pupil:tcp://127.0.0.1:${ctx.remotePort}?surface=fpv`]);
+  } catch (e) {
+    console.error(`FAIL setup: cannot run gpa-server at ${json(binary)}: ${e.message}`);
+    process.exit(1);
+  }
+  const deadline = setTimeout(async () => {
+    console.error(`FAIL overall timeout: the checks took more than ${OVERALL_TIMEOUT_MS / 1000} s`);
+    printServerLog(server);
+    await stopServer(server, 3000);
+    process.exit(1);
+  }, OVERALL_TIMEOUT_MS);
+  let passed = 0;
+  let failure = null;
+  let current = "startup";
+  let releaseThrottle = () => {};
+  try {
+    ctx.port = await waitForListening(server);
+    for (const [name, check] of CHECKS) {
+      current = name;
+      if (name === "flies where the eye looks") releaseThrottle = holdThrottle(ctx, THROTTLE);
+      const summary = await Promise.race([check(ctx), server.died]);
+      if (ctx.pilot) assertHealthy(ctx.pilot);
+      ++passed;
+      console.log(`ok   ${summary}`);
+    }
+  } catch (e) {
+    failure = e;
+    console.error(`FAIL ${current}: ${e instanceof CheckFailed ? e.message : e.stack}`);
+  }
+  releaseThrottle();
+  clearTimeout(deadline);
+  ctx.pilot?.client.close();
+  await ctx.capture.close();
+  const exit = await stopServer(server);
+  rmSync(server.webRoot, { recursive: true, force: true });
+  const cleanStop = exit.code === 0 && exit.signal === null;
+  if (!cleanStop) console.error(`FAIL server stop: SIGTERM -> ${describeExit(exit)}, expected exit code 0`);
+  if (failure || !cleanStop) printServerLog(server);
+  const failed = CHECKS.length + 1 - passed - (cleanStop ? 1 : 0);
+  console.log(`pupil flight: ${passed + (cleanStop ? 1 : 0)} passed, ${failed} failed`);
+  process.exit(failed === 0 ? 0 : 1);
+}
+
+await main();
