@@ -3,6 +3,10 @@
 # tests/browser, which tests/run does) against gpa-server, serving web/ (its libraries: npm ci
 # --prefix web). Serial: it flies in real time, and a loaded machine would change the flight.
 find_program(NODE node REQUIRED)
+# AprilTag's detector over a screenshot (the surface markers' test).
+add_executable(gpa-find-tags find_tags.cpp)
+target_link_libraries(gpa-find-tags PRIVATE apriltag::apriltag opencv_core opencv_imgcodecs)
+target_include_directories(gpa-find-tags SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_test(NAME browser_console COMMAND ${NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/console.test.mjs)
 set_tests_properties(browser_console PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 900
-  ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")
+  ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_FIND_TAGS=$<TARGET_FILE:gpa-find-tags>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")

@@ -1,13 +1,15 @@
 // The console in a real browser (label browser): Debian's Chromium, driven by playwright-core,
 // against gpa-server on an ephemeral loopback port. The tests run in order on one server and
-// one browser, as a person would use them: open the console as a new user, fly as the pilot
+// one browser, as a person would use them: open the console as a new user, show the eye tracker's
+// surface markers (found in a screenshot by AprilTag's detector, gpa-find-tags), fly as the pilot
 // (keyboard throttle, mouse gaze), look at the 3D view (and its floor toggle), then run a
 // volunteer's training program (a practice run and a recorded trial of racing) and read its
 // result in the table; last, stop a console with its dispose(). Screenshots go to $GPA_ARTIFACTS.
 
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
-import { startServer, launchBrowser, openPage, until, shot, lookAtNextElement, artifacts } from "./harness.mjs";
+import { execFileSync } from "node:child_process";
+import { startServer, launchBrowser, openPage, until, shot, lookAtNextElement, artifacts, required } from "./harness.mjs";
 
 let server, browser;
 const pages = [];
@@ -60,6 +62,39 @@ test("opened as a new user: no page error, nothing off the machine, the FPV and 
   noErrors(watch, "the observer's page");
   assert.ok(watch.requests.some((u) => u.includes("node_modules/three/")), "three.js is served by gpa-server");
   assert.ok(watch.requests.some((u) => u.includes("node_modules/uplot/")), "uPlot is served by gpa-server");
+});
+
+test("the surface markers: AprilTag's detector finds tags 0-3 at the video's corners", async () => {
+  const { page } = pages[0];
+  await page.check('[data-layer="markers"]');
+  await until("the four markers drawn", () => page.evaluate(() => window.gpaConsole.fpv.markerBoxes.length === 4), 5000);
+  const boxes = await page.evaluate(() => window.gpaConsole.fpv.markerBoxes);
+  const file = `${artifacts}/01b-fpv-markers.png`;
+  await page.locator("#fpv").screenshot({ path: file });
+  // Screenshot pixels per canvas pixel (the canvas is scaled to its panel; device scale 1).
+  const scale = await page.$eval("#fpv", (c) => c.getBoundingClientRect().width / c.width);
+  const found = execFileSync(required("GPA_FIND_TAGS"), [file], { encoding: "utf8" })
+    .split("\n").filter(Boolean).map((line) => JSON.parse(line));
+  assert.deepEqual(found.map((t) => t.id).sort(), [0, 1, 2, 3], `the detector found ${JSON.stringify(found)}`);
+  const { width, height } = await page.$eval("#fpv", (c) => ({ width: c.width, height: c.height }));
+  const expectedCorner = [[0, 0], [width, 0], [width, height], [0, height]];
+  for (const tag of found) {
+    assert.equal(tag.hamming, 0, `tag ${tag.id} read without bit errors`);
+    const box = boxes.find((b) => b.id === tag.id);
+    const module = box.side / 12;
+    // The detector's quad is the black border: two modules inside the marker's square.
+    const xs = tag.corners.map((c) => c[0] / scale), ys = tag.corners.map((c) => c[1] / scale);
+    const tol = 1.5 / scale + 1;
+    assert.ok(Math.abs(Math.min(...xs) - (box.x + 2 * module)) < tol && Math.abs(Math.max(...xs) - (box.x + 10 * module)) < tol &&
+              Math.abs(Math.min(...ys) - (box.y + 2 * module)) < tol && Math.abs(Math.max(...ys) - (box.y + 10 * module)) < tol,
+              `tag ${tag.id}: the border's corners ${JSON.stringify(tag.corners)} (screenshot px) against the box ${JSON.stringify(box)}`);
+    // ... and it sits in its corner of the video.
+    const [cx, cy] = expectedCorner[tag.id];
+    assert.ok(Math.abs(box.x + box.side / 2 - cx) <= box.side / 2 + 1 && Math.abs(box.y + box.side / 2 - cy) <= box.side / 2 + 1,
+              `tag ${tag.id} is in its corner (${cx}, ${cy}): ${JSON.stringify(box)}`);
+  }
+  await page.uncheck('[data-layer="markers"]');
+  await until("the markers gone", () => page.evaluate(() => window.gpaConsole.fpv.markerBoxes.length === 0), 5000);
 });
 
 let pilot;  // the pilot's page, used by the tests below

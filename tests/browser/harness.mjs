@@ -13,7 +13,7 @@ export const CHROMIUM = process.env.GPA_CHROMIUM ?? "/usr/bin/chromium";
 export const CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
   "--disable-background-networking", "--disable-component-update", "--disable-sync"];
 
-function required(name) {
+export function required(name) {
   const v = process.env[name];
   if (!v) throw new Error(`${name} is not set (ctest sets it: see tests/browser/CMakeLists.txt)`);
   return v;

@@ -53,7 +53,7 @@ export function initialState(token) {
     nextElement: null,         // the course element to take next: {id, center}
     events: [],                // the event log, newest first: {id, text, level}
     holdLook: true,            // the mouse gaze holds its look while the drone turns
-    fpvLayers: { gaze: true, topology: true, trajectory: true, next: true },
+    fpvLayers: { gaze: true, topology: true, trajectory: true, next: true, markers: false },
     cameraMode: "orbit",       // the 3D view's camera: "orbit" or "chase"
     showFloor: false,          // the 3D view draws the map's floor voxels
   };

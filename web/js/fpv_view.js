@@ -1,8 +1,11 @@
 // The FPV panel: the newest JPEG frame (foxglove.CompressedImage) on a canvas, the server's
 // foxglove.ImageAnnotations over it (raw gaze, fixation ring with its state and confidence,
 // topology waypoints, local target, planned trajectory), and the console's own layer: the next
-// course element projected from the scene (CameraCalibration + /tf), and the pilot's mouse gaze
-// while it is pressed. Frames are drawn once per animation frame, newest first: a frame decoded
+// course element projected from the scene (CameraCalibration + /tf), the pilot's mouse gaze
+// while it is pressed, and, when asked, the surface markers: the AprilTags 0, 1, 2, 3 (tag36h11,
+// served by gpa-server at /surface/marker.svg) in the image's top-left, top-right, bottom-right
+// and bottom-left corners, a sixth of the image's height each, so that an eye tracker's surface
+// tracker finds the video. Frames are drawn once per animation frame, newest first: a frame decoded
 // after a newer one is dropped and counted.
 //
 // Its root is the FPV panel: the canvas, the layer toggles (data-layer) and the observer's hint.
@@ -54,7 +57,8 @@ export class FpvView {
     this.bodyFromCamera = null; // from /tf (body -> fpv)
     this.nextElement = null;    // {id, center: {x,y,z}} from /scene's course metadata
     this.pointer = null;        // {x, y} canvas pixels of the pilot's mouse gaze, while pressed
-    this.layers = { gaze: true, topology: true, trajectory: true, next: true };
+    this.layers = { gaze: true, topology: true, trajectory: true, next: true, markers: false };
+    this.markerImages = null;   // the four markers' images, loaded when first shown
     this.frames = 0;            // frames shown
     this.dropped = 0;           // frames replaced by a newer one before they were decoded
     this.received = 0;
@@ -165,6 +169,7 @@ export class FpvView {
     }
     if (this.annotations) this.drawAnnotations(this.annotations);
     this.drawNext();
+    this.drawMarkers();
     if (this.pointer) {
       ctx.strokeStyle = "rgba(255, 255, 255, 0.9)";
       ctx.lineWidth = 1.5;
@@ -266,6 +271,32 @@ export class FpvView {
       ctx.closePath();
       ctx.fill();
     }
+  }
+
+  // The surface markers (when the layer shows) at the image's corners, over everything else; the
+  // canvas pixels of each marker's square are kept in markerBoxes (for the tests).
+  drawMarkers() {
+    this.markerBoxes = [];
+    if (!this.layers.markers) return;
+    if (!this.markerImages) {
+      this.markerImages = [0, 1, 2, 3].map((id) => {
+        const image = new Image();
+        image.onload = () => { this.dirty = true; };
+        image.src = `/surface/marker.svg?id=${id}`;
+        return image;
+      });
+    }
+    const { width, height } = this.canvas;
+    const side = Math.round(height / 6 / 12) * 12;  // whole pixels a module (12 modules a side)
+    const corners = [[0, 0], [width - side, 0], [width - side, height - side], [0, height - side]];
+    this.ctx.imageSmoothingEnabled = false;
+    this.markerImages.forEach((image, id) => {
+      if (!image.complete || image.naturalWidth === 0) return;
+      const [x, y] = corners[id];
+      this.ctx.drawImage(image, x, y, side, side);
+      this.markerBoxes.push({ id, x, y, side });
+    });
+    this.ctx.imageSmoothingEnabled = true;
   }
 
   // The world direction (unit) of the ray through canvas pixel (x, y), or null without the camera.
