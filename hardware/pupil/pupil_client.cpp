@@ -48,8 +48,7 @@ std::string surfaceOf(std::string_view query, std::string_view spec) {
 }  // namespace
 
 double steadyNow() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 std::string PupilEndpoint::remote() const {
@@ -84,8 +83,10 @@ PupilEndpoint parsePupilEndpoint(std::string_view spec) {
     if (close == std::string_view::npos) fail("unclosed [ in the host");
     e.host = std::string(rest.substr(1, close - 1));
     rest = rest.substr(close + 1);
-    if (rest.starts_with(':')) port = rest.substr(1);
-    else if (!rest.empty()) fail("expected :PORT after the host");
+    if (rest.starts_with(':'))
+      port = rest.substr(1);
+    else if (!rest.empty())
+      fail("expected :PORT after the host");
   } else {
     const std::size_t colon = rest.rfind(':');
     e.host = std::string(rest.substr(0, colon));
@@ -229,7 +230,8 @@ struct PupilClient::Impl {
                       told_lost);
     clock.clear();
     for (int i = 0; i < config.clock_rounds; ++i)
-      if (!clockRound(req)) return markLost("Pupil Remote at " + remote + " did not tell its time", told_lost);
+      if (!clockRound(req))
+        return markLost("Pupil Remote at " + remote + " did not tell its time", told_lost);
 
     PupilEndpoint data = config.endpoint;
     data.port = port;
@@ -265,8 +267,7 @@ struct PupilClient::Impl {
       const double now = steadyNow();
       for (int n = 0; n < 1000 && (item.revents & ZMQ_POLLIN); ++n) {
         parts.clear();
-        if (!zmq::recv_multipart(sub, std::back_inserter(parts), zmq::recv_flags::dontwait))
-          break;
+        if (!zmq::recv_multipart(sub, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
         samples.clear();
         long off = 0;
         try {
@@ -331,8 +332,7 @@ struct PupilClient::Impl {
   }
 };
 
-PupilClient::PupilClient(PupilClientConfig config, SampleHandler on_samples,
-                         EventHandler on_event)
+PupilClient::PupilClient(PupilClientConfig config, SampleHandler on_samples, EventHandler on_event)
     : impl_(std::make_unique<Impl>()) {
   if (const std::string e = validate(config); !e.empty())
     throw std::invalid_argument("pupil client: " + e);

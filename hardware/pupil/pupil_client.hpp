@@ -24,9 +24,9 @@
 namespace gpa::pupil {
 
 struct PupilEndpoint {
-  std::string host;     // as given: a name or an address
-  int port = 50020;     // Pupil Remote's
-  std::string surface;  // "": head-fixed, the world camera's gaze (topic gaze.)
+  std::string host;                  // as given: a name or an address
+  int port = 50020;                  // Pupil Remote's
+  std::string surface;               // "": head-fixed, the world camera's gaze (topic gaze.)
   std::string remote() const;        // "tcp://host:port"
   std::string subscription() const;  // "surfaces.<surface>" or "gaze."
   std::string spec() const;          // as parsePupilEndpoint reads it

@@ -50,8 +50,9 @@ std::vector<PupilGaze> decodeGaze(std::string_view topic, std::span<const std::u
       const std::string name(subscription.substr(std::string_view("surfaces.").size()));
       if (root["name"].string(256) != name)
         root["name"].fail("expected the surface \"" + name + "\", got " + root["name"].shown());
-      root["gaze_on_surfaces"].each([&](const fields::Field& d) { out.push_back(readDatum(d, true)); },
-                                    0, kMaxGazePerMessage);
+      root["gaze_on_surfaces"].each(
+          [&](const fields::Field& d) { out.push_back(readDatum(d, true)); }, 0,
+          kMaxGazePerMessage);
     } else {
       out.push_back(readDatum(root, false));
     }

@@ -9,7 +9,8 @@
 //
 // Timestamps are Pupil time (s). The payload is read through nlohmann-json's MessagePack reader
 // and the project's FieldReader, so that every error names the field's path in the vocabulary of
-// every other parser here ("surfaces.fpv: gaze_on_surfaces[2].confidence: 1.5 is outside 0.0..1.0").
+// every other parser here ("surfaces.fpv: gaze_on_surfaces[2].confidence: 1.5 is outside
+// 0.0..1.0").
 #pragma once
 
 #include <cstddef>
@@ -23,10 +24,11 @@
 namespace gpa::pupil {
 
 struct PupilGaze {
-  double x = 0.0, y = 0.0;   // norm_pos: 0..1 on the surface (or the world image), origin bottom-left
-  double confidence = 0.0;   // 0..1
-  double timestamp = 0.0;    // Pupil time, s
-  bool on_surface = true;    // surfaces: on_surf (the look falls within the surface); gaze: true
+  double x = 0.0,
+         y = 0.0;  // norm_pos: 0..1 on the surface (or the world image), origin bottom-left
+  double confidence = 0.0;  // 0..1
+  double timestamp = 0.0;   // Pupil time, s
+  bool on_surface = true;   // surfaces: on_surf (the look falls within the surface); gaze: true
 };
 
 // A message that is not the gaze the subscription asked for (std::invalid_argument): what() names

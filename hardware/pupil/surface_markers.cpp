@@ -18,7 +18,7 @@ MarkerImage tag36h11Marker(int id, int quiet) {
     throw std::invalid_argument("marker quiet zone: " + std::to_string(quiet) +
                                 " is outside 0..16 modules");
   const std::unique_ptr<apriltag_family_t, void (*)(apriltag_family_t*)> family(tag36h11_create(),
-                                                                                 tag36h11_destroy);
+                                                                                tag36h11_destroy);
   const apriltag_family_t& f = *family;
   // The family's layout (as AprilTag draws its tags): total_width modules a side, the black
   // border a ring of width_at_border modules inside one white module, the code's bits (the

@@ -152,8 +152,14 @@ test("mouse gaze moves the overlay and the plan", async () => {
         const seen = await annotations(null);
         return seen.ring && seen.target ? seen : null;
       }, 10000, 20);
+      // The HUD's gaze reading: the console's 60 Hz stream as the server counts it.
+      const reading = await until("the HUD's gaze reading", async () => {
+        const text = await page.$eval("#gaze", (e) => e.textContent);
+        const m = text.match(/^(\d+) Hz · conf 1\.00 · age \d+ ms · (fixating|shifting)$/);
+        return m && Number(m[1]) >= 30 && Number(m[1]) <= 70 ? text : null;
+      }, 5000, 100);
       await shot(page, name);
-      return { ring, target };
+      return { ring, target, reading };
     } finally {
       await page.keyboard.press(" ");
       await page.mouse.up();
@@ -162,6 +168,7 @@ test("mouse gaze moves the overlay and the plan", async () => {
   const left = await lookAt(0.3, 0.5, "03-gaze-left");
   await until("the drone to stop", async () => (await hudNumber(page, "speed")) < 0.2, 20000);
   const right = await lookAt(0.7, 0.5, "04-gaze-right");
+  console.log(`the HUD's gaze while looking: ${left.reading}; ${right.reading}`);
   assert.ok(Math.abs(left.ring.x - 0.3 * 640) < 40, `the fixation ring follows the mouse on the left (${left.ring.x.toFixed(0)} px)`);
   assert.ok(Math.abs(right.ring.x - 0.7 * 640) < 40, `and on the right (${right.ring.x.toFixed(0)} px)`);
   assert.ok(left.target.x < 320 && right.target.x > 320 && right.target.x - left.target.x > 100,

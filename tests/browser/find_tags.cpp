@@ -28,9 +28,11 @@ int main(int argc, char** argv) {
   for (int i = 0; i < zarray_size(found); ++i) {
     apriltag_detection_t* d = nullptr;
     zarray_get(found, i, &d);
-    std::printf("{\"id\":%d,\"hamming\":%d,\"corners\":[[%.2f,%.2f],[%.2f,%.2f],[%.2f,%.2f],[%.2f,%.2f]]}\n",
-                d->id, d->hamming, d->p[0][0], d->p[0][1], d->p[1][0], d->p[1][1], d->p[2][0],
-                d->p[2][1], d->p[3][0], d->p[3][1]);
+    std::printf(
+        "{\"id\":%d,\"hamming\":%d,\"corners\":[[%.2f,%.2f],[%.2f,%.2f],[%.2f,%.2f],[%.2f,%.2f]]}"
+        "\n",
+        d->id, d->hamming, d->p[0][0], d->p[0][1], d->p[1][0], d->p[1][1], d->p[2][0], d->p[2][1],
+        d->p[3][0], d->p[3][1]);
   }
   apriltag_detections_destroy(found);
   apriltag_detector_destroy(detector);

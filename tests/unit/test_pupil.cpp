@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -35,12 +35,9 @@ const double kNaN = std::numeric_limits<double>::quiet_NaN();
 std::vector<std::uint8_t> pack(const json& j) { return json::to_msgpack(j); }
 
 json gazeOnSurface(double x, double y, double confidence, double t, bool on = true) {
-  return {{"topic", "gaze.3d.01._on_surface"},
-          {"norm_pos", {x, y}},
-          {"confidence", confidence},
-          {"on_surf", on},
-          {"base_data", {"gaze.3d.01.", t}},
-          {"timestamp", t}};
+  return {{"topic", "gaze.3d.01._on_surface"}, {"norm_pos", {x, y}},
+          {"confidence", confidence},          {"on_surf", on},
+          {"base_data", {"gaze.3d.01.", t}},   {"timestamp", t}};
 }
 
 json surfaceEvent(json gaze, const std::string& name = "fpv") {
@@ -76,12 +73,15 @@ TEST(PupilMessages, ASurfaceEventGivesItsGazeInOrder) {
   EXPECT_DOUBLE_EQ(g[1].x, 1.2);  // off the surface: kept, flagged
   EXPECT_FALSE(g[1].on_surface);
   // A world frame without gaze is an empty batch, not an error.
-  EXPECT_TRUE(decodeGaze("surfaces.fpv", pack(surfaceEvent(json::array())), "surfaces.fpv").empty());
+  EXPECT_TRUE(
+      decodeGaze("surfaces.fpv", pack(surfaceEvent(json::array())), "surfaces.fpv").empty());
 }
 
 TEST(PupilMessages, AGazeDatumOfTheWorldCamera) {
-  const json datum = {{"topic", "gaze.3d.01."},   {"norm_pos", {0.5, 0.4}},
-                      {"confidence", 0.8},        {"timestamp", 12.5},
+  const json datum = {{"topic", "gaze.3d.01."},
+                      {"norm_pos", {0.5, 0.4}},
+                      {"confidence", 0.8},
+                      {"timestamp", 12.5},
                       {"gaze_point_3d", {1, 2, 3}}};
   const std::vector<PupilGaze> g = decodeGaze("gaze.3d.01.", pack(datum), "gaze.");
   ASSERT_EQ(g.size(), 1u);
@@ -141,7 +141,8 @@ TEST(PupilMessages, EveryBadMessageIsNamed) {
       {"on_surf not a boolean", T, pack(on_surf_text),
        "gaze_on_surfaces[0].on_surf: expected true or false, got \"yes\""},
       {"three coordinates", T, pack(three), "gaze_on_surfaces[0].norm_pos: expected an array of 2"},
-      {"too many gaze data", T, pack(many), "gaze_on_surfaces: 1001 entries, over the limit of 1000"},
+      {"too many gaze data", T, pack(many),
+       "gaze_on_surfaces: 1001 entries, over the limit of 1000"},
       {"a surface's name that only begins alike", "surfaces.fpv2", pack(surfaceEvent({})),
        "surfaces.fpv2: not the subscribed topic (surfaces.fpv)"},
       {"a wrong topic", "pupil.0.3d", pack(surfaceEvent({})),

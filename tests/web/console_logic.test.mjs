@@ -33,6 +33,11 @@ test("bannerState: link lost, stale data while running, no data yet, or hidden",
   assert.deepEqual(bannerState({ open: true, vehicle: running, ageMs: STALE_MS }), { text: "", alert: false }, "at the limit: not yet stale");
   assert.deepEqual(bannerState({ open: true, vehicle: { run_state: "paused" }, ageMs: 9000 }), { text: "", alert: false }, "a paused flight sends no state");
   assert.deepEqual(bannerState({ open: true, vehicle: null, ageMs: Infinity }), { text: "NO DATA: connected, waiting for the vehicle's state", alert: true });
+  const lost = { connected: false, endpoint: "pupil:tcp://127.0.0.1:50020?surface=fpv" };
+  assert.deepEqual(bannerState({ open: true, vehicle: running, ageMs: 0, eyeTracker: lost }),
+    { text: "EYE TRACKER LOST: pupil:tcp://127.0.0.1:50020?surface=fpv does not answer; the drone hovers until gaze returns", alert: true });
+  assert.equal(bannerState({ open: false, vehicle: running, ageMs: 0, eyeTracker: lost }).text, "LINK LOST: reconnecting…", "the link first");
+  assert.deepEqual(bannerState({ open: true, vehicle: running, ageMs: 0, eyeTracker: { ...lost, connected: true } }), { text: "", alert: false });
   assert.equal(STALE_MS, 500);
 });
 
@@ -121,8 +126,12 @@ test("hudFields: only the readings of the changed keys, formatted as the HUD sho
     speed: "1.23 m/s", desired: "2.00 m/s", "throttle-now": "0.50", mode: "hover (no gaze)", intent: "rc, J_vis off",
   });
   assert.deepEqual(hudFields(s, all("metrics", "planStats"), 0), {
-    replans: "10.0 Hz", course: "3 / 10 passed", contacts: "1", solve: "4.8 ms (planned)",
+    replans: "10.0 Hz", course: "3 / 10 passed", contacts: "1", solve: "4.8 ms (planned)", gaze: "–",
   });
+  const gaze = { ...s.metrics, gaze_rate: 119.6, gaze_confidence: 0.946, gaze_age_ms: 19.4, gaze_state: "fixating" };
+  assert.equal(hudFields({ ...s, metrics: gaze }, all("metrics"), 0).gaze, "120 Hz · conf 0.95 · age 19 ms · fixating");
+  assert.equal(hudFields({ ...s, metrics: { ...gaze, gaze_rate: 0, gaze_confidence: null, gaze_age_ms: null, gaze_state: "lost" } },
+    all("metrics"), 0).gaze, "0 Hz · lost", "no samples: no confidence, no age");
   assert.deepEqual(hudFields(s, all("frameStampNs", "rttMs", "videoFps"), 1042), { age: "42 ms", rtt: "–", fps: "29 fps, 2 dropped" });
   assert.deepEqual(hudFields({ ...s, rttMs: 17 }, all("rttMs"), 0), { rtt: "17 ms" });
   assert.deepEqual(hudFields(s, all("frameStampNs"), 900), { age: "0 ms" }, "a clock behind the capture: never negative");
@@ -139,6 +148,10 @@ test("statusFields: the role, the gaze source, the recording light and the scena
   assert.deepEqual(statusFields({ status: { gaze_source: "tobii" } }, all("status"))["gaze-source"],
     { text: "gaze: tobii (eye tracker)", className: "badge hardware" });
   assert.deepEqual(statusFields({ status: { gaze_source: "mouse" } }, all("status"))["gaze-source"], { text: "gaze: mouse", className: "badge" });
+  assert.deepEqual(statusFields({ status: { gaze_source: "pupil", gaze: { connected: true } } }, all("status"))["gaze-source"],
+    { text: "gaze: pupil (eye tracker, connected)", className: "badge hardware" });
+  assert.deepEqual(statusFields({ status: { gaze_source: "pupil", gaze: { connected: false } } }, all("status"))["gaze-source"],
+    { text: "gaze: pupil (eye tracker, lost)", className: "badge hardware lost" });
   assert.deepEqual(statusFields({ training: { running: true, phase: "trial" } }, all("training")).recording, { hidden: false });
   assert.deepEqual(statusFields({ training: { running: true, phase: "practice" } }, all("training")).recording, { hidden: true });
   assert.deepEqual(statusFields({ training: null }, all("training")).recording, { hidden: true });

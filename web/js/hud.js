@@ -8,6 +8,17 @@ export function frameAgeMs(stampNs, clockOffsetMs, nowMs) {
   return nowMs - clockOffsetMs - Number(stampNs / 1000000n);
 }
 
+// The gaze's readings from /session/metrics: samples a second, their mean confidence, the
+// replans' median gaze age and the fixation filter's state ("–" in an rc flight).
+export function gazeReading(m) {
+  if (typeof m.gaze_rate !== "number") return "–";
+  const parts = [`${m.gaze_rate.toFixed(0)} Hz`];
+  if (typeof m.gaze_confidence === "number") parts.push(`conf ${m.gaze_confidence.toFixed(2)}`);
+  if (typeof m.gaze_age_ms === "number") parts.push(`age ${m.gaze_age_ms.toFixed(0)} ms`);
+  if (m.gaze_state) parts.push(m.gaze_state);
+  return parts.join(" · ");
+}
+
 // The HUD's readings (element id -> text) that depend on the changed keys of the state.
 export function hudFields(s, changed, nowMs) {
   const out = {};
@@ -23,6 +34,7 @@ export function hudFields(s, changed, nowMs) {
     out.replans = `${s.metrics.replan_rate.toFixed(1)} Hz`;
     out.course = `${s.metrics.passed} / ${s.metrics.total} passed`;
     out.contacts = String(s.metrics.collisions);
+    out.gaze = gazeReading(s.metrics);
   }
   if (changed.has("planStats") && s.planStats) {
     const p = s.planStats;
@@ -72,8 +84,13 @@ export function statusFields(s, changed) {
   }
   if (changed.has("status") && s.status) {
     const src = s.status.gaze_source ?? "none";
+    const tracker = s.status.gaze;  // the server's eye tracker, when it is the gaze source
     const hardware = src !== "none" && src !== "mouse";
-    out["gaze-source"] = { text: `gaze: ${src}${hardware ? " (eye tracker)" : ""}`, className: "badge" + (hardware ? " hardware" : "") };
+    const state = tracker ? (tracker.connected ? ", connected" : ", lost") : "";
+    out["gaze-source"] = {
+      text: `gaze: ${src}${hardware ? ` (eye tracker${state})` : ""}`,
+      className: "badge" + (hardware ? " hardware" : "") + (tracker && !tracker.connected ? " lost" : ""),
+    };
   }
   if (changed.has("training")) out.recording = { hidden: !(s.training?.running && s.training.phase === "trial") };
   if (changed.has("vehicle") && s.vehicle) {

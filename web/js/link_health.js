@@ -16,11 +16,15 @@ export function clockOffsetMs(t0, t1, serverTimeNs) {
 }
 
 // The banner's text ("" when hidden) and whether it is the alert style. open: the link is up;
-// vehicle: the newest vehicle state (null before the first); ageMs: since it arrived.
-export function bannerState({ open, vehicle, ageMs, staleMs = STALE_MS }) {
+// vehicle: the newest vehicle state (null before the first); ageMs: since it arrived; eyeTracker:
+// the status service's gaze (the server's eye tracker, when it is the gaze source).
+export function bannerState({ open, vehicle, ageMs, staleMs = STALE_MS, eyeTracker = null }) {
   if (!open) return { text: "LINK LOST: reconnecting…", alert: true };
   if (vehicle !== null && ageMs > staleMs && vehicle.run_state === "running") {
     return { text: `STALE DATA: no vehicle state for ${(ageMs / 1000).toFixed(1)} s`, alert: true };
+  }
+  if (eyeTracker && !eyeTracker.connected) {
+    return { text: `EYE TRACKER LOST: ${eyeTracker.endpoint} does not answer; the drone hovers until gaze returns`, alert: true };
   }
   if (vehicle === null && ageMs > staleMs) return { text: "NO DATA: connected, waiting for the vehicle's state", alert: true };
   return { text: "", alert: false };
@@ -81,7 +85,8 @@ export class LinkMonitor {
   check() {
     const now = this.now();
     const s = this.store.get();
-    const banner = bannerState({ open: this.client().open, vehicle: s.vehicle, ageMs: now - s.lastStateWall });
+    const banner = bannerState({ open: this.client().open, vehicle: s.vehicle, ageMs: now - s.lastStateWall,
+                                 eyeTracker: s.status?.gaze ?? null });
     this.store.set({ bannerText: banner.text, bannerAlert: banner.alert, videoFps: this.frames.count(now), videoDropped: this.dropped() });
   }
 

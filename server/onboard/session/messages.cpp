@@ -251,7 +251,11 @@ ChannelSchema sessionMetricsSchema() {
             {"replan_rate", {{"type", "number"}}},
             {"mean_solve_ms", {{"type", "number"}}},
             {"overruns", {{"type", "integer"}}},
-            {"video_frames", {{"type", "integer"}}}};
+            {"video_frames", {{"type", "integer"}}},
+            {"gaze_rate", {{"type", {"number", "null"}}}},
+            {"gaze_confidence", {{"type", {"number", "null"}}}},
+            {"gaze_age_ms", {{"type", {"number", "null"}}}},
+            {"gaze_state", {{"type", {"string", "null"}}}}};
   return objectSchema("gpa.SessionMetrics",
                       "The flight's metrics so far (ground truth of the simulator)", std::move(p));
 }
@@ -585,7 +589,11 @@ std::string sessionMetricsJson(const SessionMetricsMessage& m) {
               {"replan_rate", m.replan_rate},
               {"mean_solve_ms", m.mean_solve_ms},
               {"overruns", m.overruns},
-              {"video_frames", m.video_frames}}
+              {"video_frames", m.video_frames},
+              {"gaze_rate", optional(m.gaze_rate)},
+              {"gaze_confidence", optional(m.gaze_confidence)},
+              {"gaze_age_ms", optional(m.gaze_age_ms)},
+              {"gaze_state", m.gaze_state.empty() ? json(nullptr) : json(m.gaze_state)}}
       .dump();
 }
 

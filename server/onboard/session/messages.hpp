@@ -125,6 +125,11 @@ struct SessionMetricsMessage {
   double replan_rate = 0.0;    // Hz over the last 5 s
   double mean_solve_ms = 0.0;  // ESDF + intent + optimisation, last 5 s
   long overruns = 0, video_frames = 0;
+  // The gaze (a gaze flight; none in an rc flight): samples a second and their mean confidence over
+  // the last second, the median age of the replans' gaze over the last 5 s (ms), the filter's
+  // state.
+  std::optional<double> gaze_rate, gaze_confidence, gaze_age_ms;
+  std::string gaze_state;  // fixating, shifting, lost; "" in an rc flight
 };
 std::string sessionMetricsJson(const SessionMetricsMessage& m);
 

@@ -17,6 +17,23 @@ void PilotInputs::pushGaze(double u, double v, double confidence, double now) {
     gaze_.pop_front();  // bounded: about 4 s of a 120 Hz tracker between polls
   gaze_.push_back(s);
   last_gaze_ = s;
+  recent_.emplace_back(s.t, s.confidence);
+  while (recent_.size() > 1024 || recent_.front().first < s.t - 1.0) recent_.pop_front();
+}
+
+PilotInputs::GazeActivity PilotInputs::activity(double now) const {
+  std::lock_guard lock(mutex_);
+  GazeActivity a;
+  int n = 0;
+  double confidence = 0.0;
+  for (const auto& [t, c] : recent_) {
+    if (t <= now - 1.0 || t > now) continue;
+    ++n;
+    confidence += c;
+  }
+  a.rate_hz = n;
+  if (n > 0) a.confidence = confidence / n;
+  return a;
 }
 
 void PilotInputs::pushThrottle(double value, double now) {

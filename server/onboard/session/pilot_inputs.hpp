@@ -8,6 +8,7 @@
 #include <deque>
 #include <mutex>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "hardware/link/sensors.hpp"
@@ -30,6 +31,14 @@ class PilotInputs final : public link::GazeSource {
   std::optional<link::ThrottleSample> pollThrottle();         // the newest, once
   std::optional<intent::GazeSample> lastGaze() const;         // the newest ever pushed
 
+  // The gaze pushed with capture times in (now - 1 s, now]: samples a second and their mean
+  // confidence (none without samples), for the console's gaze readings.
+  struct GazeActivity {
+    double rate_hz = 0.0;
+    std::optional<double> confidence;
+  };
+  GazeActivity activity(double now) const;
+
  private:
   int width_, height_;
   mutable std::mutex mutex_;
@@ -37,6 +46,7 @@ class PilotInputs final : public link::GazeSource {
   std::optional<link::ThrottleSample> throttle_;
   std::optional<intent::RcSticks> sticks_;
   std::optional<intent::GazeSample> last_gaze_;
+  std::deque<std::pair<double, double>> recent_;  // (capture time, confidence), the last second
 };
 
 class PilotThrottle final : public link::ThrottleSource {

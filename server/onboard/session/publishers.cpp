@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <utility>
+#include <vector>
 
 #include "server/onboard/session/messages.hpp"
 
@@ -189,6 +190,19 @@ void Publishers::metrics(const Flight& f, long overruns) {
   m.mean_solve_ms = recent > 0 ? ms / recent : 0.0;
   m.overruns = overruns;
   m.video_frames = video_.frames();
+  if (f.options.intent == sim::OperatorKind::kGaze) {
+    const PilotInputs::GazeActivity gaze = f.inputs.activity(f.t);
+    m.gaze_rate = gaze.rate_hz;
+    m.gaze_confidence = gaze.confidence;
+    std::vector<double> ages;
+    for (auto it = stats.history.rbegin(); it != stats.history.rend() && it->t > f.t - 5.0; ++it)
+      if (it->gaze_age) ages.push_back(*it->gaze_age * 1e3);
+    if (!ages.empty()) {
+      std::nth_element(ages.begin(), ages.begin() + ages.size() / 2, ages.end());
+      m.gaze_age_ms = ages[ages.size() / 2];
+    }
+    m.gaze_state = intent::toString(f.runtime->filteredGaze().state);
+  }
   sink_(Topic::kSessionMetrics, f.ns(f.t), sessionMetricsJson(m));
 }
 

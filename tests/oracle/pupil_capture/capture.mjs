@@ -74,9 +74,16 @@ export async function startCapture({ remotePort = 0, clockOffset = 0, surface = 
 
   // The eye cameras at 120 Hz into a batch, the world camera at 30 Hz sending it.
   let batch = [];
+  const produced = [];  // monotonic times of the gaze data of the last 2 s
+  capture.rateHz = () => {
+    const now = monotonic();
+    return produced.filter((t) => t > now - 1).length;
+  };
   const eye = setInterval(() => {
     if (!capture.look) return;
     const t = pupilTime();
+    produced.push(monotonic());
+    while (produced[0] < produced.at(-1) - 2) produced.shift();
     batch.push({ topic: "gaze.3d.01._on_surface", norm_pos: [capture.look.x, capture.look.y],
                  confidence: capture.look.confidence ?? 0.95, on_surf: capture.onSurface,
                  base_data: ["gaze.3d.01.", t], timestamp: t });

@@ -8,7 +8,7 @@
 // It checks that the server measures the stand-in's clock offset (known exactly: the stand-in's
 // Pupil time is CLOCK_MONOTONIC plus it) within 1 ms; refuses the console's mouse gaze; flies
 // toward where the eye looks at the throttle's speed, turning when the look moves, with each
-// replan's gaze age in /plan/stats; drops malformed messages, counts and tells them while the
+// replan's gaze age in /plan/stats and the stand-in's rate and confidence in /session/metrics; drops malformed messages, counts and tells them while the
 // flight goes on; is hovering within 1 s of the stand-in's stop, with no contact; flies again
 // once a new stand-in answers on the same port; and, with an eye that looks at the next ring,
 // flies the racing course to its end with every ring passed and no contact.
@@ -66,9 +66,13 @@ async function checkConnectedWithTheClockOffset(ctx) {
     const meta = Object.fromEntries((course?.metadata ?? []).map((kv) => [kv.key, kv.value]));
     if (meta.next_center) ctx.next = { id: meta.next_id, center: meta.next_center.split(",").map(Number) };
   });
-  const connected = await until(() => ctx.events.find((e) => e.kind === "gaze" && /connected to Pupil Capture/.test(e.message)),
-                                10_000, () => `a "gaze" event "connected to Pupil Capture" (events: ${json(ctx.events.map((e) => e.message))})`);
-  const status = await callService(pilot, "status");
+  // The server connects to the stand-in as it starts, before this client can hear the event: ask.
+  let status = null;
+  const end = now() + 10_000;
+  while (!status?.gaze?.connected && now() < end) {
+    status = await callService(pilot, "status");
+    if (!status.gaze?.connected) await sleep(100);
+  }
   assert(status.gaze_source === "pupil", `status: gaze_source ${json(status.gaze_source)}, expected "pupil"`);
   const g = status.gaze;
   assert(g && g.connected === true, `status: gaze ${json(g)}, expected connected`);
@@ -79,7 +83,7 @@ async function checkConnectedWithTheClockOffset(ctx) {
                        `stand-in's true ${CLOCK_OFFSET.toFixed(6)} s (allowed: 1 ms)`);
   assert(ctx.capture.requests.includes("SUB_PORT") && ctx.capture.requests.filter((r) => r === "t").length >= 10,
          `the stand-in heard ${json(ctx.capture.requests.slice(0, 15))}, expected SUB_PORT and at least 10 t`);
-  return `connected (${json(connected.message)}); offset ${g.clock_offset_s.toFixed(6)} s, ` +
+  return `connected (status: Pupil Capture ${g.version}, SUB_PORT ${g.sub_port}); offset ${g.clock_offset_s.toFixed(6)} s, ` +
          `${(error * 1e3).toFixed(3)} ms from the truth, round trip ${g.round_trip_ms.toFixed(3)} ms`;
 }
 
@@ -115,6 +119,14 @@ async function checkFliesWhereTheEyeLooks(ctx) {
          `throttle ${recent.at(-1).throttle}, desired speed ${desired}: the throttle did not reach the drone`);
   assert(speed > 0.6 * desired && speed < 1.3 * desired,
          `mean speed ${speed.toFixed(2)} m/s over the last second, desired ${desired.toFixed(2)} m/s`);
+  // The console's gaze readings (/session/metrics): the rate the stand-in sends, its confidence.
+  const metrics = await until(() => ctx.metrics?.t > 0 && ctx.metrics.gaze_state === "fixating" && ctx.metrics, 3000,
+                              () => `/session/metrics with a fixating gaze (${json(ctx.metrics)})`);
+  const sent = capture.rateHz();
+  assert(Math.abs(metrics.gaze_rate - sent) <= 0.15 * sent,
+         `/session/metrics gaze_rate ${metrics.gaze_rate} Hz, the stand-in sends ${sent} Hz`);
+  assert(Math.abs(metrics.gaze_confidence - 0.95) < 1e-6, `gaze_confidence ${metrics.gaze_confidence}, the stand-in sends 0.95`);
+  assert(metrics.gaze_age_ms >= 0 && metrics.gaze_age_ms < 100, `gaze_age_ms ${metrics.gaze_age_ms}`);
   const before = heading(recent.at(-1));
   // The look moves to the panel's left third: the drone turns left (counter-clockwise from above).
   capture.look = { x: 0.2, y: 0.5 };
@@ -134,7 +146,8 @@ async function checkFliesWhereTheEyeLooks(ctx) {
   // new fixation: the newest supporting sample is at most a batch and a tick old, plus transport.
   assert(median < 100, `median gaze age ${median.toFixed(1)} ms over ${ages.length} replans (expected under 100 ms)`);
   return `flying after ${((flying.at - start) / 1000).toFixed(1)} s at ${speed.toFixed(2)} m/s (desired ` +
-         `${desired.toFixed(2)}); look left -> turned ${deg(turn).toFixed(0)} deg left in 2 s; gaze age median ` +
+         `${desired.toFixed(2)}); metrics: gaze ${metrics.gaze_rate} Hz (sent ${sent}), confidence ` +
+         `${metrics.gaze_confidence.toFixed(2)}; look left -> turned ${deg(turn).toFixed(0)} deg left in 2 s; gaze age median ` +
          `${median.toFixed(1)} ms, max ${sorted.at(-1).toFixed(1)} ms over ${ages.length} replans`;
 }
 
