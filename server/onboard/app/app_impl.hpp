@@ -11,11 +11,13 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 
 #include "hardware/pupil/pupil_client.hpp"
+#include "server/onboard/app/gaze_validation.hpp"
 #include "server/onboard/app/gpa_app.hpp"
 #include "server/onboard/app/pilot_role.hpp"
 #include "server/onboard/session/job_worker.hpp"
@@ -25,6 +27,8 @@ namespace gpa::app {
 
 // Wall-clock time, ns since the epoch (the messages' timestamps).
 std::uint64_t wallNowNs();
+// A validation's result as the services give it: accuracy_deg, precision_deg, samples, targets.
+nlohmann::json validationJson(const GazeValidation::Result& result);
 // A service's success payload: `extra` with "ok": true and the message.
 std::string okReply(const std::string& message);
 std::string okReply(const std::string& message, nlohmann::json extra);
@@ -49,7 +53,11 @@ struct GpaApp::Impl {
   std::unique_ptr<training::Training> training;
   std::unique_ptr<session::Session> session;
   PilotRole pilot;
-  std::unique_ptr<pupil::PupilClient> eye;  // the eye tracker, when it is the gaze source
+  std::unique_ptr<pupil::PupilClient> eye;   // the eye tracker, when it is the gaze source
+  std::optional<GazeValidation> validation;  // its validation (with an eye tracker only)
+  mutable std::mutex validation_mutex;
+  std::optional<GazeValidation::Result> last_validation;  // the newest validation's result
+  std::uint64_t last_validation_ns = 0;                   // when it ended (wall clock)
 
   bool started = false, stopped = false;
 
@@ -68,6 +76,9 @@ struct GpaApp::Impl {
   // ---- The session's services: start, stop, reset, select_scenario, take_pilot, release_pilot,
   // save_snapshot, status (session_services.cpp) ----
   void addSessionServices(const AddService& service);
+
+  // ---- The eye tracker's validation (gaze_services.cpp) ----
+  void addGazeServices(const AddService& service);
 
   // ---- Training (training_services.cpp) ----
   void addTrainingServices(const AddService& service);

@@ -116,6 +116,7 @@ void GpaApp::Impl::addServices() {
         });
   };
   addSessionServices(service);
+  addGazeServices(service);
   addTrainingServices(service);
   // ping answers on the I/O thread at once (the console estimates the clock offset and the
   // round trip from it): not queued behind a reset on the worker.
@@ -217,6 +218,7 @@ GpaApp::GpaApp(GpaAppConfig config) {
         m.post([&m, report] { m.onFlightEnded(report); });
       });
   if (m.config.gaze != "browser") {
+    m.validation.emplace(m.config.session.fpv_camera.intrinsics);
     pupil::PupilClientConfig eye;
     eye.endpoint = pupil::parsePupilEndpoint(m.config.gaze);
     m.eye = std::make_unique<pupil::PupilClient>(
@@ -229,6 +231,7 @@ GpaApp::GpaApp(GpaAppConfig config) {
             const double age = std::max(0.0, now - s.capture_s);
             if (const std::string e = m.session->pushGaze(s.u, s.v, s.confidence, age); !e.empty())
               spdlog::warn("pupil: a gaze sample refused: {}", e);
+            m.validation->record(s.u, s.v, s.confidence, s.capture_s);
           }
         },
         [&m](const std::string& line) {

@@ -140,6 +140,13 @@ void GpaApp::Impl::addSessionServices(const AddService& service) {
                   {"off_surface", e.off_surface},
                   {"connections", e.connections},
                   {"last_error", e.last_error}};
+              std::lock_guard lock(validation_mutex);
+              json v = nullptr;
+              if (last_validation) {
+                v = validationJson(*last_validation);
+                v["at_ns"] = last_validation_ns;
+              }
+              out["gaze"]["validation"] = std::move(v);
             }
             reply(true, okReply(std::string(session::toString(s.state)), out));
           });

@@ -46,6 +46,7 @@ export async function startCapture({ remotePort = 0, clockOffset = 0, surface = 
     subPort: portOf(pub.lastEndpoint),
     requests: [],
     look: null,           // {x, y, confidence} on the surface, or null: no gaze (eyes closed, away)
+    jitter: { x: 0, y: 0 },  // added to the look with alternating sign, sample by sample
     onSurface: true,
     published: 0,         // gaze data sent
     closed: false,
@@ -84,7 +85,10 @@ export async function startCapture({ remotePort = 0, clockOffset = 0, surface = 
     const t = pupilTime();
     produced.push(monotonic());
     while (produced[0] < produced.at(-1) - 2) produced.shift();
-    batch.push({ topic: "gaze.3d.01._on_surface", norm_pos: [capture.look.x, capture.look.y],
+    capture.samples = (capture.samples ?? 0) + 1;
+    const sign = capture.samples % 2 ? 1 : -1;
+    const x = capture.look.x + sign * capture.jitter.x, y = capture.look.y + sign * capture.jitter.y;
+    batch.push({ topic: "gaze.3d.01._on_surface", norm_pos: [x, y],
                  confidence: capture.look.confidence ?? 0.95, on_surf: capture.onSurface,
                  base_data: ["gaze.3d.01.", t], timestamp: t });
   }, 1000 / 120);

@@ -6,7 +6,8 @@
 // the drone's intent comes from the "device" alone.
 //
 // It checks that the server measures the stand-in's clock offset (known exactly: the stand-in's
-// Pupil time is CLOCK_MONOTONIC plus it) within 1 ms; refuses the console's mouse gaze; flies
+// Pupil time is CLOCK_MONOTONIC plus it) within 1 ms; refuses the console's mouse gaze; validates
+// the gaze against targets with a known offset (the accuracy in degrees from K alone); flies
 // toward where the eye looks at the throttle's speed, turning when the look moves, with each
 // replan's gaze age in /plan/stats and the stand-in's rate and confidence in /session/metrics; drops malformed messages, counts and tells them while the
 // flight goes on; is hovering within 1 s of the stand-in's stop, with no contact; flies again
@@ -96,6 +97,53 @@ async function checkMouseGazeRefused(ctx) {
   const refused = await expectStatus(pilot, { level: StatusLevel.ERROR, pattern: /gaze comes from the pupil eye tracker/,
                                               since, what: "the pilot's mouse gaze with --gaze pupil" });
   return `mouse gaze refused (${json(refused.message)})`;
+}
+
+// The angle (degrees) between the rays of two FPV pixels, from the calibration's K alone.
+function rayAngleDeg(k, [x0, y0], [x1, y1]) {
+  const [fx, , cx, , fy, cy] = k.K;
+  const ray = (x, y) => {
+    const r = [(x - cx) / fx, (y - cy) / fy, 1];
+    const n = Math.hypot(...r);
+    return r.map((c) => c / n);
+  };
+  const a = ray(x0, y0), b = ray(x1, y1);
+  return (Math.acos(Math.min(1, a[0] * b[0] + a[1] * b[1] + a[2] * b[2])) * 180) / Math.PI;
+}
+
+// The validation while hovering: the eye looks at each target 0.02 of the panel's width to its
+// right, with a vertical jitter of +-0.004 from sample to sample. The expected accuracy is the
+// mean of the offsets' angles, computed here from K; the precision is about the jitter's angle.
+async function checkValidation(ctx) {
+  const pilot = ctx.pilot, capture = ctx.capture, k = ctx.calibration;
+  assert(k, "no /fpv/calibration");
+  const begun = await callService(pilot, "gaze_validation_begin");
+  assert(begun.targets?.length === 9, `gaze_validation_begin: ${json(begun)}`);
+  const W = k.width, H = k.height, dx = 0.02, jitter = 0.004;
+  const pixel = (u, v) => [u * W - 0.5, v * H - 0.5];
+  let expected = 0;
+  capture.jitter = { x: 0, y: jitter };
+  for (const [index, t] of begun.targets.entries()) {
+    // The target shows, then the eye goes to it (as an eye does, a saccade after it appears).
+    await callService(pilot, "gaze_validation_target", { index });
+    capture.look = { x: t.u + dx, y: 1 - t.v };  // the surface's origin is at the bottom-left
+    await sleep(begun.dwell_s * 1000);
+    expected += rayAngleDeg(k, pixel(t.u, t.v), pixel(t.u + dx, t.v)) / begun.targets.length;
+  }
+  const result = await callService(pilot, "gaze_validation_end");
+  capture.jitter = { x: 0, y: 0 };
+  capture.look = null;
+  assert(result.targets.every((t) => t.samples > 50), `samples per target: ${json(result.targets.map((t) => t.samples))}`);
+  assert(Math.abs(result.accuracy_deg - expected) < 0.05,
+         `accuracy ${result.accuracy_deg} deg, the offsets' mean angle is ${expected.toFixed(3)} deg`);
+  const step = rayAngleDeg(k, pixel(0.5, 0.5 - jitter), pixel(0.5, 0.5 + jitter));
+  assert(result.precision_deg > 0.5 * step && result.precision_deg <= step * 1.01,
+         `precision ${result.precision_deg} deg, successive samples are at most ${step.toFixed(3)} deg apart`);
+  const status = await callService(pilot, "status");
+  assert(Math.abs(status.gaze.validation?.accuracy_deg - result.accuracy_deg) < 1e-12,
+         `status: gaze.validation ${json(status.gaze.validation)}`);
+  return `validation: accuracy ${result.accuracy_deg.toFixed(3)} deg (truth ${expected.toFixed(3)}), precision ` +
+         `${result.precision_deg.toFixed(3)} deg (jitter step ${step.toFixed(3)}), ${result.samples} samples over 9 targets`;
 }
 
 // Holds the throttle (every 30 ms) until the returned stop() is called.
@@ -281,6 +329,7 @@ async function checkFliesTheRacingCourse(ctx) {
 const CHECKS = [
   ["clock offset", checkConnectedWithTheClockOffset],
   ["mouse refused", checkMouseGazeRefused],
+  ["validation", checkValidation],
   ["flies where the eye looks", checkFliesWhereTheEyeLooks],
   ["bad messages", checkBadMessagesAreDropped],
   ["stop -> hover", checkStopBrakesIntoAHover],
