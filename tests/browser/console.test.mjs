@@ -10,6 +10,7 @@ import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
 import { startServer, launchBrowser, openPage, until, shot, lookAtNextElement, artifacts, required } from "./harness.mjs";
+import { startCapture } from "../oracle/pupil_capture/capture.mjs";
 
 let server, browser;
 const pages = [];
@@ -362,6 +363,63 @@ test("dispose() stops a console: its link, its drawing loops and its listeners",
   assert.equal(later.received, stopped.received, "no frame arrives after it");
   assert.equal(later.renders, stopped.renders, "the 3D view no longer draws");
   assert.equal(later.mode, live.mode, "the keys no longer reach it");
+});
+
+test("with an eye tracker: the pilot validates it on the video and reads its accuracy", async () => {
+  // The Pupil Capture stand-in of the oracle tests is the eye; it looks 0.01 of the panel's width
+  // to the right of each target the console shows (window.gpaConsole.state.validationTarget).
+  const capture = await startCapture();
+  const tracked = await startServer({ token: "eye-token", logName: "gpa-server-pupil.log",
+                                      extra: ["--gaze", `pupil:tcp://127.0.0.1:${capture.remotePort}?surface=fpv`] });
+  const { page, watch } = await openPage(browser, `${tracked.url}/?token=eye-token`);
+  try {
+    await until("the validation button", () => page.$eval("#btn-validate", (b) => !b.hidden), 15000);
+    assert.match(await page.$eval("#gaze-source", (e) => e.textContent), /^gaze: pupil \(eye tracker, connected\)$/);
+    assert.equal(await page.$eval("#validation-result", (e) => e.textContent), "not validated");
+    let looking = true;
+    const shown = new Set();
+    const eye = (async () => {
+      while (looking) {
+        const t = await page.evaluate(() => window.gpaConsole.state.validationTarget).catch(() => null);
+        capture.look = t ? { x: t.u + 0.01, y: 1 - t.v } : null;
+        if (t) shown.add(t.index);
+        await new Promise((r) => setTimeout(r, 20));
+      }
+    })();
+    await page.click("#btn-validate");
+    await until("the fifth target", () => page.evaluate(() => window.gpaConsole.state.validationTarget?.index === 4), 15000);
+    await shot(page, "09-eye-tracker-validation");
+    const text = await until("the validation's result", async () => {
+      const t = await page.$eval("#validation-result", (e) => e.textContent);
+      return t.startsWith("validated: ") ? t : null;
+    }, 30000, 200);
+    looking = false;
+    await eye;
+    assert.equal(shown.size, 9, `the console showed ${shown.size} of the nine targets`);
+    // The truth: the mean angle of the offsets, from the FPV calibration's K (pixel centres).
+    const k = await page.evaluate(() => window.gpaConsole.fpv.calibration);
+    const [fx, , cx, , fy, cy] = k.K;
+    const ray = (x, y) => { const r = [(x - cx) / fx, (y - cy) / fy, 1]; const n = Math.hypot(...r); return r.map((c) => c / n); };
+    let truth = 0;
+    for (const v of [0.1, 0.5, 0.9]) {
+      for (const u of [0.1, 0.5, 0.9]) {
+        const a = ray(u * k.width - 0.5, v * k.height - 0.5), b = ray((u + 0.01) * k.width - 0.5, v * k.height - 0.5);
+        truth += (Math.acos(Math.min(1, a[0] * b[0] + a[1] * b[1] + a[2] * b[2])) * 180) / Math.PI / 9;
+      }
+    }
+    const m = text.match(/^validated: accuracy (\d+\.\d+)° · precision (\d+\.\d+)° · 9 of 9 targets$/);
+    assert.ok(m, `the result line: ${text}`);
+    assert.ok(Math.abs(Number(m[1]) - truth) < 0.02, `accuracy ${m[1]}°, the offsets' mean angle ${truth.toFixed(3)}°`);
+    assert.equal(Number(m[2]), 0, "a steady eye: precision 0");
+    await until("the badge's accuracy", async () =>
+      (await page.$eval("#gaze-source", (e) => e.textContent)) === `gaze: pupil (eye tracker, connected, ${Number(m[1]).toFixed(1)}°)`, 10000);
+    console.log(`eye tracker validation: ${text} (truth ${truth.toFixed(3)}°)`);
+    noErrors(watch, "the eye tracker pilot's page");
+  } finally {
+    await page.close();
+    assert.equal(await tracked.stop(), 0, "the eye tracker's gpa-server exits cleanly");
+    await capture.close();
+  }
 });
 
 test("every page stayed free of errors and off-machine requests", () => {

@@ -23,14 +23,14 @@ export const artifacts = process.env.GPA_ARTIFACTS ?? fs.mkdtempSync(path.join(o
 fs.mkdirSync(artifacts, { recursive: true });
 
 // Starts gpa-server; resolves once it prints its address.
-export async function startServer({ token = "browser-test-token", extra = [] } = {}) {
+export async function startServer({ token = "browser-test-token", extra = [], logName = "gpa-server.log" } = {}) {
   const server = required("GPA_SERVER");
   const webRoot = required("GPA_WEB_ROOT");
   const data = fs.mkdtempSync(path.join(os.tmpdir(), "gpa-browser-server-"));
   const args = ["--port", "0", "--bind", "127.0.0.1", "--pilot-token", token, "--web-root", webRoot,
     "--results-dir", path.join(data, "results"), "--snapshot-dir", path.join(data, "snapshots"), ...extra];
   const proc = spawn(server, args, { stdio: ["ignore", "pipe", "pipe"] });
-  const log = fs.createWriteStream(path.join(artifacts, "gpa-server.log"));
+  const log = fs.createWriteStream(path.join(artifacts, logName));
   proc.stderr.pipe(log);
   const url = await new Promise((resolve, reject) => {
     let out = "";

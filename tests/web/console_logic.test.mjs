@@ -152,6 +152,8 @@ test("statusFields: the role, the gaze source, the recording light and the scena
     { text: "gaze: pupil (eye tracker, connected)", className: "badge hardware" });
   assert.deepEqual(statusFields({ status: { gaze_source: "pupil", gaze: { connected: false } } }, all("status"))["gaze-source"],
     { text: "gaze: pupil (eye tracker, lost)", className: "badge hardware lost" });
+  assert.equal(statusFields({ status: { gaze_source: "pupil", gaze: { connected: true, validation: { accuracy_deg: 1.26 } } } },
+    all("status"))["gaze-source"].text, "gaze: pupil (eye tracker, connected, 1.3°)", "with the newest validation's accuracy");
   assert.deepEqual(statusFields({ training: { running: true, phase: "trial" } }, all("training")).recording, { hidden: false });
   assert.deepEqual(statusFields({ training: { running: true, phase: "practice" } }, all("training")).recording, { hidden: true });
   assert.deepEqual(statusFields({ training: null }, all("training")).recording, { hidden: true });

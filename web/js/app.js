@@ -18,6 +18,7 @@ import { HudView, StatusBar } from "./hud.js";
 import { LinkMonitor, BannerView } from "./link_health.js";
 import { EventLog, Tabs, appendEvent } from "./events.js";
 import { CommandBar, Shortcuts, runCommand } from "./commands.js";
+import { GazeValidationFlow } from "./gaze_validation.js";
 
 const TOPICS = ["/fpv/image", "/fpv/annotations", "/fpv/calibration", "/tf", "/tf_static", "/vehicle/state", "/scene", "/plan/stats",
   "/session/metrics", "/session/events", "/training/status"];
@@ -56,6 +57,8 @@ export function initialState(token) {
     fpvLayers: { gaze: true, topology: true, trajectory: true, next: true, markers: false },
     cameraMode: "orbit",       // the 3D view's camera: "orbit" or "chase"
     showFloor: false,          // the 3D view draws the map's floor voxels
+    validationTarget: null,    // the eye tracker validation's target on show: {index, u, v, count}
+    validation: null,          // this console's newest validation result
   };
 }
 
@@ -95,6 +98,10 @@ export class ConsoleApp {
     });
     this.mouseGaze = new MouseGaze(this.fpv.canvas, { fpv: this.fpv, inputs: this.inputs, store });
     this.monitor = new LinkMonitor({ store, client: () => this.client, dropped: () => this.fpv.dropped });
+    this.validation = new GazeValidationFlow($("#pilot-controls"), store, {
+      call: (name, request) => this.client.call(name, request),
+      log: (text, level) => this.log(text, level ?? ""),
+    });
     const help = $("#help");
     const actions = {
       reset: () => this.command("reset"),
@@ -108,7 +115,7 @@ export class ConsoleApp {
       help: () => help.showModal(),
     };
     this.views = [
-      this.fpv, this.scene, this.plots, this.calibration, this.training, this.mouseGaze,
+      this.fpv, this.scene, this.plots, this.calibration, this.training, this.mouseGaze, this.validation,
       new StatusBar($("header"), store),
       new CommandBar($("header"), actions),
       new BannerView($("#banner"), store),
@@ -117,7 +124,9 @@ export class ConsoleApp {
       new EventLog($("#events"), store),
       new Tabs($("#side-panel")),
       new Shortcuts(win, { inputs: this.inputs, store, actions }),
-      new PilotStreams({ store, inputs: this.inputs, gaze: () => this.mouseGaze.current(), publish: (t, p) => this.client.publish(t, p) }),
+      // The mouse is the gaze unless the server has an eye tracker (it would refuse the mouse).
+      new PilotStreams({ store, inputs: this.inputs, gaze: () => (store.get().status?.gaze ? null : this.mouseGaze.current()),
+                         publish: (t, p) => this.client.publish(t, p) }),
       this.monitor,
       this.inputs,
     ];

@@ -63,6 +63,7 @@ export class FpvView {
     this.dropped = 0;           // frames replaced by a newer one before they were decoded
     this.received = 0;
     this.nextMarker = null;     // where the next element's marker was drawn (canvas pixels)
+    this.validationTarget = null;  // the eye tracker validation's target on show
     this.dirty = true;
     this.listeners = new AbortController();
     for (const box of root.querySelectorAll("[data-layer]")) {
@@ -71,8 +72,9 @@ export class FpvView {
         this.store.set({ fpvLayers: { ...layers, [box.dataset.layer]: box.checked } });
       }, { signal: this.listeners.signal });
     }
-    this.unsubscribe = store.subscribe((s, changed) => this.fromState(s, changed), ["fpvLayers", "token", "nextElement"]);
-    this.fromState(store.get(), new Set(["fpvLayers", "token", "nextElement"]));
+    const keys = ["fpvLayers", "token", "nextElement", "validationTarget"];
+    this.unsubscribe = store.subscribe((s, changed) => this.fromState(s, changed), keys);
+    this.fromState(store.get(), new Set(keys));
     const loop = () => {
       if (this.dirty) this.draw();
       this.animationFrame = requestAnimationFrame(loop);
@@ -87,6 +89,7 @@ export class FpvView {
     }
     if (changed.has("token")) this.root.querySelector("#fpv-hint").hidden = !!s.token;
     if (changed.has("nextElement")) this.nextElement = s.nextElement;
+    if (changed.has("validationTarget")) this.validationTarget = s.validationTarget;
     this.dirty = true;
   }
 
@@ -170,6 +173,7 @@ export class FpvView {
     if (this.annotations) this.drawAnnotations(this.annotations);
     this.drawNext();
     this.drawMarkers();
+    this.drawValidationTarget();
     if (this.pointer) {
       ctx.strokeStyle = "rgba(255, 255, 255, 0.9)";
       ctx.lineWidth = 1.5;
@@ -297,6 +301,27 @@ export class FpvView {
       this.markerBoxes.push({ id, x, y, side });
     });
     this.ctx.imageSmoothingEnabled = true;
+  }
+
+  // The eye tracker validation's target (store's validationTarget): a ring with a dot at its
+  // centre, the pixel centre of (u W - 0.5, v H - 0.5), and its number.
+  drawValidationTarget() {
+    const t = this.validationTarget;
+    if (!t) return;
+    const ctx = this.ctx;
+    const x = t.u * this.canvas.width - 0.5, y = t.v * this.canvas.height - 0.5;
+    ctx.lineWidth = 3;
+    ctx.strokeStyle = "#fff";
+    ctx.beginPath();
+    ctx.arc(x, y, 14, 0, 2 * Math.PI);
+    ctx.stroke();
+    ctx.fillStyle = "#e53935";
+    ctx.beginPath();
+    ctx.arc(x, y, 3, 0, 2 * Math.PI);
+    ctx.fill();
+    ctx.fillStyle = "#fff";
+    ctx.font = "13px system-ui";
+    ctx.fillText(`${t.index + 1}/${t.count}`, x + 18, y - 10);
   }
 
   // The world direction (unit) of the ray through canvas pixel (x, y), or null without the camera.

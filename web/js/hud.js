@@ -86,7 +86,8 @@ export function statusFields(s, changed) {
     const src = s.status.gaze_source ?? "none";
     const tracker = s.status.gaze;  // the server's eye tracker, when it is the gaze source
     const hardware = src !== "none" && src !== "mouse";
-    const state = tracker ? (tracker.connected ? ", connected" : ", lost") : "";
+    const accuracy = tracker?.validation?.accuracy_deg;
+    const state = tracker ? (tracker.connected ? ", connected" : ", lost") + (typeof accuracy === "number" ? `, ${accuracy.toFixed(1)}°` : "") : "";
     out["gaze-source"] = {
       text: `gaze: ${src}${hardware ? ` (eye tracker${state})` : ""}`,
       className: "badge" + (hardware ? " hardware" : "") + (tracker && !tracker.connected ? " lost" : ""),

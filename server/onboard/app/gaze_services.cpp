@@ -47,17 +47,18 @@ void GpaApp::Impl::addGazeServices(const AddService& service) {
                                  {"settle_s", GazeValidationConfig{}.settle_s},
                                  {"dwell_s", 1.5}}));
           });
-  service("gaze_validation_target",
-          R"({"type":"object","properties":{"index":{"type":"integer"}},"required":["index"]})",
-          [this, refused](const api::ClientContext& client, const json& j, api::ServiceReply& reply) {
-            if (std::string e = refused(client); !e.empty()) return reply(false, e);
-            const fields::Field request(j);
-            request.allowOnly({"index"});
-            const int index = request["index"].integer(0, 8);
-            if (std::string e = validation->show(index, pupil::steadyNow()); !e.empty())
-              return reply(false, e);
-            reply(true, okReply("target " + std::to_string(index)));
-          });
+  service(
+      "gaze_validation_target",
+      R"({"type":"object","properties":{"index":{"type":"integer"}},"required":["index"]})",
+      [this, refused](const api::ClientContext& client, const json& j, api::ServiceReply& reply) {
+        if (std::string e = refused(client); !e.empty()) return reply(false, e);
+        const fields::Field request(j);
+        request.allowOnly({"index"});
+        const int index = request["index"].integer(0, 8);
+        if (std::string e = validation->show(index, pupil::steadyNow()); !e.empty())
+          return reply(false, e);
+        reply(true, okReply("target " + std::to_string(index)));
+      });
   service("gaze_validation_end", kEmptySchema,
           [this, refused](const api::ClientContext& client, const json&, api::ServiceReply& reply) {
             if (std::string e = refused(client); !e.empty()) return reply(false, e);

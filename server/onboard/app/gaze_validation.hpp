@@ -44,7 +44,7 @@ class GazeValidation {
   // The nine targets of a validation: a 3 x 3 grid at 10 %, 50 % and 90 % of the panel, row by row.
   static std::vector<Target> nineTargets();
 
-  void begin();                              // a new validation: no target shown yet
+  void begin();  // a new validation: no target shown yet
   bool active() const;
   // Target `index` of nineTargets() appears at time `now` (the one before it ends); "" or why not.
   std::string show(int index, double now);
