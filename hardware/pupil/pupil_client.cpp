@@ -275,6 +275,9 @@ struct PupilClient::Impl {
             throw MessageError("a message of " + std::to_string(parts.size()) +
                                " frame(s): expected the topic and a payload");
           const std::string topic = parts[0].to_string();
+          // ZeroMQ subscribes by prefix: another surface whose name begins alike
+          // (surfaces.fpv2) is not ours, and not bad input either.
+          if (!config.endpoint.surface.empty() && topic != subscription) continue;
           const auto* bytes = static_cast<const std::uint8_t*>(parts[1].data());
           for (const PupilGaze& g :
                decodeGaze(topic, std::span(bytes, parts[1].size()), subscription)) {

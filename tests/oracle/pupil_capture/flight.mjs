@@ -211,8 +211,13 @@ async function checkBadMessagesAreDropped(ctx) {
     ["surfaces.fpv", capture.encode({ name: "fpv", gaze_on_surfaces: [{ norm_pos: [0.5, 0.5], on_surf: true, timestamp: capture.pupilTime() }] })],
     ["surfaces.fpv", capture.encode({ name: "screen", gaze_on_surfaces: [] })],
   ];
+  // Another surface whose name begins alike reaches the subscription (ZeroMQ matches prefixes):
+  // it is not ours, and not bad either.
+  const other = capture.encode({ name: "fpv2", gaze_on_surfaces: [{ norm_pos: [0.1, 0.1], confidence: 1, on_surf: true,
+                                                                    timestamp: capture.pupilTime() }] });
   for (let round = 0; round < 4; ++round) {
     for (const [topic, payload] of bad) await capture.sendRaw(topic, payload);
+    await capture.sendRaw("surfaces.fpv2", other);
     await sleep(250);
   }
   const told = await until(() => ctx.events.filter((e) => e.at > since && e.kind === "gaze" && /bad messages? dropped/.test(e.message)),
