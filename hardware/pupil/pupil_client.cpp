@@ -45,6 +45,15 @@ std::string surfaceOf(std::string_view query, std::string_view spec) {
   return surface;
 }
 
+// A TCP port, 1..65535, as the whole text; none otherwise.
+std::optional<int> portNumber(std::string_view text) {
+  int p = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), p);
+  if (ec != std::errc() || end != text.data() + text.size() || p < 1 || p > 65535)
+    return std::nullopt;
+  return p;
+}
+
 }  // namespace
 
 double steadyNow() {
@@ -95,11 +104,9 @@ PupilEndpoint parsePupilEndpoint(std::string_view spec) {
   if (e.host.empty()) fail("no host");
   if (e.host.find_first_of("/ ") != std::string::npos) fail("\"" + e.host + "\" is not a host");
   if (!port.empty() || rest.ends_with(':')) {
-    int p = 0;
-    const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), p);
-    if (ec != std::errc() || end != port.data() + port.size() || p < 1 || p > 65535)
-      fail("port: expected 1..65535, got \"" + std::string(port) + "\"");
-    e.port = p;
+    const std::optional<int> p = portNumber(port);
+    if (!p) fail("port: expected 1..65535, got \"" + std::string(port) + "\"");
+    e.port = *p;
   }
   return e;
 }
@@ -216,14 +223,7 @@ struct PupilClient::Impl {
     const std::optional<std::string> version = request(req, "v");
     if (!version) return markLost("Pupil Remote at " + remote + " does not answer", told_lost);
     const std::optional<std::string> sub_port = request(req, "SUB_PORT");
-    int port = 0;
-    if (sub_port) {
-      const auto [end, ec] =
-          std::from_chars(sub_port->data(), sub_port->data() + sub_port->size(), port);
-      if (ec != std::errc() || end != sub_port->data() + sub_port->size() || port < 1 ||
-          port > 65535)
-        port = 0;
-    }
+    const int port = sub_port ? portNumber(*sub_port).value_or(0) : 0;
     if (port == 0)
       return markLost("Pupil Remote at " + remote + " gave no SUB_PORT" +
                           (sub_port ? " (\"" + sub_port->substr(0, 40) + "\")" : ""),

@@ -11,6 +11,7 @@ import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
 import { startServer, launchBrowser, openPage, until, shot, lookAtNextElement, artifacts, required } from "./harness.mjs";
 import { startCapture } from "../oracle/pupil_capture/capture.mjs";
+import { pixelOf, rayAngleDeg } from "../oracle/pupil_capture/fpv_angles.mjs";
 
 let server, browser;
 const pages = [];
@@ -398,14 +399,9 @@ test("with an eye tracker: the pilot validates it on the video and reads its acc
     assert.equal(shown.size, 9, `the console showed ${shown.size} of the nine targets`);
     // The truth: the mean angle of the offsets, from the FPV calibration's K (pixel centres).
     const k = await page.evaluate(() => window.gpaConsole.fpv.calibration);
-    const [fx, , cx, , fy, cy] = k.K;
-    const ray = (x, y) => { const r = [(x - cx) / fx, (y - cy) / fy, 1]; const n = Math.hypot(...r); return r.map((c) => c / n); };
     let truth = 0;
     for (const v of [0.1, 0.5, 0.9]) {
-      for (const u of [0.1, 0.5, 0.9]) {
-        const a = ray(u * k.width - 0.5, v * k.height - 0.5), b = ray((u + 0.01) * k.width - 0.5, v * k.height - 0.5);
-        truth += (Math.acos(Math.min(1, a[0] * b[0] + a[1] * b[1] + a[2] * b[2])) * 180) / Math.PI / 9;
-      }
+      for (const u of [0.1, 0.5, 0.9]) truth += rayAngleDeg(k, pixelOf(k, u, v), pixelOf(k, u + 0.01, v)) / 9;
     }
     const m = text.match(/^validated: accuracy (\d+\.\d+)° · precision (\d+\.\d+)° · 9 of 9 targets$/);
     assert.ok(m, `the result line: ${text}`);

@@ -27,6 +27,8 @@ namespace gpa::app {
 
 // Wall-clock time, ns since the epoch (the messages' timestamps).
 std::uint64_t wallNowNs();
+// A number of a service's reply, or null when there is none.
+nlohmann::json numberOrNull(const std::optional<double>& v);
 // A validation's result as the services give it: accuracy_deg, precision_deg, samples, targets.
 nlohmann::json validationJson(const GazeValidation::Result& result);
 // A service's success payload: `extra` with "ok": true and the message.

@@ -12,16 +12,17 @@ namespace gpa::app {
 
 using json = nlohmann::json;
 
+json numberOrNull(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
+
 json validationJson(const GazeValidation::Result& r) {
-  auto optional = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
   json targets = json::array();
   for (const GazeValidation::TargetResult& t : r.targets)
     targets.push_back({{"u", t.target.u},
                        {"v", t.target.v},
                        {"samples", t.samples},
-                       {"error_deg", optional(t.error_deg)}});
-  return {{"accuracy_deg", optional(r.accuracy_deg)},
-          {"precision_deg", optional(r.precision_deg)},
+                       {"error_deg", numberOrNull(t.error_deg)}});
+  return {{"accuracy_deg", numberOrNull(r.accuracy_deg)},
+          {"precision_deg", numberOrNull(r.precision_deg)},
           {"samples", r.samples},
           {"targets", std::move(targets)}};
 }
@@ -44,8 +45,8 @@ void GpaApp::Impl::addGazeServices(const AddService& service) {
             session->event("gaze", "validation begun: 9 targets");
             reply(true, okReply("look at each target as it shows",
                                 {{"targets", std::move(targets)},
-                                 {"settle_s", GazeValidationConfig{}.settle_s},
-                                 {"dwell_s", 1.5}}));
+                                 {"settle_s", validation->config().settle_s},
+                                 {"dwell_s", validation->config().dwell_s}}));
           });
   service(
       "gaze_validation_target",

@@ -18,6 +18,7 @@
 namespace gpa::app {
 
 struct GazeValidationConfig {
+  double dwell_s = 1.5;         // how long the console shows each target
   double settle_s = 0.5;        // after a target appears: the saccade to it, left out
   double min_confidence = 0.6;  // samples below it (blinks) are left out
   int min_samples = 5;          // a target with fewer has no error (it was not looked at)
@@ -40,6 +41,7 @@ class GazeValidation {
   };
 
   explicit GazeValidation(const geometry::PinholeIntrinsics& fpv, GazeValidationConfig config = {});
+  const GazeValidationConfig& config() const { return config_; }
 
   // The nine targets of a validation: a 3 x 3 grid at 10 %, 50 % and 90 % of the panel, row by row.
   static std::vector<Target> nineTargets();

@@ -124,22 +124,20 @@ void GpaApp::Impl::addSessionServices(const AddService& service) {
             out["gaze_source"] = holder.gaze_source;
             if (eye) {
               const pupil::PupilStatus e = eye->status();
-              auto optional = [](const std::optional<double>& v) {
-                return v ? json(*v) : json(nullptr);
-              };
-              out["gaze"] = {
-                  {"source", "pupil"},
-                  {"endpoint", eye->config().endpoint.spec()},
-                  {"connected", e.connected},
-                  {"version", e.version},
-                  {"sub_port", e.sub_port},
-                  {"clock_offset_s", optional(e.offset_s)},
-                  {"round_trip_ms", e.round_trip_s ? json(*e.round_trip_s * 1e3) : json(nullptr)},
-                  {"samples", e.samples},
-                  {"bad_messages", e.bad_messages},
-                  {"off_surface", e.off_surface},
-                  {"connections", e.connections},
-                  {"last_error", e.last_error}};
+              out["gaze"] = {{"source", "pupil"},
+                             {"endpoint", eye->config().endpoint.spec()},
+                             {"connected", e.connected},
+                             {"version", e.version},
+                             {"sub_port", e.sub_port},
+                             {"clock_offset_s", numberOrNull(e.offset_s)},
+                             {"round_trip_ms",
+                              numberOrNull(e.round_trip_s ? std::optional(*e.round_trip_s * 1e3)
+                                                          : std::nullopt)},
+                             {"samples", e.samples},
+                             {"bad_messages", e.bad_messages},
+                             {"off_surface", e.off_surface},
+                             {"connections", e.connections},
+                             {"last_error", e.last_error}};
               std::lock_guard lock(validation_mutex);
               json v = nullptr;
               if (last_validation) {

@@ -23,6 +23,7 @@ import {
   sleep, startServer, StatusLevel, stopServer, subscribe, textDecoder, TOKEN, until, waitForListening,
 } from "../foxglove_ws/harness.mjs";
 import { startCapture } from "./capture.mjs";
+import { pixelOf, rayAngleDeg } from "./fpv_angles.mjs";
 
 const OVERALL_TIMEOUT_MS = 200_000;
 const THROTTLE = 0.6;
@@ -99,18 +100,6 @@ async function checkMouseGazeRefused(ctx) {
   return `mouse gaze refused (${json(refused.message)})`;
 }
 
-// The angle (degrees) between the rays of two FPV pixels, from the calibration's K alone.
-function rayAngleDeg(k, [x0, y0], [x1, y1]) {
-  const [fx, , cx, , fy, cy] = k.K;
-  const ray = (x, y) => {
-    const r = [(x - cx) / fx, (y - cy) / fy, 1];
-    const n = Math.hypot(...r);
-    return r.map((c) => c / n);
-  };
-  const a = ray(x0, y0), b = ray(x1, y1);
-  return (Math.acos(Math.min(1, a[0] * b[0] + a[1] * b[1] + a[2] * b[2])) * 180) / Math.PI;
-}
-
 // The validation while hovering: the eye looks at each target 0.02 of the panel's width to its
 // right, with a vertical jitter of +-0.004 from sample to sample. The expected accuracy is the
 // mean of the offsets' angles, computed here from K; the precision is about the jitter's angle.
@@ -119,8 +108,8 @@ async function checkValidation(ctx) {
   assert(k, "no /fpv/calibration");
   const begun = await callService(pilot, "gaze_validation_begin");
   assert(begun.targets?.length === 9, `gaze_validation_begin: ${json(begun)}`);
-  const W = k.width, H = k.height, dx = 0.02, jitter = 0.004;
-  const pixel = (u, v) => [u * W - 0.5, v * H - 0.5];
+  const dx = 0.02, jitter = 0.004;
+  const pixel = (u, v) => pixelOf(k, u, v);
   let expected = 0;
   capture.jitter = { x: 0, y: jitter };
   for (const [index, t] of begun.targets.entries()) {
