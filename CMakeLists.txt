@@ -33,7 +33,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # Beast and Asio, header-only (Boost.System too, in 1.74)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(spdlog 1.10 REQUIRED)  # gpa-server's log
 find_package(octomap 1.9 REQUIRED)
 find_package(dynamicEDT3D 1.9 REQUIRED)  # the ESDF's reference in gpa-bench only

@@ -25,3 +25,13 @@ file(GLOB pupil_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pupil/*.cp
 add_library(gpa_pupil STATIC ${pupil_sources})
 target_include_directories(gpa_pupil PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gpa_pupil PRIVATE cppzmq apriltag::apriltag gpa_json nlohmann_json::nlohmann_json Threads::Threads)
+
+# libgpa_camera: real cameras (camera/): rig files, V4L2 devices and GStreamer pipelines through
+# OpenCV's videoio (Debian's libopencv-videoio-dev; GStreamer's elements from
+# gstreamer1.0-plugins-base and whatever the pipeline names), their frames' health and the link's
+# camera interfaces over them. OpenCV's headers stay in its .cpp files.
+file(GLOB camera_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/camera/*.cpp)
+add_library(gpa_camera STATIC ${camera_sources})
+target_include_directories(gpa_camera PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(gpa_camera SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(gpa_camera PUBLIC gpa_hardware PRIVATE opencv_core opencv_videoio gpa_json nlohmann_json::nlohmann_json Threads::Threads)

@@ -33,7 +33,7 @@ file(GLOB GPA_ONBOARD_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/onboard/app/*.cpp)
 add_library(gpa_onboard STATIC ${GPA_ONBOARD_SOURCES})
 target_include_directories(gpa_onboard PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gpa_onboard PUBLIC gpa_planner gpa_hardware gpa_files gpa_mapio gpa_training
+target_link_libraries(gpa_onboard PUBLIC gpa_planner gpa_hardware gpa_camera gpa_files gpa_mapio gpa_training
   PRIVATE gpa_pupil gpa_json nlohmann_json::nlohmann_json Boost::headers Threads::Threads spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(gpa_onboard SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
