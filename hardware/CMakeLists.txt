@@ -34,4 +34,4 @@ file(GLOB camera_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/camera/*.
 add_library(gpa_camera STATIC ${camera_sources})
 target_include_directories(gpa_camera PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(gpa_camera SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(gpa_camera PUBLIC gpa_hardware PRIVATE opencv_core opencv_videoio gpa_json nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(gpa_camera PUBLIC gpa_hardware PRIVATE opencv_core opencv_videoio PkgConfig::GStreamer gpa_json nlohmann_json::nlohmann_json Threads::Threads)

@@ -1,5 +1,7 @@
 #include "hardware/camera/capture_stream.hpp"
 
+#include <gst/gst.h>
+
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -16,6 +18,26 @@ std::int64_t steadyNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
+}
+
+std::string checkGStreamerPipeline(const std::string& pipeline) {
+  GError* error = nullptr;
+  if (!gst_init_check(nullptr, nullptr, &error)) {
+    std::string why = std::string("GStreamer does not start: ") + (error ? error->message : "?");
+    if (error) g_error_free(error);
+    return why;
+  }
+  GstElement* element =
+      gst_parse_launch_full(pipeline.c_str(), nullptr, GST_PARSE_FLAG_FATAL_ERRORS, &error);
+  std::string why;
+  if (error) {
+    why = std::string("the pipeline does not parse: ") + error->message;
+    g_error_free(error);
+  } else if (!element) {
+    why = "the pipeline does not parse";
+  }
+  if (element) gst_object_unref(element);
+  return why;
 }
 
 struct CaptureStream::Shared {
@@ -55,6 +77,11 @@ struct CaptureStream::Shared {
 bool CaptureStream::Shared::open(cv::VideoCapture& capture) {
   try {
     if (source.kind == StreamSource::Kind::kGStreamer) {
+      // OpenCV waits for ever on a pipeline that names an element GStreamer does not have.
+      if (const std::string why = checkGStreamerPipeline(source.pipeline); !why.empty()) {
+        fail("cannot open " + source.describe() + ": " + why);
+        return false;
+      }
       capture.open(source.pipeline, cv::CAP_GSTREAMER);
     } else {
       const FrameHealthConfig& h = health.config();

@@ -56,4 +56,8 @@ class CaptureStream {
 
 std::int64_t steadyNowNs();
 
+// "" when GStreamer parses the pipeline with every element it names installed, else why not
+// ("the pipeline does not parse: no element \"v4l2srcc\""). Nothing is started.
+std::string checkGStreamerPipeline(const std::string& pipeline);
+
 }  // namespace gpa::camera

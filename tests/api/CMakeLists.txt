@@ -20,3 +20,7 @@ target_compile_definitions(test_gpa_server_live PRIVATE GPA_PLAN_EXE="$<TARGET_F
 add_dependencies(test_gpa_server_live gpa-plan)
 target_include_directories(test_gpa_server_live SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 gtest_discover_tests(test_gpa_server_live PROPERTIES LABELS live RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+# Real camera streams from GStreamer's test sources (videotestsrc): real time, label `live`.
+add_executable(test_camera_streams test_camera_streams.cpp)
+target_link_libraries(test_camera_streams PRIVATE gpa_test_common gpa_camera Threads::Threads)
+gtest_discover_tests(test_camera_streams PROPERTIES LABELS live RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
