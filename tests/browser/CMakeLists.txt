@@ -10,3 +10,7 @@ target_include_directories(gpa-find-tags SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_test(NAME browser_console COMMAND ${NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/console.test.mjs)
 set_tests_properties(browser_console PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 900
   ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_FIND_TAGS=$<TARGET_FILE:gpa-find-tags>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")
+# The webcam gaze: Chromium's fake camera, the face model served by gpa-server (web/node_modules).
+add_test(NAME browser_webcam COMMAND ${NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/webcam.test.mjs)
+set_tests_properties(browser_webcam PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 900
+  ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")

@@ -58,12 +58,13 @@ export async function startServer({ token = "browser-test-token", extra = [], lo
   };
 }
 
-export async function launchBrowser() {
+// extraArgs: more Chromium flags (e.g. the fake camera's).
+export async function launchBrowser({ extraArgs = [] } = {}) {
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), "gpa-chromium-profile-"));
   return chromium.launchPersistentContext(profile, {
     executablePath: CHROMIUM,
     headless: true,
-    args: CHROMIUM_FLAGS,
+    args: [...CHROMIUM_FLAGS, ...extraArgs],
     viewport: { width: 1280, height: 720 },
   });
 }

@@ -19,6 +19,8 @@ import { LinkMonitor, BannerView } from "./link_health.js";
 import { EventLog, Tabs, appendEvent } from "./events.js";
 import { CommandBar, Shortcuts, runCommand } from "./commands.js";
 import { GazeValidationFlow } from "./gaze_validation.js";
+import { WebcamGaze, WebcamControls } from "./webcam_gaze.js";
+import { WebcamCalibrationFlow } from "./webcam_calibration.js";
 
 const TOPICS = ["/fpv/image", "/fpv/annotations", "/fpv/calibration", "/tf", "/tf_static", "/vehicle/state", "/scene", "/plan/stats",
   "/session/metrics", "/session/events", "/training/status"];
@@ -59,6 +61,10 @@ export function initialState(token) {
     showFloor: false,          // the 3D view draws the map's floor voxels
     validationTarget: null,    // the eye tracker validation's target on show: {index, u, v, count}
     validation: null,          // this console's newest validation result
+    gazeMode: "mouse",         // the pilot's gaze without an eye tracker: "mouse" or "webcam"
+    webcam: { state: "off", message: "", detectHz: 0, gazeHz: 0, confidence: null, latencyMs: null, faceScore: null },
+    webcamCalibration: null,   // the webcam's newest calibration's validation (webcam_calibration.js)
+    webcamPhase: null,         // the webcam calibration's step on show: "calibration", "validation" or null
   };
 }
 
@@ -102,6 +108,18 @@ export class ConsoleApp {
       call: (name, request) => this.client.call(name, request),
       log: (text, level) => this.log(text, level ?? ""),
     });
+    this.webcam = new WebcamGaze($("#webcam-video"), store);
+    this.webcamCalibration = new WebcamCalibrationFlow($("#pilot-controls"), store, {
+      webcam: this.webcam,
+      calibration: () => this.fpv.calibration,
+      log: (text, level) => this.log(text, level ?? ""),
+    });
+    // The webcam's gaze goes out as it comes (at the model's rate), while webcam mode is on and
+    // this console is the pilot; an eye tracker on the server takes the place of both.
+    const webcamGazes = () => store.get().gazeMode === "webcam" && !store.get().status?.gaze;
+    this.webcam.addEventListener("gaze", (e) => {
+      if (store.get().pilot && webcamGazes()) this.client.publish("/operator/gaze", { ...e.detail, source: "webcam" });
+    });
     const help = $("#help");
     const actions = {
       reset: () => this.command("reset"),
@@ -116,6 +134,7 @@ export class ConsoleApp {
     };
     this.views = [
       this.fpv, this.scene, this.plots, this.calibration, this.training, this.mouseGaze, this.validation,
+      this.webcamCalibration, new WebcamControls($("#pilot-controls"), store, this.webcam), this.webcam,
       new StatusBar($("header"), store),
       new CommandBar($("header"), actions),
       new BannerView($("#banner"), store),
@@ -124,8 +143,9 @@ export class ConsoleApp {
       new EventLog($("#events"), store),
       new Tabs($("#side-panel")),
       new Shortcuts(win, { inputs: this.inputs, store, actions }),
-      // The mouse is the gaze unless the server has an eye tracker (it would refuse the mouse).
-      new PilotStreams({ store, inputs: this.inputs, gaze: () => (store.get().status?.gaze ? null : this.mouseGaze.current()),
+      // The mouse is the gaze unless the server has an eye tracker (it would refuse the mouse) or
+      // the pilot chose the webcam.
+      new PilotStreams({ store, inputs: this.inputs, gaze: () => (store.get().status?.gaze || webcamGazes() ? null : this.mouseGaze.current()),
                          publish: (t, p) => this.client.publish(t, p) }),
       this.monitor,
       this.inputs,
@@ -280,6 +300,7 @@ export class ConsoleApp {
       plots: app.plots,
       inputs: app.inputs,
       training: app.training,
+      webcam: app.webcam,
       store: app.store,
       dispose: () => app.dispose(),
       get state() {

@@ -1,4 +1,4 @@
-// The flight HUD (root: #hud, a grid of readings) and the header's status badges (root: the
+// The flight HUD (root: #hud, a grid of readings, the webcam's among them in webcam mode) and the header's status badges (root: the
 // header: link, role, gaze source, the trial's recording light, the scenario line), both drawn
 // from the store. What each shows is a pure function of the state (hudFields, statusFields).
 
@@ -17,6 +17,34 @@ export function gazeReading(m) {
   if (typeof m.gaze_age_ms === "number") parts.push(`age ${m.gaze_age_ms.toFixed(0)} ms`);
   if (m.gaze_state) parts.push(m.gaze_state);
   return parts.join(" · ");
+}
+
+// The webcam gaze's reading (webcam_gaze.js: the store's webcam and webcamCalibration): its
+// state, and while it tracks the gaze samples a second, the newest confidence, the median latency
+// from a frame's capture to its publication and the validated accuracy.
+export function webcamReading(w, calibration) {
+  const accuracy = typeof calibration?.accuracy_deg === "number" ? `accuracy ${calibration.accuracy_deg.toFixed(1)}°` : "not calibrated";
+  const detection = `detection ${w.detectHz} Hz`;
+  switch (w.state) {
+    case "tracking": {
+      const parts = [`${w.gazeHz} Hz`];
+      if (typeof w.confidence === "number") parts.push(`conf ${w.confidence.toFixed(2)}`);
+      if (typeof w.latencyMs === "number") parts.push(`latency ${w.latencyMs.toFixed(0)} ms`);
+      parts.push(accuracy);
+      return parts.join(" · ");
+    }
+    case "no face":
+    case "eyes closed":
+    case "no iris landmarks":
+      return `${w.state.toUpperCase()}: no gaze sent · ${detection}`;
+    case "not calibrated":
+    case "calibrating":
+      return `${w.state} · face seen · ${detection}`;
+    case "error":
+      return `error: ${w.message}`;
+    default:
+      return w.state;
+  }
 }
 
 // The HUD's readings (element id -> text) that depend on the changed keys of the state.
@@ -46,10 +74,12 @@ export function hudFields(s, changed, nowMs) {
   }
   if (changed.has("rttMs")) out.rtt = s.rttMs === null ? "–" : `${s.rttMs} ms`;
   if (changed.has("videoFps") || changed.has("videoDropped")) out.fps = `${s.videoFps} fps, ${s.videoDropped} dropped`;
+  if ((changed.has("webcam") || changed.has("webcamCalibration")) && s.webcam) out.webcam = webcamReading(s.webcam, s.webcamCalibration);
   return out;
 }
 
-const HUD_KEYS = ["vehicle", "metrics", "planStats", "frameStampNs", "rttMs", "videoFps", "videoDropped"];
+const HUD_KEYS = ["vehicle", "metrics", "planStats", "frameStampNs", "rttMs", "videoFps", "videoDropped", "webcam", "webcamCalibration",
+  "gazeMode", "status"];
 
 export class HudView {
   constructor(root, store, { now = () => Date.now() } = {}) {
@@ -63,6 +93,9 @@ export class HudView {
     for (const [id, text] of Object.entries(hudFields(s, changed, this.now()))) {
       const el = this.root.querySelector(`#${id}`);
       if (el.textContent !== text) el.textContent = text;
+    }
+    if (changed.has("gazeMode") || changed.has("status")) {
+      this.root.querySelector("#webcam-hud").hidden = !(s.gazeMode === "webcam" && !s.status?.gaze);
     }
   }
 
@@ -82,15 +115,18 @@ export function statusFields(s, changed) {
     };
     out["take-pilot"] = { hidden: s.pilot };
   }
-  if (changed.has("status") && s.status) {
+  if ((changed.has("status") || changed.has("webcamCalibration")) && s.status) {
     const src = s.status.gaze_source ?? "none";
     const tracker = s.status.gaze;  // the server's eye tracker, when it is the gaze source
-    const hardware = src !== "none" && src !== "mouse";
+    const hardware = src !== "none" && src !== "mouse" && src !== "webcam";
     const accuracy = tracker?.validation?.accuracy_deg;
     const state = tracker ? (tracker.connected ? ", connected" : ", lost") + (typeof accuracy === "number" ? `, ${accuracy.toFixed(1)}°` : "") : "";
+    const webcamAccuracy = s.webcamCalibration?.accuracy_deg;
+    const note = hardware ? ` (eye tracker${state})` : src === "mouse" ? " (fallback)"
+      : src === "webcam" ? (typeof webcamAccuracy === "number" ? ` (${webcamAccuracy.toFixed(1)}°)` : "") : "";
     out["gaze-source"] = {
-      text: `gaze: ${src}${hardware ? ` (eye tracker${state})` : ""}`,
-      className: "badge" + (hardware ? " hardware" : "") + (tracker && !tracker.connected ? " lost" : ""),
+      text: `gaze: ${src}${note}`,
+      className: "badge" + (hardware ? " hardware" : "") + (src === "webcam" ? " webcam" : "") + (tracker && !tracker.connected ? " lost" : ""),
     };
   }
   if (changed.has("training")) out.recording = { hidden: !(s.training?.running && s.training.phase === "trial") };
@@ -101,7 +137,7 @@ export function statusFields(s, changed) {
   return out;
 }
 
-const STATUS_KEYS = ["linkText", "linkClass", "token", "pilot", "status", "training", "vehicle"];
+const STATUS_KEYS = ["linkText", "linkClass", "token", "pilot", "status", "training", "vehicle", "webcamCalibration"];
 
 export class StatusBar {
   constructor(root, store) {
