@@ -23,7 +23,7 @@ const char* const kUsage =
     "DIR]\n"
     "                  [--results-dir DIR] [--gaze "
     "browser|pupil:tcp://HOST[:PORT][?surface=NAME]]\n"
-    "                  [--log-level LEVEL]\n"
+    "                  [--rig FILE] [--fpv SOURCE] [--depth SOURCE] [--log-level LEVEL]\n"
     "\n"
     "Runs one live flight of the scenario (default racing) on the embedded simulator and serves "
     "the\n"
@@ -46,6 +46,11 @@ const char* const kUsage =
     "Remote's port, 50020 by default; surface=NAME: the gaze on that surface, the FPV panel; "
     "without\n"
     "it, the world camera's gaze). The console's mouse gaze is then refused.\n"
+    "--fpv, --depth: where the FPV and the depth camera's frames come from: sim (default: the\n"
+    "simulator renders them), v4l2:/dev/videoN, or gst:PIPELINE (a GStreamer pipeline through\n"
+    "OpenCV; depth as 16-bit GRAY16_LE). A real camera needs --rig: a rig file "
+    "(assets/config/rigs,\n"
+    "the schema beside them) with each camera's intrinsics, T_body_camera and rate.\n"
     "--log-level: trace, debug, info (default), warn, error, off. SIGINT/SIGTERM stop it "
     "cleanly.\n";
 
@@ -129,6 +134,13 @@ int main(int argc, char** argv) {
           usageError(e.what());
         }
       }
+    } else if (a == "--rig") {
+      config.cameras.rig = value();
+      if (config.cameras.rig.empty()) usageError("--rig: must not be empty");
+    } else if (a == "--fpv") {
+      config.cameras.fpv = value();
+    } else if (a == "--depth") {
+      config.cameras.depth = value();
     } else if (a == "--web-root") {
       config.api.web_root = value();
     } else if (a == "--log-level") {

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -432,6 +433,180 @@ TEST(GpaServerLive, APracticeRunOfRacingFlownToItsEndIsRecorded) {
   ASSERT_EQ(results.response["rows"].size(), 1u);
   EXPECT_EQ(results.response["rows"][0], last);
   std::filesystem::remove_all(c.results_dir);
+}
+
+}  // namespace
+}  // namespace gpa::app
+
+namespace gpa::app {
+namespace {
+
+// A bench rig for GStreamer's test sources: 320 x 240 cameras at 30 Hz (not the simulator's
+// 640 x 480 FPV camera, so its frames are told apart from rendered ones).
+std::filesystem::path benchRig() {
+  const std::filesystem::path file = std::filesystem::temp_directory_path() /
+                                     ("gpa_bench_rig_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(file) << R"({"name": "bench",
+    "depth": {"intrinsics": {"width": 320, "height": 240, "fx": 193.6, "fy": 193.6, "cx": 159.5, "cy": 119.5},
+              "T_body_camera": {"translation": [0, 0, 0], "rotation_wxyz": [0.5, -0.5, 0.5, -0.5]},
+              "rate_hz": 30, "unit_m": 0.001},
+    "fpv": {"intrinsics": {"width": 320, "height": 240, "fx": 190, "fy": 190, "cx": 159.5, "cy": 119.5},
+            "T_body_camera": {"translation": [0, 0.02, 0.03], "rotation_wxyz": [0.5, -0.5, 0.5, -0.5]},
+            "rate_hz": 30}})";
+  return file;
+}
+
+const char* const kBallFpv =
+    "gst:videotestsrc is-live=true pattern=ball ! video/x-raw,width=320,height=240,framerate=30/1 "
+    "! videoconvert ! video/x-raw,format=BGR";
+const char* const kBallDepth =
+    "gst:videotestsrc is-live=true pattern=ball ! "
+    "video/x-raw,format=GRAY16_LE,width=320,height=240,framerate=30/1";
+
+// Gaze at the image's centre and some throttle, 50 times a second, from the pilot connection.
+class SteadyPilot {
+ public:
+  explicit SteadyPilot(unsigned short port) : client_(port, std::string("/?token=") + kToken) {
+    gaze_ = client_.advertise("/operator/gaze", "gpa.GazeInput");
+    throttle_ = client_.advertise("/operator/throttle", "gpa.ThrottleInput");
+    thread_ = std::thread([this] {
+      while (!quit_) {
+        client_.publish(gaze_, json{{"u", 0.5}, {"v", 0.5}, {"confidence", 1.0}}.dump());
+        client_.publish(throttle_, json{{"value", 0.4}}.dump());
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    });
+  }
+  ~SteadyPilot() {
+    quit_ = true;
+    thread_.join();
+  }
+
+ private:
+  FoxgloveClient client_;
+  std::uint32_t gaze_ = 0, throttle_ = 0;
+  std::thread thread_;
+  std::atomic<bool> quit_{false};
+};
+
+// --fpv and --depth from GStreamer's test sources: the console's video is the camera's (its size,
+// its black background), and replans map the camera's 16-bit depth frames, each one's age from
+// its capture reported in /plan/stats.
+TEST(GpaServerLive, RealCamerasFeedTheVideoAndTheReplans) {
+  GpaAppConfig c = liveConfig();
+  c.cameras.rig = benchRig();
+  c.cameras.fpv = kBallFpv;
+  c.cameras.depth = kBallDepth;
+  GpaApp app(c);
+  app.start();
+  FoxgloveClient viewer(app.port());
+  viewer.subscribe("/fpv/image");
+  viewer.subscribe("/plan/stats");
+  SteadyPilot pilot(app.port());
+  int frames = 0, decoded = 0, replans = 0;
+  std::vector<double> depth_ages;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5)) {
+    const auto in = viewer.next(std::chrono::milliseconds(500));
+    if (!in || in->text) continue;
+    if (in->topic == "/plan/stats") {
+      ++replans;
+      depth_ages.push_back(json::parse(in->payload)["depth_age_ms"].get<double>());
+      continue;
+    }
+    if (in->topic != "/fpv/image") continue;
+    ++frames;
+    if (frames % 10 == 1) {
+      const json image = json::parse(in->payload);
+      const std::string bytes = base64Decode(image["data"].get<std::string>());
+      const cv::Mat m =
+          cv::imdecode(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), cv::IMREAD_GRAYSCALE);
+      ASSERT_FALSE(m.empty());
+      EXPECT_EQ(m.cols, 320);  // the camera's, not the renderer's 640 x 480
+      EXPECT_EQ(m.rows, 240);
+      EXPECT_LT(cv::mean(m)[0], 40.0);  // the black background, the white ball
+      ++decoded;
+    }
+  }
+  const json cameras = camerasJson(app.session().config());
+  app.stop();
+  std::sort(depth_ages.begin(), depth_ages.end());
+  const double median_age = depth_ages.empty() ? -1.0 : depth_ages[depth_ages.size() / 2];
+  std::printf(
+      "real cameras: %d FPV frames in 5 s (%d decoded), %d replans, depth age median %.1f "
+      "ms\ncameras: %s\n",
+      frames, decoded, replans, median_age, cameras.dump().c_str());
+  EXPECT_GE(frames, 50);  // 30 Hz for 5 s, a busy machine dropping some
+  EXPECT_GT(decoded, 3);
+  EXPECT_GE(replans, 5);
+  EXPECT_GT(median_age, 0.0);  // stamped at capture, before the replan
+  EXPECT_LT(median_age, 500.0);
+  EXPECT_EQ(cameras["depth"]["state"], "ok") << cameras.dump();
+  EXPECT_EQ(cameras["fpv"]["state"], "ok") << cameras.dump();
+  EXPECT_GT(cameras["depth"]["frames"].get<int>(), 50);
+}
+
+// A frozen depth stream (SMPTE 100% bars do not move) is a "camera" event naming it, and no
+// replan maps it: with gaze and throttle fresh, the drone does not fly on it.
+TEST(GpaServerLive, AFrozenDepthCameraIsToldAndNotFlownOn) {
+  GpaAppConfig c = liveConfig();
+  c.cameras.rig = benchRig();
+  c.cameras.depth =
+      "gst:videotestsrc is-live=true pattern=smpte100 ! "
+      "video/x-raw,format=GRAY16_LE,width=320,height=240,framerate=30/1";
+  GpaApp app(c);
+  app.start();
+  FoxgloveClient viewer(app.port());
+  viewer.subscribe("/session/events");
+  viewer.subscribe("/plan/stats");
+  SteadyPilot pilot(app.port());
+  std::string frozen;
+  int replans = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(4)) {
+    const auto in = viewer.next(std::chrono::milliseconds(500));
+    if (!in || in->text) continue;
+    if (in->topic == "/plan/stats") ++replans;
+    if (in->topic != "/session/events") continue;
+    const json e = json::parse(in->payload);
+    if (e["kind"] == "camera" &&
+        e["message"].get<std::string>().find("frozen") != std::string::npos)
+      frozen = e["message"];
+  }
+  const json cameras = camerasJson(app.session().config());
+  const session::SessionStatus s = app.session().status();
+  app.stop();
+  std::printf("frozen depth: \"%s\", %d replans, mode %s\n", frozen.c_str(), replans,
+              runtime::toString(s.mode));
+  EXPECT_NE(frozen.find("depth camera (gst:videotestsrc"), std::string::npos) << frozen;
+  EXPECT_NE(frozen.find("frozen: the same image for"), std::string::npos) << frozen;
+  EXPECT_EQ(cameras["depth"]["state"], "frozen");
+  EXPECT_EQ(cameras["fpv"]["source"], "sim");
+  EXPECT_LE(replans, 1);  // at most the first frame, before the repeats began
+  EXPECT_NE(s.mode, runtime::Mode::kFlying);
+}
+
+TEST(GpaServerLive, CameraOptionsAreCheckedAtStart) {
+  auto error = [](const CameraOptions& o) -> std::string {
+    GpaAppConfig c = liveConfig();
+    c.cameras = o;
+    try {
+      GpaApp app(c);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(error({.rig = {}, .fpv = kBallFpv, .depth = "sim"}),
+            "--fpv: a real camera needs its rig (--rig FILE: its intrinsics and T_body_camera)");
+  EXPECT_NE(error({.rig = "/nonexistent/rig.json", .fpv = "sim", .depth = "sim"})
+                .find("--rig: /nonexistent/rig.json: cannot be read"),
+            std::string::npos);
+  EXPECT_NE(error({.rig = benchRig(), .fpv = "sim", .depth = "gst:v4l2srcc ! videoconvert"})
+                .find("--depth: the pipeline does not parse: no element \"v4l2srcc\""),
+            std::string::npos);
+  EXPECT_EQ(error({.rig = benchRig(), .fpv = "usb0", .depth = "sim"}),
+            "--fpv: \"usb0\": expected sim, v4l2:/dev/videoN or gst:PIPELINE");
 }
 
 }  // namespace

@@ -41,6 +41,20 @@ test("bannerState: link lost, stale data while running, no data yet, or hidden",
   assert.equal(STALE_MS, 500);
 });
 
+test("bannerState: a real camera that is not ok is an alert naming it; simulated ones never", () => {
+  const running = { run_state: "running" };
+  const frozen = { source: "gst:videotestsrc", state: "frozen", reason: "the same image for 1.1 s" };
+  assert.deepEqual(bannerState({ open: true, vehicle: running, ageMs: 0, cameras: { depth: frozen, fpv: { source: "sim" } } }),
+    { text: "DEPTH CAMERA FROZEN: the same image for 1.1 s; no replan maps it, the drone brakes and hovers", alert: true });
+  assert.deepEqual(bannerState({ open: true, vehicle: running, ageMs: 0,
+    cameras: { depth: { source: "sim" }, fpv: { source: "v4l2:/dev/video0", state: "failed", reason: "cannot open v4l2:/dev/video0" } } }),
+  { text: "FPV CAMERA FAILED: cannot open v4l2:/dev/video0", alert: true });
+  assert.deepEqual(bannerState({ open: true, vehicle: running, ageMs: 0, cameras: { depth: { source: "sim" }, fpv: { source: "sim" } } }),
+    { text: "", alert: false });
+  assert.deepEqual(bannerState({ open: true, vehicle: running, ageMs: 0, cameras: { depth: { ...frozen, state: "ok", reason: "" }, fpv: { source: "sim" } } }),
+    { text: "", alert: false });
+});
+
 test("RateWindow counts the arrivals of the last second", () => {
   const w = new RateWindow(1000);
   for (const t of [0, 100, 500, 999, 1000]) w.push(t);
@@ -147,7 +161,7 @@ test("statusFields: the role, the gaze source, the recording light and the scena
   assert.deepEqual(statusFields({ token: "t", pilot: true }, all("pilot"))["take-pilot"], { hidden: true });
   assert.deepEqual(statusFields({ status: { gaze_source: "tobii" } }, all("status"))["gaze-source"],
     { text: "gaze: tobii (eye tracker)", className: "badge hardware" });
-  assert.deepEqual(statusFields({ status: { gaze_source: "mouse" } }, all("status"))["gaze-source"], { text: "gaze: mouse", className: "badge" });
+  assert.deepEqual(statusFields({ status: { gaze_source: "mouse" } }, all("status"))["gaze-source"], { text: "gaze: mouse (fallback)", className: "badge" });
   assert.deepEqual(statusFields({ status: { gaze_source: "pupil", gaze: { connected: true } } }, all("status"))["gaze-source"],
     { text: "gaze: pupil (eye tracker, connected)", className: "badge hardware" });
   assert.deepEqual(statusFields({ status: { gaze_source: "pupil", gaze: { connected: false } } }, all("status"))["gaze-source"],

@@ -17,14 +17,23 @@ export function clockOffsetMs(t0, t1, serverTimeNs) {
 
 // The banner's text ("" when hidden) and whether it is the alert style. open: the link is up;
 // vehicle: the newest vehicle state (null before the first); ageMs: since it arrived; eyeTracker:
-// the status service's gaze (the server's eye tracker, when it is the gaze source).
-export function bannerState({ open, vehicle, ageMs, staleMs = STALE_MS, eyeTracker = null }) {
+// the status service's gaze (the server's eye tracker, when it is the gaze source); cameras: the
+// status service's cameras ({depth, fpv}: {source: "sim"} or a real camera's {state, reason}).
+export function bannerState({ open, vehicle, ageMs, staleMs = STALE_MS, eyeTracker = null, cameras = null }) {
   if (!open) return { text: "LINK LOST: reconnecting…", alert: true };
   if (vehicle !== null && ageMs > staleMs && vehicle.run_state === "running") {
     return { text: `STALE DATA: no vehicle state for ${(ageMs / 1000).toFixed(1)} s`, alert: true };
   }
   if (eyeTracker && !eyeTracker.connected) {
     return { text: `EYE TRACKER LOST: ${eyeTracker.endpoint} does not answer; the drone hovers until gaze returns`, alert: true };
+  }
+  for (const role of ["depth", "fpv"]) {
+    const c = cameras?.[role];
+    if (c && c.source !== "sim" && c.state !== "ok") {
+      const what = role === "depth" ? "DEPTH CAMERA" : "FPV CAMERA";
+      const effect = role === "depth" ? "; no replan maps it, the drone brakes and hovers" : "";
+      return { text: `${what} ${c.state.toUpperCase()}: ${c.reason}${effect}`, alert: true };
+    }
   }
   if (vehicle === null && ageMs > staleMs) return { text: "NO DATA: connected, waiting for the vehicle's state", alert: true };
   return { text: "", alert: false };
@@ -86,7 +95,7 @@ export class LinkMonitor {
     const now = this.now();
     const s = this.store.get();
     const banner = bannerState({ open: this.client().open, vehicle: s.vehicle, ageMs: now - s.lastStateWall,
-                                 eyeTracker: s.status?.gaze ?? null });
+                                 eyeTracker: s.status?.gaze ?? null, cameras: s.status?.cameras ?? null });
     this.store.set({ bannerText: banner.text, bannerAlert: banner.alert, videoFps: this.frames.count(now), videoDropped: this.dropped() });
   }
 

@@ -138,6 +138,7 @@ void GpaApp::Impl::addServices() {
 
 GpaApp::GpaApp(GpaAppConfig config) {
   if (config.pilot_token.empty()) config.pilot_token = randomToken();
+  configureCameras(config.cameras, config.session);  // throws naming the option
   sim::Scenario scenario =
       sim::loadScenario(config.scenario);  // throws naming the scenario or file
   impl_ = std::make_unique<Impl>(std::move(config));

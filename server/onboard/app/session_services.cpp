@@ -122,6 +122,7 @@ void GpaApp::Impl::addSessionServices(const AddService& service) {
             out["pilot"] = holder.pilot ? json(*holder.pilot) : json(nullptr);
             out["you"] = client.id;
             out["gaze_source"] = holder.gaze_source;
+            out["cameras"] = camerasJson(session->config());
             if (eye) {
               const pupil::PupilStatus e = eye->status();
               out["gaze"] = {{"source", "pupil"},

@@ -253,6 +253,7 @@ void Runtime::tick(double now) {
     ReplanRecord record;
     record.t = now;
     if (gaze_) record.gaze_age = now - gaze_estimate_.t;
+    record.depth_age = now - depth_->t;
     // The fixation this replan answers (planned or not: a failed one is retried at the next depth
     // frame, not at every tick).
     if (gaze_) last_planned_fixation_ = gaze_estimate_.pixel;

@@ -93,6 +93,9 @@ struct ReplanRecord {
   // s from the capture of the newest gaze sample the fixation rests on to the replan (none in an
   // rc flight): with an eye tracker's own capture times, the whole latency of the eye's input.
   std::optional<double> gaze_age;
+  // s from the capture of the depth frame the replan mapped to the replan: with a real camera's
+  // capture times, the depth's whole latency.
+  double depth_age = 0.0;
 };
 
 struct RuntimeStats {

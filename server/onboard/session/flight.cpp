@@ -61,9 +61,17 @@ Flight::Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& conf
   sim::SimCameraConfig camera;
   camera.rate = config.depth_rate;
   camera.render.threads = 1;
-  depth = std::make_unique<MillimetreDepthCamera>(std::make_unique<sim::SimDepthCamera>(
-      scenario->world, vehicle, config.depth_camera, config.depth_noise,
-      (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull, camera));
+  if (config.depth_stream) {
+    depth = std::make_unique<camera::CapturedDepthCamera>(*config.depth_stream, config.depth_camera,
+                                                          config.depth_unit_m, vehicle);
+  } else {
+    depth = std::make_unique<MillimetreDepthCamera>(std::make_unique<sim::SimDepthCamera>(
+        scenario->world, vehicle, config.depth_camera, config.depth_noise,
+        (static_cast<std::uint64_t>(config.seed) << 32) ^ 0x9e3779b97f4a7c15ull, camera));
+  }
+  if (config.fpv_stream)
+    fpv =
+        std::make_unique<camera::CapturedFpvCamera>(*config.fpv_stream, config.fpv_camera, vehicle);
   const bool gaze = options.intent == sim::OperatorKind::kGaze;
   runtime = std::make_unique<runtime::Runtime>(flightRuntimeConfig(*scenario, config, options),
                                                vehicle, *depth, config.fpv_camera, throttle,

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "hardware/camera/captured_cameras.hpp"
 #include "hardware/sim/scenario.hpp"
 #include "hardware/sim/sim_vehicle.hpp"
 #include "server/onboard/record/flight_recorder.hpp"
@@ -35,7 +36,8 @@ struct Flight {
 
   std::shared_ptr<const sim::Scenario> scenario;
   sim::SimVehicle vehicle;
-  std::unique_ptr<MillimetreDepthCamera> depth;
+  std::unique_ptr<link::DepthCamera> depth;        // simulated (in millimetres) or a real camera's
+  std::unique_ptr<camera::CapturedFpvCamera> fpv;  // a real FPV camera; null: rendered frames
   PilotInputs inputs;
   PilotThrottle throttle;
   PilotSticks sticks;

@@ -224,6 +224,7 @@ ChannelSchema planStatsSchema() {
             {"min_clearance", {{"type", "number"}}},
             {"duration", {{"type", {"number", "null"}}}},
             {"gaze_age_ms", {{"type", {"number", "null"}}}},
+            {"depth_age_ms", {{"type", "number"}}},
             {"cost", {{"type", {"object", "null"}}}}};
   return objectSchema("gpa.PlanStats",
                       "One replan: its status, the optimiser's iterations, the time per stage (ms) "
@@ -565,6 +566,7 @@ std::string planStatsJson(const PlanStatsMessage& m) {
               {"min_clearance", number(m.min_clearance)},
               {"duration", optional(m.duration)},
               {"gaze_age_ms", m.gaze_age ? number(*m.gaze_age * 1e3) : json(nullptr)},
+              {"depth_age_ms", number(m.depth_age * 1e3)},
               {"cost", std::move(cost)}}
       .dump();
 }

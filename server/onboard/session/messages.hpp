@@ -109,6 +109,7 @@ struct PlanStatsMessage {
   bool target_moved = false;
   std::optional<double> duration;  // s of the planned trajectory
   std::optional<double> gaze_age;  // s (ReplanRecord::gaze_age)
+  double depth_age = 0.0;          // s (ReplanRecord::depth_age)
   // Eq. 7's terms (and J_s) of the optimised trajectory, when the optimiser ran.
   std::optional<double> energy, time, feasibility, collision, visibility, uniformity, speed;
 };

@@ -18,7 +18,11 @@ void Publishers::event(const Flight& f, const std::string& kind, const std::stri
 
 void Publishers::idle(const Flight& f) {
   state(f);
-  frame(f);
+  if (f.fpv) {
+    if (std::optional<link::FpvFrame> real = f.fpv->poll(f.t)) frame(f, std::move(real));
+  } else {
+    frame(f);
+  }
   scene(f);
 }
 
@@ -44,7 +48,7 @@ void Publishers::state(const Flight& f) {
   sink_(Topic::kTf, ns, frameTransformJson(ns, "world", "body", s.position, s.attitude));
 }
 
-void Publishers::frame(const Flight& f) {
+void Publishers::frame(const Flight& f, std::optional<link::FpvFrame> real) {
   if (!wants(Topic::kFpvImage) && !wants(Topic::kFpvAnnotations)) return;
   const link::VehicleState s = f.vehicle.state();
   FrameRequest r;
@@ -53,6 +57,12 @@ void Publishers::frame(const Flight& f) {
   r.ns = f.ns(f.t);
   r.pose.position = s.position;
   r.pose.orientation = s.attitude;
+  if (real) {
+    r.t = real->t;
+    r.ns = f.ns(std::max(0.0, real->t));
+    r.pose = real->pose;
+    r.image = std::move(real->image);
+  }
   r.raw_gaze = f.inputs.lastGaze();
   if (r.raw_gaze && f.t - r.raw_gaze->t > 0.5) r.raw_gaze.reset();  // an old sample is no gaze
   r.fixation = f.runtime->filteredGaze();
@@ -92,6 +102,7 @@ void Publishers::replans(Flight& f) {
     m.head_clearance = r.head_clearance;
     m.min_clearance = r.min_clearance;
     m.gaze_age = r.gaze_age;
+    m.depth_age = r.depth_age;
     const auto& plan = f.runtime->lastPlan();
     // The newest: its cost terms.
     if (f.replans_seen + 1 == history.size() && plan && plan->optimized) {

@@ -24,8 +24,10 @@ class Publishers {
   void event(const Flight& f, const std::string& kind,
              const std::string& message);  // /session/events
   void state(const Flight& f);             // /vehicle/state and /tf
-  void frame(const Flight& f);  // an FPV frame at the flight's pose (/fpv/image, /fpv/annotations)
-  void scene(const Flight& f);  // /scene
+  // An FPV frame (/fpv/image, /fpv/annotations): rendered at the flight's pose, or a real
+  // camera's frame with its capture time and pose.
+  void frame(const Flight& f, std::optional<link::FpvFrame> real = std::nullopt);
+  void scene(const Flight& f);                   // /scene
   void metrics(const Flight& f, long overruns);  // /session/metrics
   void replans(Flight& f);                       // /plan/stats, one per replan not yet published
   void course(Flight& f);                        // "course" events

@@ -78,6 +78,7 @@ std::string validate(const SessionConfig& c) {
   if (!positive(c.scene_rate)) return "scene_rate: must be positive";
   if (!positive(c.metrics_rate)) return "metrics_rate: must be positive";
   if (!positive(c.map_rate)) return "map_rate: must be positive";
+  if (!positive(c.depth_unit_m) || c.depth_unit_m > 1.0) return "depth_unit_m: must be in (0, 1] m";
   if (c.jpeg_quality < 1 || c.jpeg_quality > 100) return "jpeg_quality: must be 1..100";
   if (c.render_threads < 1 || c.render_threads > 16) return "render_threads: must be 1..16";
   return {};
@@ -150,6 +151,8 @@ struct Session::Impl {
   void finish(Flight& f, const std::string& end);
   void newFlight(std::shared_ptr<const sim::Scenario> scenario);
   void updateStatus();
+  void watchCameras(const Flight& f);  // a "camera" event when a real camera's state changes
+  std::string camera_states[2];        // depth's, fpv's: "state: reason" as last told
   void call(std::function<void()> command);
 };
 
@@ -169,6 +172,21 @@ void Session::Impl::newFlight(std::shared_ptr<const sim::Scenario> scenario) {
   }
   next.reset();
   updateStatus();
+}
+
+void Session::Impl::watchCameras(const Flight& f) {
+  const camera::CaptureStream* streams[2] = {config.depth_stream.get(), config.fpv_stream.get()};
+  for (int i = 0; i < 2; ++i) {
+    if (!streams[i]) continue;
+    const camera::StreamStatus s = streams[i]->status();
+    // A stall's reason counts up; the state alone tells when to speak.
+    const std::string state = camera::toString(s.state);
+    if (state == camera_states[i]) continue;
+    camera_states[i] = state;
+    publish.event(f, "camera",
+                  s.role + " camera (" + s.source.substr(0, 120) + "): " + state +
+                      (s.reason.empty() ? "" : ": " + s.reason));
+  }
 }
 
 void Session::Impl::updateStatus() {
@@ -414,6 +432,7 @@ void Session::Impl::run() {
       if (Clock::now() >= next_idle) {  // the hovering drone, 2 frames a second, for the console
         publish.idle(f);
         updateStatus();
+        watchCameras(f);
         next_idle = Clock::now() + std::chrono::milliseconds(500);
       }
       std::unique_lock lock(mutex);
@@ -506,11 +525,18 @@ void Session::Impl::tick(Flight& f) {
   if (every(config.state_rate)) publish.state(f);
   // FPV frames at fpv_rate exactly (30 Hz is no whole number of ticks); the recorder keeps their
   // poses for the metrics (first seen), whether or not anybody watches.
-  if (record.view) publish.frame(f);
+  if (f.fpv) {  // a real camera's frames as they come
+    if (std::optional<link::FpvFrame> real = f.fpv->poll(t)) publish.frame(f, std::move(real));
+  } else if (record.view) {
+    publish.frame(f);
+  }
   if (every(config.scene_rate)) publish.scene(f);
   if (every(10.0)) publish.course(f);  // the flight is done once the course is and the goal reached
   if (every(config.metrics_rate)) publish.metrics(f, overruns);
-  if (every(10.0)) updateStatus();
+  if (every(10.0)) {
+    updateStatus();
+    watchCameras(f);
+  }
   checkEnd(f);
 }
 

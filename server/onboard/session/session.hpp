@@ -38,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "hardware/camera/capture_stream.hpp"
 #include "hardware/sim/operators.hpp"
 #include "hardware/sim/renderer.hpp"
 #include "hardware/sim/scenario.hpp"
@@ -78,6 +79,12 @@ struct SessionConfig {
   bool realtime = true;    // false: the simulation clock runs as fast as the CPU allows
   std::size_t max_scene_voxels = 4000;  // mapped voxels in one /scene message (nearest first)
   std::filesystem::path snapshot_dir;   // replan snapshots go here (default: <temp>/gpa-snapshots)
+  // Real cameras (hardware/camera) in place of the simulator's, null: simulated. A real stream's
+  // frames are of depth_camera's or fpv_camera's size (the rig's); its depth counts are
+  // depth_unit_m metres each. A real FPV camera's frames are published as they come (not at
+  // fpv_rate), with the pose at their capture; its state changes are "camera" events.
+  std::shared_ptr<camera::CaptureStream> depth_stream, fpv_stream;
+  double depth_unit_m = 0.001;
   SessionConfig();
 };
 std::string validate(const SessionConfig& config);  // empty when valid, else what is wrong

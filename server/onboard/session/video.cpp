@@ -49,7 +49,8 @@ VideoThread::VideoThread(const SessionConfig& config, const Sink& sink)
 void VideoThread::submit(FrameRequest request) { worker_.submit(std::move(request)); }
 
 void VideoThread::make(FrameRequest& r) {
-  const link::RgbImage image = sim::renderFpv(r.scenario->world, fpv_, r.pose, {}, render_);
+  const link::RgbImage image =
+      r.image ? std::move(*r.image) : sim::renderFpv(r.scenario->world, fpv_, r.pose, {}, render_);
   std::string jpeg = encodeJpeg(image, jpeg_quality_);
   const FpvAnnotations a = annotate(r, fpv_);  // projected with the frame's own pose
   sink_(Topic::kFpvImage, r.ns, compressedImageJson(r.ns, "fpv", jpeg));

@@ -34,6 +34,7 @@ struct FrameRequest {
   std::vector<Eigen::Vector3d> waypoints;
   std::optional<Eigen::Vector3d> local_target;
   std::vector<Eigen::Vector3d> trajectory;  // from now on
+  std::optional<link::RgbImage> image;      // a real camera's frame; none: rendered at `pose`
 };
 
 // The annotations of a frame, in the pixels of the camera `fpv` at the frame's pose.
