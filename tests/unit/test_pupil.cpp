@@ -13,6 +13,7 @@
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -161,6 +162,60 @@ TEST(PupilMessages, EveryBadMessageIsNamed) {
   datum.erase("timestamp");
   EXPECT_NE(errorOf("gaze.3d.1.", pack(datum), "gaze.").find("gaze.3d.1.: timestamp: missing"),
             std::string::npos);
+}
+
+// Seeded mutations of a valid surface event's MessagePack (a byte replaced, dropped or repeated,
+// the payload cut short, up to eight edits) and seeded random payloads: each either decodes into
+// gaze that passes every check (finite, confidence 0..1) or throws MessageError naming the topic,
+// and nothing else.
+TEST(PupilMessages, MutatedAndRandomPayloadsDecodeOrFailWithAMessageError) {
+  const std::vector<std::uint8_t> valid =
+      pack(surfaceEvent({gazeOnSurface(0.25, 0.75, 0.9, 10.0), gazeOnSurface(0.5, 0.5, 0.8, 10.01),
+                         gazeOnSurface(0.1, 0.2, 0.7, 10.02, false)}));
+  std::mt19937 rng(20261223);
+  int decoded = 0, refused = 0;
+  auto judge = [&](const std::vector<std::uint8_t>& payload) {
+    try {
+      for (const PupilGaze& g : decodeGaze("surfaces.fpv", payload, "surfaces.fpv")) {
+        EXPECT_TRUE(std::isfinite(g.x) && std::isfinite(g.y) && std::isfinite(g.timestamp));
+        EXPECT_GE(g.confidence, 0.0);
+        EXPECT_LE(g.confidence, 1.0);
+      }
+      ++decoded;
+    } catch (const MessageError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("surfaces.fpv: ", 0), 0u) << e.what();
+      ++refused;
+    }
+  };
+  for (int i = 0; i < 5000; ++i) {
+    std::vector<std::uint8_t> m = valid;
+    const int edits = 1 + static_cast<int>(rng() % 8);
+    for (int k = 0; k < edits && !m.empty(); ++k) {
+      const std::size_t at = rng() % m.size();
+      switch (rng() % 4) {
+        case 0:
+          m[at] = static_cast<std::uint8_t>(rng());
+          break;
+        case 1:
+          m.erase(m.begin() + static_cast<std::ptrdiff_t>(at));
+          break;
+        case 2:
+          m.insert(m.begin() + static_cast<std::ptrdiff_t>(at), m[at]);
+          break;
+        default:
+          m.resize(at);
+          break;
+      }
+    }
+    judge(m);
+  }
+  for (int i = 0; i < 2000; ++i) {
+    std::vector<std::uint8_t> m(rng() % 64);
+    for (auto& b : m) b = static_cast<std::uint8_t>(rng());
+    judge(m);
+  }
+  EXPECT_GT(decoded, 0);  // some edits are harmless (a digit of a float)
+  EXPECT_GT(refused, 5000);
 }
 
 TEST(ClockOffset, SymmetricRoundsGiveTheOffsetExactly) {

@@ -6,8 +6,11 @@
 
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <set>
 #include <string>
 
 #include "hardware/camera/rig.hpp"
@@ -92,6 +95,34 @@ TEST(Rig, ARotationMatrixEqualsTheSameQuaternion) {
   EXPECT_NEAR(axis.x(), std::cos(20.0 * M_PI / 180.0), 1e-12);
   EXPECT_NEAR(axis.z(), -std::sin(20.0 * M_PI / 180.0), 1e-12);
   EXPECT_NEAR(rb.fpv.model.body_from_camera.translation().x(), 0.1, 1e-12);
+}
+
+// The schema beside the rigs lists what the reader accepts: every key the schema names is read
+// (the reader refuses unknown keys), and every key of a rig using them all is in the schema.
+TEST(Rig, TheSchemaListsWhatTheReaderAccepts) {
+  std::ifstream in(gpa::camera::rigsDir() / "rig.schema.json");
+  ASSERT_TRUE(in.good());
+  const json schema = json::parse(in);
+  EXPECT_EQ(schema.at("$schema"), "https://json-schema.org/draft/2020-12/schema");
+  auto keys = [](const json& properties) {
+    std::set<std::string> out;
+    for (const auto& [k, v] : properties.items()) out.insert(k);
+    return out;
+  };
+  const json& camera = schema.at("$defs").at("camera").at("properties");
+  json full = validRig();
+  full["$schema"] = "./rig.schema.json";
+  full["description"] = "every key";
+  EXPECT_EQ(keys(schema.at("properties")), keys(full));
+  std::set<std::string> depth = keys(camera);
+  depth.insert("unit_m");
+  EXPECT_EQ(keys(schema.at("properties").at("depth").at("properties")), depth);
+  EXPECT_EQ(depth, keys(full["depth"]));
+  EXPECT_EQ(keys(camera), keys(full["fpv"]));
+  EXPECT_EQ(keys(camera.at("intrinsics").at("properties")), keys(full["fpv"]["intrinsics"]));
+  EXPECT_EQ(keys(camera.at("T_body_camera").at("properties")),
+            (std::set<std::string>{"translation", "rotation_wxyz", "rotation_matrix"}));
+  EXPECT_NO_THROW(parseRig(full.dump(), "full.json"));
 }
 
 TEST(Rig, EveryBadCaseIsNamed) {
