@@ -12,8 +12,7 @@ namespace {
 using nlohmann::json;
 
 std::shared_ptr<camera::CaptureStream> openStream(const std::string& option,
-                                                  const std::string& role,
-                                                  const std::string& spec,
+                                                  const std::string& role, const std::string& spec,
                                                   const camera::RigCamera& rig, bool depth) {
   camera::StreamSource source;
   try {
@@ -37,16 +36,11 @@ std::shared_ptr<camera::CaptureStream> openStream(const std::string& option,
 json streamJson(const camera::CaptureStream* stream) {
   if (!stream) return {{"source", "sim"}};
   const camera::StreamStatus s = stream->status();
-  return {{"source", s.source},
-          {"state", camera::toString(s.state)},
-          {"reason", s.reason},
-          {"frames", s.frames},
-          {"refused", s.refused},
-          {"opens", s.opens},
-          {"rate_hz", s.rate_hz},
-          {"age_ms", s.age_ms ? json(*s.age_ms) : json(nullptr)},
-          {"width", s.width},
-          {"height", s.height}};
+  return {{"source", s.source},   {"state", camera::toString(s.state)},
+          {"reason", s.reason},   {"frames", s.frames},
+          {"refused", s.refused}, {"opens", s.opens},
+          {"rate_hz", s.rate_hz}, {"age_ms", s.age_ms ? json(*s.age_ms) : json(nullptr)},
+          {"width", s.width},     {"height", s.height}};
 }
 
 }  // namespace
