@@ -6,6 +6,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <deque>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -128,10 +129,58 @@ struct PupilClient::Impl {
   SampleHandler on_samples;
   EventHandler on_event;
 
-  mutable std::mutex mutex;  // status, stopping
+  mutable std::mutex mutex;  // status, stopping, commands
   std::condition_variable wake;
   PupilStatus status;
   bool stopping = false;
+  struct Command {
+    std::string text;
+    std::promise<std::string> answer;
+  };
+  std::deque<Command> commands;  // for Pupil Remote, queued while connected
+
+  std::future<std::string> queue(const std::string& text) {
+    Command c{text, {}};
+    std::future<std::string> answer = c.answer.get_future();
+    std::lock_guard lock(mutex);
+    if (!status.connected) {
+      c.answer.set_exception(std::make_exception_ptr(
+          std::runtime_error("Pupil Capture is not connected (" + config.endpoint.remote() + ")")));
+    } else {
+      commands.push_back(std::move(c));
+    }
+    return answer;
+  }
+  // Every command still queued fails with `why` (the connection ended).
+  void failCommands(const std::string& why) {
+    std::deque<Command> left;
+    {
+      std::lock_guard lock(mutex);
+      left.swap(commands);
+    }
+    for (Command& c : left)
+      c.answer.set_exception(std::make_exception_ptr(std::runtime_error(why)));
+  }
+  // Sends the queued commands; false when one went unanswered (the socket is then unusable).
+  bool sendCommands(zmq::socket_t& req) {
+    for (;;) {
+      Command c;
+      {
+        std::lock_guard lock(mutex);
+        if (commands.empty()) return true;
+        c = std::move(commands.front());
+        commands.pop_front();
+      }
+      const std::optional<std::string> reply = request(req, c.text);
+      if (!reply) {
+        c.answer.set_exception(std::make_exception_ptr(
+            std::runtime_error("Pupil Remote did not answer `" + c.text + "` within " +
+                               fixed(config.request_timeout_s, 1) + " s")));
+        return false;
+      }
+      c.answer.set_value(reply->substr(0, 200));
+    }
+  }
   std::thread thread;
 
   zmq::context_t context{1};
@@ -200,6 +249,7 @@ struct PupilClient::Impl {
       status.connected = false;
       status.last_error = why;
     }
+    failCommands(why);
     if (!told) tell(why + ": gaze lost; retrying every " + fixed(config.reconnect_s, 1) + " s");
     told = true;
   }
@@ -326,6 +376,8 @@ struct PupilClient::Impl {
         tell("no gaze for " + fixed(config.stall_s, 1) +
              " s (the stream stalled, or the surface is out of the world camera's view)");
       }
+      if (!sendCommands(req))
+        return markLost("Pupil Remote at " + remote + " stopped answering", told_lost);
       if (now - last_round >= config.clock_refresh_s) {
         last_round = now;
         if (!clockRound(req))
@@ -358,6 +410,7 @@ void PupilClient::stop() {
   }
   impl_->wake.notify_all();
   if (impl_->thread.joinable()) impl_->thread.join();
+  impl_->failCommands("the Pupil Core client stopped");
 }
 
 PupilStatus PupilClient::status() const {
@@ -366,5 +419,8 @@ PupilStatus PupilClient::status() const {
 }
 
 const PupilClientConfig& PupilClient::config() const { return impl_->config; }
+
+std::future<std::string> PupilClient::startCalibration() { return impl_->queue("C"); }
+std::future<std::string> PupilClient::stopCalibration() { return impl_->queue("c"); }
 
 }  // namespace gpa::pupil

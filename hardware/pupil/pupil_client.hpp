@@ -11,10 +11,12 @@
 // until stop(). Gaze that stops arriving (no datum for stall_s) is told once. A message that is
 // not well-formed gaze is dropped and counted; the drops are told at most once a report_interval_s
 // with the last one's fault. The consumer's watchdog, not this client, decides that gaze is lost
-// (no fresh sample). One thread; ZeroMQ's headers stay in the .cpp.
+// (no fresh sample). Commands for Pupil Capture (its calibration) wait for the thread and go out
+// between clock rounds. One thread; ZeroMQ's headers stay in the .cpp.
 #pragma once
 
 #include <functional>
+#include <future>
 #include <memory>
 #include <optional>
 #include <string>
@@ -83,6 +85,11 @@ class PupilClient {
   void start();
   void stop();  // idempotent; returns within about request_timeout_s
   PupilStatus status() const;
+  // Pupil Capture's own calibration (its selected method, e.g. the screen marker calibration),
+  // started and stopped through Pupil Remote (`C`, `c`): the future holds Capture's answer, or a
+  // std::runtime_error when it is not connected or does not answer within request_timeout_s.
+  std::future<std::string> startCalibration();
+  std::future<std::string> stopCalibration();
   const PupilClientConfig& config() const;
 
   struct Impl;

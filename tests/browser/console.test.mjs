@@ -366,7 +366,7 @@ test("dispose() stops a console: its link, its drawing loops and its listeners",
   assert.equal(later.mode, live.mode, "the keys no longer reach it");
 });
 
-test("with an eye tracker: the pilot validates it on the video and reads its accuracy", async () => {
+test("with an eye tracker: the pilot starts and stops Pupil Capture's calibration, validates it on the video and reads its accuracy", async () => {
   // The Pupil Capture stand-in of the oracle tests is the eye; it looks 0.01 of the panel's width
   // to the right of each target the console shows (window.gpaConsole.state.validationTarget).
   const capture = await startCapture();
@@ -377,6 +377,14 @@ test("with an eye tracker: the pilot validates it on the video and reads its acc
     await until("the validation button", () => page.$eval("#btn-validate", (b) => !b.hidden), 15000);
     assert.match(await page.$eval("#gaze-source", (e) => e.textContent), /^gaze: pupil \(eye tracker, connected\)$/);
     assert.equal(await page.$eval("#validation-result", (e) => e.textContent), "not validated");
+    // Pupil Capture's own calibration, through Pupil Remote: the stand-in is told "C", then "c".
+    await page.click("#btn-tracker-calibrate");
+    await until("the calibration to start", async () => capture.calibrating &&
+      (await page.$eval("#btn-tracker-calibrate", (b) => b.textContent)) === "Stop Pupil Capture's calibration", 10000);
+    await page.click("#btn-tracker-calibrate");
+    await until("the calibration to stop", async () => !capture.calibrating &&
+      (await page.$eval("#btn-tracker-calibrate", (b) => b.textContent)) === "Calibrate in Pupil Capture", 10000);
+    assert.deepEqual(capture.requests.filter((r) => r === "C" || r === "c"), ["C", "c"], "Pupil Remote was told C, then c");
     let looking = true;
     const shown = new Set();
     const eye = (async () => {

@@ -5,6 +5,9 @@
 // which the FPV view draws) while telling the server (gaze_validation_target), and ends with the
 // accuracy and precision in degrees of the FPV camera's field of view (gaze_validation_end), kept
 // in the store's validation. The button, while it runs, cancels: the result is then not shown.
+// Beside it, #btn-tracker-calibrate starts Pupil Capture's own calibration (gaze_calibration_start:
+// its selected method, e.g. the screen markers on Capture's monitor) and, pressed again, stops it
+// (gaze_calibration_stop); validate after calibrating.
 
 // The result line: "accuracy 1.45° · precision 0.46° · 9 targets" (or why there is none).
 export function validationText(r) {
@@ -31,6 +34,9 @@ export class GazeValidationFlow {
     this.button = root.querySelector("#btn-validate");
     this.result = root.querySelector("#validation-result");
     this.button.addEventListener("click", () => (this.running ? this.cancel() : this.run()), { signal: this.listeners.signal });
+    this.calibrateButton = root.querySelector("#btn-tracker-calibrate");
+    this.calibrating = false;
+    this.calibrateButton.addEventListener("click", () => this.toggleCalibration(), { signal: this.listeners.signal });
     this.unsubscribe = store.subscribe((s) => this.fromState(s), ["status", "pilot", "validation"]);
     this.fromState(store.get());
   }
@@ -38,6 +44,7 @@ export class GazeValidationFlow {
   fromState(s) {
     const tracker = !!s.status?.gaze;
     this.button.hidden = !(tracker && s.pilot);
+    this.calibrateButton.hidden = !(tracker && s.pilot);
     this.result.hidden = !tracker;
     const r = s.validation ?? s.status?.gaze?.validation ?? null;
     this.result.textContent = r ? `validated: ${validationText(r)}` : "not validated";
@@ -66,6 +73,22 @@ export class GazeValidationFlow {
       this.running = null;
       this.button.textContent = "Validate eye tracker…";
       this.store.set({ validationTarget: null });
+    }
+  }
+
+  async toggleCalibration() {
+    const start = !this.calibrating;
+    this.calibrateButton.disabled = true;
+    try {
+      const r = await this.call(start ? "gaze_calibration_start" : "gaze_calibration_stop", {});
+      this.calibrating = start;
+      this.log(r.message ?? (start ? "Pupil Capture's calibration started" : "Pupil Capture's calibration stopped"));
+    } catch (err) {
+      this.calibrating = false;
+      this.log(`Pupil Capture's calibration: ${err.message}`, "bad");
+    } finally {
+      this.calibrateButton.disabled = false;
+      this.calibrateButton.textContent = this.calibrating ? "Stop Pupil Capture's calibration" : "Calibrate in Pupil Capture";
     }
   }
 

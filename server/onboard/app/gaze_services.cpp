@@ -1,8 +1,12 @@
 // The eye tracker's validation services (GazeValidation): gaze_validation_begin gives the targets
 // and starts recording, gaze_validation_target {index} tells that a target now shows on the
 // console's FPV panel, gaze_validation_end computes the accuracy and precision in degrees of the
-// FPV camera's field of view and keeps them for the status service. The pilot's calls only, and
-// only with an eye tracker as the gaze source (the mouse points where it looks).
+// FPV camera's field of view and keeps them for the status service; gaze_calibration_start and
+// gaze_calibration_stop start and stop Pupil Capture's own calibration through Pupil Remote. The
+// pilot's calls only, and only with an eye tracker as the gaze source (the mouse points where it
+// looks).
+#include <chrono>
+#include <future>
 #include <nlohmann/json.hpp>
 
 #include "hardware/json/field_reader.hpp"
@@ -35,6 +39,29 @@ void GpaApp::Impl::addGazeServices(const AddService& service) {
     if (!h.pilot || *h.pilot != client.id) return "only the pilot validates the gaze";
     return {};
   };
+  // Pupil Capture's calibration: its answer, or why there is none (waits at most 2 s).
+  auto calibration = [this, refused](bool start) {
+    return [this, refused, start](const api::ClientContext& client, const json&,
+                                  api::ServiceReply& reply) {
+      if (std::string e = refused(client); !e.empty()) return reply(false, e);
+      std::future<std::string> answer = start ? eye->startCalibration() : eye->stopCalibration();
+      if (answer.wait_for(std::chrono::seconds(2)) != std::future_status::ready)
+        return reply(false, "Pupil Capture did not answer within 2 s");
+      std::string said;
+      try {
+        said = answer.get();
+      } catch (const std::exception& e) {
+        return reply(false, e.what());
+      }
+      const std::string line = std::string("Pupil Capture's calibration ") +
+                               (start ? "started" : "stopped") +
+                               " (it answered \"" + said + "\")";
+      session->event("gaze", line);
+      reply(true, okReply(line, {{"answer", said}}));
+    };
+  };
+  service("gaze_calibration_start", kEmptySchema, calibration(true));
+  service("gaze_calibration_stop", kEmptySchema, calibration(false));
   service("gaze_validation_begin", kEmptySchema,
           [this, refused](const api::ClientContext& client, const json&, api::ServiceReply& reply) {
             if (std::string e = refused(client); !e.empty()) return reply(false, e);

@@ -3,7 +3,8 @@
 // it shares no code with gpa-server's client (hardware/pupil: cppzmq, nlohmann-json's MessagePack).
 //
 //   Pupil Remote   a REP socket: "v" -> the version, "SUB_PORT" / "PUB_PORT" -> the data sockets'
-//                  ports, "t" -> Pupil time (a float, s), "T <s>" -> sets it; anything else ->
+//                  ports, "t" -> Pupil time (a float, s), "T <s>" -> sets it, "C" / "c" -> "OK"
+//                  (the calibration should start / stop: `calibrating`); anything else ->
 //                  "Unknown command." (every request is answered, as REQ/REP demands).
 //   data           a PUB socket: one `surfaces.<name>` event per world-camera frame (30 Hz), batching
 //                  the gaze of the eye cameras (120 Hz) since the frame before: gaze_on_surfaces[]
@@ -49,6 +50,7 @@ export async function startCapture({ remotePort = 0, clockOffset = 0, surface = 
     jitter: { x: 0, y: 0 },  // added to the look with alternating sign, sample by sample
     onSurface: true,
     published: 0,         // gaze data sent
+    calibrating: false,   // between a "C" and a "c"
     closed: false,
   };
 
@@ -62,6 +64,10 @@ export async function startCapture({ remotePort = 0, clockOffset = 0, surface = 
         if (text === "v") reply = version;
         else if (text === "SUB_PORT" || text === "PUB_PORT") reply = String(capture.subPort);
         else if (text === "t") reply = String(pupilTime());
+        else if (text === "C" || text === "c") {
+          capture.calibrating = text === "C";
+          reply = "OK";
+        }
         else if (text.startsWith("T ")) {
           offset = Number(text.slice(2)) - monotonic();
           reply = "Timesync successful.";

@@ -36,15 +36,26 @@ const heading = (s) => Math.atan2(s.v.y, s.v.x);
 const angleBetween = (a, b) => Math.atan2(Math.sin(a - b), Math.cos(a - b));
 const deg = (rad) => (rad * 180) / Math.PI;
 
-async function callService(conn, name, request = {}) {
+async function serviceAnswer(conn, name, request) {
   const service = conn.services.get(name);
   assert(service, `no service ${name} advertised`);
   const callId = (conn.nextCallId = (conn.nextCallId ?? 1000) + 1);
   conn.client.sendServiceCallRequest({ serviceId: service.id, callId, encoding: "json", data: encode(request) });
-  const answer = await until(() => conn.responses.find((r) => r.callId === callId) ??
-                                   conn.failures.find((f) => f.callId === callId), 5000, `the ${name} service's answer`);
+  return until(() => conn.responses.find((r) => r.callId === callId) ??
+                     conn.failures.find((f) => f.callId === callId), 5000, `the ${name} service's answer`);
+}
+
+async function callService(conn, name, request = {}) {
+  const answer = await serviceAnswer(conn, name, request);
   assert(answer.op !== "serviceCallFailure", `${name} service failed: ${answer.message}`);
   return JSON.parse(textDecoder.decode(answer.data));
+}
+
+// The message of a service call that must fail.
+async function failedCall(conn, name, request = {}) {
+  const answer = await serviceAnswer(conn, name, request);
+  assert(answer.op === "serviceCallFailure", `${name} should have failed: ${textDecoder.decode(answer.data)}`);
+  return answer.message;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -133,6 +144,22 @@ async function checkValidation(ctx) {
          `status: gaze.validation ${json(status.gaze.validation)}`);
   return `validation: accuracy ${result.accuracy_deg.toFixed(3)} deg (truth ${expected.toFixed(3)}), precision ` +
          `${result.precision_deg.toFixed(3)} deg (jitter step ${step.toFixed(3)}), ${result.samples} samples over 9 targets`;
+}
+
+// Pupil Capture's own calibration, started and stopped from the console through Pupil Remote:
+// the stand-in is told "C" then "c" (Pupil Capture answers both "OK"), each told as a gaze event.
+async function checkCalibrationThroughPupilRemote(ctx) {
+  const since = now();
+  const started = await callService(ctx.pilot, "gaze_calibration_start");
+  assert(started.answer === "OK" && ctx.capture.calibrating && started.message === "Pupil Capture's calibration started (it answered \"OK\")",
+         `gaze_calibration_start: ${json(started)}`);
+  const stopped = await callService(ctx.pilot, "gaze_calibration_stop");
+  assert(stopped.answer === "OK" && !ctx.capture.calibrating, `gaze_calibration_stop: ${json(stopped)}`);
+  const told = ctx.capture.requests.filter((r) => r === "C" || r === "c");
+  assert(json(told) === json(["C", "c"]), `Pupil Remote was told ${json(told)}`);
+  await until(() => ctx.events.find((e) => e.at > since && e.kind === "gaze" && /calibration stopped/.test(e.message)), 3000,
+              "the calibration's events");
+  return `calibration started and stopped through Pupil Remote (${json(started.message)})`;
 }
 
 // Holds the throttle (every 30 ms) until the returned stop() is called.
@@ -239,6 +266,8 @@ async function checkStopBrakesIntoAHover(ctx) {
   assert(status.collisions === 0, `${status.collisions} contact(s)`);
   await until(() => ctx.events.find((e) => e.at > stopped && e.kind === "gaze" && /gaze lost/.test(e.message)), 4000,
               "the \"gaze lost\" event of the pupil client");
+  const refused = await failedCall(ctx.pilot, "gaze_calibration_start");
+  assert(/Pupil Capture is not connected/.test(refused), `a calibration without Pupil Capture: ${json(refused)}`);
   return `stand-in stopped -> ${braking ? `braking (${json(braking.mode_reason)}), ` : ""}hovering after ` +
          `${seconds.toFixed(2)} s, no contact`;
 }
@@ -324,6 +353,7 @@ const CHECKS = [
   ["clock offset", checkConnectedWithTheClockOffset],
   ["mouse refused", checkMouseGazeRefused],
   ["validation", checkValidation],
+  ["calibration", checkCalibrationThroughPupilRemote],
   ["flies where the eye looks", checkFliesWhereTheEyeLooks],
   ["bad messages", checkBadMessagesAreDropped],
   ["stop -> hover", checkStopBrakesIntoAHover],
