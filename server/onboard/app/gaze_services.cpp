@@ -54,8 +54,7 @@ void GpaApp::Impl::addGazeServices(const AddService& service) {
         return reply(false, e.what());
       }
       const std::string line = std::string("Pupil Capture's calibration ") +
-                               (start ? "started" : "stopped") +
-                               " (it answered \"" + said + "\")";
+                               (start ? "started" : "stopped") + " (it answered \"" + said + "\")";
       session->event("gaze", line);
       reply(true, okReply(line, {{"answer", said}}));
     };
