@@ -39,6 +39,7 @@ find_package(octomap 1.9 REQUIRED)
 find_package(dynamicEDT3D 1.9 REQUIRED)  # the ESDF's reference in gpa-bench only
 find_package(cppzmq 4.7 REQUIRED)  # the Pupil Core client (hardware/pupil)
 find_package(apriltag 3 REQUIRED)  # its surface markers, and their detection in the tests
+find_package(OpenSSL REQUIRED)  # MAVLink signing's SHA-256 (hardware/mavlink)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(GStreamer REQUIRED IMPORTED_TARGET gstreamer-1.0)  # real cameras: checks a pipeline
 # PCL without VTK (we use no visualisation); its targets are linked only by the libraries that

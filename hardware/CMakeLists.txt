@@ -35,3 +35,12 @@ add_library(gpa_camera STATIC ${camera_sources})
 target_include_directories(gpa_camera PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(gpa_camera SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(gpa_camera PUBLIC gpa_hardware PRIVATE opencv_core opencv_videoio PkgConfig::GStreamer gpa_json nlohmann_json::nlohmann_json Threads::Threads)
+
+# libgpa_mavlink: the MAVLink 2 link to a flight controller (mavlink/): the messages, the codec
+# (v2 and v1 frames, CRC_EXTRA derived from each message's definition), signing (SHA-256 from
+# OpenSSL's libcrypto, Debian's libssl-dev) and the resynchronising stream parser; every .cpp of
+# the folder, the vehicle over them included.
+file(GLOB mavlink_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mavlink/*.cpp)
+add_library(gpa_mavlink STATIC ${mavlink_sources})
+target_include_directories(gpa_mavlink PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gpa_mavlink PUBLIC gpa_hardware PRIVATE OpenSSL::Crypto Boost::headers Threads::Threads)

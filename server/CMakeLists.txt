@@ -33,7 +33,7 @@ file(GLOB GPA_ONBOARD_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/onboard/app/*.cpp)
 add_library(gpa_onboard STATIC ${GPA_ONBOARD_SOURCES})
 target_include_directories(gpa_onboard PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gpa_onboard PUBLIC gpa_planner gpa_hardware gpa_camera gpa_files gpa_mapio gpa_training
+target_link_libraries(gpa_onboard PUBLIC gpa_planner gpa_hardware gpa_camera gpa_mavlink gpa_files gpa_mapio gpa_training
   PRIVATE gpa_pupil gpa_json nlohmann_json::nlohmann_json Boost::headers Threads::Threads spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(gpa_onboard SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
@@ -55,6 +55,11 @@ add_executable(gpa-server onboard/gpa_server_main.cpp)
 target_link_libraries(gpa-server PRIVATE gpa_onboard gpa_pupil spdlog::spdlog)
 # The console's default location; the environment variable GPA_WEB_DIR or --web-root override it.
 target_compile_definitions(gpa-server PRIVATE GPA_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
+
+# The simulator as a MAVLink autopilot (hardware/mavlink/sim_autopilot.hpp): gpa-server's
+# --vehicle mavlink:... flown without a flight controller.
+add_executable(gpa-autopilot offline/gpa_autopilot_main.cpp)
+target_link_libraries(gpa-autopilot PRIVATE gpa_mavlink gpa_hardware)
 
 add_executable(gpa-eval offline/gpa_eval_main.cpp)
 target_link_libraries(gpa-eval PRIVATE gpa_offline nlohmann_json::nlohmann_json)

@@ -8,8 +8,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 #include <string>
 
+#include "hardware/mavlink/mavlink_vehicle.hpp"
 #include "hardware/pupil/pupil_client.hpp"
 #include "hardware/sim/scenario.hpp"
 #include "server/files/optimizer_config_io.hpp"
@@ -24,6 +26,9 @@ const char* const kUsage =
     "                  [--results-dir DIR] [--gaze "
     "browser|pupil:tcp://HOST[:PORT][?surface=NAME]]\n"
     "                  [--rig FILE] [--fpv SOURCE] [--depth SOURCE] [--log-level LEVEL]\n"
+    "                  [--vehicle sim|mavlink:URI] [--rc-throttle N] [--vehicle-origin X,Y,Z]\n"
+    "                  [--vehicle-north-yaw-deg D] [--mavlink-signing-passphrase S |\n"
+    "                  --mavlink-signing-key HEX] [--mavlink-require-signing]\n"
     "\n"
     "Runs one live flight of the scenario (default racing) on the embedded simulator and serves "
     "the\n"
@@ -51,6 +56,16 @@ const char* const kUsage =
     "OpenCV; depth as 16-bit GRAY16_LE). A real camera needs --rig: a rig file "
     "(assets/config/rigs,\n"
     "the schema beside them) with each camera's intrinsics, T_body_camera and rate.\n"
+    "--vehicle: sim (default: the embedded simulator) or a flight controller over MAVLink 2:\n"
+    "mavlink:udpin://ADDR:PORT (listen, as for PX4's SITL on 14540; port 0: a free one, printed\n"
+    "as \"mavlink port: N\"), mavlink:udpout://ADDR:PORT or mavlink:serial://DEVICE:BAUD. The\n"
+    "server never arms it: the pilot's arm, offboard|guided, hold, land and disarm services do.\n"
+    "Its NED origin lies at --vehicle-origin in the scenario's world (default: the floor under "
+    "the\n"
+    "start), north at --vehicle-north-yaw-deg (default 90: ENU); its geofence is the scenario's\n"
+    "bounds. --rc-throttle N: the radio's RC channel N (RC_CHANNELS, 1000..2000 us) is the\n"
+    "throttle. --mavlink-signing-*: sign and verify frames with this key (the passphrase's\n"
+    "SHA-256, or 64 hex digits); --mavlink-require-signing refuses unsigned frames.\n"
     "--log-level: trace, debug, info (default), warn, error, off. SIGINT/SIGTERM stop it "
     "cleanly.\n";
 
@@ -141,6 +156,49 @@ int main(int argc, char** argv) {
       config.cameras.fpv = value();
     } else if (a == "--depth") {
       config.cameras.depth = value();
+    } else if (a == "--vehicle") {
+      config.vehicle.vehicle = value();
+    } else if (a == "--rc-throttle") {
+      const std::string v = value();
+      std::size_t used = 0;
+      int channel = -1;
+      try {
+        channel = std::stoi(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != v.size() || channel < 1 || channel > 18)
+        usageError("--rc-throttle: expected an RC channel 1..18, got \"" + v + "\"");
+      config.vehicle.rc_throttle_channel = channel;
+    } else if (a == "--vehicle-origin") {
+      const std::string v = value();
+      std::istringstream in(v);
+      Eigen::Vector3d o;
+      char c1 = 0, c2 = 0;
+      if (!(in >> o.x() >> c1 >> o.y() >> c2 >> o.z()) || c1 != ',' || c2 != ',' ||
+          !o.allFinite() || !in.eof())
+        usageError("--vehicle-origin: expected X,Y,Z in metres, got \"" + v + "\"");
+      config.vehicle.origin = o;
+    } else if (a == "--vehicle-north-yaw-deg") {
+      const std::string v = value();
+      std::size_t used = 0;
+      double d = NAN;
+      try {
+        d = std::stod(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != v.size() || !std::isfinite(d))
+        usageError("--vehicle-north-yaw-deg: expected degrees, got \"" + v + "\"");
+      config.vehicle.north_yaw_deg = d;
+    } else if (a == "--mavlink-signing-passphrase") {
+      config.vehicle.signing_passphrase = value();
+      if (config.vehicle.signing_passphrase.empty())
+        usageError("--mavlink-signing-passphrase: must not be empty");
+    } else if (a == "--mavlink-signing-key") {
+      config.vehicle.signing_key = value();
+    } else if (a == "--mavlink-require-signing") {
+      config.vehicle.require_signing = true;
     } else if (a == "--web-root") {
       config.api.web_root = value();
     } else if (a == "--log-level") {
@@ -182,6 +240,11 @@ int main(int argc, char** argv) {
               << "pilot token: " << app.pilotToken() << "\n"
               << "pilot URL: http://" << config.api.bind << ":" << app.port()
               << "/?token=" << app.pilotToken() << std::endl;
+    if (const auto& fc = app.session().config().flight_controller) {
+      std::cout << "mavlink port: " << fc->localPort() << std::endl;
+      spdlog::info("vehicle: a flight controller over MAVLink 2 ({}); never armed by the server",
+                   fc->status().transport);
+    }
     int received = 0;
     sigwait(&signals, &received);
     spdlog::info("{}: shutting down", received == SIGINT ? "SIGINT" : "SIGTERM");

@@ -24,3 +24,15 @@ gtest_discover_tests(test_gpa_server_live PROPERTIES LABELS live RUN_SERIAL TRUE
 add_executable(test_camera_streams test_camera_streams.cpp)
 target_link_libraries(test_camera_streams PRIVATE gpa_test_common gpa_camera Threads::Threads)
 gtest_discover_tests(test_camera_streams PROPERTIES LABELS live RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+# The MAVLink vehicle link against the simulator-autopilot on loopback UDP, in real time: label
+# `live`, run alone.
+add_executable(test_mavlink_link test_mavlink_link.cpp)
+target_link_libraries(test_mavlink_link PRIVATE gpa_test_common gpa_mavlink Threads::Threads)
+gtest_discover_tests(test_mavlink_link PROPERTIES LABELS live RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+# gpa-server flying the simulator-autopilot over MAVLink (hardware/mavlink) with the network
+# pilot: real time, label `live`, run alone.
+add_executable(test_gpa_server_mavlink test_gpa_server_mavlink.cpp)
+gpa_test_uses_pch(test_gpa_server_mavlink)
+target_link_libraries(test_gpa_server_mavlink PRIVATE gpa_test_common gpa_server nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
+target_compile_options(test_gpa_server_mavlink PRIVATE -Wno-maybe-uninitialized)
+gtest_discover_tests(test_gpa_server_mavlink PROPERTIES LABELS live RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)

@@ -57,12 +57,14 @@ class ApiServerTest : public ::testing::Test {
         server_->addChannel("/vehicle/state", "json", "gpa.VehicleState", "{\"type\":\"object\"}");
     image_ = server_->addChannel("/fpv/image", "json", "foxglove.CompressedImage",
                                  "{\"type\":\"object\"}");
+    events_ = server_->addChannel("/session/events", "json", "gpa.SessionEvent",
+                                  "{\"type\":\"object\"}", false, true);
     server_->start();
   }
   void TearDown() override { server_->stop(); }
 
   std::optional<ApiServer> server_;
-  std::uint32_t state_ = 0, image_ = 0;
+  std::uint32_t state_ = 0, image_ = 0, events_ = 0;
 };
 
 // Reads frames until a text frame with this op arrives (data frames may interleave).
@@ -89,10 +91,11 @@ TEST_F(ApiServerTest, HandshakeEchoesTheSubprotocolThenServerInfoAndAdvertise) {
   EXPECT_EQ(info["sessionId"], server_->sessionId());
   const json adv = c.readJson();
   EXPECT_EQ(adv["op"], "advertise");
-  ASSERT_EQ(adv["channels"].size(), 2u);
+  ASSERT_EQ(adv["channels"].size(), 3u);
   EXPECT_EQ(adv["channels"][0]["topic"], "/vehicle/state");
   EXPECT_EQ(adv["channels"][1]["schemaName"], "foxglove.CompressedImage");
   EXPECT_EQ(adv["channels"][1]["id"], image_);
+  EXPECT_EQ(adv["channels"][2]["topic"], "/session/events");
   // A second server has another session id.
   ApiServerConfig other;
   other.port = 0;
@@ -213,6 +216,39 @@ TEST_F(ApiServerTest, AClientThatNeverReadsIsBoundedAndDoesNotDelayAnother) {
   EXPECT_EQ(received, 200);  // the reader got every frame while the other never read
   EXPECT_GT(server_->stats().frames_dropped, 0u);
   EXPECT_EQ(server_->stats().clients, 2u);
+}
+
+// Behind a frame still being written, a newest-wins channel's messages replace each other; an
+// every-message channel's (events) all wait their turn and arrive in order.
+TEST_F(ApiServerTest, EventsWaitingInAQueueAreNeverReplacedByNewerOnes) {
+  Client c(server_->port());
+  untilOp(c, "advertise");
+  int id = 1;
+  for (const std::uint32_t channel : {image_, state_, events_}) {
+    c.sendText(R"({"op":"subscribe","subscriptions":[{"id":)" + std::to_string(id++) +
+               R"(,"channelId":)" + std::to_string(channel) + "}]}");
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // 8 MB: more than loopback's socket buffers take, so its write is still going on while the
+  // rest is queued behind it (the client reads nothing yet).
+  server_->publish(image_, 1, std::string(8 * 1024 * 1024, 'x'));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  for (int k = 0; k < 5; ++k) {
+    server_->publish(events_, 10 + k, "{\"event\":" + std::to_string(k) + "}");
+    server_->publish(state_, 10 + k, "{\"state\":" + std::to_string(k) + "}");
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::vector<std::string> events, states;
+  for (int k = 0; k < 20; ++k) {
+    const std::optional<Frame> f = c.read(std::chrono::milliseconds(3000));
+    if (!f) break;
+    if (f->text || f->bytes.size() > 1000) continue;  // the image
+    const std::string payload = f->bytes.substr(13);
+    (payload.find("event") != std::string::npos ? events : states).push_back(payload);
+  }
+  EXPECT_EQ(events, std::vector<std::string>({"{\"event\":0}", "{\"event\":1}", "{\"event\":2}",
+                                              "{\"event\":3}", "{\"event\":4}"}));
+  EXPECT_EQ(states, std::vector<std::string>({"{\"state\":4}"}));  // the newest won
 }
 
 TEST_F(ApiServerTest, HttpServesHealthzTheConsoleAndRefusesTheRest) {

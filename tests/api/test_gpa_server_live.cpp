@@ -28,12 +28,14 @@
 #include "server/onboard/app/gpa_app.hpp"
 #include "tests/common/foxglove_client.hpp"
 #include "tests/common/gpa_plan_runner.hpp"
+#include "tests/common/network_pilot.hpp"
 
 namespace gpa::app {
 namespace {
 
 using nlohmann::json;
 using test::FoxgloveClient;
+using test::NetworkPilot;
 
 constexpr const char* kToken = "live-token";
 
@@ -73,108 +75,6 @@ GpaAppConfig liveConfig() {
   c.scenario = "racing";
   return c;
 }
-
-// What the test pilot sees of the drone: the newest /vehicle/state.
-class MirrorVehicle final : public link::Vehicle {
- public:
-  link::VehicleState state() const override { return state_; }
-  void command(const link::TrajectorySetpoint&) override {}
-  void set(const json& s) {
-    state_.t = s["t"].get<double>();
-    auto vec = [](const json& j) {
-      return Eigen::Vector3d(j["x"].get<double>(), j["y"].get<double>(), j["z"].get<double>());
-    };
-    state_.position = vec(s["p"]);
-    state_.velocity = vec(s["v"]);
-    const json& q = s["q"];
-    state_.attitude = Eigen::Quaterniond(q["w"].get<double>(), q["x"].get<double>(),
-                                         q["y"].get<double>(), q["z"].get<double>());
-  }
-
- private:
-  link::VehicleState state_;
-};
-
-// The simulated gaze operator flying through the protocol, on a thread of its own.
-class NetworkPilot {
- public:
-  NetworkPilot(unsigned short port, const sim::Scenario& scenario)
-      : scenario_(scenario), client_(port, std::string("/?token=") + kToken) {
-    gaze_ = client_.advertise("/operator/gaze", "gpa.GazeInput");
-    throttle_ = client_.advertise("/operator/throttle", "gpa.ThrottleInput");
-    client_.subscribe("/vehicle/state");
-    client_.subscribe("/session/events");
-    client_.subscribe("/session/metrics");
-    thread_ = std::thread([this] { fly(); });
-  }
-  ~NetworkPilot() {
-    quit_ = true;
-    thread_.join();
-  }
-  int passed() const { return passed_; }
-  int missed() const { return missed_; }
-  int collisions() const { return collisions_; }
-  int replans() const { return replans_; }  // from /session/metrics
-  int errors() const { return errors_; }
-  double flownTime() const { return t_; }
-
- private:
-  void fly() {
-    const geometry::CameraModel fpv = eval::defaultFpvCamera();
-    sim::OperatorConfig config;
-    config.desired_speed = scenario_.task.desired_speed;
-    sim::SimOperator person(scenario_, vehicle_, fpv, sim::OperatorKind::kGaze, 7, config);
-    const double w = fpv.intrinsics.width, h = fpv.intrinsics.height;
-    while (!quit_) {
-      const auto in = client_.next(std::chrono::milliseconds(200));
-      if (!in) continue;
-      if (in->text) {
-        if (in->message.value("op", "") == "status" && in->message.value("level", 0) == 2) {
-          ++errors_;
-          ADD_FAILURE() << "the pilot got an error: " << in->message.dump();
-        }
-        continue;
-      }
-      if (in->topic == "/session/events") {
-        const json e = json::parse(in->payload);
-        const std::string m = e.value("message", "");
-        if (e["kind"] == "course") (m.rfind("passed", 0) == 0 ? passed_ : missed_)++;
-        if (e["kind"] == "collision") ++collisions_;
-        continue;
-      }
-      if (in->topic == "/session/metrics") {
-        replans_ = json::parse(in->payload)["replans"].get<int>();
-        continue;
-      }
-      if (in->topic != "/vehicle/state") continue;
-      vehicle_.set(json::parse(in->payload));
-      const double t = vehicle_.state().t;
-      t_ = t;
-      for (const intent::GazeSample& s : person.gaze().poll(t)) {
-        // A tracker reports normalised image coordinates: clamped to the image, as Pupil's are.
-        const double u = std::clamp((s.pixel.x() + 0.5) / w, 0.0, 1.0),
-                     v = std::clamp((s.pixel.y() + 0.5) / h, 0.0, 1.0);
-        client_.publish(gaze_, json{{"u", u},
-                                    {"v", v},
-                                    {"confidence", s.confidence},
-                                    {"t", s.t},
-                                    {"source", "test-operator"}}
-                                   .dump());
-      }
-      if (const auto th = person.throttle().poll(t))
-        client_.publish(throttle_, json{{"value", th->value}, {"t", th->t}}.dump());
-    }
-  }
-
-  const sim::Scenario& scenario_;
-  FoxgloveClient client_;
-  MirrorVehicle vehicle_;
-  std::uint32_t gaze_ = 0, throttle_ = 0;
-  std::thread thread_;
-  std::atomic<bool> quit_{false};
-  std::atomic<int> passed_{0}, missed_{0}, collisions_{0}, replans_{0}, errors_{0};
-  std::atomic<double> t_{0.0};
-};
 
 // --fast: the simulation clock is not paced to the wall clock (the drone hovers and nobody
 // watches, so a second of wall time carries several of the flight's).
@@ -248,7 +148,7 @@ TEST(GpaServerLive, PilotFliesTheRacingCourseByGazeAndThrottleAndPassesRings) {
   GpaApp app(liveConfig());
   app.start();
   const sim::Scenario scenario = sim::loadScenario("racing");
-  NetworkPilot pilot(app.port(), scenario);
+  NetworkPilot pilot(app.port(), scenario, kToken);
   const auto t0 = std::chrono::steady_clock::now();
   while (pilot.passed() < 3 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(45)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -308,7 +208,7 @@ TEST(GpaServerLive, EightViewersAndOneClientThatNeverReadsLeaveThePilotsReplanRa
   GpaApp app(liveConfig());
   app.start();
   const sim::Scenario scenario = sim::loadScenario("racing");
-  NetworkPilot pilot(app.port(), scenario);
+  NetworkPilot pilot(app.port(), scenario, kToken);
   // Replans a second, from the session's own count, over a window of the flight.
   auto replanRate = [&](double seconds) {
     const session::SessionStatus a = app.session().status();
@@ -383,7 +283,7 @@ TEST(GpaServerLive, APracticeRunOfRacingFlownToItsEndIsRecorded) {
   const auto next = instructor.call("training_next");
   ASSERT_TRUE(next.ok) << next.error;
   const sim::Scenario scenario = sim::loadScenario("racing");
-  NetworkPilot pilot(app.port(), scenario);
+  NetworkPilot pilot(app.port(), scenario, kToken);
   json last;
   const auto t0 = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(130)) {

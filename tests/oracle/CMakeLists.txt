@@ -22,3 +22,21 @@ set_tests_properties(foxglove_ws_protocol_oracle PROPERTIES LABELS oracle RUN_SE
 add_test(NAME pupil_gaze_flight_oracle
          COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/pupil_capture/flight.mjs $<TARGET_FILE:gpa-server>)
 set_tests_properties(pupil_gaze_flight_oracle PROPERTIES LABELS oracle RUN_SERIAL TRUE TIMEOUT 300)
+
+# Our MAVLink codec (hardware/mavlink) against node-mavlink 2.3.0 (npm, with its generated
+# mavlink-mappings), both ways, for every message of the link, v2 and v1, signed and unsigned:
+# tests/oracle/mavlink/codec.mjs drives mavlink_codec_peer (our codec behind JSON lines). Its
+# packages: npm ci --prefix tests/oracle/mavlink (tests/run does it).
+add_executable(mavlink_codec_peer mavlink_codec_peer.cpp)
+target_link_libraries(mavlink_codec_peer PRIVATE gpa_mavlink nlohmann_json::nlohmann_json)
+add_test(NAME mavlink_codec_oracle
+         COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/mavlink/codec.mjs $<TARGET_FILE:mavlink_codec_peer>)
+set_tests_properties(mavlink_codec_oracle PROPERTIES LABELS oracle TIMEOUT 120)
+
+# gpa-server's flight-controller link (--vehicle mavlink:udpin://127.0.0.1:0) against an
+# autopilot scripted on node-mavlink's own parser, serialiser and signing
+# (tests/oracle/mavlink/autopilot.mjs), with the pilot through Foxglove's client (the harness of
+# tests/oracle/foxglove_ws). Serial: it measures the setpoint stream's rate and the drone's speed.
+add_test(NAME mavlink_autopilot_oracle
+         COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/mavlink/autopilot.mjs $<TARGET_FILE:gpa-server>)
+set_tests_properties(mavlink_autopilot_oracle PROPERTIES LABELS oracle RUN_SERIAL TRUE TIMEOUT 200)

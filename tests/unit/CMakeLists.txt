@@ -21,3 +21,5 @@ target_link_libraries(test_session_flight PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(test_field_reader PRIVATE gpa_json nlohmann_json::nlohmann_json)
 # AprilTag's own detector finds the surface markers (tests/unit/test_pupil.cpp).
 target_link_libraries(test_pupil PRIVATE gpa_pupil apriltag::apriltag nlohmann_json::nlohmann_json)
+# The MAVLink codec, signing and stream parser (hardware/mavlink).
+target_link_libraries(test_mavlink_codec PRIVATE gpa_mavlink)

@@ -36,11 +36,12 @@ ApiServer::~ApiServer() { stop(); }
 
 std::uint32_t ApiServer::addChannel(const std::string& topic, const std::string& encoding,
                                     const std::string& schema_name, const std::string& schema,
-                                    bool latched) {
+                                    bool latched, bool every_message) {
   if (impl_->started) throw std::logic_error("ApiServer::addChannel after start()");
   const auto id = static_cast<std::uint32_t>(impl_->channels.size() + 1);
   impl_->channels.push_back({id, topic, encoding, schema_name, schema});
   if (latched) impl_->latched.insert(id);
+  if (every_message) impl_->every_message.insert(id);
   return id;
 }
 

@@ -22,9 +22,11 @@
 // dropped and the client told so (at most one status a second).
 //
 // Queues: per client at most max_queued_frames outgoing frames; a new message on a channel
-// replaces one of the same channel still waiting (newest wins), and when the queue is full the
-// oldest data frame is dropped, so a client that never reads costs a bounded amount of memory and
-// never delays another. One I/O thread; publish() and stop() may be called from any thread.
+// replaces one of the same channel still waiting (newest wins: a state, a frame), unless the
+// channel was added with every_message (events: each one counts); when the queue is full the
+// oldest data frame of a newest-wins channel is dropped (else the oldest data frame), so a client
+// that never reads costs a bounded amount of memory and never delays another. One I/O thread;
+// publish() and stop() may be called from any thread.
 #pragma once
 
 #include <cstddef>
@@ -119,10 +121,11 @@ class ApiServer {
 
   // A server channel, advertised to every client that connects after start(). Before start() only.
   // Latched: the newest message is kept and sent at once to every new subscriber (a status that
-  // changes seldom).
+  // changes seldom). every_message: a message waiting in a client's queue is never replaced by a
+  // newer one of the channel (events, one record per replan).
   std::uint32_t addChannel(const std::string& topic, const std::string& encoding,
                            const std::string& schema_name, const std::string& schema,
-                           bool latched = false);
+                           bool latched = false, bool every_message = false);
   // An HTTP route for GET and HEAD of `path` (exactly, with any query). Before start() only.
   void addHttpRoute(const std::string& path, HttpRouteHandler handler);
   // Handlers of client channels and parameters (before start() only).

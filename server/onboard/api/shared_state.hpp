@@ -52,7 +52,8 @@ struct ApiServer::Impl {
   };
   std::vector<ServiceEntry> services;
   std::map<std::string, HttpRouteHandler> routes;
-  std::set<std::uint32_t> latched;  // channel ids
+  std::set<std::uint32_t> latched;        // channel ids
+  std::set<std::uint32_t> every_message;  // channel ids whose messages are never replaced
   std::map<std::uint32_t, std::pair<std::uint64_t, std::string>>
       latched_last;  // newest message (I/O thread)
   std::uint64_t next_client_id = 1;

@@ -53,23 +53,35 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
     beast::get_lowest_layer(ws_).socket().close(ec);
   }
 
-  // A data frame of `channel` (newest wins within the channel; bounded queue).
+  // A data frame of `channel` (newest wins within the channel unless it keeps every message;
+  // bounded queue).
   void enqueueData(std::uint32_t channel, std::string frame) {
     if (closing_) return;
-    for (std::size_t i = writing_ ? 1 : 0; i < queue_.size(); ++i) {
-      if (queue_[i].data && queue_[i].channel == channel) {
-        queue_[i].bytes = std::move(frame);
-        ++server_.frames_dropped;
-        return;
+    const auto every = [this](std::uint32_t c) { return server_.every_message.count(c) != 0; };
+    const std::size_t first = writing_ ? 1 : 0;  // the frame being written stays
+    if (!every(channel)) {
+      for (std::size_t i = first; i < queue_.size(); ++i) {
+        if (queue_[i].data && queue_[i].channel == channel) {
+          queue_[i].bytes = std::move(frame);
+          ++server_.frames_dropped;
+          return;
+        }
       }
     }
     if (queue_.size() >= server_.config.max_queued_frames) {
-      for (std::size_t i = writing_ ? 1 : 0; i < queue_.size(); ++i) {
-        if (queue_[i].data) {
-          queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(i));
-          ++server_.frames_dropped;
+      // The oldest data frame of a newest-wins channel goes first, else the oldest data frame.
+      std::size_t victim = queue_.size();
+      for (std::size_t i = first; i < queue_.size(); ++i) {
+        if (!queue_[i].data) continue;
+        if (victim == queue_.size()) victim = i;
+        if (!every(queue_[i].channel)) {
+          victim = i;
           break;
         }
+      }
+      if (victim < queue_.size()) {
+        queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(victim));
+        ++server_.frames_dropped;
       }
       if (queue_.size() >= server_.config.max_queued_frames) {  // all control: drop the new one
         ++server_.frames_dropped;

@@ -82,6 +82,10 @@ struct GpaApp::Impl {
   // ---- The eye tracker's validation (gaze_services.cpp) ----
   void addGazeServices(const AddService& service);
 
+  // ---- The flight controller's commands: arm, disarm, offboard, guided, hold, land
+  // (vehicle_services.cpp) ----
+  void addVehicleServices(const AddService& service);
+
   // ---- Training (training_services.cpp) ----
   void addTrainingServices(const AddService& service);
   nlohmann::json trainingStatus() const;

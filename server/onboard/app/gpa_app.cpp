@@ -13,6 +13,7 @@
 #include "hardware/sim/scenario.hpp"
 #include "server/onboard/app/app_impl.hpp"
 #include "server/onboard/app/parameters.hpp"
+#include "server/onboard/session/flight_controller_messages.hpp"
 #include "server/onboard/session/messages.hpp"
 
 namespace gpa::app {
@@ -117,6 +118,7 @@ void GpaApp::Impl::addServices() {
   };
   addSessionServices(service);
   addGazeServices(service);
+  addVehicleServices(service);
   addTrainingServices(service);
   // ping answers on the I/O thread at once (the console estimates the clock offset and the
   // round trip from it): not queued behind a reset on the worker.
@@ -140,13 +142,16 @@ GpaApp::GpaApp(GpaAppConfig config) {
   if (config.pilot_token.empty()) config.pilot_token = randomToken();
   configureCameras(config.cameras, config.session);  // throws naming the option
   sim::Scenario scenario =
-      sim::loadScenario(config.scenario);  // throws naming the scenario or file
+      sim::loadScenario(config.scenario);                      // throws naming the scenario or file
+  configureVehicle(config.vehicle, scenario, config.session);  // throws naming the option
   impl_ = std::make_unique<Impl>(std::move(config));
   Impl& m = *impl_;
   using session::Topic;
   auto add = [&](Topic topic, const session::ChannelSchema& schema) {
-    m.channel[static_cast<std::size_t>(topic)] =
-        m.server.addChannel(session::topicName(topic), "json", schema.name, schema.schema);
+    // Events and replan records are each one of a kind: never replaced by a newer one in a queue.
+    const bool every = topic == Topic::kSessionEvents || topic == Topic::kPlanStats;
+    m.channel[static_cast<std::size_t>(topic)] = m.server.addChannel(
+        session::topicName(topic), "json", schema.name, schema.schema, false, every);
   };
   add(Topic::kVehicleState, session::vehicleStateSchema());
   add(Topic::kTf, session::frameTransformSchema());
@@ -156,6 +161,8 @@ GpaApp::GpaApp(GpaAppConfig config) {
   add(Topic::kPlanStats, session::planStatsSchema());
   add(Topic::kSessionMetrics, session::sessionMetricsSchema());
   add(Topic::kSessionEvents, session::sessionEventsSchema());
+  if (m.config.session.flight_controller)
+    add(Topic::kFlightController, session::flightControllerSchema());
   m.training_channel = m.server.addChannel(kTrainingTopic, "json", "gpa.TrainingStatus",
                                            training::trainingStatusSchema(), true);
   // The FPV camera, latched (each subscriber gets it at once): its calibration, and where it sits
@@ -209,7 +216,8 @@ GpaApp::GpaApp(GpaAppConfig config) {
   m.session = std::make_unique<session::Session>(
       m.config.session, std::move(scenario),
       [server, channels](Topic topic, std::uint64_t ns, std::string payload) {
-        server->publish(channels[static_cast<std::size_t>(topic)], ns, std::move(payload));
+        const std::uint32_t channel = channels[static_cast<std::size_t>(topic)];
+        if (channel != 0) server->publish(channel, ns, std::move(payload));  // 0: not advertised
       },
       [server, channels](Topic topic) {
         return server->subscriberCount(channels[static_cast<std::size_t>(topic)]) > 0;

@@ -25,6 +25,7 @@
 
 #include "server/onboard/api/api_server.hpp"
 #include "server/onboard/app/cameras.hpp"
+#include "server/onboard/app/flight_controller.hpp"
 #include "server/onboard/session/session.hpp"
 #include "server/onboard/training/training.hpp"
 
@@ -38,8 +39,9 @@ struct GpaAppConfig {
   // The pilot's gaze: "browser" (the pilot connection's /operator/gaze) or an eye tracker,
   // "pupil:tcp://HOST[:PORT][?surface=NAME]" (Pupil Capture's network API, hardware/pupil).
   std::string gaze = "browser";
-  CameraOptions cameras;  // --rig, --fpv, --depth (cameras.hpp)
-  bool autostart = true;  // run the clock from the start (the drone hovers until a pilot flies)
+  CameraOptions cameras;   // --rig, --fpv, --depth (cameras.hpp)
+  VehicleOptions vehicle;  // --vehicle, --mavlink-*, --rc-throttle (flight_controller.hpp)
+  bool autostart = true;   // run the clock from the start (the drone hovers until a pilot flies)
   std::filesystem::path
       results_dir;  // training results (training-results.jsonl); "": <temp>/gpa-training
 };

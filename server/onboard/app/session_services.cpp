@@ -4,8 +4,10 @@
 #include <nlohmann/json.hpp>
 
 #include "hardware/json/field_reader.hpp"
+#include "hardware/mavlink/mavlink_vehicle.hpp"
 #include "hardware/sim/scenario.hpp"
 #include "server/onboard/app/app_impl.hpp"
+#include "server/onboard/session/flight_controller_messages.hpp"
 
 namespace gpa::app {
 
@@ -43,6 +45,12 @@ void GpaApp::Impl::addSessionServices(const AddService& service) {
             const auto known = sim::availableScenarios();
             const std::string n = name->string();
             if (std::string e = refuseDuringRun(); !e.empty()) return reply(false, e);
+            if (session->config().flight_controller)
+              return reply(false,
+                           "the flight controller's frames and geofence are the scenario's it was "
+                           "started with (" +
+                               session->status().scenario +
+                               "): restart gpa-server with --scenario " + n);
             if (std::find(known.begin(), known.end(), n) == known.end()) {
               std::string list;
               for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
@@ -123,6 +131,12 @@ void GpaApp::Impl::addSessionServices(const AddService& service) {
             out["you"] = client.id;
             out["gaze_source"] = holder.gaze_source;
             out["cameras"] = camerasJson(session->config());
+            if (const auto& fc = session->config().flight_controller) {
+              out["vehicle"] = session::flightControllerValue(fc->status());
+              out["vehicle"]["source"] = "mavlink";
+            } else {
+              out["vehicle"] = {{"source", "sim"}};
+            }
             if (eye) {
               const pupil::PupilStatus e = eye->status();
               out["gaze"] = {{"source", "pupil"},

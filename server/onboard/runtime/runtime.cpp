@@ -189,6 +189,14 @@ bool Runtime::trajectoryAheadIsClear(double now) const {
   return isClear(trajectory_, tau0, tau0 + config_.check_horizon_s);
 }
 
+void Runtime::suspend(const std::string& why) {
+  trajectory_ = {};
+  mode_ = Mode::kHover;
+  mode_reason_ = why;
+  have_focus_ = false;
+  started_ = false;
+}
+
 void Runtime::tick(double now) {
   if (!started_) {
     const link::VehicleState s = vehicle_.state();

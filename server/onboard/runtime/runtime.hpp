@@ -131,6 +131,10 @@ class Runtime {
 
   // One tick at time `now` (seconds, non-decreasing): call it at the control rate (100 Hz).
   void tick(double now);
+  // Somebody else flies the vehicle (a flight controller outside the mode we steer in, a lost
+  // link): the trajectory is dropped, the mode is hover for `why`, and the next tick starts afresh
+  // from the vehicle's state then, as the first tick does. Nothing is commanded meanwhile.
+  void suspend(const std::string& why);
 
   const RuntimeConfig& config() const {
     return config_;

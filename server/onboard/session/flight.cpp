@@ -49,6 +49,10 @@ eval::RecorderConfig recorderConfig(const SessionConfig& config, const FlightOpt
 Flight::Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& config, int number,
                const FlightOptions& flight_options)
     : scenario(std::move(s)),
+      flight_controller(config.flight_controller),
+      vehicle(flight_controller ? static_cast<link::Vehicle&>(*flight_controller)
+                                : static_cast<link::Vehicle&>(sim_vehicle)),
+      steering(!flight_controller),
       inputs(config.fpv_camera),
       throttle(inputs),
       sticks(inputs),
@@ -57,7 +61,9 @@ Flight::Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& conf
       options(withTimeLimit(flight_options, *scenario)),
       recorder(*scenario,
                recorderConfig(config, options, flightRuntimeConfig(*scenario, config, options))) {
-  vehicle.reset(scenario->start.position, scenario->start.yaw, 0.0);
+  sim_vehicle.reset(scenario->start.position, scenario->start.yaw, 0.0);
+  if (flight_controller && config.radio_throttle)
+    radio_throttle = flight_controller->throttleSource();
   sim::SimCameraConfig camera;
   camera.rate = config.depth_rate;
   camera.render.threads = 1;
@@ -74,7 +80,8 @@ Flight::Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& conf
         std::make_unique<camera::CapturedFpvCamera>(*config.fpv_stream, config.fpv_camera, vehicle);
   const bool gaze = options.intent == sim::OperatorKind::kGaze;
   runtime = std::make_unique<runtime::Runtime>(flightRuntimeConfig(*scenario, config, options),
-                                               vehicle, *depth, config.fpv_camera, throttle,
+                                               vehicle, *depth, config.fpv_camera,
+                                               radio_throttle ? *radio_throttle : throttle,
                                                gaze ? &inputs : nullptr, gaze ? nullptr : &sticks);
   last_mode_reason = runtime->modeReason();
   // At rest at the start, as a trial's trace begins at t = 0.

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "hardware/camera/captured_cameras.hpp"
+#include "hardware/mavlink/mavlink_vehicle.hpp"
 #include "hardware/sim/scenario.hpp"
 #include "hardware/sim/sim_vehicle.hpp"
 #include "server/onboard/record/flight_recorder.hpp"
@@ -35,7 +36,14 @@ struct Flight {
   }
 
   std::shared_ptr<const sim::Scenario> scenario;
-  sim::SimVehicle vehicle;
+  sim::SimVehicle sim_vehicle;  // the simulated vehicle, when there is no flight controller
+  std::shared_ptr<mavlink::MavlinkVehicle> flight_controller;  // null: simulated
+  link::Vehicle& vehicle;  // the one flown: the flight controller's, else sim_vehicle
+  // The runtime steers (a flight controller is armed, in our mode, its telemetry fresh; always
+  // with the simulated vehicle).
+  bool steering = true;
+  std::string suspended_for;  // why the runtime is suspended ("" while it steers)
+  std::unique_ptr<link::ThrottleSource> radio_throttle;  // the flight controller's RC channel
   std::unique_ptr<link::DepthCamera> depth;        // simulated (in millimetres) or a real camera's
   std::unique_ptr<camera::CapturedFpvCamera> fpv;  // a real FPV camera; null: rendered frames
   PilotInputs inputs;

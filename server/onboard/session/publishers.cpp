@@ -5,6 +5,7 @@
 #include <utility>
 #include <vector>
 
+#include "server/onboard/session/flight_controller_messages.hpp"
 #include "server/onboard/session/messages.hpp"
 
 namespace gpa::session {
@@ -167,6 +168,12 @@ void Publishers::scene(const Flight& f) {
   scene.flown = f.flown;
   scene.flown.push_back(p);
   sink_(Topic::kScene, f.ns(f.t), sceneUpdateJson(f.ns(f.t), scene));
+}
+
+void Publishers::flightController(const Flight& f) {
+  if (!f.flight_controller) return;
+  sink_(Topic::kFlightController, f.ns(f.t),
+        flightControllerJson(f.t, f.flight_controller->status()));
 }
 
 void Publishers::metrics(const Flight& f, long overruns) {

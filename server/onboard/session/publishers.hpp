@@ -33,6 +33,7 @@ class Publishers {
   void course(Flight& f);                        // "course" events
   // The hovering drone of a flight that is not running: its state, a frame and the scene.
   void idle(const Flight& f);
+  void flightController(const Flight& f);  // /vehicle/flight_controller (with one only)
 
  private:
   const Sink& sink_;

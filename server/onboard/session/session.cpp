@@ -43,6 +43,8 @@ const char* topicName(Topic topic) {
       return "/session/metrics";
     case Topic::kSessionEvents:
       return "/session/events";
+    case Topic::kFlightController:
+      return "/vehicle/flight_controller";
   }
   return "?";
 }
@@ -81,6 +83,9 @@ std::string validate(const SessionConfig& c) {
   if (!positive(c.depth_unit_m) || c.depth_unit_m > 1.0) return "depth_unit_m: must be in (0, 1] m";
   if (c.jpeg_quality < 1 || c.jpeg_quality > 100) return "jpeg_quality: must be 1..100";
   if (c.render_threads < 1 || c.render_threads > 16) return "render_threads: must be 1..16";
+  if (c.flight_controller && !c.realtime)
+    return "realtime: a flight controller flies in real time (no --fast)";
+  if (c.radio_throttle && !c.flight_controller) return "radio_throttle: needs a flight controller";
   return {};
 }
 
@@ -152,7 +157,10 @@ struct Session::Impl {
   void newFlight(std::shared_ptr<const sim::Scenario> scenario);
   void updateStatus();
   void watchCameras(const Flight& f);  // a "camera" event when a real camera's state changes
-  std::string camera_states[2];        // depth's, fpv's: "state: reason" as last told
+  // The flight controller's events as "vehicle" events; whether the runtime steers (else it is
+  // suspended, saying why).
+  void watchFlightController(Flight& f);
+  std::string camera_states[2];  // depth's, fpv's: "state: reason" as last told
   void call(std::function<void()> command);
 };
 
@@ -186,6 +194,31 @@ void Session::Impl::watchCameras(const Flight& f) {
     publish.event(f, "camera",
                   s.role + " camera (" + s.source.substr(0, 120) + "): " + state +
                       (s.reason.empty() ? "" : ": " + s.reason));
+  }
+}
+
+void Session::Impl::watchFlightController(Flight& f) {
+  for (const mavlink::FlightControllerEvent& e : f.flight_controller->takeEvents())
+    publish.event(f, "vehicle", e.message);
+  f.steering = f.flight_controller->steering();
+  if (f.steering) {
+    f.suspended_for.clear();  // the next tick starts afresh from where the vehicle is
+    return;
+  }
+  const mavlink::FlightControllerStatus s = f.flight_controller->status();
+  std::string why;
+  if (s.link_lost) {
+    why = "LINK LOST: no telemetry from the flight controller";
+  } else if (!s.armed) {
+    why = "the flight controller is disarmed: the planner does not steer";
+  } else {
+    why = "the flight controller is in " + (s.mode.empty() ? std::string("no mode yet") : s.mode) +
+          ", not " + (s.autopilot == mavlink::Autopilot::kArduPilot ? "GUIDED" : "OFFBOARD") +
+          ": the planner does not steer";
+  }
+  if (why != f.suspended_for) {
+    f.suspended_for = why;
+    f.runtime->suspend(why);
   }
 }
 
@@ -429,8 +462,10 @@ void Session::Impl::run() {
     Flight& f = *flight;
     if (f.state != RunState::kRunning) {
       was_running = false;
+      if (f.flight_controller) watchFlightController(f);
       if (Clock::now() >= next_idle) {  // the hovering drone, 2 frames a second, for the console
         publish.idle(f);
+        if (f.flight_controller) publish.flightController(f);
         updateStatus();
         watchCameras(f);
         next_idle = Clock::now() + std::chrono::milliseconds(500);
@@ -472,9 +507,14 @@ void Session::Impl::tick(Flight& f) {
   const double dt = 1.0 / config.control_rate;
   ++f.k;
   const double t = static_cast<double>(f.k) * dt;
-  f.vehicle.advanceTo(t);
   const int replans_before = f.runtime->stats().replans + f.runtime->stats().failures;
-  f.runtime->tick(t);
+  if (f.flight_controller) {
+    watchFlightController(f);
+    if (f.steering) f.runtime->tick(t);
+  } else {
+    f.sim_vehicle.advanceTo(t);
+    f.runtime->tick(t);
+  }
   // A replan ran: its grid is the planner's now.
   if (f.runtime->stats().replans + f.runtime->stats().failures != replans_before) {
     std::shared_ptr<SnapshotRequest> request;
@@ -531,6 +571,7 @@ void Session::Impl::tick(Flight& f) {
     publish.frame(f);
   }
   if (every(config.scene_rate)) publish.scene(f);
+  if (f.flight_controller && every(2.0)) publish.flightController(f);
   if (every(10.0)) publish.course(f);  // the flight is done once the course is and the goal reached
   if (every(config.metrics_rate)) publish.metrics(f, overruns);
   if (every(10.0)) {

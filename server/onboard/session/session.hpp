@@ -46,6 +46,10 @@
 #include "server/onboard/record/metrics.hpp"
 #include "server/onboard/runtime/runtime.hpp"
 
+namespace gpa::mavlink {
+class MavlinkVehicle;
+}
+
 namespace gpa::session {
 
 enum class Topic {
@@ -57,8 +61,9 @@ enum class Topic {
   kPlanStats,       // one per replan
   kSessionMetrics,  // once a second
   kSessionEvents,   // mode changes, course elements passed or missed, collisions, commands
+  kFlightController,  // JSON, 2 Hz: the MAVLink flight controller's link, mode, battery, texts
 };
-inline constexpr int kTopicCount = 8;
+inline constexpr int kTopicCount = 9;
 const char* topicName(Topic topic);  // "/vehicle/state", ...
 
 struct SessionConfig {
@@ -85,6 +90,14 @@ struct SessionConfig {
   // fpv_rate), with the pose at their capture; its state changes are "camera" events.
   std::shared_ptr<camera::CaptureStream> depth_stream, fpv_stream;
   double depth_unit_m = 0.001;
+  // A real flight controller over MAVLink (hardware/mavlink) in place of the simulated vehicle;
+  // null: simulated. Needs realtime. The planner steers only while it is armed, in our mode and
+  // its telemetry is fresh (MavlinkVehicle::steering); otherwise the runtime is suspended (the
+  // link streams a hold) and says why. Its events are "vehicle" events, its status the
+  // /vehicle/flight_controller channel. radio_throttle: the throttle is the flight controller's
+  // RC channel (MavlinkVehicle::throttleSource), not the pilot connection's /operator/throttle.
+  std::shared_ptr<mavlink::MavlinkVehicle> flight_controller;
+  bool radio_throttle = false;
   SessionConfig();
 };
 std::string validate(const SessionConfig& config);  // empty when valid, else what is wrong

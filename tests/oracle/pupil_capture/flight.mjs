@@ -23,7 +23,7 @@ import {
   sleep, startServer, StatusLevel, stopServer, subscribe, textDecoder, TOKEN, until, waitForListening,
 } from "../foxglove_ws/harness.mjs";
 import { startCapture } from "./capture.mjs";
-import { pixelOf, rayAngleDeg } from "./fpv_angles.mjs";
+import { lookAtPoint, pixelOf, rayAngleDeg } from "./fpv_angles.mjs";
 
 const OVERALL_TIMEOUT_MS = 200_000;
 const THROTTLE = 0.6;
@@ -289,40 +289,9 @@ async function checkRestartResumes(ctx) {
 
 // ---------------------------------------------------------------------------------------------
 // The eye of the course flight: it looks at the next course element's opening, as a person
-// flying it does (the console marks it; /scene names it). The projection is written here from the
-// pinhole model and the transforms' definitions (a FrameTransform of parent -> child is the
-// child's pose in the parent; the optical frame has z forward, x right, y down), not taken from
-// the server or the console.
+// flying it does (the console marks it; /scene names it): fpv_angles.mjs's lookAt.
 
-function rotate(q, v) {  // the unit quaternion {x, y, z, w} applied to v = [x, y, z]
-  const [x, y, z] = v;
-  const tx = 2 * (q.y * z - q.z * y), ty = 2 * (q.z * x - q.x * z), tz = 2 * (q.x * y - q.y * x);
-  return [x + q.w * tx + (q.y * tz - q.z * ty), y + q.w * ty + (q.z * tx - q.x * tz), z + q.w * tz + (q.x * ty - q.y * tx)];
-}
-const conjugate = (q) => ({ x: -q.x, y: -q.y, z: -q.z, w: q.w });
-const sub3 = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-const vec = (t) => [t.x, t.y, t.z];
-
-// Where the eye looks on the surface (0..1, origin bottom-left): the world point's pixel, or, when
-// it is behind or outside the image, the image's edge towards it.
-function lookAt(ctx, point) {
-  const wb = ctx.worldFromBody, bc = ctx.bodyFromCamera, k = ctx.calibration;
-  const inBody = rotate(conjugate(wb.rotation), sub3(point, vec(wb.translation)));
-  const c = rotate(conjugate(bc.rotation), sub3(inBody, vec(bc.translation)));
-  const [fx, , cx, , fy, cy] = k.K;
-  const W = k.width, H = k.height;
-  let u, v;
-  if (c[2] > 0.05) {
-    u = fx * (c[0] / c[2]) + cx;
-    v = fy * (c[1] / c[2]) + cy;
-  } else {  // behind: the side edge towards it
-    u = c[0] >= 0 ? W : 0;
-    v = H / 2;
-  }
-  const du = u - W / 2, dv = v - H / 2;
-  const s = Math.min(1, (W / 2 - 1) / Math.max(Math.abs(du), 1e-9), (H / 2 - 1) / Math.max(Math.abs(dv), 1e-9));
-  return { x: (W / 2 + du * s) / W, y: 1 - (H / 2 + dv * s) / H };
-}
+const lookAt = (ctx, point) => lookAtPoint(ctx.worldFromBody, ctx.bodyFromCamera, ctx.calibration, point);
 
 async function checkFliesTheRacingCourse(ctx) {
   const since = now();
