@@ -65,6 +65,14 @@ class UdpTransport final : public Transport {
       socket_.bind(endpoint, e);
       if (e) fail(text, "cannot bind: " + e.message());
     } else {
+      // An ephemeral port, on loopback when the peer is there (nothing else can reach it then).
+      const asio::ip::address local =
+          address.is_loopback()
+              ? address
+              : (address.is_v4() ? asio::ip::address(asio::ip::address_v4::any())
+                                 : asio::ip::address(asio::ip::address_v6::any()));
+      socket_.bind(udp::endpoint(local, 0), e);
+      if (e) fail(text, "cannot bind an ephemeral port: " + e.message());
       peer_ = endpoint;
     }
     name_ = std::string(text);

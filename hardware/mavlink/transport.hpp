@@ -1,7 +1,8 @@
 // The byte links a MAVLink peer talks over (hardware/README.md, MAVLink), named by URI:
 //   udpin://ADDR:PORT    binds ADDR:PORT and answers whoever spoke last (as a ground station or
 //                        MAVSDK listens on 14540 for PX4); PORT 0 binds an ephemeral port
-//   udpout://ADDR:PORT   sends to ADDR:PORT from an ephemeral port and reads the answers
+//   udpout://ADDR:PORT   sends to ADDR:PORT from an ephemeral port (on loopback when ADDR is a
+//                        loopback address) and reads the answers
 //   serial://DEVICE:BAUD a serial line (a flight controller's USB or TELEM port), 8N1, no flow
 //                        control
 // Boost.Asio underneath; its headers stay in transport.cpp. Not thread-safe: one thread sends and

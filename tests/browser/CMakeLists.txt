@@ -14,3 +14,8 @@ set_tests_properties(browser_console PROPERTIES LABELS browser RUN_SERIAL TRUE T
 add_test(NAME browser_webcam COMMAND ${NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/webcam.test.mjs)
 set_tests_properties(browser_webcam PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 900
   ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")
+# The flight controller's panel and banners: gpa-server flying gpa-autopilot (the simulator as a
+# PX4-like autopilot over MAVLink on loopback UDP), armed, switched and taken over from the console.
+add_test(NAME browser_flight_controller COMMAND ${NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/flight_controller.test.mjs)
+set_tests_properties(browser_flight_controller PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 600
+  ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_AUTOPILOT=$<TARGET_FILE:gpa-autopilot>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")

@@ -205,6 +205,7 @@ TEST(MavlinkTransport, UdpInAnswersWhoeverSpokeFirst) {
   const std::uint8_t hello[] = {1, 2, 3};
   EXPECT_FALSE(server->send(hello));  // nobody to answer yet
   auto client = openTransport("udpout://127.0.0.1:" + std::to_string(server->localPort()));
+  EXPECT_EQ(client->describe().rfind("udp 127.0.0.1:", 0), 0u) << client->describe();  // loopback
   EXPECT_TRUE(client->send(hello));
   std::vector<std::uint8_t> got;
   for (int i = 0; i < 50 && got.empty(); ++i) got = server->receive(std::chrono::milliseconds(20));

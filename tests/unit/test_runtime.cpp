@@ -81,6 +81,7 @@ class FixatingOperator final : public link::GazeSource {
 class Throttle final : public link::ThrottleSource {
  public:
   explicit Throttle(double value, double until = 1e9) : value_(value), until_(until) {}
+  void set(double value) { value_ = value; }
   std::optional<link::ThrottleSample> poll(double now) override {
     if (now > until_) return std::nullopt;  // the radio link is gone
     return link::ThrottleSample{now, value_};
@@ -251,6 +252,39 @@ TEST(Runtime, AStaleThrottleBrakesToAHover) {
   EXPECT_GE(runtime.stats().brakes, 1);
   EXPECT_NE(runtime.mode(), Mode::kFlying);
   EXPECT_EQ(runtime.modeReason(), "throttle stale");
+}
+
+// Somebody else flies the vehicle (a flight controller outside our mode): suspended, the runtime
+// commands nothing and says why; resumed, it starts afresh where the vehicle is then, not where it
+// was, and flies again.
+TEST(Runtime, SuspendedItCommandsNothingAndResumesWhereTheVehicleIsThen) {
+  const traj::AnalyticDistanceField world = test::emptyScene();
+  sim::SimVehicle vehicle;
+  vehicle.reset(test::kDronePosition, 0.0);
+  TruthDepthCamera depth(world, vehicle);
+  FixatingOperator eye(vehicle, {20.0, 0.0, 1.0});
+  Throttle throttle(0.8);
+  Runtime runtime({}, vehicle, depth, geometry::CameraModel{}, throttle, &eye);
+  fly(runtime, vehicle, world, 0.0, 1.5);
+  ASSERT_EQ(runtime.mode(), Mode::kFlying);
+  runtime.suspend("the flight controller is in POSCTL");
+  EXPECT_EQ(runtime.mode(), Mode::kHover);
+  EXPECT_EQ(runtime.modeReason(), "the flight controller is in POSCTL");
+  EXPECT_EQ(runtime.trajectory().pieceCount(), 0);
+  // The safety pilot flies it 1 m up and to the side.
+  link::TrajectorySetpoint elsewhere;
+  elsewhere.position = vehicle.state().position + Eigen::Vector3d(0.0, 1.0, 1.0);
+  vehicle.command(elsewhere);
+  vehicle.advanceTo(6.0);
+  const Eigen::Vector3d there = vehicle.state().position;
+  throttle.set(0.0);  // resumed with the throttle at rest: no plan flies
+  fly(runtime, vehicle, world, 6.01, 6.5);
+  EXPECT_NE(runtime.modeReason(), "the flight controller is in POSCTL");  // no longer true
+  EXPECT_LT((vehicle.state().position - there).norm(), 0.02);  // holding where it was taken to
+  throttle.set(0.8);
+  fly(runtime, vehicle, world, 6.51, 8.0);
+  EXPECT_EQ(runtime.mode(), Mode::kFlying);
+  EXPECT_GT(vehicle.state().velocity.norm(), 0.5);
 }
 
 TEST(Runtime, ALongBlinkBrakesToAHoverAndSaysGazeLost) {

@@ -1,6 +1,7 @@
 // The console: one foxglove.websocket.v1 connection to gpa-server (the page's own host), the
 // store, and the views, each handed its root in the page: the header (StatusBar, CommandBar), the
-// banner, FPV, 3D, the HUD and the pilot's controls, the plots, the training and events tabs.
+// banner, FPV, 3D, the HUD and the pilot's controls, the plots, the flight controller (with one),
+// the training and events tabs.
 // Opened with a pilot token (?token=..., or after P and the token) it flies; without, it watches.
 // The server's messages go to the store (state the views draw) or straight to the view that
 // draws them (video frames, annotations, scene updates, transforms). dispose() stops everything
@@ -21,9 +22,10 @@ import { CommandBar, Shortcuts, runCommand } from "./commands.js";
 import { GazeValidationFlow } from "./gaze_validation.js";
 import { WebcamGaze, WebcamControls } from "./webcam_gaze.js";
 import { WebcamCalibrationFlow } from "./webcam_calibration.js";
+import { FlightControllerPanel, flightControllerOf, trackEngaged } from "./flight_controller.js";
 
 const TOPICS = ["/fpv/image", "/fpv/annotations", "/fpv/calibration", "/tf", "/tf_static", "/vehicle/state", "/scene", "/plan/stats",
-  "/session/metrics", "/session/events", "/training/status"];
+  "/session/metrics", "/session/events", "/training/status", "/vehicle/flight_controller"];
 const CLIENT_CHANNELS = [
   { topic: "/operator/gaze", schemaName: "gpa.GazeInput" },
   { topic: "/operator/throttle", schemaName: "gpa.ThrottleInput" },
@@ -65,6 +67,8 @@ export function initialState(token) {
     webcam: { state: "off", message: "", detectHz: 0, gazeHz: 0, confidence: null, latencyMs: null, faceScore: null },
     webcamCalibration: null,   // the webcam's newest calibration's validation (webcam_calibration.js)
     webcamPhase: null,         // the webcam calibration's step on show: "calibration", "validation" or null
+    flightController: null,    // the newest /vehicle/flight_controller (or the status's vehicle); null: the simulator
+    fcEngaged: false,          // the flight controller was in our mode during this arming (flight_controller.js)
   };
 }
 
@@ -120,6 +124,10 @@ export class ConsoleApp {
     this.webcam.addEventListener("gaze", (e) => {
       if (store.get().pilot && webcamGazes()) this.client.publish("/operator/gaze", { ...e.detail, source: "webcam" });
     });
+    this.flightController = new FlightControllerPanel($("#fc-panel"), store, {
+      call: (name, request) => this.client.call(name, request),
+      log: (text, level) => this.log(text, level ?? ""),
+    });
     const help = $("#help");
     const actions = {
       reset: () => this.command("reset"),
@@ -134,7 +142,7 @@ export class ConsoleApp {
     };
     this.views = [
       this.fpv, this.scene, this.plots, this.calibration, this.training, this.mouseGaze, this.validation,
-      this.webcamCalibration, new WebcamControls($("#pilot-controls"), store, this.webcam), this.webcam,
+      this.webcamCalibration, this.flightController, new WebcamControls($("#pilot-controls"), store, this.webcam), this.webcam,
       new StatusBar($("header"), store),
       new CommandBar($("header"), actions),
       new BannerView($("#banner"), store),
@@ -210,9 +218,15 @@ export class ConsoleApp {
       this.training.setScenarios(s.scenarios ?? [], s.scenario);
       const token = this.store.get().token;
       this.store.set({ status: s, pilot: token !== null && s.pilot !== null && s.pilot === s.you });
+      this.showFlightController(flightControllerOf(s));
     } catch {
       /* the link went down: the banner says so */
     }
+  }
+
+  // The flight controller's newest state (null: the vehicle is the simulator).
+  showFlightController(fc) {
+    this.store.update((s) => ({ flightController: fc, fcEngaged: fc ? trackEngaged(s.fcEngaged, fc) : false }));
   }
 
   async takePilot() {
@@ -270,6 +284,9 @@ export class ConsoleApp {
         break;
       case "/training/status":
         this.training.showStatus(payload);
+        break;
+      case "/vehicle/flight_controller":
+        this.showFlightController(payload);
         break;
       default:
         break;

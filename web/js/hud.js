@@ -92,7 +92,10 @@ export class HudView {
   show(s, changed) {
     for (const [id, text] of Object.entries(hudFields(s, changed, this.now()))) {
       const el = this.root.querySelector(`#${id}`);
-      if (el.textContent !== text) el.textContent = text;
+      if (el.textContent !== text) {
+        el.textContent = text;
+        if (id === "mode") el.title = text;  // the whole reason, which its cell cuts short
+      }
     }
     if (changed.has("gazeMode") || changed.has("status")) {
       this.root.querySelector("#webcam-hud").hidden = !(s.gazeMode === "webcam" && !s.status?.gaze);

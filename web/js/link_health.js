@@ -1,5 +1,6 @@
 // The link's health: ping (the round trip and the server clock's offset, every 2 s), the video's
-// frame rate, and the loud banner of a lost link or stale data (checked 10 times a second).
+// frame rate, and the loud banner of a lost link, stale data, a flight controller's lost link or
+// left mode, a lost eye tracker or a failing camera (checked 10 times a second).
 // LinkMonitor writes the store's rttMs, clockOffsetMs, videoFps, videoDropped, bannerText and
 // bannerAlert; BannerView (root: #banner) shows the banner. The decisions are pure functions.
 
@@ -18,11 +19,25 @@ export function clockOffsetMs(t0, t1, serverTimeNs) {
 // The banner's text ("" when hidden) and whether it is the alert style. open: the link is up;
 // vehicle: the newest vehicle state (null before the first); ageMs: since it arrived; eyeTracker:
 // the status service's gaze (the server's eye tracker, when it is the gaze source); cameras: the
-// status service's cameras ({depth, fpv}: {source: "sim"} or a real camera's {state, reason}).
-export function bannerState({ open, vehicle, ageMs, staleMs = STALE_MS, eyeTracker = null, cameras = null }) {
+// status service's cameras ({depth, fpv}: {source: "sim"} or a real camera's {state, reason});
+// flightController: the newest /vehicle/flight_controller (null without one), and
+// engagedThisArming: whether it was in our mode during this arming (flight_controller.js).
+// Precedence: the console's own link and data first (what it shows is old otherwise), then the
+// flight controller's link, then the flight controller leaving our mode (someone else flies it),
+// then the gaze and the cameras the planner needs.
+export function bannerState({ open, vehicle, ageMs, staleMs = STALE_MS, eyeTracker = null, cameras = null,
+                              flightController = null, engagedThisArming = false }) {
   if (!open) return { text: "LINK LOST: reconnecting…", alert: true };
   if (vehicle !== null && ageMs > staleMs && vehicle.run_state === "running") {
     return { text: `STALE DATA: no vehicle state for ${(ageMs / 1000).toFixed(1)} s`, alert: true };
+  }
+  const fc = flightController;
+  if (fc && fc.link_lost && typeof fc.telemetry_age_s === "number") {  // lost after telemetry had come
+    return { text: `FLIGHT CONTROLLER LINK LOST: no telemetry for ${fc.telemetry_age_s.toFixed(1)} s; the planner stops steering`, alert: true };
+  }
+  if (fc && !fc.link_lost && fc.armed && !fc.in_our_mode && engagedThisArming) {
+    return { text: `FLIGHT CONTROLLER LEFT ${fc.our_mode}: now ${fc.mode || "no mode"} — the safety pilot or a failsafe has control; ` +
+      "the planner does not steer", alert: true };
   }
   if (eyeTracker && !eyeTracker.connected) {
     return { text: `EYE TRACKER LOST: ${eyeTracker.endpoint} does not answer; the drone hovers until gaze returns`, alert: true };
@@ -95,7 +110,8 @@ export class LinkMonitor {
     const now = this.now();
     const s = this.store.get();
     const banner = bannerState({ open: this.client().open, vehicle: s.vehicle, ageMs: now - s.lastStateWall,
-                                 eyeTracker: s.status?.gaze ?? null, cameras: s.status?.cameras ?? null });
+                                 eyeTracker: s.status?.gaze ?? null, cameras: s.status?.cameras ?? null,
+                                 flightController: s.flightController ?? null, engagedThisArming: !!s.fcEngaged });
     this.store.set({ bannerText: banner.text, bannerAlert: banner.alert, videoFps: this.frames.count(now), videoDropped: this.dropped() });
   }
 

@@ -204,6 +204,7 @@ void Runtime::tick(double now) {
     yaw_.reset(yawOf(s.attitude));
     setpoint_.t = now;
     started_ = true;
+    mode_reason_ = "starting";  // (again, after a suspension: its reason no longer holds)
   }
   const double dt = std::max(0.0, now - setpoint_.t);
 
