@@ -28,6 +28,9 @@ gtest_discover_tests(test_camera_streams PROPERTIES LABELS live RUN_SERIAL TRUE 
 # `live`, run alone.
 add_executable(test_mavlink_link test_mavlink_link.cpp)
 target_link_libraries(test_mavlink_link PRIVATE gpa_test_common gpa_mavlink Threads::Threads)
+# GCC 12 with the sanitizers reports a false -Wmaybe-uninitialized copying an empty
+# std::optional<Geofence> (its Eigen vectors) in MavlinkVehicleConfig's copy.
+target_compile_options(test_mavlink_link PRIVATE -Wno-maybe-uninitialized)
 gtest_discover_tests(test_mavlink_link PROPERTIES LABELS live RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
 # gpa-server flying the simulator-autopilot over MAVLink (hardware/mavlink) with the network
 # pilot: real time, label `live`, run alone.

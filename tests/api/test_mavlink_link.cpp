@@ -8,8 +8,10 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <memory>
+#include <numbers>
 #include <thread>
 
 #include "hardware/mavlink/codec.hpp"
@@ -273,6 +275,66 @@ TEST(MavlinkLink, SigningKeepsUnsignedStrangersOut) {
   EXPECT_FALSE(arm.accepted);
   EXPECT_GT(stranger.autopilot->status().signature_refused, 0u);
   EXPECT_FALSE(stranger.autopilot->status().armed);
+}
+
+// A flight controller played frame by frame (our codec; the frames' conversions are the point):
+// ODOMETRY in local NED with its velocity in body FRD lands in the world as computed by hand, and
+// the radio's RC channel 3 becomes the throttle.
+TEST(MavlinkLink, OdometryAndTheRadiosThrottleFromAHandPlayedAutopilot) {
+  auto autopilot = openTransport("udpin://127.0.0.1:0");
+  MavlinkVehicleConfig config;
+  config.frames = convention();  // origin (0, 0, 0) in the world, north along world y (ENU)
+  config.throttle_channel = 3;
+  MavlinkVehicle vehicle(config,
+                         openTransport("udpout://127.0.0.1:" +
+                                       std::to_string(autopilot->localPort())),
+                         steadySeconds);
+  std::unique_ptr<link::ThrottleSource> throttle = vehicle.throttleSource();
+  ASSERT_NE(throttle, nullptr);
+  // Wait for the companion's first heartbeat: then the autopilot knows where to answer.
+  StreamParser parser;
+  bool heard = false;
+  for (int i = 0; i < 200 && !heard; ++i) {
+    parser.feed(autopilot->receive(10ms));
+    while (std::optional<Frame> f = parser.next()) heard = heard || f->msgid == 0;
+  }
+  ASSERT_TRUE(heard);
+  std::uint8_t seq = 0;
+  auto send = [&](const Message& m) { ASSERT_TRUE(autopilot->send(encodeFrame(m, {seq++, 1, 1, 2}))); };
+  Heartbeat hb;
+  hb.type = mav::kTypeQuadrotor;
+  hb.autopilot = mav::kAutopilotPx4;
+  hb.custom_mode = 3u << 16;
+  send(hb);
+  // Heading east (a quarter turn about down), 2 m north, 3 m east, 1.5 m up; flying forward (body
+  // x) at 1 m/s and climbing (FRD z = -0.5); yawing right at 0.2 rad/s.
+  Odometry o;
+  o.frame_id = mav::kFrameLocalNed;
+  o.child_frame_id = 12;  // MAV_FRAME_BODY_FRD
+  o.x = 2, o.y = 3, o.z = -1.5;
+  o.q = {static_cast<float>(std::cos(std::numbers::pi / 4)), 0, 0, static_cast<float>(std::sin(std::numbers::pi / 4))};
+  o.vx = 1, o.vy = 0, o.vz = -0.5;
+  o.yawspeed = 0.2f;
+  send(o);
+  RcChannels rc;
+  rc.chancount = 8;
+  rc.chan[2] = 1750;
+  send(rc);
+  ASSERT_TRUE(eventually([&] { return vehicle.hasTelemetry(); }, 2s));
+  const link::VehicleState s = vehicle.state();
+  // World (ENU): x east 3, y north 2, z up 1.5; forward is east = world x; velocity (1, 0, 0.5).
+  EXPECT_LT((s.position - Eigen::Vector3d(3, 2, 1.5)).norm(), 1e-5);
+  EXPECT_LT((s.velocity - Eigen::Vector3d(1, 0, 0.5)).norm(), 1e-5);
+  EXPECT_LT((s.attitude * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX()).norm(), 1e-5);
+  EXPECT_LT((s.angular_velocity - Eigen::Vector3d(0, 0, -0.2)).norm(), 1e-6);  // right: -z in FLU
+  std::optional<link::ThrottleSample> t;
+  ASSERT_TRUE(eventually([&] { return (t = throttle->poll(0.0)).has_value(); }, 2s));
+  EXPECT_NEAR(t->value, 0.75, 1e-9);  // 1750 us of 1000..2000
+  EXPECT_FALSE(throttle->poll(0.0).has_value());  // nothing new since
+  rc.chan[2] = 0xFFFF;  // the channel unused (no signal): no throttle
+  send(rc);
+  std::this_thread::sleep_for(200ms);
+  EXPECT_FALSE(throttle->poll(0.0).has_value());
 }
 
 }  // namespace
