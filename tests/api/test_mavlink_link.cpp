@@ -285,10 +285,9 @@ TEST(MavlinkLink, OdometryAndTheRadiosThrottleFromAHandPlayedAutopilot) {
   MavlinkVehicleConfig config;
   config.frames = convention();  // origin (0, 0, 0) in the world, north along world y (ENU)
   config.throttle_channel = 3;
-  MavlinkVehicle vehicle(config,
-                         openTransport("udpout://127.0.0.1:" +
-                                       std::to_string(autopilot->localPort())),
-                         steadySeconds);
+  MavlinkVehicle vehicle(
+      config, openTransport("udpout://127.0.0.1:" + std::to_string(autopilot->localPort())),
+      steadySeconds);
   std::unique_ptr<link::ThrottleSource> throttle = vehicle.throttleSource();
   ASSERT_NE(throttle, nullptr);
   // Wait for the companion's first heartbeat: then the autopilot knows where to answer.
@@ -300,7 +299,9 @@ TEST(MavlinkLink, OdometryAndTheRadiosThrottleFromAHandPlayedAutopilot) {
   }
   ASSERT_TRUE(heard);
   std::uint8_t seq = 0;
-  auto send = [&](const Message& m) { ASSERT_TRUE(autopilot->send(encodeFrame(m, {seq++, 1, 1, 2}))); };
+  auto send = [&](const Message& m) {
+    ASSERT_TRUE(autopilot->send(encodeFrame(m, {seq++, 1, 1, 2})));
+  };
   Heartbeat hb;
   hb.type = mav::kTypeQuadrotor;
   hb.autopilot = mav::kAutopilotPx4;
@@ -312,7 +313,8 @@ TEST(MavlinkLink, OdometryAndTheRadiosThrottleFromAHandPlayedAutopilot) {
   o.frame_id = mav::kFrameLocalNed;
   o.child_frame_id = 12;  // MAV_FRAME_BODY_FRD
   o.x = 2, o.y = 3, o.z = -1.5;
-  o.q = {static_cast<float>(std::cos(std::numbers::pi / 4)), 0, 0, static_cast<float>(std::sin(std::numbers::pi / 4))};
+  o.q = {static_cast<float>(std::cos(std::numbers::pi / 4)), 0, 0,
+         static_cast<float>(std::sin(std::numbers::pi / 4))};
   o.vx = 1, o.vy = 0, o.vz = -0.5;
   o.yawspeed = 0.2f;
   send(o);
@@ -329,9 +331,9 @@ TEST(MavlinkLink, OdometryAndTheRadiosThrottleFromAHandPlayedAutopilot) {
   EXPECT_LT((s.angular_velocity - Eigen::Vector3d(0, 0, -0.2)).norm(), 1e-6);  // right: -z in FLU
   std::optional<link::ThrottleSample> t;
   ASSERT_TRUE(eventually([&] { return (t = throttle->poll(0.0)).has_value(); }, 2s));
-  EXPECT_NEAR(t->value, 0.75, 1e-9);  // 1750 us of 1000..2000
+  EXPECT_NEAR(t->value, 0.75, 1e-9);              // 1750 us of 1000..2000
   EXPECT_FALSE(throttle->poll(0.0).has_value());  // nothing new since
-  rc.chan[2] = 0xFFFF;  // the channel unused (no signal): no throttle
+  rc.chan[2] = 0xFFFF;                            // the channel unused (no signal): no throttle
   send(rc);
   std::this_thread::sleep_for(200ms);
   EXPECT_FALSE(throttle->poll(0.0).has_value());
