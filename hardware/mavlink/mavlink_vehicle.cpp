@@ -384,14 +384,7 @@ void MavlinkVehicle::sendMessage(const Message& m) {
   header.seq = seq_++;
   header.sysid = config_.system_id;
   header.compid = config_.component_id;
-  const std::vector<std::uint8_t> bytes =
-      signer_
-          ? signer_->encode(
-                m, header,
-                static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                               std::chrono::system_clock::now().time_since_epoch())
-                                               .count()))
-          : encodeFrame(m, header);
+  const std::vector<std::uint8_t> bytes = encodeOutgoing(signer_, m, header);
   if (transport_->send(bytes)) {
     std::lock_guard lock(mutex_);
     ++frames_out_;

@@ -8,6 +8,7 @@
 #include <openssl/evp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <initializer_list>
 #include <memory>
 #include <span>
@@ -134,6 +135,15 @@ std::string SignatureVerifier::verify(const Frame& frame) {
   last_[stream] = frame.timestamp;
   newest_ = std::max(newest_, frame.timestamp);
   return "";
+}
+
+std::vector<std::uint8_t> encodeOutgoing(std::optional<Signer>& signer, const Message& message,
+                                         const FrameHeader& header) {
+  if (!signer) return encodeFrame(message, header);
+  const auto now = std::chrono::system_clock::now().time_since_epoch();
+  return signer->encode(message, header,
+                        static_cast<std::uint64_t>(
+                            std::chrono::duration_cast<std::chrono::nanoseconds>(now).count()));
 }
 
 }  // namespace gpa::mavlink

@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <tuple>
@@ -45,6 +46,11 @@ class Signer {
   std::uint8_t link_id_;
   std::uint64_t last_ = 0;
 };
+
+// The bytes of an outgoing frame: signed by `signer` with the wall clock's timestamp when there is
+// one, else unsigned.
+std::vector<std::uint8_t> encodeOutgoing(std::optional<Signer>& signer, const Message& message,
+                                         const FrameHeader& header);
 
 // Checks incoming frames: the signature must match the key and the timestamp must be newer than
 // the last accepted one of the same (sysid, compid, link id) stream (replays refused); a new

@@ -356,14 +356,7 @@ void SimAutopilot::send(const Message& m) {
   header.seq = seq_++;
   header.sysid = config_.system_id;
   header.compid = config_.component_id;
-  std::vector<std::uint8_t> bytes =
-      signer_
-          ? signer_->encode(
-                m, header,
-                static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                               std::chrono::system_clock::now().time_since_epoch())
-                                               .count()))
-          : encodeFrame(m, header);
+  std::vector<std::uint8_t> bytes = encodeOutgoing(signer_, m, header);
   bytes = afflict(std::move(bytes));
   if (bytes.empty()) return;
   outbox_.push_back({now() + faults_.delay_s, std::move(bytes)});

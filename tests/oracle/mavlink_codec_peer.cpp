@@ -24,6 +24,7 @@
 #include "hardware/mavlink/messages.hpp"
 #include "hardware/mavlink/signing.hpp"
 #include "hardware/mavlink/stream_parser.hpp"
+#include "tests/common/hex.hpp"
 
 namespace gpa::mavlink {
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Heartbeat, type, autopilot, base_mode, custom_mode,
@@ -82,15 +83,7 @@ Message messageFromJson(std::type_identity<std::variant<T...>>, const std::strin
   return *message;
 }
 
-std::string toHex(const std::vector<std::uint8_t>& bytes) {
-  std::string s;
-  char b[3];
-  for (std::uint8_t x : bytes) {
-    std::snprintf(b, sizeof b, "%02x", x);
-    s += b;
-  }
-  return s;
-}
+using gpa::test::toHex;
 
 std::vector<std::uint8_t> fromHex(const std::string& hex) {
   if (hex.size() % 2) throw std::invalid_argument("hex: odd number of digits");

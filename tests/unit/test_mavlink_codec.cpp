@@ -24,6 +24,7 @@
 #include "hardware/mavlink/messages.hpp"
 #include "hardware/mavlink/signing.hpp"
 #include "hardware/mavlink/stream_parser.hpp"
+#include "tests/common/hex.hpp"
 
 namespace {
 
@@ -42,15 +43,7 @@ Bytes fromHex(std::string_view hex) {
   return out;
 }
 
-std::string toHex(std::span<const std::uint8_t> bytes) {
-  std::string s;
-  char b[3];
-  for (std::uint8_t x : bytes) {
-    std::snprintf(b, sizeof b, "%02x", x);
-    s += b;
-  }
-  return s;
-}
+using gpa::test::toHex;
 
 std::string nameOf(const Message& m) { return messageName(messageId(m)); }
 
