@@ -1,12 +1,18 @@
 // The flight controller's frames (local NED, body FRD) against the project's (world z up, body
 // FLU), on cases computed by hand: where a point, a velocity, an attitude and a heading land, both
 // ways; the setpoint message and its type_mask; the geofence; the mode names of PX4 and ArduPilot;
-// the transport URIs.
+// the transport URIs, UDP in and out, and the serial line on a pseudo-terminal.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <poll.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "hardware/mavlink/frames.hpp"
 #include "hardware/mavlink/mavlink_vehicle.hpp"
@@ -218,6 +224,48 @@ TEST(MavlinkTransport, UdpInAnswersWhoeverSpokeFirst) {
   EXPECT_EQ(got, std::vector<std::uint8_t>({9}));
   // Nothing more: receive returns empty after its timeout.
   EXPECT_TRUE(client->receive(std::chrono::milliseconds(10)).empty());
+}
+
+// The serial transport on a pseudo-terminal (no device is opened): bytes written at the other end
+// arrive, bytes sent arrive there, and a device that does not exist is named.
+TEST(MavlinkTransport, SerialOnAPseudoTerminal) {
+  const int master = ::posix_openpt(O_RDWR | O_NOCTTY);
+  ASSERT_GE(master, 0);
+  ASSERT_EQ(::grantpt(master), 0);
+  ASSERT_EQ(::unlockpt(master), 0);
+  const std::string slave = ::ptsname(master);
+  auto serial = openTransport("serial://" + slave + ":115200");
+  EXPECT_EQ(serial->describe(), "serial " + slave + " 115200");
+  EXPECT_TRUE(serial->hasPeer());
+  const std::uint8_t in[] = {0xFD, 0x01, 0x02};
+  ASSERT_EQ(::write(master, in, sizeof in), 3);
+  std::vector<std::uint8_t> got;
+  for (int i = 0; i < 50 && got.size() < 3; ++i) {
+    const std::vector<std::uint8_t> more = serial->receive(std::chrono::milliseconds(20));
+    got.insert(got.end(), more.begin(), more.end());
+  }
+  EXPECT_EQ(got, std::vector<std::uint8_t>({0xFD, 0x01, 0x02}));
+  const std::uint8_t out[] = {7, 8};
+  EXPECT_TRUE(serial->send(out));
+  std::uint8_t back[2] = {0, 0};
+  pollfd p{master, POLLIN, 0};
+  ASSERT_EQ(::poll(&p, 1, 1000), 1);
+  ASSERT_EQ(::read(master, back, sizeof back), 2);
+  EXPECT_EQ(back[0], 7);
+  EXPECT_EQ(back[1], 8);
+  EXPECT_TRUE(serial->receive(std::chrono::milliseconds(10)).empty());
+  serial.reset();
+  ::close(master);
+  try {
+    openTransport("serial:///dev/gpa-no-such-device:57600");
+    ADD_FAILURE() << "a missing device was opened";
+  } catch (const TransportError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("serial:///dev/gpa-no-such-device:57600: cannot open "
+                                          "/dev/gpa-no-such-device: ",
+                                          0),
+              0u)
+        << e.what();
+  }
 }
 
 }  // namespace
