@@ -42,6 +42,10 @@ find_package(apriltag 3 REQUIRED)  # its surface markers, and their detection in
 find_package(OpenSSL REQUIRED)  # MAVLink signing's SHA-256 (hardware/mavlink)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(GStreamer REQUIRED IMPORTED_TARGET gstreamer-1.0)  # real cameras: checks a pipeline
+# MCAP recordings' chunk compression and CRC (server/files/mcap)
+pkg_check_modules(Zstd REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(Lz4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(Zlib REQUIRED IMPORTED_TARGET zlib)
 # PCL without VTK (we use no visualisation); its targets are linked only by the libraries that
 # need them (planner/map/global, server/files), so its flags stay out of every other file.
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)

@@ -20,6 +20,13 @@ add_library(gpa_files STATIC files/problem_io.cpp files/optimizer_config_io.cpp 
 target_include_directories(gpa_files PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gpa_files PUBLIC gpa_planner gpa_mapio PRIVATE gpa_json nlohmann_json::nlohmann_json)
 
+# MCAP recordings (files/mcap/): our writer and checking reader, written from the MCAP
+# specification (no MCAP library is packaged for Debian); libzstd and liblz4 compress the chunks,
+# zlib's crc32 checks them.
+add_library(gpa_mcap STATIC files/mcap/mcap_bytes.cpp files/mcap/mcap_writer.cpp files/mcap/mcap_reader.cpp)
+target_include_directories(gpa_mcap PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gpa_mcap PRIVATE PkgConfig::Zstd PkgConfig::Lz4 PkgConfig::Zlib)
+
 # Volunteer training programs and the results store (onboard/training/): no Beast, nlohmann-json
 # only in its .cpp; the session's report types are plain structs (headers only, no link to
 # gpa_onboard).
@@ -46,7 +53,7 @@ target_link_libraries(gpa_offline PUBLIC gpa_onboard gpa_files
 
 # Everything above, for the tests.
 add_library(gpa_server INTERFACE)
-target_link_libraries(gpa_server INTERFACE gpa_offline gpa_onboard gpa_files gpa_mapio gpa_training)
+target_link_libraries(gpa_server INTERFACE gpa_offline gpa_onboard gpa_files gpa_mapio gpa_training gpa_mcap)
 
 add_executable(gpa-plan offline/gpa_plan_main.cpp)
 target_link_libraries(gpa-plan PRIVATE gpa_offline)

@@ -26,6 +26,7 @@
 #include "hardware/sim/scenario.hpp"
 #include "server/offline/eval/trial.hpp"
 #include "server/onboard/app/gpa_app.hpp"
+#include "tests/common/base64.hpp"
 #include "tests/common/foxglove_client.hpp"
 #include "tests/common/gpa_plan_runner.hpp"
 #include "tests/common/network_pilot.hpp"
@@ -34,35 +35,11 @@ namespace gpa::app {
 namespace {
 
 using nlohmann::json;
+using test::base64Decode;
 using test::FoxgloveClient;
 using test::NetworkPilot;
 
 constexpr const char* kToken = "live-token";
-
-// Base64 (RFC 4648), decoded here rather than by the server's code.
-std::string base64Decode(const std::string& in) {
-  auto value = [](char c) -> int {
-    if (c >= 'A' && c <= 'Z') return c - 'A';
-    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-    if (c >= '0' && c <= '9') return c - '0' + 52;
-    if (c == '+') return 62;
-    if (c == '/') return 63;
-    return -1;
-  };
-  std::string out;
-  int bits = 0, acc = 0;
-  for (char c : in) {
-    const int v = value(c);
-    if (v < 0) continue;  // '=' padding
-    acc = (acc << 6) | v;
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(static_cast<char>((acc >> bits) & 0xff));
-    }
-  }
-  return out;
-}
 
 GpaAppConfig liveConfig() {
   GpaAppConfig c;

@@ -40,3 +40,13 @@ set_tests_properties(mavlink_codec_oracle PROPERTIES LABELS oracle TIMEOUT 120)
 add_test(NAME mavlink_autopilot_oracle
          COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/mavlink/autopilot.mjs $<TARGET_FILE:gpa-server>)
 set_tests_properties(mavlink_autopilot_oracle PROPERTIES LABELS oracle RUN_SERIAL TRUE TIMEOUT 200)
+
+# Our MCAP writer and reader (server/files/mcap) against @mcap/core 2.2.2 with @mcap/support's
+# zstd and lz4 (npm), both ways: it reads what mcap_peer writes, indexed and streamed, and
+# mcap_peer reads what its McapWriter writes; files cut short read to their last chunk
+# (tests/oracle/mcap/files.mjs). Its packages: npm ci --prefix tests/oracle/mcap (tests/run).
+add_executable(mcap_peer mcap_peer.cpp)
+target_link_libraries(mcap_peer PRIVATE gpa_mcap nlohmann_json::nlohmann_json)
+add_test(NAME mcap_files_oracle
+         COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/mcap/files.mjs $<TARGET_FILE:mcap_peer>)
+set_tests_properties(mcap_files_oracle PROPERTIES LABELS oracle TIMEOUT 120)

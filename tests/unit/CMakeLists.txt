@@ -23,3 +23,4 @@ target_link_libraries(test_field_reader PRIVATE gpa_json nlohmann_json::nlohmann
 target_link_libraries(test_pupil PRIVATE gpa_pupil apriltag::apriltag nlohmann_json::nlohmann_json)
 # The MAVLink codec, signing and stream parser (hardware/mavlink).
 target_link_libraries(test_mavlink_codec PRIVATE gpa_mavlink)
+target_link_libraries(test_mcap PRIVATE gpa_mcap)
