@@ -40,9 +40,14 @@ file(GLOB GPA_ONBOARD_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/onboard/app/*.cpp)
 add_library(gpa_onboard STATIC ${GPA_ONBOARD_SOURCES})
 target_include_directories(gpa_onboard PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gpa_onboard PUBLIC gpa_planner gpa_hardware gpa_camera gpa_mavlink gpa_files gpa_mapio gpa_training
+target_link_libraries(gpa_onboard PUBLIC gpa_planner gpa_hardware gpa_camera gpa_mavlink gpa_files gpa_mapio gpa_training gpa_mcap
   PRIVATE gpa_pupil gpa_json nlohmann_json::nlohmann_json Boost::headers Threads::Threads spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(gpa_onboard SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+# The version a recording's metadata names: the project's and the commit it was configured at.
+execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE GPA_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+set_source_files_properties(onboard/app/recording_services.cpp PROPERTIES COMPILE_DEFINITIONS
+  "GPA_VERSION=\"${PROJECT_VERSION} (${GPA_GIT_DESCRIBE})\"")
 
 file(GLOB GPA_OFFLINE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/offline/plan/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/offline/eval/*.cpp)

@@ -430,13 +430,23 @@ Scenario parseScenario(const std::string& json_text, const std::string& source_n
   }
 }
 
+namespace {
+bool isScenarioPath(const std::string& name_or_path) {
+  return name_or_path.find('/') != std::string::npos ||
+         (name_or_path.size() >= 5 &&
+          name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0);
+}
+}  // namespace
+
+std::filesystem::path scenarioFile(const std::string& name_or_path) {
+  if (isScenarioPath(name_or_path)) return name_or_path;
+  return std::filesystem::path(assetsDir()) / "scenarios" / (name_or_path + ".json");
+}
+
 Scenario loadScenario(const std::string& name_or_path, std::optional<std::uint32_t> seed_override) {
-  const bool is_path =
-      name_or_path.find('/') != std::string::npos ||
-      (name_or_path.size() >= 5 && name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0);
-  if (is_path) return parseScenario(readFile(name_or_path), name_or_path, seed_override);
-  const std::filesystem::path file =
-      std::filesystem::path(assetsDir()) / "scenarios" / (name_or_path + ".json");
+  if (isScenarioPath(name_or_path))
+    return parseScenario(readFile(name_or_path), name_or_path, seed_override);
+  const std::filesystem::path file = scenarioFile(name_or_path);
   std::error_code ec;
   if (name_or_path.empty() || !std::filesystem::is_regular_file(file, ec)) {
     std::string list;

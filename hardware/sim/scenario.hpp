@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -98,6 +99,8 @@ Scenario parseScenario(const std::string& json_text, const std::string& source_n
 // ones; an unreadable file throws ScenarioError naming it.
 Scenario loadScenario(const std::string& name_or_path,
                       std::optional<std::uint32_t> seed_override = std::nullopt);
+// The file loadScenario reads for a name or path (it may not exist).
+std::filesystem::path scenarioFile(const std::string& name_or_path);
 
 // The assets directory: the environment variable GPA_ASSETS_DIR if set, else the compile
 // definition GPA_ASSETS_DIR, else "assets".

@@ -14,6 +14,7 @@
 #include "hardware/mavlink/mavlink_vehicle.hpp"
 #include "hardware/pupil/pupil_client.hpp"
 #include "hardware/sim/scenario.hpp"
+#include "server/files/mcap/mcap_records.hpp"
 #include "server/files/optimizer_config_io.hpp"
 #include "server/onboard/app/gpa_app.hpp"
 
@@ -23,7 +24,8 @@ const char* const kUsage =
     "usage: gpa-server [--config FILE] [--scenario NAME|FILE] [--bind ADDR] [--port N]\n"
     "                  [--pilot-token T] [--realtime|--fast] [--web-root DIR] [--snapshot-dir "
     "DIR]\n"
-    "                  [--results-dir DIR] [--gaze "
+    "                  [--results-dir DIR] [--record-dir DIR | --no-record]\n"
+    "                  [--record-compression zstd|lz4|none] [--gaze "
     "browser|pupil:tcp://HOST[:PORT][?surface=NAME]]\n"
     "                  [--rig FILE] [--fpv SOURCE] [--depth SOURCE] [--log-level LEVEL]\n"
     "                  [--vehicle sim|mavlink:URI] [--rc-throttle N] [--vehicle-origin X,Y,Z]\n"
@@ -46,6 +48,10 @@ const char* const kUsage =
     "GET /training/results.csv exports them); created if missing (default: "
     "$XDG_DATA_HOME/gpa-console\n"
     "or ~/.local/share/gpa-console).\n"
+    "--record-dir: where every flight is recorded, one MCAP file each (every channel, what the\n"
+    "planner consumed, metadata and the scenario and config files; the recordings service lists\n"
+    "them, GET /recordings/download?file=NAME gives one; default: <results-dir>/recordings).\n"
+    "--no-record: record nothing. --record-compression: the chunks' (default zstd).\n"
     "--gaze: where the pilot's gaze comes from: browser (default: the pilot connection's\n"
     "/operator/gaze) or a Pupil Core eye tracker through Pupil Capture's network API (Pupil\n"
     "Remote's port, 50020 by default; surface=NAME: the gaze on that surface, the FPV panel; "
@@ -98,6 +104,7 @@ int main(int argc, char** argv) {
   // The log goes to standard error; standard output carries only what a script reads (the address).
   spdlog::set_default_logger(spdlog::stderr_color_mt("gpa-server"));
   gpa::app::GpaAppConfig config;
+  bool no_record = false;
   config.api.port = 8080;
   config.api.web_root = defaultWebRoot();
   std::string planner_config;
@@ -140,6 +147,15 @@ int main(int argc, char** argv) {
     } else if (a == "--results-dir") {
       config.results_dir = value();
       if (config.results_dir.empty()) usageError("--results-dir: must not be empty");
+    } else if (a == "--record-dir") {
+      config.record_dir = value();
+      if (config.record_dir.empty()) usageError("--record-dir: must not be empty");
+    } else if (a == "--no-record") {
+      no_record = true;
+    } else if (a == "--record-compression") {
+      const std::string c = value();
+      if (!gpa::mcap::parseCompression(c, config.recording.writer.compression))
+        usageError("--record-compression: expected zstd, lz4 or none, got \"" + c + "\"");
     } else if (a == "--gaze") {
       config.gaze = value();
       if (config.gaze != "browser") {
@@ -212,6 +228,9 @@ int main(int argc, char** argv) {
       usageError("unknown argument \"" + a + "\"");
     }
   }
+  if (no_record && !config.record_dir.empty())
+    usageError("--no-record and --record-dir: give one of them");
+  config.record = !no_record;
   if (!std::filesystem::is_directory(config.api.web_root)) {
     std::cerr << "gpa-server: --web-root: " << config.api.web_root << " is not a directory\n";
     return 2;

@@ -112,7 +112,7 @@ TEST_F(TrainingApiTest, BadTrainingRequestsGetErrorsNamingTheFieldAndTheServerGo
        "training_begin: time_limit_s: expected a number of seconds, got \"long\""},
       {with("trial", 2),
        "training_begin: trial: unknown field (volunteer, scenario, intent, perception_aware, "
-       "practice, trials, time_limit_s)"},
+       "practice, trials, time_limit_s, consent)"},
       {"{volunteer", "training_begin: request: not JSON"},
       {"[1]", "training_begin: request: expected a JSON object"},
   };
@@ -179,7 +179,7 @@ TEST_F(TrainingApiTest, BeginNextAbortResultsRoundTripWithTheStatusChannelAndThe
       b["program"],
       json::parse(
           R"({"volunteer":"api-vol","scenario":"indoor","intent":"rc","perception_aware":false,
-                                          "practice":1,"trials":1,"time_limit_s":60.0})"));
+                                          "practice":1,"trials":1,"time_limit_s":60.0,"consent":""})"));
   EXPECT_EQ(b["running"], false);
   EXPECT_EQ(b["complete"], false);
   EXPECT_EQ(b["next"], json::parse(R"({"phase":"practice","index":1})"));

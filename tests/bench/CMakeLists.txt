@@ -15,7 +15,7 @@ target_link_libraries(gpa-bench-check PRIVATE nlohmann_json::nlohmann_json)
 
 # One ctest test per group (label `bench`, run alone): same-run comparisons gate; the absolute
 # budgets are printed and gate only in `tests/bench/run --strict`.
-foreach(group minco map intent render stream)
+foreach(group minco map intent render stream record)
   add_test(NAME ${group}_budgets COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/run --build ${CMAKE_BINARY_DIR} ${group})
   set_tests_properties(${group}_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 600)
 endforeach()

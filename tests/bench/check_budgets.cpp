@@ -247,6 +247,20 @@ void checkStream(Checker& c) {
         format("BM_FpvStream/8: %.2f ms of CPU, budget 33.3 ms x machine factor %.2f", ms, factor));
 }
 
+void checkRecord(Checker& c) {
+  const Figure* f = c.need("BM_RecordFlightSecond/1");  // zstd, gpa-server's default
+  const double factor = c.machineFactor();
+  if (!f) return;
+  const double ms = f->cpu_ns * 1e-6;
+  c.absolute(ms <= 50.0, format("BM_RecordFlightSecond/1: %.2f ms of CPU per second of a live "
+                                "flight recorded, zstd (budget 50: 5 %% of a core)",
+                                ms));
+  if (factor > 0)
+    c.gate(ms <= 50.0 * factor,
+           format("BM_RecordFlightSecond/1: %.2f ms of CPU, budget 50 ms x machine factor %.2f", ms,
+                  factor));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -284,9 +298,13 @@ int main(int argc, char** argv) {
   Checker c(figures, strict);
   bool any = false;
   const std::pair<const char*, void (*)(Checker&)> groups[] = {
-      {"BM_Minco", checkMinco},         {"BM_EsdfRefresh", checkEsdf},
-      {"BM_DepthFusion", checkFusion},  {"BM_TopologicalPath", checkTopology},
-      {"BM_RenderFrames", checkRender}, {"BM_FpvStream", checkStream}};
+      {"BM_Minco", checkMinco},
+      {"BM_EsdfRefresh", checkEsdf},
+      {"BM_DepthFusion", checkFusion},
+      {"BM_TopologicalPath", checkTopology},
+      {"BM_RenderFrames", checkRender},
+      {"BM_FpvStream", checkStream},
+      {"BM_RecordFlightSecond", checkRecord}};
   for (const auto& [prefix, check] : groups) {
     if (!c.holds(prefix)) continue;
     any = true;
@@ -294,7 +312,7 @@ int main(int argc, char** argv) {
   }
   if (!any) {
     std::cerr << "gpa-bench-check: the reports hold no MINCO, ESDF, depth fusion, topological "
-                 "path, render or stream benchmarks\n";
+                 "path, render, stream or record benchmarks\n";
     return 2;
   }
   std::printf("budgets%s: %d passed, %d failed\n", strict ? " (strict)" : "", c.passed(),

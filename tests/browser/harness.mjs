@@ -53,7 +53,9 @@ export async function startServer({ token = "browser-test-token", extra = [], lo
       if (proc.exitCode !== null) return proc.exitCode;
       const exited = new Promise((r) => proc.on("exit", (code) => r(code)));
       proc.kill("SIGTERM");
-      return exited;
+      const code = await exited;
+      fs.rmSync(data, { recursive: true, force: true });  // results, snapshots, recordings
+      return code;
     },
   };
 }

@@ -127,6 +127,7 @@ int write(const std::string& path, Compression compression, std::size_t chunk_si
 
   const int message_count = 2000 + static_cast<int>(rng() % 1000);
   std::vector<std::uint32_t> sequence(channels.size(), 0);
+  int oversized = 0;
   std::uint64_t t = 1'700'000'000'000'000'000ull;
   for (int n = 0; n < message_count; ++n) {
     const std::size_t ch = rng() % channels.size();
@@ -138,8 +139,9 @@ int write(const std::string& path, Compression compression, std::size_t chunk_si
     m.log_time = t - (ch % 2 == 1 ? rng() % 40'000'000 : 0);
     m.publish_time = m.log_time + rng() % 1000;
     const std::uint32_t size_kind = rng() % 100;
-    const std::size_t size = size_kind < 3    ? 0
-                             : size_kind < 5  ? chunk_size + rng() % 5000  // larger than a chunk
+    const std::size_t size = size_kind < 3 ? 0
+                             : size_kind < 5 && oversized++ < 8
+                                 ? chunk_size + rng() % 5000  // larger than a chunk (a few)
                              : size_kind < 30 ? 1000 + rng() % 20000
                                               : rng() % 200;
     m.data.resize(size);
@@ -184,12 +186,13 @@ int read(const std::string& path) {
   McapReader reader(path);
   json manifest = emptyManifest();
   ScanVisitor v;
-  v.schema = [&](const Schema& s) { manifest["schemas"].push_back(schemaJson(s)); };
-  v.channel = [&](const Channel& c) { manifest["channels"].push_back(channelJson(c)); };
   v.message = [&](const Message& m) { manifest["messages"].push_back(messageJson(m)); };
   v.attachment = [&](const Attachment& a) { manifest["attachments"].push_back(attachmentJson(a)); };
   v.metadata = [&](const Metadata& m) { manifest["metadata"].push_back(metadataJson(m)); };
   const ScanResult r = reader.scan(v);
+  // Every definition the file holds, those of the summary only included.
+  for (const auto& [id, schema] : r.schemas) manifest["schemas"].push_back(schemaJson(schema));
+  for (const auto& [id, channel] : r.channels) manifest["channels"].push_back(channelJson(channel));
   manifest["profile"] = r.header.profile;
   manifest["library"] = r.header.library;
   manifest["complete"] = r.complete;

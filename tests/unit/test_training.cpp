@@ -309,7 +309,8 @@ TEST(TrainingCsv, RowsReadFromHandWrittenLinesExportAsHandWrittenCsv) {
          R"("end":"finished","started_at":"2024-05-01T12:34:56.789Z","success_rate":null,"passed":0,"total":0,)"
          R"("topological_stability":null,"switches":0,"finish_time_s":31.5,"collisions":2,"min_clearance_m":-0.05,)"
          R"("first_seen_m":1.75,"first_seen_ids":["box,1","b\"2"],"first_seen_each_m":[1.75,null],"mean_speed_mps":1.25,)"
-         R"("mean_desired_speed_mps":1.5,"max_speed_mps":2,"sim_time_s":32,"flight":7})"
+         R"("mean_desired_speed_mps":1.5,"max_speed_mps":2,"sim_time_s":32,"flight":7,)"
+         R"("recording":"20240501-123456-maze-flight7.mcap"})"
          "\n"
          R"({"volunteer":"eve","scenario":"racing","intent":"gaze","perception_aware":true,"phase":"practice","index":1,)"
          R"("end":"aborted","started_at":"2024-05-01T13:00:00.000Z","success_rate":0.2,"passed":2,"total":10,)"
@@ -324,15 +325,15 @@ TEST(TrainingCsv, RowsReadFromHandWrittenLinesExportAsHandWrittenCsv) {
       "total,topological_stability,"
       "switches,finish_time_s,collisions,min_clearance_m,first_seen_m,first_seen_ids,mean_speed_"
       "mps,mean_desired_speed_mps,"
-      "max_speed_mps,sim_time_s,flight\r\n";
+      "max_speed_mps,sim_time_s,flight,recording\r\n";
   const std::string dan =
       "dan,\"maze, "
       "\"\"dark\"\"\",rc,false,trial,2,finished,2024-05-01T12:34:56.789Z,,0,0,,0,31.5,2,-0.05,1.75,"
       "\"box,1;b\"\"2\","
-      "1.25,1.5,2.0,32.0,7\r\n";
+      "1.25,1.5,2.0,32.0,7,20240501-123456-maze-flight7.mcap\r\n";
   const std::string eve =
       "eve,racing,gaze,true,practice,1,aborted,2024-05-01T13:00:00.000Z,0.2,2,10,,0,,0,0.5,,,,,0."
-      "75,9.5,8\r\n";
+      "75,9.5,8,\r\n";  // (an older row: no recording)
   EXPECT_EQ(t.csv(), header + dan + eve);
   EXPECT_EQ(t.csv("eve"), header + eve);
   EXPECT_EQ(t.csv("nobody"), header);

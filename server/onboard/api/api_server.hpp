@@ -100,6 +100,8 @@ struct HttpRouteResponse {
   std::vector<std::pair<std::string, std::string>>
       headers;  // e.g. {"Content-Disposition", "attachment; ..."}
   std::string body;
+  // A file to send as the body instead (a recording: not read into memory); status 200 only.
+  std::filesystem::path file = {};
 };
 using HttpQuery = std::map<std::string, std::string>;  // a name given twice: the first value
 using HttpRouteHandler = std::function<HttpRouteResponse(const HttpQuery& query)>;

@@ -71,6 +71,30 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
                                 {},
                                 std::string("internal error: ") + e.what() + "\n"};
       }
+      if (!out.file.empty() && out.status == 200) {
+        http::file_body::value_type body;
+        body.open(out.file.c_str(), beast::file_mode::scan, ec);
+        if (ec) return reply(plain(req, http::status::not_found, "cannot open " + path + "\n"));
+        if (req.method() == http::verb::head) {
+          http::response<http::empty_body> res{http::status::ok, req.version()};
+          res.set(http::field::server, "gpa-server");
+          res.set(http::field::content_type, out.content_type);
+          for (const auto& [name, value] : out.headers) res.set(name, value);
+          res.content_length(body.size());
+          res.keep_alive(req.keep_alive());
+          return reply(std::move(res));
+        }
+        http::response<http::file_body> res{std::piecewise_construct,
+                                            std::make_tuple(std::move(body)),
+                                            std::make_tuple(http::status::ok, req.version())};
+        res.set(http::field::server, "gpa-server");
+        res.set(http::field::content_type, out.content_type);
+        res.set(http::field::cache_control, "no-cache");
+        for (const auto& [name, value] : out.headers) res.set(name, value);
+        res.content_length(res.body().size());
+        res.keep_alive(req.keep_alive());
+        return reply(std::move(res));
+      }
       http::response<http::string_body> res{static_cast<http::status>(out.status), req.version()};
       res.set(http::field::server, "gpa-server");
       res.set(http::field::content_type, out.content_type);

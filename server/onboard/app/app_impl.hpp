@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -17,6 +18,7 @@
 #include <string>
 
 #include "hardware/pupil/pupil_client.hpp"
+#include "server/onboard/app/flight_recordings.hpp"
 #include "server/onboard/app/gaze_validation.hpp"
 #include "server/onboard/app/gpa_app.hpp"
 #include "server/onboard/app/pilot_role.hpp"
@@ -53,6 +55,11 @@ struct GpaApp::Impl {
                 static_channel = 0;  // latched: published once, at the start
   std::string calibration_message, static_message;
   std::unique_ptr<training::Training> training;
+  // The flight recordings (null: --no-record), and each topic's channel in them (kNoChannel: not
+  // recorded). Declared before the session, which ends the last recording as it closes.
+  std::unique_ptr<FlightRecordings> recordings;
+  static constexpr std::size_t kNoChannel = ~std::size_t{0};
+  std::array<std::size_t, session::kTopicCount> record_channel{};
   std::unique_ptr<session::Session> session;
   PilotRole pilot;
   std::unique_ptr<pupil::PupilClient> eye;   // the eye tracker, when it is the gaze source
@@ -61,7 +68,8 @@ struct GpaApp::Impl {
   std::optional<GazeValidation::Result> last_validation;  // the newest validation's result
   std::uint64_t last_validation_ns = 0;                   // when it ended (wall clock)
 
-  bool started = false, stopped = false;
+  bool started = false;
+  std::atomic<bool> stopped{false};
 
   // Service calls and the flight's end run here, not on the I/O or control thread (a reset
   // builds a new flight): every one, in order (each caller waits for its reply); stop() closes it
@@ -100,6 +108,17 @@ struct GpaApp::Impl {
   std::optional<training::ResultRow> abortRun(std::string& note);
   // Session::onFlightEnd, handed over to the worker thread.
   void onFlightEnded(const session::FlightReport& report);
+
+  // ---- The flight recordings (recording_services.cpp) ----
+  void setUpRecordings(const std::filesystem::path& results_dir);  // before the channels
+  void recordTopic(session::Topic topic, const session::ChannelSchema& schema);
+  void recordLatched(const std::string& topic, const session::ChannelSchema& schema,
+                     const std::string& message);
+  std::size_t training_record_channel = kNoChannel;
+  void beginRecording(const session::FlightReport& report);  // (the control thread)
+  void endRecording(const session::FlightReport& report);    // (the control or closing thread)
+  std::optional<std::string> recordingOf(int flight) const;  // its recording's file name
+  void addRecordingServices(const AddService& service);      // recordings, /recordings/download
   // "" unless a training run flies (then why a reset or another scenario must wait).
   std::string refuseDuringRun() const;
   // GET /training/results.csv[?volunteer=ID].

@@ -120,6 +120,7 @@ void GpaApp::Impl::addServices() {
   addGazeServices(service);
   addVehicleServices(service);
   addTrainingServices(service);
+  addRecordingServices(service);
   // ping answers on the I/O thread at once (the console estimates the clock offset and the
   // round trip from it): not queued behind a reset on the worker.
   server.addService(
@@ -147,11 +148,16 @@ GpaApp::GpaApp(GpaAppConfig config) {
   impl_ = std::make_unique<Impl>(std::move(config));
   Impl& m = *impl_;
   using session::Topic;
+  const std::filesystem::path results_dir =
+      m.config.results_dir.empty() ? std::filesystem::temp_directory_path() / "gpa-training"
+                                   : m.config.results_dir;
+  m.setUpRecordings(results_dir);
   auto add = [&](Topic topic, const session::ChannelSchema& schema) {
     // Events and replan records are each one of a kind: never replaced by a newer one in a queue.
     const bool every = topic == Topic::kSessionEvents || topic == Topic::kPlanStats;
     m.channel[static_cast<std::size_t>(topic)] = m.server.addChannel(
         session::topicName(topic), "json", schema.name, schema.schema, false, every);
+    m.recordTopic(topic, schema);
   };
   add(Topic::kVehicleState, session::vehicleStateSchema());
   add(Topic::kTf, session::frameTransformSchema());
@@ -165,6 +171,10 @@ GpaApp::GpaApp(GpaAppConfig config) {
     add(Topic::kFlightController, session::flightControllerSchema());
   m.training_channel = m.server.addChannel(kTrainingTopic, "json", "gpa.TrainingStatus",
                                            training::trainingStatusSchema(), true);
+  if (m.recordings)
+    m.training_record_channel = m.recordings->addChannel(
+        {kTrainingTopic, "gpa.TrainingStatus", training::trainingStatusSchema()},
+        training::trainingStatusJson(training::TrainingStatus{}));
   // The FPV camera, latched (each subscriber gets it at once): its calibration, and where it sits
   // on the body (/tf_static, as ROS and Foxglove name the transforms that never change), so that a
   // console can project the scene into the video and draw the camera's frustum.
@@ -183,10 +193,10 @@ GpaApp::GpaApp(GpaAppConfig config) {
     m.static_message =
         session::frameTransformJson(now, "body", "fpv", fpv.body_from_camera.translation(),
                                     Eigen::Quaterniond(fpv.body_from_camera.linear()));
+    m.recordLatched("/fpv/calibration", calibration, m.calibration_message);
+    m.recordLatched("/tf_static", transform, m.static_message);
   }
-  m.training = std::make_unique<training::Training>(
-      m.config.results_dir.empty() ? std::filesystem::temp_directory_path() / "gpa-training"
-                                   : m.config.results_dir);
+  m.training = std::make_unique<training::Training>(results_dir);
   for (const std::string& w : m.training->loadWarnings()) spdlog::warn("{}", w);
   m.server.addHttpRoute("/training/results.csv",
                         [&m](const api::HttpQuery& q) { return m.resultsCsvRoute(q); });
@@ -211,21 +221,39 @@ GpaApp::GpaApp(GpaAppConfig config) {
   m.server.setHandlers(std::move(handlers));
   m.addServices();
 
+  // What the runtime consumed: in the recordings only (no API channel).
+  m.recordTopic(Topic::kInputGaze, session::inputGazeSchema());
+  m.recordTopic(Topic::kInputThrottle, session::inputThrottleSchema());
+  m.recordTopic(Topic::kInputSticks, session::inputSticksSchema());
+  m.recordTopic(Topic::kInputDepth, session::rawImageSchema());
+  m.recordTopic(Topic::kInputDepthPose, session::poseInFrameSchema());
+  m.recordTopic(Topic::kInputVehicle, session::vehicleSampleSchema());
+  m.recordTopic(Topic::kOutputSetpoint, session::setpointSchema());
+  m.config.session.gaze_source = m.config.gaze == "browser" ? "browser" : "pupil";
   auto* server = &m.server;
   auto channels = m.channel;
+  FlightRecordings* recordings = m.recordings.get();
+  const auto recorded = m.record_channel;
   m.session = std::make_unique<session::Session>(
       m.config.session, std::move(scenario),
-      [server, channels](Topic topic, std::uint64_t ns, std::string payload) {
-        const std::uint32_t channel = channels[static_cast<std::size_t>(topic)];
+      [server, channels, recordings, recorded](Topic topic, std::uint64_t ns, std::string payload) {
+        const std::size_t i = static_cast<std::size_t>(topic);
+        if (recordings && recorded[i] != Impl::kNoChannel)
+          recordings->record(recorded[i], ns, payload);
+        const std::uint32_t channel = channels[i];
         if (channel != 0) server->publish(channel, ns, std::move(payload));  // 0: not advertised
       },
-      [server, channels](Topic topic) {
-        return server->subscriberCount(channels[static_cast<std::size_t>(topic)]) > 0;
+      [server, channels, recordings](Topic topic) {
+        // A recording wants everything; the console only what it subscribed to.
+        return (recordings && recordings->active()) ||
+               server->subscriberCount(channels[static_cast<std::size_t>(topic)]) > 0;
       });
   m.session->onFlightEnd(
       [&m](const session::FlightReport& report) {  // (the control thread: hand it over)
         m.post([&m, report] { m.onFlightEnded(report); });
       });
+  m.session->onFlightStarted([&m](const session::FlightReport& r) { m.beginRecording(r); });
+  m.session->onFlightClosed([&m](const session::FlightReport& r) { m.endRecording(r); });
   if (m.config.gaze != "browser") {
     m.validation.emplace(m.config.session.fpv_camera.intrinsics);
     pupil::PupilClientConfig eye;

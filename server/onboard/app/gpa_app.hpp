@@ -26,6 +26,7 @@
 #include "server/onboard/api/api_server.hpp"
 #include "server/onboard/app/cameras.hpp"
 #include "server/onboard/app/flight_controller.hpp"
+#include "server/onboard/record/recording.hpp"
 #include "server/onboard/session/session.hpp"
 #include "server/onboard/training/training.hpp"
 
@@ -44,6 +45,11 @@ struct GpaAppConfig {
   bool autostart = true;   // run the clock from the start (the drone hovers until a pilot flies)
   std::filesystem::path
       results_dir;  // training results (training-results.jsonl); "": <temp>/gpa-training
+  // record: every flight that runs is recorded (flight_recordings.hpp) into one MCAP file in
+  // record_dir ("": <results_dir>/recordings). gpa-server records unless --no-record.
+  bool record = false;
+  std::filesystem::path record_dir;
+  record::RecordingOptions recording;
 };
 
 class GpaApp {

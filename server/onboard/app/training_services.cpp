@@ -14,7 +14,7 @@ using json = nlohmann::json;
 // training_begin's request as a program: every field checked, unknown fields refused.
 training::Program parseProgram(const fields::Field& j) {
   j.allowOnly({"volunteer", "scenario", "intent", "perception_aware", "practice", "trials",
-               "time_limit_s"});
+               "time_limit_s", "consent"});
   training::Program p;
   p.volunteer = j["volunteer"].string();
   p.scenario = j["scenario"].string();
@@ -28,6 +28,7 @@ training::Program parseProgram(const fields::Field& j) {
     if (!t->isNumber()) t->expected("a number of seconds");
     p.time_limit_s = t->number();
   }
+  if (const auto consent = j.find("consent")) p.consent = consent->string();
   return p;
 }
 
@@ -37,7 +38,11 @@ json GpaApp::Impl::trainingStatus() const {
   return json::parse(training::trainingStatusJson(training->status()));
 }
 void GpaApp::Impl::publishTraining() {
-  server.publish(training_channel, wallNowNs(), training::trainingStatusJson(training->status()));
+  const std::string message = training::trainingStatusJson(training->status());
+  const std::uint64_t now = wallNowNs();
+  if (recordings && training_record_channel != kNoChannel)
+    recordings->record(training_record_channel, now, message);
+  server.publish(training_channel, now, message);
 }
 void GpaApp::Impl::trainingEvent(const std::string& message) {
   spdlog::info("training: {}", message);
@@ -48,7 +53,8 @@ std::optional<training::ResultRow> GpaApp::Impl::recordRun(const session::Flight
   std::optional<training::ResultRow> row;
   const std::optional<training::Program> program = training->status().program;
   try {
-    row = aborted ? training->abort(report) : training->record(report);
+    const std::string recording = recordingOf(report.flight).value_or("");
+    row = aborted ? training->abort(report, recording) : training->record(report, recording);
   } catch (const std::exception& e) {
     note = e.what();
     spdlog::error("training: {}", note);
@@ -88,7 +94,7 @@ void GpaApp::Impl::addTrainingServices(const AddService& service) {
       R"({"type":"object","properties":{"volunteer":{"type":"string"},"scenario":{"type":"string"},)"
       R"("intent":{"type":"string","enum":["gaze","rc"]},"perception_aware":{"type":"boolean"},)"
       R"("practice":{"type":"integer","minimum":0,"maximum":20},"trials":{"type":"integer","minimum":0,"maximum":20},)"
-      R"("time_limit_s":{"type":["number","null"]}},"required":["volunteer","scenario","intent"]})",
+      R"("time_limit_s":{"type":["number","null"]},"consent":{"type":"string"}},"required":["volunteer","scenario","intent"]})",
       [this](const api::ClientContext&, const json& j, api::ServiceReply& reply) {
         training::Program program;
         try {

@@ -47,7 +47,7 @@ eval::RecorderConfig recorderConfig(const SessionConfig& config, const FlightOpt
 }  // namespace
 
 Flight::Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& config, int number,
-               const FlightOptions& flight_options)
+               const FlightOptions& flight_options, const Sink* sink, const Wanted* wanted)
     : scenario(std::move(s)),
       flight_controller(config.flight_controller),
       vehicle(flight_controller ? static_cast<link::Vehicle&>(*flight_controller)
@@ -79,10 +79,20 @@ Flight::Flight(std::shared_ptr<const sim::Scenario> s, const SessionConfig& conf
     fpv =
         std::make_unique<camera::CapturedFpvCamera>(*config.fpv_stream, config.fpv_camera, vehicle);
   const bool gaze = options.intent == sim::OperatorKind::kGaze;
+  taps.sink = sink;
+  taps.wanted = wanted;
+  taps.epoch_ns = &epoch_ns;
+  taps.gaze_source = config.gaze_source;
+  tapped_vehicle = std::make_unique<TappedVehicle>(vehicle, taps);
+  tapped_depth = std::make_unique<TappedDepthCamera>(*depth, taps);
+  tapped_gaze = std::make_unique<TappedGazeSource>(inputs, taps);
+  tapped_throttle =
+      std::make_unique<TappedThrottleSource>(radio_throttle ? *radio_throttle : throttle, taps);
+  tapped_sticks = std::make_unique<TappedSticksSource>(sticks, taps);
   runtime = std::make_unique<runtime::Runtime>(flightRuntimeConfig(*scenario, config, options),
-                                               vehicle, *depth, config.fpv_camera,
-                                               radio_throttle ? *radio_throttle : throttle,
-                                               gaze ? &inputs : nullptr, gaze ? nullptr : &sticks);
+                                               *tapped_vehicle, *tapped_depth, config.fpv_camera,
+                                               *tapped_throttle, gaze ? tapped_gaze.get() : nullptr,
+                                               gaze ? nullptr : tapped_sticks.get());
   last_mode_reason = runtime->modeReason();
   // At rest at the start, as a trial's trace begins at t = 0.
   recorder.start(0.0, vehicle.state().position, scenario->start.yaw);

@@ -18,6 +18,7 @@
 #include "hardware/sim/sim_vehicle.hpp"
 #include "server/onboard/record/flight_recorder.hpp"
 #include "server/onboard/runtime/runtime.hpp"
+#include "server/onboard/session/input_taps.hpp"
 #include "server/onboard/session/millimetre_depth.hpp"
 #include "server/onboard/session/pilot_inputs.hpp"
 #include "server/onboard/session/session.hpp"
@@ -28,8 +29,9 @@ std::uint64_t wallNowNs();  // the wall clock, ns since the epoch
 
 struct Flight {
   // At the scenario's start, at rest; options.time_limit_s filled in from the scenario's task.
+  // sink, wanted: where the input taps' messages go (null: nowhere); they outlive the flight.
   Flight(std::shared_ptr<const sim::Scenario> scenario, const SessionConfig& config, int number,
-         const FlightOptions& options);
+         const FlightOptions& options, const Sink* sink = nullptr, const Wanted* wanted = nullptr);
   // The capture time of simulation time t: the flight's start on the wall clock plus t.
   std::uint64_t ns(double t) const {
     return epoch_ns + static_cast<std::uint64_t>(std::llround(t * 1e9));
@@ -49,6 +51,13 @@ struct Flight {
   PilotInputs inputs;
   PilotThrottle throttle;
   PilotSticks sticks;
+  // Between the runtime and its vehicle, depth camera and inputs: what it consumed, recorded.
+  TapOutput taps;
+  std::unique_ptr<TappedVehicle> tapped_vehicle;
+  std::unique_ptr<TappedDepthCamera> tapped_depth;
+  std::unique_ptr<TappedGazeSource> tapped_gaze;
+  std::unique_ptr<TappedThrottleSource> tapped_throttle;
+  std::unique_ptr<TappedSticksSource> tapped_sticks;
   std::unique_ptr<runtime::Runtime> runtime;
   int flight = 0;
   std::uint64_t epoch_ns = 0;
@@ -56,6 +65,7 @@ struct Flight {
   // The trace, the contact episodes, the course and the end (as a trial's): the report's inputs.
   eval::FlightRecorder recorder;
   std::uint64_t started_at_ns = 0;  // wall clock of the first start
+  bool closed = false;              // Session::onFlightClosed told of it
   std::string end;                  // "finished" or "time limit" once it ended by itself
   long k = 0;                       // ticks run
   double t = 0.0;                   // the last tick's time

@@ -603,4 +603,132 @@ std::string sessionEventJson(double t, const std::string& kind, const std::strin
   return json{{"t", t}, {"kind", kind}, {"message", message}}.dump();
 }
 
+// ---- What the runtime consumed (the recordings) ----
+
+namespace {
+const json kNumber = {{"type", "number"}};
+const json kVec3Array = {
+    {"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 3}, {"maxItems", 3}};
+json array3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+}  // namespace
+
+ChannelSchema inputGazeSchema() {
+  return objectSchema("gpa.GazeSample", "A gaze sample as the runtime took it (FPV pixels)",
+                      {{"timestamp", kTime},
+                       {"t", kNumber},
+                       {"u", kNumber},
+                       {"v", kNumber},
+                       {"confidence", kNumber},
+                       {"source", {{"type", "string"}}}});
+}
+ChannelSchema inputThrottleSchema() {
+  return objectSchema("gpa.ThrottleSample", "The throttle as the runtime took it (0..1)",
+                      {{"timestamp", kTime}, {"t", kNumber}, {"value", kNumber}});
+}
+ChannelSchema inputSticksSchema() {
+  return objectSchema("gpa.SticksSample", "The RC sticks as the runtime took them (-1..1)",
+                      {{"timestamp", kTime},
+                       {"t", kNumber},
+                       {"roll", kNumber},
+                       {"pitch", kNumber},
+                       {"climb", kNumber}});
+}
+ChannelSchema rawImageSchema() {
+  return objectSchema("foxglove.RawImage", "A raw image",
+                      {{"timestamp", kTime},
+                       {"frame_id", {{"type", "string"}}},
+                       {"width", {{"type", "integer"}}},
+                       {"height", {{"type", "integer"}}},
+                       {"encoding", {{"type", "string"}}},
+                       {"step", {{"type", "integer"}}},
+                       {"data", {{"type", "string"}, {"contentEncoding", "base64"}}}});
+}
+ChannelSchema poseInFrameSchema() {
+  return objectSchema(
+      "foxglove.PoseInFrame", "A timestamped pose in a named frame",
+      {{"timestamp", kTime},
+       {"t", kNumber},
+       {"frame_id", {{"type", "string"}}},
+       {"pose",
+        {{"type", "object"}, {"properties", {{"position", kVec3}, {"orientation", kQuat}}}}}});
+}
+ChannelSchema vehicleSampleSchema() {
+  return objectSchema(
+      "gpa.VehicleSample", "The vehicle state as the runtime read it: world frame, z up, SI units",
+      {{"timestamp", kTime},
+       {"t", kNumber},
+       {"p", kVec3Array},
+       {"v", kVec3Array},
+       {"a", kVec3Array},
+       {"q", {{"type", "array"}, {"items", kNumber}, {"minItems", 4}, {"maxItems", 4}}},
+       {"w", kVec3Array},
+       {"armed", {{"type", "boolean"}}}});
+}
+ChannelSchema setpointSchema() {
+  return objectSchema("gpa.TrajectorySetpoint", "The setpoint the runtime commanded",
+                      {{"timestamp", kTime},
+                       {"t", kNumber},
+                       {"p", kVec3Array},
+                       {"v", kVec3Array},
+                       {"a", kVec3Array},
+                       {"j", kVec3Array},
+                       {"yaw", kNumber},
+                       {"yaw_rate", kNumber}});
+}
+
+std::string inputGazeJson(std::uint64_t ns, double t, double u, double v, double confidence,
+                          const std::string& source) {
+  return json{{"timestamp", timeJson(ns)}, {"t", t},          {"u", u}, {"v", v},
+              {"confidence", confidence},  {"source", source}}
+      .dump();
+}
+std::string inputThrottleJson(std::uint64_t ns, double t, double value) {
+  return json{{"timestamp", timeJson(ns)}, {"t", t}, {"value", value}}.dump();
+}
+std::string inputSticksJson(std::uint64_t ns, double t, double roll, double pitch, double climb) {
+  return json{
+      {"timestamp", timeJson(ns)}, {"t", t}, {"roll", roll}, {"pitch", pitch}, {"climb", climb}}
+      .dump();
+}
+std::string rawImage16Json(std::uint64_t ns, const std::string& frame_id, int width, int height,
+                           const std::vector<std::uint16_t>& pixels) {
+  std::string bytes(pixels.size() * 2, '\0');
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    bytes[2 * i] = static_cast<char>(pixels[i] & 0xFF);  // little-endian, as 16UC1 is
+    bytes[2 * i + 1] = static_cast<char>(pixels[i] >> 8);
+  }
+  // Built by hand: the base64 text is most of the message (as in compressedImageJson).
+  const std::string data = base64Encode(bytes);
+  std::string out = R"({"timestamp":)" + timeJson(ns).dump() + R"(,"frame_id":)" +
+                    json(frame_id).dump() + R"(,"width":)" + std::to_string(width) +
+                    R"(,"height":)" + std::to_string(height) + R"(,"encoding":"16UC1","step":)" +
+                    std::to_string(2 * width) + R"(,"data":")";
+  out.reserve(out.size() + data.size() + 2);
+  out += data;
+  out += "\"}";
+  return out;
+}
+std::string poseInFrameJson(std::uint64_t ns, double t, const std::string& frame_id,
+                            const Eigen::Vector3d& position,
+                            const Eigen::Quaterniond& orientation) {
+  return json{{"timestamp", timeJson(ns)},
+              {"t", t},
+              {"frame_id", frame_id},
+              {"pose", pose(position, orientation)}}
+      .dump();
+}
+std::string vehicleSampleJson(std::uint64_t ns, const VehicleSampleMessage& m) {
+  return json{{"timestamp", timeJson(ns)}, {"t", m.t},
+              {"p", array3(m.p)},          {"v", array3(m.v)},
+              {"a", array3(m.a)},          {"q", {m.q.x(), m.q.y(), m.q.z(), m.q.w()}},
+              {"w", array3(m.w)},          {"armed", m.armed}}
+      .dump();
+}
+std::string setpointJson(std::uint64_t ns, const SetpointMessage& m) {
+  return json{
+      {"timestamp", timeJson(ns)}, {"t", m.t},         {"p", array3(m.p)}, {"v", array3(m.v)},
+      {"a", array3(m.a)},          {"j", array3(m.j)}, {"yaw", m.yaw},     {"yaw_rate", m.yaw_rate}}
+      .dump();
+}
+
 }  // namespace gpa::session

@@ -45,6 +45,20 @@ const char* topicName(Topic topic) {
       return "/session/events";
     case Topic::kFlightController:
       return "/vehicle/flight_controller";
+    case Topic::kInputGaze:
+      return "/input/gaze";
+    case Topic::kInputThrottle:
+      return "/input/throttle";
+    case Topic::kInputSticks:
+      return "/input/sticks";
+    case Topic::kInputDepth:
+      return "/input/depth";
+    case Topic::kInputDepthPose:
+      return "/input/depth_pose";
+    case Topic::kInputVehicle:
+      return "/input/vehicle";
+    case Topic::kOutputSetpoint:
+      return "/output/setpoint";
   }
   return "?";
 }
@@ -124,7 +138,10 @@ struct Session::Impl {
   std::shared_ptr<const sim::Scenario> next_scenario;  // scenario of the next reset
   FlightOptions next_options;                          // for the next flight (under status_mutex)
   std::function<void(const FlightReport&)> on_flight_end;  // (under status_mutex)
-  std::atomic<double> clock{0.0};                          // the flight's simulation time
+  std::function<void(const FlightReport&)> on_flight_started, on_flight_closed;  // (the same)
+  // Tells on_flight_closed of a flight that has run and is over (once).
+  void closeFlight(Flight& f);
+  std::atomic<double> clock{0.0};  // the flight's simulation time
   std::atomic<long> overruns{0};
 
   // Commands for the control thread.
@@ -172,7 +189,9 @@ void Session::Impl::newFlight(std::shared_ptr<const sim::Scenario> scenario) {
     config.runtime = runtime_config;
     options = next_options;
   }
-  auto next = std::make_unique<Flight>(std::move(scenario), config, number, options);
+  if (flight && flight->state != RunState::kFinished) closeFlight(*flight);
+  auto next =
+      std::make_unique<Flight>(std::move(scenario), config, number, options, &sink, &wanted);
   {
     std::lock_guard lock(mutex);  // pushGaze and pushThrottle reach the flight under it
     std::swap(flight, next);
@@ -180,6 +199,17 @@ void Session::Impl::newFlight(std::shared_ptr<const sim::Scenario> scenario) {
   }
   next.reset();
   updateStatus();
+}
+
+void Session::Impl::closeFlight(Flight& f) {
+  if (f.started_at_ns == 0 || f.closed) return;
+  f.closed = true;
+  std::function<void(const FlightReport&)> callback;
+  {
+    std::lock_guard lock(status_mutex);
+    callback = on_flight_closed;
+  }
+  if (callback) callback(makeReport(f));
 }
 
 void Session::Impl::watchCameras(const Flight& f) {
@@ -279,6 +309,7 @@ Session::~Session() {
   }
   impl_->wake.notify_all();
   impl_->control.join();
+  impl_->closeFlight(*impl_->flight);
   // Then the video and mapper threads, with the Impl.
 }
 
@@ -328,8 +359,17 @@ void Session::start() {
               ": reset for a new flight");
       return;
     }
-    if (f.started_at_ns == 0) f.started_at_ns = wallNowNs();
+    const bool first = f.started_at_ns == 0;
+    if (first) f.started_at_ns = wallNowNs();
     f.state = RunState::kRunning;
+    if (first) {
+      std::function<void(const FlightReport&)> callback;
+      {
+        std::lock_guard lock(impl_->status_mutex);
+        callback = impl_->on_flight_started;
+      }
+      if (callback) callback(makeReport(f));
+    }
     impl_->publish.event(f, "session", "started: " + f.scenario->name);
   });
 }
@@ -403,6 +443,16 @@ FlightReport Session::report() {
 void Session::onFlightEnd(std::function<void(const FlightReport&)> callback) {
   std::lock_guard lock(impl_->status_mutex);
   impl_->on_flight_end = std::move(callback);
+}
+
+void Session::onFlightStarted(std::function<void(const FlightReport&)> callback) {
+  std::lock_guard lock(impl_->status_mutex);
+  impl_->on_flight_started = std::move(callback);
+}
+
+void Session::onFlightClosed(std::function<void(const FlightReport&)> callback) {
+  std::lock_guard lock(impl_->status_mutex);
+  impl_->on_flight_closed = std::move(callback);
 }
 
 SessionStatus Session::status() const {
@@ -510,9 +560,11 @@ void Session::Impl::tick(Flight& f) {
   const int replans_before = f.runtime->stats().replans + f.runtime->stats().failures;
   if (f.flight_controller) {
     watchFlightController(f);
+    f.tapped_vehicle->state();  // recorded at the control rate (the runtime reads it seldom)
     if (f.steering) f.runtime->tick(t);
   } else {
     f.sim_vehicle.advanceTo(t);
+    f.tapped_vehicle->state();
     f.runtime->tick(t);
   }
   // A replan ran: its grid is the planner's now.
@@ -618,6 +670,7 @@ void Session::Impl::finish(Flight& f, const std::string& end) {
     callback = on_flight_end;
   }
   if (callback) callback(makeReport(f));
+  closeFlight(f);
 }
 
 }  // namespace gpa::session

@@ -62,8 +62,17 @@ enum class Topic {
   kSessionMetrics,  // once a second
   kSessionEvents,   // mode changes, course elements passed or missed, collisions, commands
   kFlightController,  // JSON, 2 Hz: the MAVLink flight controller's link, mode, battery, texts
+  // What the runtime consumed and commanded, as it did (input_taps.hpp): for the flight
+  // recordings, made only while Wanted says so.
+  kInputGaze,       // every gaze sample polled
+  kInputThrottle,   // every throttle sample polled
+  kInputSticks,     // every sticks deflection polled
+  kInputDepth,      // every depth frame polled (foxglove.RawImage, 16UC1 millimetres) ...
+  kInputDepthPose,  // ... and the body pose it was taken at
+  kInputVehicle,    // every vehicle state read (the control rate)
+  kOutputSetpoint,  // every setpoint commanded
 };
-inline constexpr int kTopicCount = 9;
+inline constexpr int kTopicCount = 16;
 const char* topicName(Topic topic);  // "/vehicle/state", ...
 
 struct SessionConfig {
@@ -98,6 +107,7 @@ struct SessionConfig {
   // RC channel (MavlinkVehicle::throttleSource), not the pilot connection's /operator/throttle.
   std::shared_ptr<mavlink::MavlinkVehicle> flight_controller;
   bool radio_throttle = false;
+  std::string gaze_source = "browser";  // what the gaze comes from, as recordings name it
   SessionConfig();
 };
 std::string validate(const SessionConfig& config);  // empty when valid, else what is wrong
@@ -209,6 +219,11 @@ class Session {
   // Called on the control thread when a flight ends by itself (finished or time limit), after
   // its "flight" event: keep it cheap (hand the report over to another thread).
   void onFlightEnd(std::function<void(const FlightReport&)> callback);
+  // Called on the control thread when a flight's clock first runs (start()), and when a flight
+  // that has run is over: it ended by itself (after onFlightEnd's callback), a reset replaced it,
+  // or the session closes (then on the closing thread). A flight recording lives between them.
+  void onFlightStarted(std::function<void(const FlightReport&)> callback);
+  void onFlightClosed(std::function<void(const FlightReport&)> callback);
 
   SessionStatus status() const;
   const SessionConfig& config() const;

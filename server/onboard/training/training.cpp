@@ -86,6 +86,7 @@ std::string validate(const Program& p, const std::vector<std::string>& scenarios
       !(std::isfinite(*p.time_limit_s) && *p.time_limit_s > 0.0 && *p.time_limit_s <= 86400.0)) {
     return "time_limit_s: must be a positive number of seconds, at most 86400 (a day)";
   }
+  if (p.consent.size() > 200) return "consent: at most 200 characters";
   return {};
 }
 
@@ -186,7 +187,8 @@ std::string resultRowJson(const ResultRow& r) {
               {"mean_desired_speed_mps", optionalJson(r.mean_desired_speed_mps)},
               {"max_speed_mps", r.max_speed_mps},
               {"sim_time_s", r.sim_time_s},
-              {"flight", r.flight}}
+              {"flight", r.flight},
+              {"recording", r.recording}}
       .dump();
 }
 
@@ -236,6 +238,7 @@ std::optional<ResultRow> parseResultRow(std::string_view line, std::string& erro
     r.max_speed_mps = in["max_speed_mps"].number();
     r.sim_time_s = in["sim_time_s"].number();
     r.flight = in["flight"].integer(0, kMaxCount);
+    if (const auto rec = in.find("recording")) r.recording = rec->string();  // (older rows: none)
     return r;
   } catch (const fields::FieldError& e) {
     error = e.what();
@@ -250,7 +253,8 @@ std::string programJson(const Program& p) {
               {"perception_aware", p.perception_aware},
               {"practice", p.practice},
               {"trials", p.trials},
-              {"time_limit_s", optionalJson(p.time_limit_s)}}
+              {"time_limit_s", optionalJson(p.time_limit_s)},
+              {"consent", p.consent}}
       .dump();
 }
 
@@ -298,7 +302,8 @@ std::string trainingStatusSchema() {
                           {"perception_aware", {{"type", "boolean"}}},
                           {"practice", {{"type", "integer"}}},
                           {"trials", {{"type", "integer"}}},
-                          {"time_limit_s", nullable_number}}}};
+                          {"time_limit_s", nullable_number},
+                          {"consent", {{"type", "string"}}}}}};
   const json row = {
       {"type", {"object", "null"}},
       {"properties",
@@ -325,7 +330,8 @@ std::string trainingStatusSchema() {
         {"mean_desired_speed_mps", nullable_number},
         {"max_speed_mps", {{"type", "number"}}},
         {"sim_time_s", {{"type", "number"}}},
-        {"flight", {{"type", "integer"}}}}}};
+        {"flight", {{"type", "integer"}}},
+        {"recording", {{"type", "string"}}}}}};
   return json{
       {"title", "The volunteer training program: what runs, what comes next, the last result"},
       {"type", "object"},
@@ -379,7 +385,8 @@ std::string resultsCsv(const std::vector<ResultRow>& rows) {
                                         "mean_desired_speed_mps",
                                         "max_speed_mps",
                                         "sim_time_s",
-                                        "flight"};
+                                        "flight",
+                                        "recording"};
   std::string out;
   auto line = [&](const std::vector<std::string>& fields) {
     for (std::size_t i = 0; i < fields.size(); ++i) {
@@ -414,7 +421,8 @@ std::string resultsCsv(const std::vector<ResultRow>& rows) {
           optionalText(r.mean_desired_speed_mps),
           numberText(r.max_speed_mps),
           numberText(r.sim_time_s),
-          std::to_string(r.flight)});
+          std::to_string(r.flight),
+          r.recording});
   }
   return out;
 }
@@ -498,12 +506,14 @@ std::optional<int> Training::runningFlight() const {
   return running_flight_;
 }
 
-std::optional<ResultRow> Training::recordLocked(const session::FlightReport& report, bool aborted) {
+std::optional<ResultRow> Training::recordLocked(const session::FlightReport& report, bool aborted,
+                                                const std::string& recording) {
   if (!running_flight_ || !program_ || *running_flight_ != report.flight) return std::nullopt;
   const bool ended = report.end == "finished" || report.end == "time limit";
   const std::string end = ended ? report.end : (aborted ? "aborted" : "");
   if (end.empty()) return std::nullopt;  // (a report of a flight still going, and no abort)
   ResultRow row = resultRow(*program_, *current_, report, end, run_started_ns_);
+  row.recording = recording;
   running_flight_.reset();
   if (end != "aborted") (current_->phase == "practice" ? practice_done_ : trials_done_)++;
   rows_.push_back(row);
@@ -527,14 +537,16 @@ std::optional<ResultRow> Training::recordLocked(const session::FlightReport& rep
   return row;
 }
 
-std::optional<ResultRow> Training::record(const session::FlightReport& report) {
+std::optional<ResultRow> Training::record(const session::FlightReport& report,
+                                          const std::string& recording) {
   std::lock_guard lock(mutex_);
-  return recordLocked(report, false);
+  return recordLocked(report, false, recording);
 }
 
-std::optional<ResultRow> Training::abort(const session::FlightReport& report) {
+std::optional<ResultRow> Training::abort(const session::FlightReport& report,
+                                         const std::string& recording) {
   std::lock_guard lock(mutex_);
-  return recordLocked(report, true);
+  return recordLocked(report, true, recording);
 }
 
 void Training::end() {

@@ -37,6 +37,7 @@ struct Program {
   int practice = 3;                    // practice runs, 0..20
   int trials = 3;                      // recorded trials, 0..20 (not both 0)
   std::optional<double> time_limit_s;  // default: the scenario's
+  std::string consent;  // how the volunteer's consent was recorded (a form's reference); "": none
 };
 // "" when valid, else what is wrong, naming the field. `scenarios`: the known scenario names
 // (empty: any non-empty name).
@@ -72,6 +73,7 @@ struct ResultRow {
   double max_speed_mps = 0.0;
   double sim_time_s = 0.0;  // how long the run flew (simulation time)
   int flight = 0;           // the session's flight number
+  std::string recording;    // its flight recording's file (GET /recordings/download?file=), ""
 };
 
 struct VolunteerSummary {  // over the recorded trials (not practice, not aborted runs)
@@ -118,9 +120,12 @@ class Training {
   // Records the running run from its flight's report (report.flight must be the run's): end as
   // the report says ("finished" or "time limit"). nullopt when no run of that flight is running.
   // Throws std::runtime_error when the row cannot be appended to the file (it is kept in memory).
-  std::optional<ResultRow> record(const session::FlightReport& report);
+  // recording: the flight recording's file name, "" when the flight was not recorded.
+  std::optional<ResultRow> record(const session::FlightReport& report,
+                                  const std::string& recording = {});
   // Records the running run as aborted (a report that says it ended by itself keeps its end).
-  std::optional<ResultRow> abort(const session::FlightReport& report);
+  std::optional<ResultRow> abort(const session::FlightReport& report,
+                                 const std::string& recording = {});
   void end();  // the program ends (results stay); a running run must be aborted first
 
   TrainingStatus status() const;
@@ -131,7 +136,8 @@ class Training {
   std::string csv(const std::string& volunteer = "") const;
 
  private:
-  std::optional<ResultRow> recordLocked(const session::FlightReport& report, bool aborted);
+  std::optional<ResultRow> recordLocked(const session::FlightReport& report, bool aborted,
+                                        const std::string& recording);
   std::optional<RunRef> nextLocked() const;
 
   mutable std::mutex mutex_;

@@ -5,7 +5,7 @@
 // from this folder's node_modules (npm ci --prefix tests/oracle/foxglove_ws).
 
 import { spawn } from "node:child_process";
-import { accessSync, constants, mkdtempSync } from "node:fs";
+import { accessSync, constants, mkdtempSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -77,9 +77,11 @@ const STDOUT_HEAD_BYTES = 64 * 1024;  // enough for the "listening on" and "pilo
 export function startServer(binary, extraArgs = []) {
   accessSync(binary, constants.X_OK);  // throws ENOENT / EACCES naming the path
   const webRoot = mkdtempSync(join(tmpdir(), "gpa-oracle-web-"));
-  const proc = spawn(binary, ["--port", "0", "--pilot-token", TOKEN, "--web-root", webRoot, ...extraArgs],
-                     { stdio: ["ignore", "pipe", "pipe"] });
-  const server = { proc, webRoot, log: [], stdout: "", stopping: false, exit: null };
+  // Results and flight recordings in a folder of their own, removed by stopServer.
+  const dataDir = mkdtempSync(join(tmpdir(), "gpa-oracle-data-"));
+  const proc = spawn(binary, ["--port", "0", "--pilot-token", TOKEN, "--web-root", webRoot,
+    "--results-dir", dataDir, ...extraArgs], { stdio: ["ignore", "pipe", "pipe"] });
+  const server = { proc, webRoot, dataDir, log: [], stdout: "", stopping: false, exit: null };
   // The log's tail from both streams (gpa-server's spdlog lines go to stdout), for a failure.
   const keep = (chunk) => {
     server.log.push(...chunk.split("\n").filter(Boolean));
@@ -128,11 +130,19 @@ export async function waitForListening(server) {
 
 export async function stopServer(server, graceMs = 10_000) {
   server.stopping = true;
-  if (server.exit) return server.exit;
+  const removeData = () => {
+    rmSync(server.dataDir, { recursive: true, force: true });
+    rmSync(server.webRoot, { recursive: true, force: true });
+  };
+  if (server.exit) {
+    removeData();
+    return server.exit;
+  }
   server.proc.kill("SIGTERM");
   const timer = setTimeout(() => server.proc.kill("SIGKILL"), graceMs);
   const exit = await server.exited;
   clearTimeout(timer);
+  removeData();
   return exit;
 }
 
