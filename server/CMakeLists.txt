@@ -37,7 +37,7 @@ target_link_libraries(gpa_training PUBLIC gpa_planner gpa_hardware PRIVATE gpa_j
 file(GLOB GPA_ONBOARD_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/onboard/runtime/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/onboard/record/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/onboard/api/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/onboard/session/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/onboard/app/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/onboard/app/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/onboard/replay/*.cpp)
 add_library(gpa_onboard STATIC ${GPA_ONBOARD_SOURCES})
 target_include_directories(gpa_onboard PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gpa_onboard PUBLIC gpa_planner gpa_hardware gpa_camera gpa_mavlink gpa_files gpa_mapio gpa_training gpa_mcap

@@ -17,6 +17,7 @@
 #include "server/files/mcap/mcap_records.hpp"
 #include "server/files/optimizer_config_io.hpp"
 #include "server/onboard/app/gpa_app.hpp"
+#include "server/onboard/app/replay_app.hpp"
 
 namespace {
 
@@ -25,7 +26,8 @@ const char* const kUsage =
     "                  [--pilot-token T] [--realtime|--fast] [--web-root DIR] [--snapshot-dir "
     "DIR]\n"
     "                  [--results-dir DIR] [--record-dir DIR | --no-record]\n"
-    "                  [--record-compression zstd|lz4|none] [--gaze "
+    "                  [--record-compression zstd|lz4|none] [--replay FILE [--replay-speed X]\n"
+    "                  [--replay-paused]] [--gaze "
     "browser|pupil:tcp://HOST[:PORT][?surface=NAME]]\n"
     "                  [--rig FILE] [--fpv SOURCE] [--depth SOURCE] [--log-level LEVEL]\n"
     "                  [--vehicle sim|mavlink:URI] [--rc-throttle N] [--vehicle-origin X,Y,Z]\n"
@@ -52,6 +54,10 @@ const char* const kUsage =
     "planner consumed, metadata and the scenario and config files; the recordings service lists\n"
     "them, GET /recordings/download?file=NAME gives one; default: <results-dir>/recordings).\n"
     "--no-record: record nothing. --record-compression: the chunks' (default zstd).\n"
+    "--replay: serve a recording instead of flying (observers only: nothing flies): its channels\n"
+    "as recorded, /replay/status, and the replay_play, replay_pause, replay_seek {position_s} and\n"
+    "replay_speed {speed} services; --replay-speed 0.25..4 (default 1); --replay-paused: wait for\n"
+    "replay_play.\n"
     "--gaze: where the pilot's gaze comes from: browser (default: the pilot connection's\n"
     "/operator/gaze) or a Pupil Core eye tracker through Pupil Capture's network API (Pupil\n"
     "Remote's port, 50020 by default; surface=NAME: the gaze on that surface, the FPV panel; "
@@ -104,6 +110,7 @@ int main(int argc, char** argv) {
   // The log goes to standard error; standard output carries only what a script reads (the address).
   spdlog::set_default_logger(spdlog::stderr_color_mt("gpa-server"));
   gpa::app::GpaAppConfig config;
+  gpa::app::ReplayAppConfig replay;
   bool no_record = false;
   config.api.port = 8080;
   config.api.web_root = defaultWebRoot();
@@ -150,6 +157,21 @@ int main(int argc, char** argv) {
     } else if (a == "--record-dir") {
       config.record_dir = value();
       if (config.record_dir.empty()) usageError("--record-dir: must not be empty");
+    } else if (a == "--replay") {
+      replay.file = value();
+      if (replay.file.empty()) usageError("--replay: must not be empty");
+    } else if (a == "--replay-speed") {
+      const std::string v = value();
+      std::size_t used = 0;
+      try {
+        replay.speed = std::stod(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != v.size() || !(replay.speed >= 0.25 && replay.speed <= 4.0))
+        usageError("--replay-speed: expected 0.25 .. 4, got \"" + v + "\"");
+    } else if (a == "--replay-paused") {
+      replay.autoplay = false;
     } else if (a == "--no-record") {
       no_record = true;
     } else if (a == "--record-compression") {
@@ -250,6 +272,24 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  if (!replay.file.empty()) {  // a recording served: nothing flies
+    try {
+      replay.api = config.api;
+      replay.api.name = "gpa-server (replay)";
+      gpa::app::ReplayApp app(replay);
+      app.start();
+      std::cout << "listening on http://" << config.api.bind << ":" << app.port() << "\n"
+                << "replaying " << replay.file.string() << std::endl;
+      int received = 0;
+      sigwait(&signals, &received);
+      spdlog::info("{}: shutting down", received == SIGINT ? "SIGINT" : "SIGTERM");
+      app.stop();
+    } catch (const std::exception& e) {
+      std::cerr << "gpa-server: --replay: " << e.what() << "\n";
+      return 1;
+    }
+    return 0;
+  }
   try {
     if (!planner_config.empty())
       config.session.runtime.planner.optimizer = gpa::server::loadOptimizerConfig(planner_config);

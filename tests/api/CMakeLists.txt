@@ -3,7 +3,7 @@
 # test_gpa_server_live runs gpa-server in real time and measures rates: label `live` (API tests
 # in real time; one label, as gtest_discover_tests cannot give a list), run alone (RUN_SERIAL),
 # and not under the sanitizers (tests/run), whose slowdown is not the server's.
-foreach(name test_api_server test_gpa_server test_gpa_server_training test_gpa_server_live)
+foreach(name test_api_server test_gpa_server test_gpa_server_training test_gpa_server_live test_gpa_server_replay)
   add_executable(${name} ${name}.cpp)
   gpa_test_uses_pch(${name})
   target_link_libraries(${name} PRIVATE gpa_test_common gpa_server nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
@@ -20,6 +20,8 @@ target_compile_definitions(test_gpa_server_live PRIVATE GPA_PLAN_EXE="$<TARGET_F
 add_dependencies(test_gpa_server_live gpa-plan)
 target_include_directories(test_gpa_server_live SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 gtest_discover_tests(test_gpa_server_live PROPERTIES LABELS live RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+# gpa-server --replay: a recording played back in real time (at 4x), label `live`.
+gtest_discover_tests(test_gpa_server_replay PROPERTIES LABELS live RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
 # Real camera streams from GStreamer's test sources (videotestsrc): real time, label `live`.
 add_executable(test_camera_streams test_camera_streams.cpp)
 target_link_libraries(test_camera_streams PRIVATE gpa_test_common gpa_camera Threads::Threads)

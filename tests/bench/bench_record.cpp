@@ -81,14 +81,15 @@ FlightSecond flightSecond() {
   add("/fpv/annotations", record::Keep::kDroppable, 30, {std::string(2200, 'a')});
   add("/input/depth", record::Keep::kDroppable, 10, depth);
   add("/input/depth_pose", record::Keep::kAlways, 10,
-      {session::poseInFrameJson(1, 12.3, "world", v.p, Eigen::Quaterniond::Identity())});
+      {session::poseInFrameJson(1, 12.3, 12.35, "world", v.p, Eigen::Quaterniond::Identity())});
   add("/input/vehicle", record::Keep::kAlways, 100, {session::vehicleSampleJson(1, v)});
   add("/output/setpoint", record::Keep::kAlways, 100, {session::setpointJson(1, s)});
   add("/vehicle/state", record::Keep::kAlways, 50, {std::string(420, 's')});
   add("/tf", record::Keep::kAlways, 50, {std::string(230, 't')});
   add("/input/gaze", record::Keep::kAlways, 120,
-      {session::inputGazeJson(1, 12.3, 320.5, 240.25, 0.97, "browser")});
-  add("/input/throttle", record::Keep::kAlways, 50, {session::inputThrottleJson(1, 12.3, 0.8)});
+      {session::inputGazeJson(1, 12.3, 12.35, 320.5, 240.25, 0.97, "browser")});
+  add("/input/throttle", record::Keep::kAlways, 50,
+      {session::inputThrottleJson(1, 12.3, 12.35, 0.8)});
   add("/plan/stats", record::Keep::kAlways, 17, {std::string(900, 'p')});
   add("/scene", record::Keep::kDroppable, 2, {std::string(60000, 'c')});
   add("/session/metrics", record::Keep::kAlways, 1, {std::string(700, 'm')});

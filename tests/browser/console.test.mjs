@@ -328,6 +328,20 @@ test("a volunteer flies a practice run and a recorded trial of racing and sees t
   assert.equal(trialRow[4], trial.finish_time_s === null ? "–" : `${trial.finish_time_s.toFixed(1)} s`, "its finish time");
   assert.equal(trialRow[5], String(trial.collisions), "its collisions");
   assert.ok(trial.sim_time_s <= 60 + 1e-6, `within the 60 s limit (${trial.sim_time_s} s)`);
+  // Its flight recording: named by the row, offered in the table, downloaded whole once closed.
+  assert.match(trial.recording, /^\d{8}-\d{6}-racing-flight\d+\.mcap$/, `the row names its recording (${trial.recording})`);
+  assert.equal(trialRow[7], "mcap", "the table offers the recording");
+  const listed = await until("the trial's recording closed", async () => {
+    const r = await page.evaluate(() => window.gpaConsole.client().call("recordings", {}));
+    return r.recordings.find((x) => x.file === trial.recording && x.complete);
+  }, 20000, 250);
+  const recordingHref = await page.$eval("#results tbody tr:first-child td:last-child a", (a) => a.href);
+  const mcap = await page.request.get(recordingHref);
+  assert.equal(mcap.status(), 200);
+  const body = await mcap.body();
+  assert.equal(body.length, listed.bytes, "the download is the whole file the server listed");
+  assert.deepEqual([...body.subarray(0, 8)], [0x89, 0x4d, 0x43, 0x41, 0x50, 0x30, 0x0d, 0x0a], "an MCAP file");
+  assert.ok(listed.channels["/input/gaze"].written > 100, "with the trainee's gaze in it");
   assert.ok(await page.evaluate(() => window.gpaConsole.state.training.complete), "the program is complete");
   const summary = await page.$$eval("#summary tbody tr", (trs) => trs.map((r) => [...r.cells].map((c) => c.textContent)));
   const v01 = summary.find((r) => r[0] === "V01");

@@ -3,6 +3,8 @@
 //     leaves one .mcap that @mcap/core reads, indexed and streamed, with the per-channel counts the
 //     server reports (the `recordings` service), every JSON message valid against its channel's
 //     schema, and everything the planner consumed in it (tests/oracle/mcap/recording.mjs);
+//     and that gpa-server --replay serves to Foxglove's own client (@foxglove/ws-protocol), every
+//     message the file's, byte for byte (tests/oracle/mcap/replay.mjs);
 //   - a gpa-server killed by SIGKILL mid-flight leaves a file that @mcap/core's streaming reader
 //     reads up to its last complete chunk, and that our reader reads as far, naming the byte where
 //     it ends (mcap_peer read).
@@ -35,10 +37,10 @@ using test::NetworkPilot;
 
 constexpr const char* kToken = "recording-token";
 
-// node recording.mjs ARGS: its exit status (0: every check passed); what it printed goes to the
-// test's output.
-int runRecordingOracle(const std::string& args) {
-  const std::string command = std::string(GPA_NODE) + " " + GPA_RECORDING_ORACLE + " " + args;
+// node ARGS (a script and its arguments): its exit status (0: every check passed); what it
+// printed goes to the test's output.
+int runNode(const std::string& args) {
+  const std::string command = std::string(GPA_NODE) + " " + args;
   std::printf("running %s\n", command.c_str());
   std::fflush(stdout);
   const int status = std::system(command.c_str());
@@ -96,7 +98,24 @@ TEST(RecordingOracle, ARacingFlightReadsInMcapCoreWithTheServersCounts) {
   EXPECT_EQ(std::filesystem::file_size(file), rec["bytes"].get<std::uint64_t>());
   const std::filesystem::path counts = dir.path / "counts.json";
   std::ofstream(counts) << rec.dump();
-  EXPECT_EQ(runRecordingOracle(file.string() + " --counts " + counts.string()), 0);
+  EXPECT_EQ(runNode(std::string(GPA_RECORDING_ORACLE) + " " + file.string() + " --counts " +
+                    counts.string()),
+            0);
+  // The same file served by gpa-server --replay, watched through Foxglove's own client.
+  {
+    test::ChildProcess replay(
+        GPA_SERVER_EXE,
+        {"--port", "0", "--bind", "127.0.0.1", "--web-root", c.api.web_root.string(), "--replay",
+         file.string(), "--replay-paused"},
+        dir.path / "replay.log");
+    ASSERT_GT(replay.pid(), 0);
+    const auto listening =
+        replay.waitFor(std::regex(R"(listening on http://127\.0\.0\.1:(\d+))"), 30s);
+    ASSERT_TRUE(listening) << replay.output();
+    EXPECT_EQ(
+        runNode(std::string(GPA_REPLAY_ORACLE) + " " + (*listening)[1].str() + " " + file.string()),
+        0);
+  }
   // Only one file: this flight's.
   int files = 0;
   for (const auto& e : std::filesystem::directory_iterator(c.record_dir))
@@ -134,7 +153,9 @@ TEST(RecordingOracle, AServerKilledMidFlightLeavesAFileReadableToItsLastChunk) {
   for (const auto& e : std::filesystem::directory_iterator(dir.path / "recordings"))
     if (e.path().extension() == ".mcap") file = e.path();
   ASSERT_FALSE(file.empty()) << "no recording";
-  EXPECT_EQ(runRecordingOracle(file.string() + " --truncated --peer " + GPA_MCAP_PEER), 0);
+  EXPECT_EQ(runNode(std::string(GPA_RECORDING_ORACLE) + " " + file.string() +
+                    " --truncated --peer " + GPA_MCAP_PEER),
+            0);
 }
 
 }  // namespace

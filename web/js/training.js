@@ -15,6 +15,21 @@ function tableRow(cells, className = "") {
   return tr;
 }
 
+// The run's flight recording (MCAP), downloadable; "–" when it was not recorded.
+function recordingCell(file) {
+  const td = document.createElement("td");
+  if (!file) {
+    td.textContent = "–";
+    return td;
+  }
+  const a = Object.assign(document.createElement("a"), {
+    href: `recordings/download?file=${encodeURIComponent(file)}`, textContent: "mcap", title: file,
+  });
+  a.setAttribute("download", file);
+  td.append(a);
+  return td;
+}
+
 const fmt = (v, digits = 2, unit = "") => (v === null || v === undefined ? "–" : `${Number(v).toFixed(digits)}${unit}`);
 
 export class TrainingPanel {
@@ -77,6 +92,8 @@ export class TrainingPanel {
       trials: Number(f.trials.value),
     };
     if (f.time_limit_s.value !== "") request.time_limit_s = Number(f.time_limit_s.value);
+    // Kept in each run's recording (its metadata): how and when consent was given.
+    request.consent = `confirmed in the console at ${new Date().toISOString()}`;
     const reply = await this.call("training_begin", request);
     if (!reply) return;
     this.message(reply.message ?? "program begun");
@@ -150,15 +167,19 @@ export class TrainingPanel {
 
   renderResults() {
     const body = this.el("#results tbody");
-    body.replaceChildren(...this.rows.slice().reverse().map((row) => tableRow([
-      `${row.volunteer} ${row.phase} ${row.index}`,
-      row.end,
-      row.success_rate === null ? "–" : `${row.passed}/${row.total}`,
-      fmt(row.topological_stability, 2),
-      fmt(row.finish_time_s, 1, " s"),
-      String(row.collisions),
-      fmt(row.first_seen_m, 2, " m"),
-    ], row.phase === "trial" ? "trial" : "practice")));
+    body.replaceChildren(...this.rows.slice().reverse().map((row) => {
+      const tr = tableRow([
+        `${row.volunteer} ${row.phase} ${row.index}`,
+        row.end,
+        row.success_rate === null ? "–" : `${row.passed}/${row.total}`,
+        fmt(row.topological_stability, 2),
+        fmt(row.finish_time_s, 1, " s"),
+        String(row.collisions),
+        fmt(row.first_seen_m, 2, " m"),
+      ], row.phase === "trial" ? "trial" : "practice");
+      tr.append(recordingCell(row.recording));
+      return tr;
+    }));
     this.el("#summary tbody").replaceChildren(...this.summary.map((v) => tableRow([
       v.volunteer,
       String(v.trials),

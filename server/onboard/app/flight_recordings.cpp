@@ -45,6 +45,7 @@ FlightRecordings::~FlightRecordings() {
 std::size_t FlightRecordings::addChannel(record::RecordingChannel channel,
                                          std::optional<std::string> latched) {
   std::lock_guard lock(mutex_);
+  if (latched) channel.metadata["latched"] = "true";  // (a replay serves it latched)
   channels_.push_back(std::move(channel));
   is_latched_.push_back(latched.has_value());
   latched_.push_back(std::move(latched));

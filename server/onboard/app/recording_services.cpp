@@ -73,6 +73,13 @@ void GpaApp::Impl::recordTopic(session::Topic topic, const session::ChannelSchem
       : topic == Topic::kScene || topic == Topic::kFpvAnnotations || topic == Topic::kInputDepth
           ? record::Keep::kDroppable
           : record::Keep::kAlways;
+  // One of a kind (never coalesced by the API): a replay serves them so too. So are the samples
+  // the runtime consumed: each one counts.
+  if (topic == Topic::kSessionEvents || topic == Topic::kPlanStats || topic == Topic::kInputGaze ||
+      topic == Topic::kInputThrottle || topic == Topic::kInputSticks ||
+      topic == Topic::kInputVehicle || topic == Topic::kOutputSetpoint ||
+      topic == Topic::kInputDepthPose)
+    c.metadata["every_message"] = "true";
   record_channel[static_cast<std::size_t>(topic)] = recordings->addChannel(std::move(c));
 }
 

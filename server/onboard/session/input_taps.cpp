@@ -69,8 +69,9 @@ std::optional<link::DepthFrame> TappedDepthCamera::poll(double now) {
               rawImage16Json(out_.ns(f->t), "depth", image.width, image.height, mm));
   }
   if (out_.wants(Topic::kInputDepthPose))
-    out_.emit(Topic::kInputDepthPose, f->t,
-              poseInFrameJson(out_.ns(f->t), f->t, "world", f->pose.position, f->pose.orientation));
+    out_.emit(
+        Topic::kInputDepthPose, f->t,
+        poseInFrameJson(out_.ns(f->t), f->t, now, "world", f->pose.position, f->pose.orientation));
   return f;
 }
 
@@ -79,7 +80,7 @@ std::vector<intent::GazeSample> TappedGazeSource::poll(double now) {
   if (!samples.empty() && out_.wants(Topic::kInputGaze))
     for (const intent::GazeSample& g : samples)
       out_.emit(Topic::kInputGaze, g.t,
-                inputGazeJson(out_.ns(g.t), g.t, g.pixel.x(), g.pixel.y(), g.confidence,
+                inputGazeJson(out_.ns(g.t), g.t, now, g.pixel.x(), g.pixel.y(), g.confidence,
                               out_.gaze_source));
   return samples;
 }
@@ -87,7 +88,7 @@ std::vector<intent::GazeSample> TappedGazeSource::poll(double now) {
 std::optional<link::ThrottleSample> TappedThrottleSource::poll(double now) {
   std::optional<link::ThrottleSample> s = inner_.poll(now);
   if (s && out_.wants(Topic::kInputThrottle))
-    out_.emit(Topic::kInputThrottle, s->t, inputThrottleJson(out_.ns(s->t), s->t, s->value));
+    out_.emit(Topic::kInputThrottle, s->t, inputThrottleJson(out_.ns(s->t), s->t, now, s->value));
   return s;
 }
 

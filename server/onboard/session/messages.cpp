@@ -616,14 +616,16 @@ ChannelSchema inputGazeSchema() {
   return objectSchema("gpa.GazeSample", "A gaze sample as the runtime took it (FPV pixels)",
                       {{"timestamp", kTime},
                        {"t", kNumber},
+                       {"polled_t", kNumber},
                        {"u", kNumber},
                        {"v", kNumber},
                        {"confidence", kNumber},
                        {"source", {{"type", "string"}}}});
 }
 ChannelSchema inputThrottleSchema() {
-  return objectSchema("gpa.ThrottleSample", "The throttle as the runtime took it (0..1)",
-                      {{"timestamp", kTime}, {"t", kNumber}, {"value", kNumber}});
+  return objectSchema(
+      "gpa.ThrottleSample", "The throttle as the runtime took it (0..1)",
+      {{"timestamp", kTime}, {"t", kNumber}, {"polled_t", kNumber}, {"value", kNumber}});
 }
 ChannelSchema inputSticksSchema() {
   return objectSchema("gpa.SticksSample", "The RC sticks as the runtime took them (-1..1)",
@@ -676,14 +678,16 @@ ChannelSchema setpointSchema() {
                        {"yaw_rate", kNumber}});
 }
 
-std::string inputGazeJson(std::uint64_t ns, double t, double u, double v, double confidence,
-                          const std::string& source) {
-  return json{{"timestamp", timeJson(ns)}, {"t", t},          {"u", u}, {"v", v},
-              {"confidence", confidence},  {"source", source}}
+std::string inputGazeJson(std::uint64_t ns, double t, double polled_t, double u, double v,
+                          double confidence, const std::string& source) {
+  return json{
+      {"timestamp", timeJson(ns)}, {"t", t},          {"polled_t", polled_t}, {"u", u}, {"v", v},
+      {"confidence", confidence},  {"source", source}}
       .dump();
 }
-std::string inputThrottleJson(std::uint64_t ns, double t, double value) {
-  return json{{"timestamp", timeJson(ns)}, {"t", t}, {"value", value}}.dump();
+std::string inputThrottleJson(std::uint64_t ns, double t, double polled_t, double value) {
+  return json{{"timestamp", timeJson(ns)}, {"t", t}, {"polled_t", polled_t}, {"value", value}}
+      .dump();
 }
 std::string inputSticksJson(std::uint64_t ns, double t, double roll, double pitch, double climb) {
   return json{
@@ -708,11 +712,12 @@ std::string rawImage16Json(std::uint64_t ns, const std::string& frame_id, int wi
   out += "\"}";
   return out;
 }
-std::string poseInFrameJson(std::uint64_t ns, double t, const std::string& frame_id,
-                            const Eigen::Vector3d& position,
+std::string poseInFrameJson(std::uint64_t ns, double t, double polled_t,
+                            const std::string& frame_id, const Eigen::Vector3d& position,
                             const Eigen::Quaterniond& orientation) {
   return json{{"timestamp", timeJson(ns)},
               {"t", t},
+              {"polled_t", polled_t},
               {"frame_id", frame_id},
               {"pose", pose(position, orientation)}}
       .dump();

@@ -138,7 +138,8 @@ std::string sessionEventJson(double t, const std::string& kind, const std::strin
 
 // What the runtime consumed (session/input_taps.hpp), for the flight recordings. Each carries
 // the time it describes twice: "timestamp" (ns since the epoch, Foxglove's) and "t", the flight's
-// simulation time in s, exactly as the runtime saw it (so that a re-run reproduces the flight).
+// simulation time in s, exactly as the runtime saw it; the inputs also carry "polled_t", the
+// tick at which the runtime took them (so that a re-run hands each over at the same tick).
 ChannelSchema inputGazeSchema();      // gpa.GazeSample
 ChannelSchema inputThrottleSchema();  // gpa.ThrottleSample
 ChannelSchema inputSticksSchema();    // gpa.SticksSample
@@ -147,15 +148,16 @@ ChannelSchema poseInFrameSchema();    // foxglove.PoseInFrame (with "t")
 ChannelSchema vehicleSampleSchema();  // gpa.VehicleSample
 ChannelSchema setpointSchema();       // gpa.TrajectorySetpoint
 // u, v: FPV pixels (pixel centres on integers, as the gaze filter takes them).
-std::string inputGazeJson(std::uint64_t ns, double t, double u, double v, double confidence,
-                          const std::string& source);
-std::string inputThrottleJson(std::uint64_t ns, double t, double value);
+std::string inputGazeJson(std::uint64_t ns, double t, double polled_t, double u, double v,
+                          double confidence, const std::string& source);
+std::string inputThrottleJson(std::uint64_t ns, double t, double polled_t, double value);
 std::string inputSticksJson(std::uint64_t ns, double t, double roll, double pitch, double climb);
 // A 16UC1 image (little-endian, row-major): `pixels` holds width * height values.
 std::string rawImage16Json(std::uint64_t ns, const std::string& frame_id, int width, int height,
                            const std::vector<std::uint16_t>& pixels);
-std::string poseInFrameJson(std::uint64_t ns, double t, const std::string& frame_id,
-                            const Eigen::Vector3d& position, const Eigen::Quaterniond& orientation);
+std::string poseInFrameJson(std::uint64_t ns, double t, double polled_t,
+                            const std::string& frame_id, const Eigen::Vector3d& position,
+                            const Eigen::Quaterniond& orientation);
 struct VehicleSampleMessage {
   double t = 0.0;
   Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero(),
