@@ -19,3 +19,8 @@ set_tests_properties(browser_webcam PROPERTIES LABELS browser RUN_SERIAL TRUE TI
 add_test(NAME browser_flight_controller COMMAND ${NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/flight_controller.test.mjs)
 set_tests_properties(browser_flight_controller PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 600
   ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_AUTOPILOT=$<TARGET_FILE:gpa-autopilot>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")
+# A recorded flight replayed in the console: gpa-server --replay FILE, the timeline's seek, play
+# and speed, the views following.
+add_test(NAME browser_replay COMMAND ${NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/replay.test.mjs)
+set_tests_properties(browser_replay PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 300
+  ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")

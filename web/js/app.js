@@ -23,9 +23,10 @@ import { GazeValidationFlow } from "./gaze_validation.js";
 import { WebcamGaze, WebcamControls } from "./webcam_gaze.js";
 import { WebcamCalibrationFlow } from "./webcam_calibration.js";
 import { FlightControllerPanel, flightControllerOf, trackEngaged } from "./flight_controller.js";
+import { ReplayBar } from "./replay.js";
 
 const TOPICS = ["/fpv/image", "/fpv/annotations", "/fpv/calibration", "/tf", "/tf_static", "/vehicle/state", "/scene", "/plan/stats",
-  "/session/metrics", "/session/events", "/training/status", "/vehicle/flight_controller"];
+  "/session/metrics", "/session/events", "/training/status", "/vehicle/flight_controller", "/replay/status"];
 const CLIENT_CHANNELS = [
   { topic: "/operator/gaze", schemaName: "gpa.GazeInput" },
   { topic: "/operator/throttle", schemaName: "gpa.ThrottleInput" },
@@ -69,6 +70,7 @@ export function initialState(token) {
     webcamPhase: null,         // the webcam calibration's step on show: "calibration", "validation" or null
     flightController: null,    // the newest /vehicle/flight_controller (or the status's vehicle); null: the simulator
     fcEngaged: false,          // the flight controller was in our mode during this arming (flight_controller.js)
+    replay: null,              // the newest /replay/status: a recorded flight played back (replay.js); null: live
   };
 }
 
@@ -89,6 +91,7 @@ export class ConsoleApp {
     const store = new Store(initialState(token));
     this.store = store;
     this.nextEventId = 1;
+    this.replaySeekPending = false;  // a paused replay to be shown as it stands (seekToShowReplay)
     const $ = (selector) => {
       const el = doc.querySelector(selector);
       if (!el) throw new Error(`the page has no ${selector}`);
@@ -143,6 +146,8 @@ export class ConsoleApp {
     this.views = [
       this.fpv, this.scene, this.plots, this.calibration, this.training, this.mouseGaze, this.validation,
       this.webcamCalibration, this.flightController, new WebcamControls($("#pilot-controls"), store, this.webcam), this.webcam,
+      new ReplayBar($("#replay-bar"), store, { call: (name, request) => this.client.call(name, request),
+                                                 log: (text, level) => this.log(text, level ?? "") }),
       new StatusBar($("header"), store),
       new CommandBar($("header"), actions),
       new BannerView($("#banner"), store),
@@ -183,7 +188,10 @@ export class ConsoleApp {
         this.resetView();
       }
     });
-    c.addEventListener("services", () => this.loadState());
+    c.addEventListener("services", () => {
+      this.loadState();
+      this.seekToShowReplay();
+    });
     c.addEventListener("status", (e) => this.log(e.detail.message, e.detail.level >= 2 ? "bad" : "warn"));
     c.addEventListener("error", (e) => this.log(e.detail.message, "bad"));
     c.addEventListener("message", (e) => this.onMessage(e.detail));
@@ -283,14 +291,37 @@ export class ConsoleApp {
         if (payload.kind === "pilot" || payload.kind === "session") this.refreshStatus();
         break;
       case "/training/status":
-        this.training.showStatus(payload);
+        if (this.client.services.has("training_status")) this.training.showStatus(payload);  // (not in a replay)
         break;
       case "/vehicle/flight_controller":
         this.showFlightController(payload);
         break;
+      case "/replay/status":
+        this.onReplayStatus(payload);
+        break;
       default:
         break;
     }
+  }
+
+  // A replay: its controls instead of the pilot's and the session's (nothing flies); the first
+  // status of a connection asks for the flight as it stands at the position (a seek there hands
+  // each channel's newest message over), so a paused replay shows it too.
+  onReplayStatus(status) {
+    const first = this.store.get().replay === null;
+    this.store.set({ replay: status });
+    this.win.document.body.classList.add("replay");
+    if (first) this.win.document.querySelector("[data-tab=events]")?.click();  // (no training in a replay)
+    if (first && !status.playing) this.replaySeekPending = true;
+    this.seekToShowReplay();
+  }
+
+  // The seek that shows a paused replay as it stands, once its services are known.
+  seekToShowReplay() {
+    const r = this.store.get().replay;
+    if (!this.replaySeekPending || !r || !this.client.services.has("replay_seek")) return;
+    this.replaySeekPending = false;
+    this.client.call("replay_seek", { position_s: r.position_s }).catch((e) => this.log(`replay_seek: ${e.message}`, "bad"));
   }
 
   onTransform(t) {

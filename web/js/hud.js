@@ -70,7 +70,8 @@ export function hudFields(s, changed, nowMs) {
     out.solve = `${total.toFixed(1)} ms (${p.status})`;
   }
   if (changed.has("frameStampNs") && s.frameStampNs !== null) {
-    out.age = `${Math.max(0, frameAgeMs(s.frameStampNs, s.clockOffsetMs, nowMs)).toFixed(0)} ms`;
+    // A replay's frames were captured when it was recorded: their age says nothing of the link.
+    out.age = s.replay ? "recorded" : `${Math.max(0, frameAgeMs(s.frameStampNs, s.clockOffsetMs, nowMs)).toFixed(0)} ms`;
   }
   if (changed.has("rttMs")) out.rtt = s.rttMs === null ? "–" : `${s.rttMs} ms`;
   if (changed.has("videoFps") || changed.has("videoDropped")) out.fps = `${s.videoFps} fps, ${s.videoDropped} dropped`;

@@ -4,6 +4,8 @@
 // LinkMonitor writes the store's rttMs, clockOffsetMs, videoFps, videoDropped, bannerText and
 // bannerAlert; BannerView (root: #banner) shows the banner. The decisions are pure functions.
 
+import { replayBanner } from "./replay.js";
+
 export const STALE_MS = 500;  // no vehicle state for this long while running: stale data
 const PING_EVERY_MS = 2000;
 const PING_TIMEOUT_MS = 3000;
@@ -21,13 +23,15 @@ export function clockOffsetMs(t0, t1, serverTimeNs) {
 // the status service's gaze (the server's eye tracker, when it is the gaze source); cameras: the
 // status service's cameras ({depth, fpv}: {source: "sim"} or a real camera's {state, reason});
 // flightController: the newest /vehicle/flight_controller (null without one), and
-// engagedThisArming: whether it was in our mode during this arming (flight_controller.js).
+// engagedThisArming: whether it was in our mode during this arming (flight_controller.js);
+// replay: the newest /replay/status when a recording plays (then the banner says so, no alert).
 // Precedence: the console's own link and data first (what it shows is old otherwise), then the
 // flight controller's link, then the flight controller leaving our mode (someone else flies it),
 // then the gaze and the cameras the planner needs.
 export function bannerState({ open, vehicle, ageMs, staleMs = STALE_MS, eyeTracker = null, cameras = null,
-                              flightController = null, engagedThisArming = false }) {
+                              flightController = null, engagedThisArming = false, replay = null }) {
   if (!open) return { text: "LINK LOST: reconnecting…", alert: true };
+  if (replay) return { text: replayBanner(replay), alert: false };  // a recording: nothing is live
   if (vehicle !== null && ageMs > staleMs && vehicle.run_state === "running") {
     return { text: `STALE DATA: no vehicle state for ${(ageMs / 1000).toFixed(1)} s`, alert: true };
   }
@@ -111,7 +115,8 @@ export class LinkMonitor {
     const s = this.store.get();
     const banner = bannerState({ open: this.client().open, vehicle: s.vehicle, ageMs: now - s.lastStateWall,
                                  eyeTracker: s.status?.gaze ?? null, cameras: s.status?.cameras ?? null,
-                                 flightController: s.flightController ?? null, engagedThisArming: !!s.fcEngaged });
+                                 flightController: s.flightController ?? null, engagedThisArming: !!s.fcEngaged,
+                                 replay: s.replay });
     this.store.set({ bannerText: banner.text, bannerAlert: banner.alert, videoFps: this.frames.count(now), videoDropped: this.dropped() });
   }
 
