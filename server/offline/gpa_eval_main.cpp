@@ -28,7 +28,7 @@ constexpr const char* kUsage =
     "usage: gpa-eval --scenario NAME|FILE [--operator gaze|rc] [--trials N] [--seed S]\n"
     "                [--desired-speed V] [--no-visibility] [--json FILE] [--jobs J]\n"
     "                [--config FILE] [--world-seed W] [--time-limit S] [--depth-rate HZ]\n"
-    "                [--trace-dir DIR] [--quiet]\n"
+    "                [--trace-dir DIR] [--record DIR] [--quiet]\n"
     "Flies N trials of the scenario (a name from assets/scenarios or a .json file) with a "
     "simulated\n"
     "operator through the whole onboard pipeline, headless and faster than real time, and prints "
@@ -43,7 +43,9 @@ constexpr const char* kUsage =
     "the 100 Hz trace: time, position, velocity, speed, desired speed, flying, yaw, true "
     "clearance;\n"
     "and replans-<seed>.csv, one line per replan: time, status, reason, milliseconds, iterations,\n"
-    "the local target's range, the desired speed and the warm-start legs replaced by A*.\n";
+    "the local target's range, the desired speed and the warm-start legs replaced by A*.\n"
+    "--record: one MCAP file per trial (trial-<seed>.mcap): what the runtime consumed and\n"
+    "commanded, every replan's statistics, the trial's metadata and the scenario file.\n";
 
 struct Options {
   std::string scenario;
@@ -59,6 +61,7 @@ struct Options {
   std::optional<double> time_limit;
   std::optional<double> depth_rate;
   std::string trace_dir;
+  std::string record_dir;
   bool quiet = false;
 };
 
@@ -134,6 +137,8 @@ Options parse(int argc, char** argv) {
         usageError("--depth-rate: must lie in (0, 100] Hz");
     } else if (a == "--trace-dir") {
       o.trace_dir = value();
+    } else if (a == "--record") {
+      o.record_dir = value();
     } else if (a == "--quiet") {
       o.quiet = true;
     } else {
@@ -275,11 +280,14 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  if (!o.trace_dir.empty()) {  // made (or found) before the trials, so a bad path costs nothing
+  // The folders, made (or found) before the trials, so a bad path costs nothing.
+  for (const auto& [flag, dir] : {std::pair<const char*, std::string>{"--trace-dir", o.trace_dir},
+                                  {"--record", o.record_dir}}) {
+    if (dir.empty()) continue;
     std::error_code ec;
-    std::filesystem::create_directories(o.trace_dir, ec);
-    if (ec || !std::filesystem::is_directory(o.trace_dir)) {
-      std::cerr << "gpa-eval: --trace-dir " << o.trace_dir << " is not a directory that can be made"
+    std::filesystem::create_directories(dir, ec);
+    if (ec || !std::filesystem::is_directory(dir)) {
+      std::cerr << "gpa-eval: " << flag << " " << dir << " is not a directory that can be made"
                 << (ec ? ": " + ec.message() : std::string()) << "\n";
       return 2;
     }
@@ -300,6 +308,9 @@ int main(int argc, char** argv) {
     for (int k = next++; k < o.trials; k = next++) {
       gpa::eval::TrialConfig c = base;
       c.seed = o.seed + static_cast<std::uint32_t>(k);
+      if (!o.record_dir.empty())
+        c.record_file =
+            std::filesystem::path(o.record_dir) / ("trial-" + std::to_string(c.seed) + ".mcap");
       ++running;
       try {
         results[static_cast<std::size_t>(k)] = gpa::eval::runTrial(scenario, c);

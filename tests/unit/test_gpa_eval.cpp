@@ -5,10 +5,12 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "common/gpa_plan_runner.hpp"
+#include "server/files/mcap/mcap_reader.hpp"
 
 namespace gpa::test {
 namespace {
@@ -103,6 +105,49 @@ TEST(GpaEval, GivesTheSameNumbersForTheSameSeedAndRunsTheRcPilot) {
   }
   EXPECT_EQ(ta, tb);
   EXPECT_GT(ta["planned"].get<int>(), 10);
+}
+
+TEST(GpaEval, RecordsEachTrialWithoutChangingIt) {
+  TempDir dir;
+  const std::string scenario = dir.path.string() + "/two_rings.json";
+  std::ofstream(scenario) << kTwoRings;
+  const std::string args = "--scenario " + scenario + " --trials 2 --seed 7";
+  const EvalRun plain = evalRun(dir, args);
+  const EvalRun recorded = evalRun(dir, args + " --record " + dir.path.string() + "/rec");
+  ASSERT_EQ(plain.run.exit_code, 0) << plain.run.err;
+  ASSERT_EQ(recorded.run.exit_code, 0) << recorded.run.err;
+  for (int k = 0; k < 2; ++k) {
+    nlohmann::json a = plain.doc["trials"][k], b = recorded.doc["trials"][k];
+    for (const char* wall : {"wall_time_s", "mean_replan_ms", "max_replan_ms"}) {
+      a.erase(wall);
+      b.erase(wall);
+    }
+    EXPECT_EQ(a, b) << "recording changed trial " << k;
+    // The file: whole, with what the runtime consumed and every replan.
+    const std::filesystem::path file =
+        dir.path / "rec" / ("trial-" + std::to_string(7 + k) + ".mcap");
+    mcap::McapReader reader(file);
+    std::map<std::uint16_t, std::string> topic;
+    std::map<std::string, int> count;
+    std::map<std::string, std::string> trial;
+    mcap::ScanVisitor v;
+    v.channel = [&](const mcap::Channel& c) { topic[c.id] = c.topic; };
+    v.message = [&](const mcap::Message& m) { ++count[topic[m.channel_id]]; };
+    v.metadata = [&](const mcap::Metadata& m) {
+      if (m.name == "trial") trial = m.metadata;
+    };
+    const mcap::ScanResult r = reader.scan(v);
+    ASSERT_FALSE(r.fault) << mcap::describe(*r.fault);
+    EXPECT_EQ(trial["seed"], std::to_string(7 + k));
+    EXPECT_EQ(trial["operator"], "gaze");
+    EXPECT_EQ(count["/plan/stats"], b["replans"].get<int>());
+    const double sim = b["sim_time_s"].get<double>();
+    EXPECT_NEAR(count["/input/vehicle"], sim * 100.0, 2.0);  // every tick
+    EXPECT_NEAR(count["/input/depth"], sim * 10.0, 2.0);
+    EXPECT_EQ(count["/input/depth"], count["/input/depth_pose"]);
+    EXPECT_GT(count["/input/gaze"], 100);
+    EXPECT_GT(count["/input/throttle"], 100);
+  }
 }
 
 TEST(GpaEval, NamesWhatIsWrongWithItsArguments) {

@@ -1,7 +1,8 @@
 // A flight recording written off the caller's threads (server/onboard/record/recording): what a
-// slow disk drops (FPV frames first, never state), that a chunk reaches the file within the flush
-// interval without a close (what a process killed mid-flight leaves), and a write error (a file
-// size limit) told and survived. The files are read back with our checking reader.
+// slow disk drops (FPV frames first, never state), that offline it waits instead, that a chunk
+// reaches the file within the flush interval without a close (what a process killed mid-flight
+// leaves), and a write error (a file size limit) told and survived. The files are read back with
+// our checking reader.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -114,6 +115,36 @@ TEST(Recording, ASlowDiskDropsFpvFramesFirstAndNeverState) {
   // Depth frames push FPV frames out of the queue, never the other way round.
   EXPECT_LT(back.sequences.at("/fpv/image").size(), 300u);
   EXPECT_GT(back.sequences.at("/input/depth").size() * 3, back.sequences.at("/fpv/image").size());
+}
+
+TEST(Recording, OfflineItWaitsForTheDiskAndDropsNothing) {
+  const fs::path fifo = tempPath("waiting.fifo"), copy = tempPath("waiting.mcap");
+  fs::remove(fifo);
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  std::thread disk([&] {  // a disk that starts late and then keeps up
+    std::ifstream in(fifo, std::ios::binary);
+    std::this_thread::sleep_for(300ms);
+    std::ofstream out(copy, std::ios::binary);
+    out << in.rdbuf();
+  });
+  RecordingOptions o;
+  o.queue_bytes = 256 * 1024;
+  o.writer.chunk_size = 64 * 1024;
+  o.wait_when_full = true;
+  RecordingStats s;
+  {
+    Recording r(fifo, o, channels());
+    const std::string frame(20000, 'f');
+    for (int i = 0; i < 200; ++i) r.record(0, 1000 + i, frame);  // 4 MB through a 256 KiB queue
+    s = r.close();
+  }
+  disk.join();
+  EXPECT_EQ(s.channels[0].written, 200u);
+  EXPECT_EQ(s.dropped, 0u);
+  EXPECT_LE(s.queue_peak_bytes, o.queue_bytes);
+  const ReadBack back = readBack(copy);
+  ASSERT_FALSE(back.scan.fault) << mcap::describe(*back.scan.fault);
+  EXPECT_EQ(back.sequences.at("/fpv/image").size(), 200u);
 }
 
 TEST(Recording, AChunkReachesTheFileWithinTheFlushIntervalWithoutAClose) {

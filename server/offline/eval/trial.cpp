@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <thread>
 #include <vector>
 
 #include "hardware/sim/sim_sensors.hpp"
 #include "hardware/sim/sim_vehicle.hpp"
+#include "server/offline/eval/trial_recording.hpp"
 #include "server/onboard/record/flight_recorder.hpp"
 
 namespace gpa::eval {
@@ -68,8 +70,39 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   sim::SimOperator person(scenario, vehicle, config.fpv_camera, config.operator_kind, config.seed,
                           operator_config);
   const bool gaze = config.operator_kind == sim::OperatorKind::kGaze;
-  runtime::Runtime runtime(runtime_config, vehicle, depth, config.fpv_camera, person.throttle(),
-                           gaze ? &person.gaze() : nullptr, gaze ? nullptr : &person.sticks());
+  // Recorded: the runtime's sources through the session's input taps (the same values pass).
+  std::unique_ptr<TrialRecording> recorded;
+  std::unique_ptr<session::TappedVehicle> tapped_vehicle;
+  std::unique_ptr<session::TappedDepthCamera> tapped_depth;
+  std::unique_ptr<session::TappedThrottleSource> tapped_throttle;
+  std::unique_ptr<session::TappedGazeSource> tapped_gaze;
+  std::unique_ptr<session::TappedSticksSource> tapped_sticks;
+  link::Vehicle* runtime_vehicle = &vehicle;
+  link::DepthCamera* runtime_depth = &depth;
+  link::ThrottleSource* runtime_throttle = &person.throttle();
+  link::GazeSource* runtime_gaze = gaze ? &person.gaze() : nullptr;
+  link::SticksSource* runtime_sticks = gaze ? nullptr : &person.sticks();
+  if (!config.record_file.empty()) {
+    recorded = std::make_unique<TrialRecording>(config.record_file, scenario, config,
+                                                result.desired_speed);
+    const session::TapOutput& taps = recorded->taps();
+    runtime_vehicle =
+        (tapped_vehicle = std::make_unique<session::TappedVehicle>(vehicle, taps)).get();
+    runtime_depth =
+        (tapped_depth = std::make_unique<session::TappedDepthCamera>(depth, taps)).get();
+    runtime_throttle =
+        (tapped_throttle = std::make_unique<session::TappedThrottleSource>(person.throttle(), taps))
+            .get();
+    if (runtime_gaze)
+      runtime_gaze =
+          (tapped_gaze = std::make_unique<session::TappedGazeSource>(*runtime_gaze, taps)).get();
+    if (runtime_sticks)
+      runtime_sticks =
+          (tapped_sticks = std::make_unique<session::TappedSticksSource>(*runtime_sticks, taps))
+              .get();
+  }
+  runtime::Runtime runtime(runtime_config, *runtime_vehicle, *runtime_depth, config.fpv_camera,
+                           *runtime_throttle, runtime_gaze, runtime_sticks);
 
   RecorderConfig recording;
   recording.fpv_camera = config.fpv_camera;
@@ -93,7 +126,9 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
       }
     }
     vehicle.advanceTo(t);
+    if (recorded) runtime_vehicle->state();  // recorded at the control rate
     runtime.tick(t);
+    if (recorded) recorded->replans(runtime);
     recorder.tick(t, vehicle.state(), runtime.throttleSample(),
                   runtime.mode() == runtime::Mode::kFlying);
     // A new plan is being flown: the element the operator means to take is its target.
@@ -119,6 +154,10 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   result.saccades = person.saccades();
   result.metrics = recorder.metrics();
   result.trace = recorder.takeTrace();
+  if (recorded) {
+    if (const std::string e = recorded->finish(result); !e.empty())
+      throw std::runtime_error("trial recording " + config.record_file.string() + ": " + e);
+  }
   result.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return result;

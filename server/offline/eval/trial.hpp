@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
@@ -42,6 +43,8 @@ struct TrialConfig {
   // render the depth frames and refresh the ESDF beside the trial's own thread; the run is the
   // same for any count. gpa-eval lends a trial the cores that finished trials left idle.
   std::function<int()> threads;
+  // Records the trial into this MCAP file (trial_recording.hpp); "": not recorded.
+  std::filesystem::path record_file;
 };
 // Empty when valid, else what is wrong.
 std::string validate(const TrialConfig& config);

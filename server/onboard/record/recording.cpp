@@ -74,7 +74,12 @@ void Recording::record(std::size_t channel, std::uint64_t log_time_ns, std::stri
                                      .count());
   std::string notice;
   {
-    std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
+    if (options_.wait_when_full)
+      room_.wait(lock, [&] {
+        return closing_ || failed_ || queued_bytes_ + payload.size() + 64 <= options_.queue_bytes ||
+               queued_bytes_ == 0;
+      });
     if (closing_ || channel >= channels_.size()) return;
     Item item;
     item.arrival = arrivals_++;
@@ -196,6 +201,7 @@ void Recording::run() {
     Item item = std::move(next->front());
     next->pop_front();
     queued_bytes_ -= item.bytes();
+    room_.notify_all();
     if (failed_) continue;
     writing_ = true;
     lock.unlock();
@@ -250,6 +256,7 @@ RecordingStats Recording::close() {
     std::lock_guard lock(mutex_);
     if (!closing_) closing_ = true;
   }
+  room_.notify_all();
   wake_.notify_one();
   if (thread_.joinable()) thread_.join();
   std::lock_guard lock(mutex_);

@@ -44,6 +44,9 @@ struct RecordingOptions {
   mcap::WriterOptions writer;
   std::size_t queue_bytes = 64u << 20;  // bytes of queued payloads before drops begin
   double flush_interval_s = 1.0;        // a chunk is closed at least this often
+  // Offline (a simulated trial, whose clock can wait): record() waits for room instead of
+  // dropping anything.
+  bool wait_when_full = false;
 };
 std::string validate(const RecordingOptions& options);  // empty when valid, else what is wrong
 
@@ -98,9 +101,9 @@ class Recording {
   std::unique_ptr<mcap::McapWriter> writer_;  // the writing thread's, once it runs
   std::vector<std::uint16_t> channel_ids_;
   mutable std::mutex mutex_;
-  std::condition_variable wake_, idle_;  // idle_: the queue ran empty
-  bool writing_ = false;                 // the writing thread holds an item
-  std::deque<Item> queue_[3];            // by Keep
+  std::condition_variable wake_, idle_, room_;  // idle_: the queue ran empty; room_: it shrank
+  bool writing_ = false;                        // the writing thread holds an item
+  std::deque<Item> queue_[3];                   // by Keep
   std::uint64_t arrivals_ = 0;
   std::size_t queued_bytes_ = 0;
   std::vector<std::uint32_t> offered_;  // per channel: messages offered (their sequence numbers)

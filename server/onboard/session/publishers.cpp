@@ -83,41 +83,47 @@ void Publishers::frame(const Flight& f, std::optional<link::FpvFrame> real) {
   video_.submit(std::move(r));
 }
 
+PlanStatsMessage planStatsOf(const runtime::ReplanRecord& r, const runtime::Runtime& runtime,
+                             bool newest) {
+  PlanStatsMessage m;
+  m.t = r.t;
+  m.status = planner::toString(r.status);
+  m.reason = r.reason;
+  m.iterations = r.iterations;
+  m.restarts = r.restarts;
+  m.searched_legs = r.searched_legs;
+  m.esdf_ms = r.esdf_ms;
+  m.intent_ms = r.intent_ms;
+  m.optimize_ms = r.optimize_ms;
+  m.desired_speed = r.desired_speed;
+  m.target_range = r.target_range;
+  m.target_moved = r.target_moved;
+  m.head_clearance = r.head_clearance;
+  m.min_clearance = r.min_clearance;
+  m.gaze_age = r.gaze_age;
+  m.depth_age = r.depth_age;
+  const auto& plan = runtime.lastPlan();
+  if (newest && plan && plan->optimized) {
+    const traj::CostBreakdown& c = plan->result.cost;
+    m.energy = c.energy;
+    m.time = c.time;
+    m.feasibility = c.feasibility;
+    m.collision = c.collision;
+    m.visibility = c.visibility;
+    m.uniformity = c.uniformity;
+    m.speed = c.speed;
+    m.duration = plan->result.trajectory.duration();
+  }
+  return m;
+}
+
 void Publishers::replans(Flight& f) {
   const auto& history = f.runtime->stats().history;
   for (; f.replans_seen < history.size(); ++f.replans_seen) {
     const runtime::ReplanRecord& r = history[f.replans_seen];
-    PlanStatsMessage m;
-    m.t = r.t;
-    m.status = planner::toString(r.status);
-    m.reason = r.reason;
-    m.iterations = r.iterations;
-    m.restarts = r.restarts;
-    m.searched_legs = r.searched_legs;
-    m.esdf_ms = r.esdf_ms;
-    m.intent_ms = r.intent_ms;
-    m.optimize_ms = r.optimize_ms;
-    m.desired_speed = r.desired_speed;
-    m.target_range = r.target_range;
-    m.target_moved = r.target_moved;
-    m.head_clearance = r.head_clearance;
-    m.min_clearance = r.min_clearance;
-    m.gaze_age = r.gaze_age;
-    m.depth_age = r.depth_age;
-    const auto& plan = f.runtime->lastPlan();
     // The newest: its cost terms.
-    if (f.replans_seen + 1 == history.size() && plan && plan->optimized) {
-      const traj::CostBreakdown& c = plan->result.cost;
-      m.energy = c.energy;
-      m.time = c.time;
-      m.feasibility = c.feasibility;
-      m.collision = c.collision;
-      m.visibility = c.visibility;
-      m.uniformity = c.uniformity;
-      m.speed = c.speed;
-      m.duration = plan->result.trajectory.duration();
-    }
-    sink_(Topic::kPlanStats, f.ns(r.t), planStatsJson(m));
+    const bool newest = f.replans_seen + 1 == history.size();
+    sink_(Topic::kPlanStats, f.ns(r.t), planStatsJson(planStatsOf(r, *f.runtime, newest)));
   }
 }
 

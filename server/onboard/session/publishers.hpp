@@ -9,10 +9,16 @@
 
 #include "server/onboard/session/flight.hpp"
 #include "server/onboard/session/mapper.hpp"
+#include "server/onboard/session/messages.hpp"
 #include "server/onboard/session/session.hpp"
 #include "server/onboard/session/video.hpp"
 
 namespace gpa::session {
+
+// A replan's /plan/stats message; newest: it is the runtime's last plan (its cost terms and
+// duration are added).
+PlanStatsMessage planStatsOf(const runtime::ReplanRecord& r, const runtime::Runtime& runtime,
+                             bool newest);
 
 class Publishers {
  public:
