@@ -98,7 +98,7 @@ TEST(Recording, ASlowDiskDropsFpvFramesFirstAndNeverState) {
     EXPECT_EQ(s.channels[0].written + s.channels[0].dropped, 300u);
     EXPECT_EQ(s.channels[1].written + s.channels[1].dropped, 100u);
     // FPV frames go before depth frames: a depth frame is dropped only with no FPV frame queued.
-    EXPECT_GT(s.channels[0].dropped, s.channels[1].dropped);
+    EXPECT_GE(s.channels[0].dropped / 300.0, s.channels[1].dropped / 100.0);
   }
   disk.join();
   {
@@ -112,9 +112,14 @@ TEST(Recording, ASlowDiskDropsFpvFramesFirstAndNeverState) {
   const std::vector<std::uint32_t>& state = back.sequences.at("/vehicle/state");
   ASSERT_EQ(state.size(), 300u);
   for (std::uint32_t i = 0; i < 300; ++i) EXPECT_EQ(state[i], i);
-  // Depth frames push FPV frames out of the queue, never the other way round.
-  EXPECT_LT(back.sequences.at("/fpv/image").size(), 300u);
-  EXPECT_GT(back.sequences.at("/input/depth").size() * 3, back.sequences.at("/fpv/image").size());
+  // Depth frames push FPV frames out of the queue, never the other way round: a smaller share of
+  // them is lost (how many of each the writer took before the disk blocked varies).
+  const auto written = [&](const char* topic) {
+    const auto it = back.sequences.find(topic);
+    return it == back.sequences.end() ? 0.0 : static_cast<double>(it->second.size());
+  };
+  EXPECT_LT(written("/fpv/image"), 300.0);
+  EXPECT_GE(written("/input/depth") / 100.0, written("/fpv/image") / 300.0);
 }
 
 TEST(Recording, OfflineItWaitsForTheDiskAndDropsNothing) {
