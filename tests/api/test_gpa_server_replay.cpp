@@ -98,8 +98,7 @@ TEST(ReplayTest, PlaysEveryMessageInOrderWithItsRecordedTimeAndPausesAndSeeks) {
   auto speed = c.call("replay_speed", R"({"speed":4})");
   ASSERT_TRUE(speed.ok) << speed.error;
   EXPECT_EQ(speed.response["speed"], 4.0);
-  auto play = c.call("replay_play");
-  ASSERT_TRUE(play.ok) << play.error;
+  c.sendCall("replay_play", "{}");  // not call(): it would drop the states sent before its answer
   std::vector<std::uint64_t> times;
   const std::vector<int> seen = statesRead(c, 2500ms, &times);  // 4 s at 4x: about 1 s
   ASSERT_EQ(seen.size(), static_cast<std::size_t>(kStates));
@@ -165,7 +164,7 @@ TEST(ReplayTest, ARecordingCutShortPlaysToItsLastChunkAndSaysWhereItEnds) {
   EXPECT_GT(messages, 20);
   EXPECT_LT(messages, kStates + 6);
   ASSERT_TRUE(c.call("replay_speed", R"({"speed":4})").ok);
-  ASSERT_TRUE(c.call("replay_play").ok);
+  c.sendCall("replay_play", "{}");  // not call(): it would drop the states sent before its answer
   const std::vector<int> seen = statesRead(c, 2000ms);
   ASSERT_FALSE(seen.empty());
   for (std::size_t k = 0; k < seen.size(); ++k) EXPECT_EQ(seen[k], static_cast<int>(k));
