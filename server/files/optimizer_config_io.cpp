@@ -90,13 +90,13 @@ traj::OptimizerConfig parseOptimizerConfig(const std::string& json_text, traj::O
   }
 }
 
-traj::OptimizerConfig loadOptimizerConfig(const std::string& path) {
+traj::OptimizerConfig loadOptimizerConfig(const std::string& path, traj::OptimizerConfig base) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open config file");
   std::stringstream ss;
   ss << in.rdbuf();
   try {
-    return parseOptimizerConfig(ss.str());
+    return parseOptimizerConfig(ss.str(), base);
   } catch (const InputError& e) {
     throw InputError(path + ": " + e.what());
   }

@@ -13,8 +13,9 @@ namespace gpa::server {
 // errors. Throws InputError.
 traj::OptimizerConfig parseOptimizerConfig(const std::string& json_text,
                                            traj::OptimizerConfig base = {});
-// Reads a config file; throws InputError naming the file on a missing or malformed file.
-traj::OptimizerConfig loadOptimizerConfig(const std::string& path);
+// Reads a config file (applied on top of `base`); throws InputError naming the file on a missing
+// or malformed file.
+traj::OptimizerConfig loadOptimizerConfig(const std::string& path, traj::OptimizerConfig base = {});
 
 // The inverse of parseOptimizerConfig: every key, so that parsing it gives `config` back.
 std::string optimizerConfigJson(const traj::OptimizerConfig& config);

@@ -81,6 +81,15 @@ geometry::CameraModel cameraFromJson(const Field& f) {
   return cam;
 }
 
+json cameraJson(const geometry::CameraModel& c) {
+  json rows = json::array();
+  const Eigen::Matrix4d m = c.body_from_camera.matrix();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return {{"width", c.intrinsics.width}, {"height", c.intrinsics.height}, {"fx", c.intrinsics.fx},
+          {"fy", c.intrinsics.fy},       {"cx", c.intrinsics.cx},         {"cy", c.intrinsics.cy},
+          {"T_body_camera", rows}};
+}
+
 void applyGridConfig(const Field& g, map::LocalGridConfig& c) {
   g.allowOnly({"size", "resolution", "min_range", "max_range", "pixel_skip", "occupied_threshold",
                "virtual_floor", "virtual_ceiling"});

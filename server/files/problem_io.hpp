@@ -74,6 +74,8 @@ struct DepthFrame {
 nlohmann::json piecesJson(const traj::Trajectory& trajectory);
 nlohmann::json costJson(const traj::CostBreakdown& c);
 nlohmann::json arr3(const Eigen::Vector3d& v);
+// The inverse of cameraFromJson (every key).
+nlohmann::json cameraJson(const geometry::CameraModel& camera);
 nlohmann::json polylineJson(const std::vector<Eigen::Vector3d>& points);
 // The optimize-mode result document for a finished solve (with its map's summary, if any).
 nlohmann::json resultJson(const traj::OptimizationProblem& problem,

@@ -10,15 +10,6 @@ namespace {
 
 using nlohmann::json;
 
-json cameraJson(const geometry::CameraModel& c) {
-  json rows = json::array();
-  const Eigen::Matrix4d m = c.body_from_camera.matrix();
-  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
-  return {{"width", c.intrinsics.width}, {"height", c.intrinsics.height}, {"fx", c.intrinsics.fx},
-          {"fy", c.intrinsics.fy},       {"cx", c.intrinsics.cx},         {"cy", c.intrinsics.cy},
-          {"T_body_camera", rows}};
-}
-
 json vec3Json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 json voxelsJson(const std::vector<Eigen::Vector3i>& voxels) {
@@ -51,8 +42,8 @@ std::string replanSnapshotJson(const ReplanSnapshot& s, const std::string& depth
   const Eigen::Quaterniond& q = r.depth_pose.orientation;
   json out = {
       {"mode", "replan"},
-      {"depth", {{"image", depth_png}, {"camera", cameraJson(s.depth_camera)}}},
-      {"fpv", {{"camera", cameraJson(s.fpv_camera)}}},
+      {"depth", {{"image", depth_png}, {"camera", problem::cameraJson(s.depth_camera)}}},
+      {"fpv", {{"camera", problem::cameraJson(s.fpv_camera)}}},
       {"pose", {{"p", vec3Json(r.depth_pose.position)}, {"q", {q.w(), q.x(), q.y(), q.z()}}}},
       {"position", vec3Json(r.start.col(0))},
       {"velocity", vec3Json(r.start.col(1))},

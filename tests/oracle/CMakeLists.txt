@@ -53,8 +53,8 @@ set_tests_properties(mcap_files_oracle PROPERTIES LABELS oracle TIMEOUT 120)
 
 # gpa-server's flight recordings read by @mcap/core (tests/oracle/recording_oracle.cpp runs
 # tests/oracle/mcap/recording.mjs on them): a racing flight flown through the API (then replayed by
-# gpa-server --replay to Foxglove's client: tests/oracle/mcap/replay.mjs), and a server killed
-# mid-flight. Serial: real-time flights.
+# gpa-server --replay to Foxglove's client: tests/oracle/mcap/replay.mjs, and re-planned by
+# gpa-plan replay), and a server killed mid-flight. Serial: real-time flights.
 add_executable(recording_oracle recording_oracle.cpp)
 gpa_test_uses_pch(recording_oracle)
 target_link_libraries(recording_oracle PRIVATE gpa_test_common gpa_server nlohmann_json::nlohmann_json
@@ -63,7 +63,8 @@ target_compile_options(recording_oracle PRIVATE -Wno-maybe-uninitialized)  # (Be
 target_compile_definitions(recording_oracle PRIVATE
   GPA_NODE="${NODE}" GPA_RECORDING_ORACLE="${CMAKE_CURRENT_SOURCE_DIR}/mcap/recording.mjs"
   GPA_REPLAY_ORACLE="${CMAKE_CURRENT_SOURCE_DIR}/mcap/replay.mjs"
-  GPA_SERVER_EXE="$<TARGET_FILE:gpa-server>" GPA_MCAP_PEER="$<TARGET_FILE:mcap_peer>")
-add_dependencies(recording_oracle gpa-server mcap_peer)
+  GPA_SERVER_EXE="$<TARGET_FILE:gpa-server>" GPA_MCAP_PEER="$<TARGET_FILE:mcap_peer>"
+  GPA_PLAN_EXE="$<TARGET_FILE:gpa-plan>")
+add_dependencies(recording_oracle gpa-server mcap_peer gpa-plan)
 gtest_discover_tests(recording_oracle PROPERTIES LABELS oracle RUN_SERIAL TRUE TIMEOUT 300
   DISCOVERY_TIMEOUT 60)

@@ -4,7 +4,8 @@
 //     server reports (the `recordings` service), every JSON message valid against its channel's
 //     schema, and everything the planner consumed in it (tests/oracle/mcap/recording.mjs);
 //     and that gpa-server --replay serves to Foxglove's own client (@foxglove/ws-protocol), every
-//     message the file's, byte for byte (tests/oracle/mcap/replay.mjs);
+//     message the file's, byte for byte (tests/oracle/mcap/replay.mjs); and that gpa-plan replay
+//     re-plans replan by replan to the bit (every replan's statistics, every setpoint);
 //   - a gpa-server killed by SIGKILL mid-flight leaves a file that @mcap/core's streaming reader
 //     reads up to its last complete chunk, and that our reader reads as far, naming the byte where
 //     it ends (mcap_peer read).
@@ -115,6 +116,22 @@ TEST(RecordingOracle, ARacingFlightReadsInMcapCoreWithTheServersCounts) {
     EXPECT_EQ(
         runNode(std::string(GPA_REPLAY_ORACLE) + " " + (*listening)[1].str() + " " + file.string()),
         0);
+  }
+  // Re-planned offline from the recorded inputs: the same plans, to the bit.
+  {
+    const test::PlanRun run = test::runCommand(GPA_PLAN_EXE, "replay " + file.string());
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    std::printf("%s", run.err.c_str());
+    const json report = json::parse(run.out);
+    EXPECT_EQ(report["note"], "");
+    EXPECT_EQ(report["config_changes"].size(), 0u);
+    EXPECT_GT(report["replans"]["recorded"].get<int>(), 100);
+    EXPECT_EQ(report["replans"]["rerun"], report["replans"]["recorded"]);
+    EXPECT_EQ(report["replans"]["identical"], report["replans"]["recorded"])
+        << report["replans"]["first_difference"].dump();
+    EXPECT_EQ(report["setpoints"]["different"], 0)
+        << "first at t = " << report["setpoints"]["first_difference_t"];
+    EXPECT_EQ(report["reproduced"], true);
   }
   // Only one file: this flight's.
   int files = 0;

@@ -103,6 +103,7 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   }
   runtime::Runtime runtime(runtime_config, *runtime_vehicle, *runtime_depth, config.fpv_camera,
                            *runtime_throttle, runtime_gaze, runtime_sticks);
+  if (recorded) recorded->attachFlightConfig(runtime);
 
   RecorderConfig recording;
   recording.fpv_camera = config.fpv_camera;

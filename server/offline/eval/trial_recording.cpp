@@ -3,6 +3,7 @@
 #include <charconv>
 #include <fstream>
 
+#include "server/onboard/runtime/runtime_config_io.hpp"
 #include "server/onboard/session/messages.hpp"
 #include "server/onboard/session/publishers.hpp"
 
@@ -77,6 +78,14 @@ TrialRecording::TrialRecording(const std::filesystem::path& file, const sim::Sce
   taps_.wanted = &wanted_;
   taps_.epoch_ns = &epoch_ns_;
   taps_.gaze_source = "simulated operator";
+}
+
+void TrialRecording::attachFlightConfig(const runtime::Runtime& runtime) {
+  mcap::Attachment a;
+  a.name = "config/flight.json";
+  a.media_type = "application/json";
+  a.data = runtime::flightConfigJson(runtime::flightConfigOf(runtime));
+  recording_->attach(std::move(a));
 }
 
 void TrialRecording::replans(const runtime::Runtime& runtime) {

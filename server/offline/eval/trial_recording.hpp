@@ -24,6 +24,8 @@ class TrialRecording {
                  const TrialConfig& config, double desired_speed);
   // Where the taps send their messages (the trial wraps its sources in them).
   const session::TapOutput& taps() const { return taps_; }
+  // The runtime's whole config and cameras (attachment config/flight.json), once it is built.
+  void attachFlightConfig(const runtime::Runtime& runtime);
   void replans(const runtime::Runtime& runtime);  // /plan/stats of the replans since the last call
   // The result's metadata, then the summary and footer; "" or the write error.
   std::string finish(const TrialResult& result);

@@ -148,7 +148,9 @@ void GpaApp::Impl::beginRecording(const session::FlightReport& report) {
     spdlog::warn("recording: the scenario file {} is not attached: cannot read it",
                  scenario_file.string());
   attach("config/optimizer.json", "application/json",
-         server::optimizerConfigJson(session->runtimeConfig().planner.optimizer));
+         server::optimizerConfigJson(report.flight_config.runtime.planner.optimizer));
+  // The whole runtime config and the cameras, as flown: gpa-plan replay re-runs the flight on it.
+  attach("config/flight.json", "application/json", runtime::flightConfigJson(report.flight_config));
   if (!config.cameras.rig.empty()) {
     if (const auto text = readFile(config.cameras.rig))
       attach("config/rig/" + config.cameras.rig.filename().string(), "application/json", *text);

@@ -151,6 +151,7 @@ class Runtime {
     return throttle_sample_;
   }  // the newest
   const planner::Planner& planner() const { return planner_; }
+  bool sticksIntent() const { return sticks_ != nullptr; }  // the RC-only baseline's (else gaze)
   // The newest replan's inputs (set at every replan; the planner's grid is the one it used until
   // the next depth frame is fused).
   const std::optional<ReplanInputs>& lastReplanInputs() const { return last_inputs_; }

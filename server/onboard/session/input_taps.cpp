@@ -55,18 +55,22 @@ std::optional<link::DepthFrame> TappedDepthCamera::poll(double now) {
   std::optional<link::DepthFrame> f = inner_.poll(now);
   if (!f) return f;
   if (out_.wants(Topic::kInputDepth)) {
-    // Metres to whole millimetres, as a D435's z16 stream has them (the simulated camera's and a
-    // real one's frames are whole millimetres already: the round trip is exact).
+    // In whole millimetres (16UC1) when that keeps the very image, as it does for a D435's z16
+    // stream and the simulated camera's millimetre frames; else in metres (32FC1), so that a
+    // re-run sees what the runtime saw, to the bit.
     const geometry::DepthImage& image = f->image;
     std::vector<std::uint16_t> mm(image.depth.size());
-    for (std::size_t i = 0; i < mm.size(); ++i) {
-      const double d = image.depth[i];
-      mm[i] = std::isfinite(d) && d > 0.0
-                  ? static_cast<std::uint16_t>(std::clamp(std::lround(d * 1000.0), 0L, 65535L))
-                  : 0;
+    bool whole_mm = true;
+    for (std::size_t i = 0; i < mm.size() && whole_mm; ++i) {
+      const float d = image.depth[i];
+      const double rounded = std::isfinite(d) && d > 0.0f ? std::round(d * 1000.0) : 0.0;
+      mm[i] = rounded <= 65535.0 ? static_cast<std::uint16_t>(rounded) : 0;
+      whole_mm = static_cast<float>(mm[i]) * 0.001f == d;  // (a NaN or a negative: metres)
     }
-    out_.emit(Topic::kInputDepth, f->t,
-              rawImage16Json(out_.ns(f->t), "depth", image.width, image.height, mm));
+    out_.emit(
+        Topic::kInputDepth, f->t,
+        whole_mm ? rawImage16Json(out_.ns(f->t), "depth", image.width, image.height, mm)
+                 : rawImage32FJson(out_.ns(f->t), "depth", image.width, image.height, image.depth));
   }
   if (out_.wants(Topic::kInputDepthPose))
     out_.emit(

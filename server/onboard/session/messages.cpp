@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <nlohmann/json.hpp>
 
 namespace gpa::session {
@@ -73,6 +74,34 @@ std::string base64Encode(std::string_view bytes) {
     out.push_back(kAlphabet[(n >> 12) & 63]);
     out.push_back(two ? kAlphabet[(n >> 6) & 63] : '=');
     out.push_back('=');
+  }
+  return out;
+}
+
+std::optional<std::string> base64Decode(std::string_view text) {
+  if (text.size() % 4 != 0) return std::nullopt;
+  auto value = [](char c) -> int {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    if (c == '+') return 62;
+    if (c == '/') return 63;
+    return -1;
+  };
+  std::string out;
+  out.reserve(text.size() / 4 * 3);
+  for (std::size_t i = 0; i < text.size(); i += 4) {
+    const bool last = i + 4 == text.size();
+    const int pad = last ? (text[i + 3] == '=') + (text[i + 2] == '=' && text[i + 3] == '=') : 0;
+    std::uint32_t n = 0;
+    for (int k = 0; k < 4; ++k) {
+      const int v = k >= 4 - pad ? 0 : value(text[i + static_cast<std::size_t>(k)]);
+      if (v < 0) return std::nullopt;
+      n = (n << 6) | static_cast<std::uint32_t>(v);
+    }
+    out.push_back(static_cast<char>((n >> 16) & 0xFF));
+    if (pad < 2) out.push_back(static_cast<char>((n >> 8) & 0xFF));
+    if (pad < 1) out.push_back(static_cast<char>(n & 0xFF));
   }
   return out;
 }
@@ -694,6 +723,22 @@ std::string inputSticksJson(std::uint64_t ns, double t, double roll, double pitc
       {"timestamp", timeJson(ns)}, {"t", t}, {"roll", roll}, {"pitch", pitch}, {"climb", climb}}
       .dump();
 }
+namespace {
+// Built by hand: the base64 text is most of the message (as in compressedImageJson).
+std::string rawImageJson(std::uint64_t ns, const std::string& frame_id, int width, int height,
+                         const char* encoding, int bytes_per_pixel, std::string_view bytes) {
+  const std::string data = base64Encode(bytes);
+  std::string out = R"({"timestamp":)" + timeJson(ns).dump() + R"(,"frame_id":)" +
+                    json(frame_id).dump() + R"(,"width":)" + std::to_string(width) +
+                    R"(,"height":)" + std::to_string(height) + R"(,"encoding":")" + encoding +
+                    R"(","step":)" + std::to_string(bytes_per_pixel * width) + R"(,"data":")";
+  out.reserve(out.size() + data.size() + 2);
+  out += data;
+  out += "\"}";
+  return out;
+}
+}  // namespace
+
 std::string rawImage16Json(std::uint64_t ns, const std::string& frame_id, int width, int height,
                            const std::vector<std::uint16_t>& pixels) {
   std::string bytes(pixels.size() * 2, '\0');
@@ -701,16 +746,17 @@ std::string rawImage16Json(std::uint64_t ns, const std::string& frame_id, int wi
     bytes[2 * i] = static_cast<char>(pixels[i] & 0xFF);  // little-endian, as 16UC1 is
     bytes[2 * i + 1] = static_cast<char>(pixels[i] >> 8);
   }
-  // Built by hand: the base64 text is most of the message (as in compressedImageJson).
-  const std::string data = base64Encode(bytes);
-  std::string out = R"({"timestamp":)" + timeJson(ns).dump() + R"(,"frame_id":)" +
-                    json(frame_id).dump() + R"(,"width":)" + std::to_string(width) +
-                    R"(,"height":)" + std::to_string(height) + R"(,"encoding":"16UC1","step":)" +
-                    std::to_string(2 * width) + R"(,"data":")";
-  out.reserve(out.size() + data.size() + 2);
-  out += data;
-  out += "\"}";
-  return out;
+  return rawImageJson(ns, frame_id, width, height, "16UC1", 2, bytes);
+}
+std::string rawImage32FJson(std::uint64_t ns, const std::string& frame_id, int width, int height,
+                            const std::vector<float>& pixels) {
+  std::string bytes(pixels.size() * 4, '\0');
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    std::uint32_t b = 0;
+    std::memcpy(&b, &pixels[i], 4);
+    for (int k = 0; k < 4; ++k) bytes[4 * i + k] = static_cast<char>((b >> (8 * k)) & 0xFF);
+  }
+  return rawImageJson(ns, frame_id, width, height, "32FC1", 4, bytes);
 }
 std::string poseInFrameJson(std::uint64_t ns, double t, double polled_t,
                             const std::string& frame_id, const Eigen::Vector3d& position,

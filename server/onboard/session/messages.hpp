@@ -19,6 +19,8 @@
 namespace gpa::session {
 
 std::string base64Encode(std::string_view bytes);
+// None when `text` is not base64 (RFC 4648, padded).
+std::optional<std::string> base64Decode(std::string_view text);
 
 // The schema name and JSON Schema text a channel is advertised with.
 struct ChannelSchema {
@@ -155,6 +157,9 @@ std::string inputSticksJson(std::uint64_t ns, double t, double roll, double pitc
 // A 16UC1 image (little-endian, row-major): `pixels` holds width * height values.
 std::string rawImage16Json(std::uint64_t ns, const std::string& frame_id, int width, int height,
                            const std::vector<std::uint16_t>& pixels);
+// A 32FC1 image (IEEE floats, little-endian, row-major): metres, 0 = no return.
+std::string rawImage32FJson(std::uint64_t ns, const std::string& frame_id, int width, int height,
+                            const std::vector<float>& pixels);
 std::string poseInFrameJson(std::uint64_t ns, double t, double polled_t,
                             const std::string& frame_id, const Eigen::Vector3d& position,
                             const Eigen::Quaterniond& orientation);

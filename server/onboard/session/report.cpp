@@ -16,6 +16,7 @@ FlightReport makeReport(const Flight& f) {
   r.replans = stats.replans;
   r.failures = stats.failures;
   r.brakes = stats.brakes;
+  r.flight_config = runtime::flightConfigOf(*f.runtime);
   return r;
 }
 

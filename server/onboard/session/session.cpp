@@ -248,6 +248,7 @@ void Session::Impl::watchFlightController(Flight& f) {
   }
   if (why != f.suspended_for) {
     f.suspended_for = why;
+    publish.event(f, "suspend", why);  // (a recording's re-run suspends its runtime here too)
     f.runtime->suspend(why);
   }
 }

@@ -45,6 +45,7 @@
 #include "planner/geometry/camera.hpp"
 #include "server/onboard/record/metrics.hpp"
 #include "server/onboard/runtime/runtime.hpp"
+#include "server/onboard/runtime/runtime_config_io.hpp"
 
 namespace gpa::mavlink {
 class MavlinkVehicle;
@@ -147,6 +148,7 @@ struct FlightReport {
   double desired_speed = 0.0;  // m/s, the scenario's task
   eval::TrialMetrics metrics;
   int replans = 0, failures = 0, brakes = 0;
+  runtime::FlightConfig flight_config;  // what its runtime was built from (recordings attach it)
 };
 
 struct SessionStatus {
