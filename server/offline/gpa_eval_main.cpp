@@ -19,6 +19,8 @@
 #include <thread>
 #include <vector>
 
+#include "server/files/optimizer_config_io.hpp"
+#include "server/offline/eval/eval_report.hpp"
 #include "server/offline/eval/trial.hpp"
 #include "server/offline/plan/plan_io.hpp"
 
@@ -28,7 +30,8 @@ constexpr const char* kUsage =
     "usage: gpa-eval --scenario NAME|FILE [--operator gaze|rc] [--trials N] [--seed S]\n"
     "                [--desired-speed V] [--no-visibility] [--json FILE] [--jobs J]\n"
     "                [--config FILE] [--world-seed W] [--time-limit S] [--depth-rate HZ]\n"
-    "                [--trace-dir DIR] [--record DIR] [--quiet]\n"
+    "                [--trace-dir DIR] [--record DIR] [--shard K/N] [--quiet]\n"
+    "       gpa-eval merge SHARD.json... [--json FILE]\n"
     "Flies N trials of the scenario (a name from assets/scenarios or a .json file) with a "
     "simulated\n"
     "operator through the whole onboard pipeline, headless and faster than real time, and prints "
@@ -45,7 +48,10 @@ constexpr const char* kUsage =
     "and replans-<seed>.csv, one line per replan: time, status, reason, milliseconds, iterations,\n"
     "the local target's range, the desired speed and the warm-start legs replaced by A*.\n"
     "--record: one MCAP file per trial (trial-<seed>.mcap): what the runtime consumed and\n"
-    "commanded, every replan's statistics, the trial's metadata and the scenario file.\n";
+    "commanded, every replan's statistics, the trial's metadata and the scenario file.\n"
+    "--shard K/N: fly only trials K, K+N, K+2N, ... of the N trials (0 <= K < N), for a job array\n"
+    "of N tasks; gpa-eval merge reads the shards' --json files (all N of one run) and prints and\n"
+    "writes what one run of all the trials would, the same summary to the bit.\n";
 
 struct Options {
   std::string scenario;
@@ -62,6 +68,7 @@ struct Options {
   std::optional<double> depth_rate;
   std::string trace_dir;
   std::string record_dir;
+  int shard = 0, shards = 1;  // --shard K/N
   bool quiet = false;
 };
 
@@ -112,7 +119,7 @@ Options parse(int argc, char** argv) {
         usageError(std::string("--operator: ") + e.what());
       }
     } else if (a == "--trials") {
-      o.trials = static_cast<int>(parseInteger(a, value(), 1, 10000));
+      o.trials = static_cast<int>(parseInteger(a, value(), 1, 1000000));
     } else if (a == "--seed") {
       o.seed = static_cast<std::uint32_t>(parseInteger(a, value(), 0, 4000000000L));
     } else if (a == "--desired-speed") {
@@ -139,6 +146,12 @@ Options parse(int argc, char** argv) {
       o.trace_dir = value();
     } else if (a == "--record") {
       o.record_dir = value();
+    } else if (a == "--shard") {
+      const std::string v = value();
+      const std::size_t slash = v.find('/');
+      if (slash == std::string::npos) usageError("--shard: expected K/N, got \"" + v + "\"");
+      o.shards = static_cast<int>(parseInteger(a, v.substr(slash + 1), 1, 100000));
+      o.shard = static_cast<int>(parseInteger(a, v.substr(0, slash), 0, o.shards - 1));
     } else if (a == "--quiet") {
       o.quiet = true;
     } else {
@@ -147,29 +160,6 @@ Options parse(int argc, char** argv) {
   }
   if (o.scenario.empty()) usageError("--scenario is required");
   return o;
-}
-
-nlohmann::json optional(const std::optional<double>& v) {
-  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
-}
-
-std::optional<double> mean(const std::vector<std::optional<double>>& values) {
-  double sum = 0.0;
-  int n = 0;
-  for (const auto& v : values) {
-    if (v) {
-      sum += *v;
-      ++n;
-    }
-  }
-  return n > 0 ? std::optional<double>(sum / n) : std::nullopt;
-}
-
-std::string cell(const std::optional<double>& v, const char* format) {
-  if (!v) return "-";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, format, *v);
-  return buf;
 }
 
 // The trace as CSV, with the true clearance (surface to surface, m) at every sample.
@@ -210,49 +200,146 @@ bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
   return static_cast<bool>(out);
 }
 
-nlohmann::json trialJson(const gpa::eval::TrialResult& r) {
-  const gpa::eval::TrialMetrics& m = r.metrics;
-  nlohmann::json first_seen = nlohmann::json::array();
-  for (const auto& d : m.first_seen_m) first_seen.push_back(optional(d));
-  return {
-      {"seed", r.seed},
-      {"success_rate", optional(m.success_rate)},
-      {"finish_time_s", optional(m.finish_time_s)},
-      {"topological_stability", optional(m.topological_stability)},
-      {"collisions", m.collisions},
-      {"min_clearance_m", optional(m.min_clearance_m)},
-      {"mean_speed", optional(m.mean_speed)},
-      {"speed_std", optional(m.speed_std)},
-      {"max_speed", m.max_speed},
-      {"first_seen_m", first_seen},
-      // Beyond the metrics: what a reader needs to interpret them.
-      {"finished", r.finished},
-      {"passed", m.passed},
-      {"elements", m.total},
-      {"topology_switches", m.switches},
-      {"min_clearance_at", m.min_clearance_id},
-      {"desired_speed", r.desired_speed},
-      {"mean_desired_speed", optional(m.mean_desired_speed)},
-      {"first_seen_ids", m.first_seen_ids},
-      {"sim_time_s", r.sim_time_s},
-      {"wall_time_s", r.wall_time_s},
-      {"replans", r.stats.replans},
-      {"planned", r.stats.planned},
-      {"brakes", r.stats.brakes},
-      {"hovers", r.stats.hovers},
-      {"failed_replans", r.stats.failures},
-      {"escapes", r.stats.escapes},
-      {"flown_on_after_failure", r.stats.flown_on},
-      {"mean_replan_ms", r.mean_replan_ms},
-      {"max_replan_ms", r.max_replan_ms},
-      {"blinks", r.blinks},
-      {"glances", r.glances},
-  };
+// What makes the run what it is (the shards of one run agree on all of it): the scenario, the
+// operator, the trials and their seeds, and every setting that changes a trial.
+nlohmann::json runJson(const Options& o, const gpa::sim::Scenario& scenario,
+                       const gpa::eval::TrialConfig& base) {
+  auto optional = [](const auto& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  return {{"scenario", scenario.name},
+          {"scenario_file", o.scenario},
+          {"operator", gpa::sim::toString(o.kind)},
+          {"visibility", o.visibility},
+          {"trials", o.trials},
+          {"seed", o.seed},
+          {"desired_speed", optional(o.desired_speed)},
+          {"world_seed", optional(o.world_seed)},
+          {"time_limit_s", optional(o.time_limit)},
+          {"depth_rate_hz", base.depth_rate},
+          {"optimizer",
+           nlohmann::json::parse(gpa::server::optimizerConfigJson(base.runtime.planner.optimizer))},
+          {"shard", nullptr}};
+}
+
+void printTitle(const nlohmann::json& run, int count) {
+  std::string shard;
+  if (run["shard"].is_object())
+    shard = ", shard " + std::to_string(run["shard"]["index"].get<int>()) + "/" +
+            std::to_string(run["shard"]["count"].get<int>()) + " of " +
+            std::to_string(run["trials"].get<int>());
+  std::printf("%s, %s operator, %d trial%s%s, J_vis %s\n",
+              run["scenario"].get<std::string>().c_str(),
+              run["operator"].get<std::string>().c_str(), count, count == 1 ? "" : "s",
+              shard.c_str(), run["visibility"].get<bool>() ? "on" : "off");
+}
+
+bool writeJson(const std::string& path, const nlohmann::json& doc) {
+  std::ofstream out(path);
+  out << doc.dump(2) << "\n";
+  if (!out) std::cerr << "gpa-eval: cannot write " << path << "\n";
+  return static_cast<bool>(out);
+}
+
+// gpa-eval merge SHARD.json... [--json FILE]: the shards of one run (all of them, each once) as
+// that run: the trials in their order, the table, the summary.
+int merge(int argc, char** argv) {
+  std::vector<std::string> files;
+  std::string json_out;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--json" && i + 1 < argc) {
+      json_out = argv[++i];
+    } else if (!a.empty() && a[0] == '-') {
+      usageError("merge: unknown argument \"" + a + "\"");
+    } else {
+      files.push_back(a);
+    }
+  }
+  if (files.empty()) usageError("merge: no shard files given");
+  nlohmann::json run, trials = nlohmann::json::array();
+  std::vector<std::string> shard_of;  // the file each shard index came from
+  double sim_total = 0.0, wall_total = 0.0;
+  for (const std::string& file : files) {
+    nlohmann::json doc;
+    try {
+      std::ifstream in(file);
+      if (!in) throw std::runtime_error("cannot open it");
+      doc = nlohmann::json::parse(in);
+      if (!doc.contains("run") || !doc["run"]["shard"].is_object())
+        throw std::runtime_error("not a shard's --json (no run.shard): made by gpa-eval --shard?");
+    } catch (const std::exception& e) {
+      std::cerr << "gpa-eval merge: " << file << ": " << e.what() << "\n";
+      return 2;
+    }
+    nlohmann::json this_run = doc["run"];
+    const int index = this_run["shard"]["index"].get<int>();
+    const int count = this_run["shard"]["count"].get<int>();
+    this_run["shard"] = nullptr;
+    if (run.is_null()) {
+      run = this_run;
+      shard_of.assign(static_cast<std::size_t>(count), "");
+    } else if (this_run != run || static_cast<int>(shard_of.size()) != count) {
+      std::cerr << "gpa-eval merge: " << file << " is a shard of another run than " << files[0]
+                << " (scenario, operator, trials, seed, settings or shard count differ)\n";
+      return 2;
+    }
+    if (index < 0 || index >= count || !shard_of[static_cast<std::size_t>(index)].empty()) {
+      std::cerr << "gpa-eval merge: " << file << ": shard " << index << "/" << count
+                << (index >= 0 && index < count
+                        ? " is given twice (also " + shard_of[static_cast<std::size_t>(index)] + ")"
+                        : " is out of range")
+                << "\n";
+      return 2;
+    }
+    shard_of[static_cast<std::size_t>(index)] = file;
+    for (const nlohmann::json& t : doc["trials"]) {
+      trials.push_back(t);
+      sim_total += t["sim_time_s"].get<double>();
+    }
+    wall_total += doc.value("wall_time_s", 0.0);
+  }
+  for (std::size_t k = 0; k < shard_of.size(); ++k) {
+    if (shard_of[k].empty()) {
+      std::cerr << "gpa-eval merge: shard " << k << "/" << shard_of.size()
+                << " is missing: a summary of part of the run would mislead\n";
+      return 2;
+    }
+  }
+  std::sort(trials.begin(), trials.end(), [](const nlohmann::json& a, const nlohmann::json& b) {
+    return a["index"].get<int>() < b["index"].get<int>();
+  });
+  for (std::size_t k = 0; k < trials.size(); ++k) {
+    if (trials[k]["index"].get<std::size_t>() != k ||
+        trials.size() != run["trials"].get<std::size_t>()) {
+      std::cerr << "gpa-eval merge: the shards hold " << trials.size() << " trials, not the run's "
+                << run["trials"].get<int>() << " (trial " << k << " is not where it should be)\n";
+      return 2;
+    }
+  }
+  printTitle(run, static_cast<int>(trials.size()));
+  gpa::eval::printTrials(stdout, trials);
+  const nlohmann::json summary = gpa::eval::summaryJson(trials);
+  gpa::eval::printSummary(stdout, trials, summary);
+  std::printf("%.1f s simulated in %.1f s of %zu shards' wall time: %.1fx real time per shard\n",
+              sim_total, wall_total, shard_of.size(), sim_total / std::max(wall_total, 1e-9));
+  if (!json_out.empty()) {
+    const nlohmann::json doc = {{"scenario", run["scenario"]},
+                                {"operator", run["operator"]},
+                                {"visibility", run["visibility"]},
+                                {"run", run},
+                                {"trials", trials},
+                                {"summary", summary},
+                                {"wall_time_s", wall_total},
+                                {"realtime_factor", sim_total / std::max(wall_total, 1e-9)},
+                                {"shards", shard_of.size()}};
+    if (!writeJson(json_out, doc)) return 1;
+  }
+  return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc >= 2 && std::string(argv[1]) == "merge") return merge(argc, argv);
   const Options o = parse(argc, argv);
   gpa::eval::TrialConfig base;
   gpa::sim::Scenario scenario;
@@ -293,10 +380,19 @@ int main(int argc, char** argv) {
     }
   }
 
+  // This run's trials: all of them, or every N-th from K (--shard K/N).
+  std::vector<int> indices;
+  for (int k = o.shard; k < o.trials; k += o.shards) indices.push_back(k);
+  if (indices.empty()) {
+    std::cerr << "gpa-eval: --shard " << o.shard << "/" << o.shards << " has no trials of "
+              << o.trials << "\n";
+    return 2;
+  }
+  const int count = static_cast<int>(indices.size());
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int jobs = std::clamp(o.jobs > 0 ? o.jobs : cores, 1, o.trials);
-  std::vector<gpa::eval::TrialResult> results(static_cast<std::size_t>(o.trials));
-  std::vector<std::string> errors(static_cast<std::size_t>(o.trials));
+  const int jobs = std::clamp(o.jobs > 0 ? o.jobs : cores, 1, count);
+  std::vector<gpa::eval::TrialResult> results(static_cast<std::size_t>(count));
+  std::vector<std::string> errors(static_cast<std::size_t>(count));
   std::atomic<int> next{0};
   std::mutex print;
   // The cores are shared out among the trials in flight: when the last trials run alone, they
@@ -305,7 +401,8 @@ int main(int argc, char** argv) {
   base.threads = [&running, cores] { return std::max(1, cores / std::max(1, running.load())); };
   const auto wall0 = std::chrono::steady_clock::now();
   auto worker = [&] {
-    for (int k = next++; k < o.trials; k = next++) {
+    for (int n = next++; n < count; n = next++) {
+      const int k = indices[static_cast<std::size_t>(n)];
       gpa::eval::TrialConfig c = base;
       c.seed = o.seed + static_cast<std::uint32_t>(k);
       if (!o.record_dir.empty())
@@ -313,14 +410,14 @@ int main(int argc, char** argv) {
             std::filesystem::path(o.record_dir) / ("trial-" + std::to_string(c.seed) + ".mcap");
       ++running;
       try {
-        results[static_cast<std::size_t>(k)] = gpa::eval::runTrial(scenario, c);
+        results[static_cast<std::size_t>(n)] = gpa::eval::runTrial(scenario, c);
       } catch (const std::exception& e) {
-        errors[static_cast<std::size_t>(k)] = e.what();
+        errors[static_cast<std::size_t>(n)] = e.what();
       }
       --running;
       if (!o.quiet) {
         std::lock_guard lock(print);
-        const gpa::eval::TrialResult& r = results[static_cast<std::size_t>(k)];
+        const gpa::eval::TrialResult& r = results[static_cast<std::size_t>(n)];
         std::fprintf(stderr, "gpa-eval: trial %d (seed %u) done: %.1f s simulated in %.1f s\n", k,
                      c.seed, r.sim_time_s, r.wall_time_s);
       }
@@ -331,109 +428,36 @@ int main(int argc, char** argv) {
   for (std::thread& t : pool) t.join();
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  for (int k = 0; k < o.trials; ++k) {
-    if (!errors[static_cast<std::size_t>(k)].empty()) {
-      std::cerr << "gpa-eval: trial " << k << ": " << errors[static_cast<std::size_t>(k)] << "\n";
+  for (int n = 0; n < count; ++n) {
+    if (!errors[static_cast<std::size_t>(n)].empty()) {
+      std::cerr << "gpa-eval: trial " << indices[static_cast<std::size_t>(n)] << ": "
+                << errors[static_cast<std::size_t>(n)] << "\n";
       return 1;
     }
   }
 
-  // The table.
+  nlohmann::json trials = nlohmann::json::array();
   double sim_total = 0.0;
-  std::printf("%s, %s operator, %d trial%s, J_vis %s\n", scenario.name.c_str(),
-              gpa::sim::toString(o.kind), o.trials, o.trials == 1 ? "" : "s",
-              o.visibility ? "on" : "off");
-  std::printf("%6s %8s %9s %6s %5s %9s %11s %9s %9s %s\n", "seed", "success", "finish_s", "T_s",
-              "coll", "clear_m", "speed", "max_v", "end", "first_seen_m");
-  for (const gpa::eval::TrialResult& r : results) {
-    const gpa::eval::TrialMetrics& m = r.metrics;
-    sim_total += r.sim_time_s;
-    std::string seen;
-    for (const auto& d : m.first_seen_m) {
-      if (!seen.empty()) seen += ' ';
-      seen += cell(d, "%.2f");
-    }
-    const std::string speed = cell(m.mean_speed, "%.2f") + "+-" + cell(m.speed_std, "%.2f");
-    const std::string success = std::to_string(m.passed) + "/" + std::to_string(m.total);
-    std::printf("%6u %8s %9s %6s %5d %9s %11s %9.2f %9s %s\n", r.seed, success.c_str(),
-                cell(m.finish_time_s, "%.1f").c_str(),
-                m.topological_stability ? cell(m.topological_stability, "%.2f").c_str()
-                                        : (m.total > 0 ? "inf" : "-"),
-                m.collisions, cell(m.min_clearance_m, "%.3f").c_str(), speed.c_str(), m.max_speed,
-                r.finished ? "finished" : "timeout", seen.empty() ? "-" : seen.c_str());
+  for (int n = 0; n < count; ++n) {
+    trials.push_back(gpa::eval::trialJson(results[static_cast<std::size_t>(n)],
+                                          indices[static_cast<std::size_t>(n)]));
+    sim_total += results[static_cast<std::size_t>(n)].sim_time_s;
   }
-
-  // The summary: each key averaged over the trials that have it; T_s pooled over every element of
-  // every trial (sum N_sum / sum N_switch, the paper's ratio over the whole experiment).
-  auto collect = [&](auto get) {
-    std::vector<std::optional<double>> v;
-    for (const gpa::eval::TrialResult& r : results) v.push_back(get(r.metrics));
-    return mean(v);
-  };
-  int elements = 0, switches = 0, collisions = 0, finished = 0;
-  for (const gpa::eval::TrialResult& r : results) {
-    elements += r.metrics.total;
-    switches += r.metrics.switches;
-    collisions += r.metrics.collisions;
-    finished += r.finished ? 1 : 0;
-  }
-  const std::optional<double> pooled_ts =
-      switches > 0 ? std::optional<double>(static_cast<double>(elements) / switches) : std::nullopt;
-  std::size_t surprises = results.front().metrics.first_seen_m.size();
-  nlohmann::json first_seen = nlohmann::json::array();
-  for (std::size_t i = 0; i < surprises; ++i) {
-    first_seen.push_back(
-        optional(collect([&](const gpa::eval::TrialMetrics& m) { return m.first_seen_m[i]; })));
-  }
-  nlohmann::json summary = {
-      {"success_rate",
-       optional(collect([](const gpa::eval::TrialMetrics& m) { return m.success_rate; }))},
-      {"finish_time_s",
-       optional(collect([](const gpa::eval::TrialMetrics& m) { return m.finish_time_s; }))},
-      {"topological_stability", optional(pooled_ts)},
-      {"collisions", static_cast<double>(collisions) / o.trials},
-      {"min_clearance_m",
-       optional(collect([](const gpa::eval::TrialMetrics& m) { return m.min_clearance_m; }))},
-      {"mean_speed",
-       optional(collect([](const gpa::eval::TrialMetrics& m) { return m.mean_speed; }))},
-      {"speed_std",
-       optional(collect([](const gpa::eval::TrialMetrics& m) { return m.speed_std; }))},
-      {"max_speed", *collect([](const gpa::eval::TrialMetrics& m) {
-         return std::optional<double>(m.max_speed);
-       })},
-      {"first_seen_m", first_seen},
-      {"finished", static_cast<double>(finished) / o.trials},
-      {"topology_switches", switches},
-  };
+  nlohmann::json run = runJson(o, scenario, base);
+  if (o.shards > 1) run["shard"] = {{"index", o.shard}, {"count", o.shards}};
+  printTitle(run, count);
+  gpa::eval::printTrials(stdout, trials);
+  const nlohmann::json summary = gpa::eval::summaryJson(trials);
+  gpa::eval::printSummary(stdout, trials, summary);
   const double realtime_factor = sim_total / wall;
-  const std::optional<double> success = collect([](const auto& m) { return m.success_rate; });
-  const std::string success_text = success ? cell(*success * 100.0, "%.0f%%") : std::string("-");
-  const std::string ts_text =
-      pooled_ts ? cell(pooled_ts, "%.2f") : std::string(elements > 0 ? "inf" : "-");
-  std::printf(
-      "summary: success %s, finish %s s, T_s %s, collisions %d, min clearance %s m, speed %s+-%s "
-      "m/s (desired %.2f), "
-      "max %.2f m/s, %d/%d finished\n",
-      success_text.c_str(),
-      cell(collect([](const auto& m) { return m.finish_time_s; }), "%.1f").c_str(), ts_text.c_str(),
-      collisions, cell(collect([](const auto& m) { return m.min_clearance_m; }), "%.3f").c_str(),
-      cell(collect([](const auto& m) { return m.mean_speed; }), "%.2f").c_str(),
-      cell(collect([](const auto& m) { return m.speed_std; }), "%.2f").c_str(),
-      results.front().desired_speed, summary["max_speed"].get<double>(), finished, o.trials);
   std::printf("%.1f s simulated in %.1f s, %d trial%s at a time on %d core%s: %.1fx real time\n",
               sim_total, wall, jobs, jobs == 1 ? "" : "s", cores, cores == 1 ? "" : "s",
               realtime_factor);
 
   if (!o.trace_dir.empty()) {
     for (const gpa::eval::TrialResult& r : results) {
-      std::string path = o.trace_dir;
-      path += "/trial-";
-      path += std::to_string(r.seed);
-      path += ".csv";
-      std::string replans = o.trace_dir;
-      replans += "/replans-";
-      replans += std::to_string(r.seed);
-      replans += ".csv";
+      const std::string path = o.trace_dir + "/trial-" + std::to_string(r.seed) + ".csv";
+      const std::string replans = o.trace_dir + "/replans-" + std::to_string(r.seed) + ".csv";
       if (!writeTrace(path, r, scenario.world, base.runtime.planner.optimizer.drone_radius) ||
           !writeReplans(replans, r)) {
         std::cerr << "gpa-eval: cannot write " << path << " or " << replans << "\n";
@@ -442,21 +466,16 @@ int main(int argc, char** argv) {
     }
   }
   if (!o.json.empty()) {
-    nlohmann::json trials = nlohmann::json::array();
-    for (const gpa::eval::TrialResult& r : results) trials.push_back(trialJson(r));
     const nlohmann::json doc = {{"scenario", scenario.name},
                                 {"operator", gpa::sim::toString(o.kind)},
                                 {"visibility", o.visibility},
+                                {"run", run},
                                 {"trials", trials},
                                 {"summary", summary},
+                                {"wall_time_s", wall},
                                 {"realtime_factor", realtime_factor},
                                 {"jobs", jobs}};
-    std::ofstream out(o.json);
-    out << doc.dump(2) << "\n";
-    if (!out) {
-      std::cerr << "gpa-eval: cannot write " << o.json << "\n";
-      return 1;
-    }
+    if (!writeJson(o.json, doc)) return 1;
   }
   return 0;
 }

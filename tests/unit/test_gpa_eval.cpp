@@ -1,6 +1,7 @@
 // gpa-eval as a user runs it: a small scenario file (two rings straight ahead, then a goal),
 // trials with each operator, the table and the JSON (its metric keys), the same numbers for the
-// same seed, and a clear error for each bad argument.
+// same seed, two shards merged into the very summary of one run, and a clear error for each bad
+// argument.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,6 +9,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "common/gpa_plan_runner.hpp"
 #include "server/files/mcap/mcap_reader.hpp"
@@ -180,6 +182,73 @@ TEST(GpaEval, NamesWhatIsWrongWithItsArguments) {
   // An unknown scenario name lists the ones there are.
   const PlanRun r = runCommand(GPA_EVAL_EXE, "--scenario nowhere");
   EXPECT_NE(r.err.find("racing"), std::string::npos) << r.err;
+}
+
+// The printed summary line of a run ("summary: success ...").
+std::string summaryLine(const std::string& out) {
+  const std::size_t at = out.find("summary: ");
+  return at == std::string::npos ? "" : out.substr(at, out.find('\n', at) - at);
+}
+
+TEST(GpaEval, TwoShardsMergedGiveTheSummaryOfOneRun) {
+  TempDir dir;
+  const std::string scenario = dir.path.string() + "/two_rings.json";
+  std::ofstream(scenario) << kTwoRings;
+  const std::string args = "--scenario " + scenario + " --trials 3 --seed 21 --jobs 1";
+  const EvalRun whole = evalRun(dir, args);
+  ASSERT_EQ(whole.run.exit_code, 0) << whole.run.err;
+  std::vector<std::string> shards;
+  for (int k = 0; k < 2; ++k) {
+    const EvalRun part = evalRun(dir, args + " --shard " + std::to_string(k) + "/2");
+    ASSERT_EQ(part.run.exit_code, 0) << part.run.err;
+    EXPECT_NE(part.run.out.find("shard " + std::to_string(k) + "/2 of 3"), std::string::npos)
+        << part.run.out;
+    ASSERT_EQ(part.doc["trials"].size(), k == 0 ? 2u : 1u);  // trials 0 and 2; trial 1
+    shards.push_back(dir.path.string() + "/shard-" + std::to_string(k) + ".json");
+    std::ofstream(shards.back()) << part.doc.dump();
+  }
+  const std::string merged_json = dir.path.string() + "/merged.json";
+  // Given in either order.
+  const PlanRun merged =
+      runCommand(GPA_EVAL_EXE, "merge " + shards[1] + " " + shards[0] + " --json " + merged_json);
+  ASSERT_EQ(merged.exit_code, 0) << merged.err;
+  const nlohmann::json doc = nlohmann::json::parse(readTextFile(merged_json));
+  EXPECT_EQ(doc["summary"], whole.doc["summary"]);  // to the bit: JSON numbers round-trip
+  EXPECT_EQ(summaryLine(merged.out), summaryLine(whole.run.out));
+  EXPECT_FALSE(summaryLine(merged.out).empty());
+  ASSERT_EQ(doc["trials"].size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    nlohmann::json a = doc["trials"][k], b = whole.doc["trials"][k];
+    for (const char* wall : {"wall_time_s", "mean_replan_ms", "max_replan_ms"}) {
+      a.erase(wall);
+      b.erase(wall);
+    }
+    EXPECT_EQ(a, b) << "trial " << k;
+  }
+  EXPECT_EQ(doc["run"], whole.doc["run"]);
+
+  // A shard missing, given twice, or of another run: refused, naming why.
+  const PlanRun missing = runCommand(GPA_EVAL_EXE, "merge " + shards[0]);
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("shard 1/2 is missing"), std::string::npos) << missing.err;
+  const PlanRun twice = runCommand(GPA_EVAL_EXE, "merge " + shards[0] + " " + shards[0]);
+  EXPECT_EQ(twice.exit_code, 2);
+  EXPECT_NE(twice.err.find("given twice"), std::string::npos) << twice.err;
+  const EvalRun other = evalRun(dir, args + " --shard 1/2 --no-visibility");
+  ASSERT_EQ(other.run.exit_code, 0) << other.run.err;
+  const std::string other_json = dir.path.string() + "/other.json";
+  std::ofstream(other_json) << other.doc.dump();
+  const PlanRun mixed = runCommand(GPA_EVAL_EXE, "merge " + shards[0] + " " + other_json);
+  EXPECT_EQ(mixed.exit_code, 2);
+  EXPECT_NE(mixed.err.find("another run"), std::string::npos) << mixed.err;
+  const std::string whole_json = dir.path.string() + "/whole.json";
+  std::ofstream(whole_json) << whole.doc.dump();
+  const PlanRun whole_run = runCommand(GPA_EVAL_EXE, "merge " + whole_json);
+  EXPECT_EQ(whole_run.exit_code, 2);
+  EXPECT_NE(whole_run.err.find("not a shard"), std::string::npos) << whole_run.err;
+  const PlanRun bad = runCommand(GPA_EVAL_EXE, args + " --shard 2/2");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--shard"), std::string::npos) << bad.err;
 }
 
 }  // namespace
