@@ -7,17 +7,16 @@
 
 namespace gpa::app {
 
-namespace {
-
-// "20261224-051530" in UTC.
-std::string stamp(std::uint64_t ns) {
+std::string utcText(std::uint64_t ns, const char* format) {
   const std::time_t s = static_cast<std::time_t>(ns / 1'000'000'000ull);
   std::tm tm{};
   gmtime_r(&s, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", &tm);
+  char buf[64];
+  if (std::strftime(buf, sizeof buf, format, &tm) == 0) return {};
   return buf;
 }
+
+namespace {
 
 std::string safeName(const std::string& s) {
   std::string out;
@@ -73,8 +72,8 @@ void FlightRecordings::begin(int flight, const std::string& scenario, std::uint6
   std::filesystem::create_directories(dir_, ec);
   if (ec)
     throw mcap::McapError(dir_.string() + ": cannot create the recordings folder: " + ec.message());
-  std::string file =
-      stamp(started_at_ns) + "-" + safeName(scenario) + "-flight" + std::to_string(flight);
+  std::string file = utcText(started_at_ns, "%Y%m%d-%H%M%S") + "-" + safeName(scenario) +
+                     "-flight" + std::to_string(flight);
   for (int n = 2; std::filesystem::exists(dir_ / (file + ".mcap")); ++n)
     file = file.substr(0, file.rfind("-flight")) + "-flight" + std::to_string(flight) + "-" +
            std::to_string(n);

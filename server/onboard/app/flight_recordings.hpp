@@ -5,7 +5,7 @@
 // (the session, the volunteer when a training program runs, the result) and attachments (the
 // scenario and planner config files). A recording is closed (summary, footer) on a thread of its
 // own, never on the control thread; the finished ones are listed with their per-channel counts
-// (the `recordings` service) and downloadable (GET /recordings/FILE).
+// (the `recordings` service) and downloadable (GET /recordings/download?file=NAME).
 #pragma once
 
 #include <atomic>
@@ -23,6 +23,9 @@
 #include "server/onboard/record/recording.hpp"
 
 namespace gpa::app {
+
+// A wall-clock time (ns since the epoch) in UTC, through strftime's `format`.
+std::string utcText(std::uint64_t ns, const char* format);
 
 struct RecordingInfo {
   std::string file;  // the name in the recordings folder

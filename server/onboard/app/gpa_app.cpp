@@ -13,6 +13,7 @@
 #include "hardware/sim/scenario.hpp"
 #include "server/onboard/app/app_impl.hpp"
 #include "server/onboard/app/parameters.hpp"
+#include "server/onboard/app/service_request.hpp"
 #include "server/onboard/session/flight_controller_messages.hpp"
 #include "server/onboard/session/messages.hpp"
 
@@ -97,15 +98,9 @@ void GpaApp::Impl::addServices() {
         R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"}}})",
         [this, name, body](const api::ClientContext& client, std::string_view request,
                            api::ServiceReply reply) {
-          json j = json::object();
-          if (!request.empty()) {
-            try {
-              j = json::parse(request);
-            } catch (const json::exception& e) {
-              return reply(false, "request: not JSON: " + std::string(e.what()));
-            }
-            if (!j.is_object()) return reply(false, "request: expected a JSON object");
-          }
+          json j;
+          if (const std::string e = parseServiceRequest(request, j); !e.empty())
+            return reply(false, e);
           post([this, client, j, body, reply, name]() mutable {
             try {
               body(client, j, reply);
@@ -127,14 +122,9 @@ void GpaApp::Impl::addServices() {
       "ping", "gpa/ping", kEmptySchema,
       R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"},"server_time_ns":{"type":"integer"}}})",
       [](const api::ClientContext&, std::string_view request, api::ServiceReply reply) {
-        if (!request.empty()) {
-          try {
-            if (!json::parse(request).is_object())
-              return reply(false, "request: expected a JSON object");
-          } catch (const json::exception& e) {
-            return reply(false, "request: not JSON: " + std::string(e.what()));
-          }
-        }
+        json j;
+        if (const std::string e = parseServiceRequest(request, j); !e.empty())
+          return reply(false, e);
         reply(true, okReply("pong", {{"server_time_ns", wallNowNs()}}));
       });
 }

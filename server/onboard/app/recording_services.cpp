@@ -6,7 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include <charconv>
-#include <ctime>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -23,14 +23,10 @@ namespace {
 
 using json = nlohmann::json;
 
+// ISO 8601 in UTC, to the millisecond.
 std::string isoTime(std::uint64_t ns) {
-  const std::time_t s = static_cast<std::time_t>(ns / 1'000'000'000ull);
-  std::tm tm{};
-  gmtime_r(&s, &tm);
-  char buf[40];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
   char out[48];
-  std::snprintf(out, sizeof out, "%s.%03uZ", buf,
+  std::snprintf(out, sizeof out, "%s.%03uZ", utcText(ns, "%Y-%m-%dT%H:%M:%S").c_str(),
                 static_cast<unsigned>((ns / 1'000'000ull) % 1000));
   return out;
 }

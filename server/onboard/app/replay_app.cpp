@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "server/onboard/app/service_request.hpp"
 #include "server/onboard/replay/player.hpp"
 
 namespace gpa::app {
@@ -80,15 +81,9 @@ struct ReplayApp::Impl {
         name, "gpa/" + name, request_schema,
         R"({"type":"object","properties":{"ok":{"type":"boolean"},"message":{"type":"string"}}})",
         [this, body](const api::ClientContext&, std::string_view request, api::ServiceReply reply) {
-          json j = json::object();
-          if (!request.empty()) {
-            try {
-              j = json::parse(request);
-            } catch (const json::exception& e) {
-              return reply(false, "request: not JSON: " + std::string(e.what()));
-            }
-            if (!j.is_object()) return reply(false, "request: expected a JSON object");
-          }
+          json j;
+          if (const std::string e = parseServiceRequest(request, j); !e.empty())
+            return reply(false, e);
           const std::string error = body(j);
           if (!error.empty()) return reply(false, error);
           json out = statusJson(player.status());

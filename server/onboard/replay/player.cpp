@@ -153,8 +153,8 @@ std::string Player::seek(std::uint64_t position_ns) {
         entries_.begin());
     ended_ = false;
     ++generation_;
+    handover_ = position_ns;  // by the playback thread: chunk reads stay off the caller's
   }
-  handOverStateAt(position_ns);
   wake_.notify_all();
   changed();
   return {};
@@ -222,8 +222,16 @@ void Player::run() {
   auto last_status = std::chrono::steady_clock::now();
   std::unique_lock lock(mutex_);
   while (!quit_) {
+    if (handover_) {  // a seek: the flight as it stood there, before anything else plays
+      const std::uint64_t at = *handover_;
+      handover_.reset();
+      lock.unlock();
+      handOverStateAt(at);
+      lock.lock();
+      continue;
+    }
     if (!playing_) {
-      wake_.wait(lock, [&] { return quit_ || playing_; });
+      wake_.wait(lock, [&] { return quit_ || playing_ || handover_; });
       continue;
     }
     const std::uint64_t target = positionNow();

@@ -10,8 +10,9 @@
 // After a seek (and at the start), each channel's newest message at or before the new position is
 // handed over at once, so a console shows the flight as it stood there; channels whose messages
 // are each one of a kind (events, replan statistics: the recording's channel metadata
-// "every_message") are not repeated. One thread of its own paces the playback; the controls and
-// status() may be called from any thread.
+// "every_message") are not repeated. One thread of its own paces the playback and reads the
+// chunks (a seek's hand-over too, before anything else plays); the controls and status() may be
+// called from any thread and return at once.
 #pragma once
 
 #include <atomic>
@@ -22,6 +23,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -111,7 +113,8 @@ class Player {
   std::uint64_t anchor_ns_ = 0;  // the position at anchor_wall_
   std::chrono::steady_clock::time_point anchor_wall_;
   std::uint64_t played_ = 0;
-  std::uint64_t generation_ = 0;  // counts seeks
+  std::uint64_t generation_ = 0;           // counts seeks
+  std::optional<std::uint64_t> handover_;  // a seek's position, to hand the state over at
   std::thread thread_;
 };
 
