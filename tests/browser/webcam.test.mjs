@@ -33,11 +33,13 @@ after(async () => {
 
 const text = (p, sel) => p.$eval(sel, (e) => e.textContent);
 const webcam = (p) => p.evaluate(() => ({ ...window.gpaConsole.state.webcam, published: window.gpaConsole.webcam.published }));
-// The status service, asked from the page. On SwiftShader the face model's detections hold the
-// page's main thread for a second or more each, so an answer may miss the console's 10 s timeout
-// on a busy machine: asked again (null until then) rather than failing on the page's load.
+// The status service, asked from the page. On SwiftShader the face model's detections (and, in
+// the first minutes, its shaders' compilation) hold the page's main thread for a second or more
+// each, so an answer may miss the console's 10 s timeout on a busy machine (a shared CI machine
+// once missed it for a whole minute): asked again (null until then) rather than failing on the
+// page's load.
 const status = (p) => p.evaluate(() => window.gpaConsole.client().call("status")).catch(() => null);
-const statusSoon = (p) => until("the status service's answer", () => status(p), 60000, 500);
+const statusSoon = (p) => until("the status service's answer", () => status(p), 180000, 500);
 
 // Every request went to the server itself (its host and port), none elsewhere.
 function onlyTheServer(w, what) {
