@@ -1,7 +1,6 @@
 #include "server/offline/plan/recorded_flight.hpp"
 
 #include <cstring>
-#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "server/files/mcap/mcap_reader.hpp"
