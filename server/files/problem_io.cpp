@@ -44,8 +44,13 @@ geometry::Pose poseFromJson(const Field& f) {
   pose.position = f["p"].vec<3>();
   const Field qf = f["q"];
   const Eigen::Vector4d q = qf.vec<4>();
-  if (std::abs(q.norm() - 1.0) > 1e-3) qf.fail("not a unit quaternion [w, x, y, z]");
-  pose.orientation = Eigen::Quaterniond(q(0), q(1), q(2), q(3)).normalized();
+  const double norm = q.norm();
+  if (std::abs(norm - 1.0) > 1e-3) qf.fail("not a unit quaternion [w, x, y, z]");
+  // A machine-written unit quaternion is kept to the bit (normalising it again can move it by an
+  // ulp, and a replan snapshot would no longer reproduce its replan); a hand-typed one is
+  // normalised.
+  pose.orientation = Eigen::Quaterniond(q(0), q(1), q(2), q(3));
+  if (std::abs(norm - 1.0) > 1e-12) pose.orientation.normalize();
   return pose;
 }
 

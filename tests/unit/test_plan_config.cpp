@@ -1,7 +1,15 @@
 // The planner config files: the shipped assets/config/planner.json equals the compiled-in
-// defaults (so neither drifts), overrides apply, and bad files are named in the error.
+// defaults (so neither drifts), overrides apply, and bad files are named in the error. A replan
+// problem's pose reads back to the bit (a snapshot reproduces its replan exactly).
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "hardware/json/field_reader.hpp"
+#include "server/files/problem_io.hpp"
 #include "server/offline/plan/plan_io.hpp"
 
 using gpa::server::InputError;
@@ -142,4 +150,29 @@ TEST(PlanConfig, ReplanFixationAndOptimizerErrorsNameTheField) {
           R"("fixation":{"u":1,"v":2,"t":0,"state":"fixating","support":1},"optimizer":{"kappa":0}})")
           .find("optimizer.kappa"),
       std::string::npos);
+}
+
+// A pose's quaternion as a machine wrote it (normalised once, as the simulator and a flight
+// controller's attitude are) reads back to the bit: normalising such a quaternion again moves
+// about a third of them by an ulp, and a replan snapshot then plans from a slightly other gaze ray.
+// A hand-typed quaternion of four decimals is normalised.
+TEST(PlanConfig, AMachineWrittenQuaternionReadsBackToTheBit) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n;
+  int moved_by_renormalising = 0;
+  for (int i = 0; i < 1000; ++i) {
+    Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+    q.normalize();
+    if (q.normalized().coeffs() != q.coeffs()) ++moved_by_renormalising;
+    const nlohmann::json doc = {{"p", {1.0 / 3.0, -2.0, 0.5}}, {"q", {q.w(), q.x(), q.y(), q.z()}}};
+    const gpa::geometry::Pose pose = gpa::server::problem::poseFromJson(gpa::fields::Field(doc));
+    ASSERT_EQ(std::memcmp(pose.orientation.coeffs().data(), q.coeffs().data(), 4 * sizeof(double)),
+              0)
+        << "quaternion " << i << " [" << q.w() << ", " << q.x() << ", " << q.y() << ", " << q.z()
+        << "] changed";
+  }
+  EXPECT_GT(moved_by_renormalising, 100);  // the case the test is about occurs
+  const nlohmann::json typed = {{"p", {0, 0, 1}}, {"q", {0.7071, 0, 0, 0.7071}}};
+  const gpa::geometry::Pose pose = gpa::server::problem::poseFromJson(gpa::fields::Field(typed));
+  EXPECT_NEAR(pose.orientation.norm(), 1.0, 1e-15);
 }
