@@ -1,8 +1,6 @@
 #include "planner/intent/topological_path.hpp"
 
 #include <algorithm>
-#include <array>
-#include <bit>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -14,8 +12,7 @@ std::string validate(const TopologicalPathConfig& c) {
     return "max_depth: must exceed min_depth";
   if (c.pixel_stride < 1 || c.pixel_stride > 16) return "pixel_stride: must lie in [1, 16]";
   if (!(std::isfinite(c.eps) && c.eps > 0.0)) return "eps: must be positive";
-  if (c.min_points < 1 || c.min_points > 9)
-    return "min_points: must lie in [1, 9] (a sample and its 8 neighbours)";
+  if (c.min_points < 1 || c.min_points > 100000) return "min_points: must lie in [1, 100000]";
   if (!(std::isfinite(c.min_cluster_area) && c.min_cluster_area >= 0.0))
     return "min_cluster_area: must not be negative";
   if (c.ground_height && !std::isfinite(*c.ground_height))
@@ -57,13 +54,8 @@ void TopologicalPathGenerator::prepare(const geometry::DepthImage& depth,
     grid_h_ = gh;
     padded_w_ = pw;
     z_.assign(n, kNaN);
-    forward_.assign(n, 0);
-    mask_.assign(n, 0);
     core_.assign(n, 0);
     clustered_.resize(n);
-    stack_.resize(n);
-    const int o[8] = {1, pw, pw + 1, pw - 1, -1, -pw, -pw - 1, -pw + 1};
-    std::copy(o, o + 8, offsets_);
   }
   std::fill(clustered_.begin(), clustered_.end(), std::uint8_t{0});
   const auto& k = camera.intrinsics;
@@ -100,103 +92,55 @@ void TopologicalPathGenerator::prepare(const geometry::DepthImage& depth,
       zs[u] = ok ? d : kNaN;
     }
   }
-  // The eps-graph once per frame: the edges to the E, S, SE and SW neighbours of every sample,
-  // with the points back-projected on the fly (x = z (u - cx) / fx, y = z (v - cy) / fy); one
-  // plain loop per direction over contiguous rows, so each vectorises ...
-  const float eps2 = static_cast<float>(config_.eps * config_.eps);
-  const float* Z = z_.data();
-  const float* R = ray_x_.data();
-  static constexpr int kForwardDu[4] = {1, 0, 1, -1};
-  static constexpr int kForwardDv[4] = {0, 1, 1, 1};
+  // The obstacle points in the camera frame (x = z (u - cx) / fx, y = z (v - cy) / fy), and DBSCAN
+  // on them with the eps-ball in 3-D.
+  points_x_.clear();
+  points_y_.clear();
+  points_z_.clear();
+  point_sample_.clear();
+  point_of_sample_.assign(n, -1);
   for (int v = 1; v <= gh; ++v) {
-    const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(pw);
-    std::uint8_t* __restrict f = forward_.data() + row;  // (GCC/Clang: f aliases no float)
-    std::fill(f, f + pw, std::uint8_t{0});
-    for (int bit = 0; bit < 4; ++bit) {
-      const int du = kForwardDu[bit], dv = kForwardDv[bit];
-      const float* __restrict z = Z + row;
-      const float* __restrict zq = Z + row + static_cast<std::size_t>(dv * pw) + du;
-      const float* __restrict rq = R + du;
-      const float ry = ray_y_[static_cast<std::size_t>(v)],
-                  ryq = ray_y_[static_cast<std::size_t>(v + dv)];
-      const auto b = static_cast<std::uint8_t>(1u << bit);
-      for (int u = 1; u <= gw; ++u) {
-        const float dx = R[u] * z[u] - rq[u] * zq[u], dy = ry * z[u] - ryq * zq[u],
-                    dz = z[u] - zq[u];
-        f[u] = static_cast<std::uint8_t>(
-            f[u] | (dx * dx + dy * dy + dz * dz <= eps2 ? b : 0));  // false with NaN
-      }
-    }
-  }
-  // ... then every sample's 8-neighbour mask (its own forward edges and its neighbours' backward
-  // ones) and the core test: itself plus its eps-neighbours >= min_points.
-  // (Raw pointers throughout: a byte store may alias anything, members included.)
-  const std::uint8_t* F = forward_.data();
-  std::uint8_t* M = mask_.data();
-  std::uint8_t* C = core_.data();
-  const int min_neighbours = config_.min_points - 1;
-  for (int v = 1; v <= gh; ++v) {
-    const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(pw);
-    const std::uint8_t* f = F + row;
-    const std::uint8_t* up = f - pw;
-    const float* z = Z + row;
     for (int u = 1; u <= gw; ++u) {
-      const unsigned m = f[u] | (f[u - 1] & 1u) << 4 | (up[u] >> 1 & 1u) << 5 |
-                         (up[u - 1] >> 2 & 1u) << 6 | (up[u + 1] >> 3 & 1u) << 7;
-      // popcount of a byte, branch- and table-free so the loop vectorises
-      unsigned c = m - (m >> 1 & 0x55u);
-      c = (c & 0x33u) + (c >> 2 & 0x33u);
-      c = (c + (c >> 4)) & 0x0fu;
-      M[row + static_cast<std::size_t>(u)] = static_cast<std::uint8_t>(m);
-      C[row + static_cast<std::size_t>(u)] =
-          static_cast<std::uint8_t>((z[u] == z[u]) & (static_cast<int>(c) >= min_neighbours));
+      const std::size_t i =
+          static_cast<std::size_t>(v) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(u);
+      const float d = z_[i];
+      if (!(d == d)) continue;
+      point_of_sample_[i] = static_cast<std::int32_t>(points_z_.size());
+      point_sample_.push_back(static_cast<std::int32_t>(i));
+      points_x_.push_back(ray_x_[static_cast<std::size_t>(u)] * d);
+      points_y_.push_back(ray_y_[static_cast<std::size_t>(v)] * d);
+      points_z_.push_back(d);
     }
   }
+  dbscan_.run(points_x_.data(), points_y_.data(), points_z_.data(),
+              static_cast<int>(points_z_.size()), config_.eps, config_.min_points);
+  std::fill(core_.begin(), core_.end(), std::uint8_t{0});
+  for (std::size_t k = 0; k < point_sample_.size(); ++k)
+    core_[static_cast<std::size_t>(point_sample_[k])] = dbscan_.core(static_cast<int>(k)) ? 1 : 0;
 }
 
 void TopologicalPathGenerator::cluster(int anchor, Cluster& out) {
-  // The stack holds packed (u, v) of the padded grid, so no member needs a division.
-  static constexpr int kDu[8] = {1, 0, 1, -1, -1, 0, -1, 1};
-  static constexpr int kDv[8] = {0, 1, 1, 1, 0, -1, -1, -1};
   const int s = config_.pixel_stride, pw = padded_w_;
   double sx = 0.0, sy = 0.0, sz = 0.0, sz2 = 0.0;
   int count = 0, u0 = grid_w_ + 2, v0 = grid_h_ + 2, u1 = -1, v1 = -1;
-  // Raw pointers, read once: the byte stores below may alias anything, members included.
-  std::uint8_t* clustered = clustered_.data();
-  std::int32_t* stack = stack_.data();  // room for every sample once
-  const float* Z = z_.data();
-  const float* RX = ray_x_.data();
-  const float* RY = ray_y_.data();
-  const std::uint8_t* core = core_.data();
-  const std::uint8_t* mask = mask_.data();
-  int offsets[8];
-  std::copy(offsets_, offsets_ + 8, offsets);
-  int top = 0;
-  stack[top++] = (anchor % pw) | (anchor / pw) << 16;
-  clustered[anchor] = 1;
-  while (top > 0) {
-    const std::int32_t e = stack[--top];
-    const int u = e & 0xffff, v = e >> 16;
-    const auto i = static_cast<std::size_t>(v * pw + u);
-    const float z = Z[i];
-    sx += static_cast<double>(RX[u] * z);
-    sy += static_cast<double>(RY[v] * z);
+  auto claim = [&](int point) {
+    const int i = point_sample_[static_cast<std::size_t>(point)];
+    clustered_[static_cast<std::size_t>(i)] = 1;
+    const int u = i % pw, v = i / pw;
+    const double z = points_z_[static_cast<std::size_t>(point)];
+    sx += points_x_[static_cast<std::size_t>(point)];
+    sy += points_y_[static_cast<std::size_t>(point)];
     sz += z;
-    sz2 += static_cast<double>(z) * z;
+    sz2 += z * z;
     ++count;
     u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
-    if (!core[i]) continue;  // a border point: a member, not expanded
-    // The neighbours already clustered, gathered branch-free into the mask's bit order, so the
-    // loop below runs only over eps-neighbours still to claim (noise from an earlier non-core
-    // anchor included): usually none or one.
-    const std::uint8_t* c = clustered + i;
-    const unsigned done = c[1] | c[pw] << 1 | c[pw + 1] << 2 | c[pw - 1] << 3 | c[-1] << 4 |
-                          c[-pw] << 5 | c[-pw - 1] << 6 | c[-pw + 1] << 7;
-    for (unsigned m = mask[i] & ~done; m != 0; m &= m - 1) {
-      const int k = std::countr_zero(m);
-      clustered[static_cast<std::ptrdiff_t>(i) + offsets[k]] = 1;
-      stack[top++] = (u + kDu[k]) | (v + kDv[k]) << 16;
-    }
+  };
+  // The anchor's cluster: its core points (none is claimed yet: a core point has one cluster), and
+  // the border points no cluster found earlier has claimed (DBSCAN's order: the search's).
+  const int k = dbscan_.label(point_of_sample_[static_cast<std::size_t>(anchor)]);
+  for (const int p : dbscan_.corePoints(k)) claim(p);
+  for (const int p : dbscan_.borderPoints(k)) {
+    if (!clustered_[static_cast<std::size_t>(point_sample_[static_cast<std::size_t>(p)])]) claim(p);
   }
   out.points = count;
   out.area = sz2 * static_cast<double>(s) * s / (fx_ * fy_);  // each sample covers (s z / f)^2

@@ -8,22 +8,21 @@
 // The clusters' centres, projected onto the gaze line g_B, are the topological waypoints, and
 // start -> waypoints -> local target is the topological path the optimiser starts from.
 //
-// DBSCAN on a depth image, in metric terms: every stride-th pixel is back-projected to a 3-D point;
-// the eps-neighbourhood of a point is searched among its 8 grid neighbours, keeping those within
-// `eps` metres in 3-D. At the default stride and range that window spans less than eps, so eps
-// acts as the largest 3-D step between neighbouring samples of one object: surfaces separated by
-// more than eps (a pillar 1 m in front of a wall) fall apart, a gap narrower than eps (too narrow
-// for the drone anyway) does not. A core point has at least `min_points` eps-neighbours (itself
-// included); clusters smaller than `min_cluster_area` square metres of surface (each sample covers
-// (stride z / f)^2) are noise, so the threshold does not depend on the distance. The floor is
-// removed first (ground_height). The authors' code replaces DBSCAN by region growing; we
-// implement the paper.
+// DBSCAN on a depth image, in metric terms: every stride-th pixel in the perception range is
+// back-projected to a 3-D point, and DBSCAN (dbscan.hpp) runs on those points with the eps-ball in
+// 3-D, exactly as on any point cloud: a core point has at least `min_points` points within `eps`
+// metres (itself included), and clusters are what steps of at most eps join. Surfaces separated
+// by more than eps (a pillar 1 m in front of a wall) fall apart; a gap narrower than eps (too
+// narrow for the drone anyway) does not, even where the image does not show the two sides side by
+// side (a wall behind a thin pole). Clusters smaller than `min_cluster_area` square metres of
+// surface (each sample covers (stride z / f)^2) are noise, so the threshold does not depend on the
+// distance. The floor is removed first (ground_height). The authors' code replaces DBSCAN by
+// region growing; we implement the paper.
 //
-// Cost: the eps-graph (8-neighbour bit masks and the core test) is built once per frame in
-// vectorisable passes; the BFS walks square rings around g_D (the order in which a BFS on the
-// unobstructed 8-connected grid dequeues samples); each cluster's expansion visits only
-// neighbours still to claim. BM_TopologicalPath measures it on 640 x 480 (planner/README.md,
-// Measured performance).
+// Cost: DBSCAN once per frame over the frame's points (its grid method keeps it near linear); the
+// BFS walks square rings around g_D (the order in which a BFS on the unobstructed 8-connected grid
+// dequeues samples); a cluster found is its DBSCAN cluster, claimed whole. BM_TopologicalPath
+// measures it on 640 x 480 (planner/README.md, Measured performance).
 #pragma once
 
 #include <Eigen/Core>
@@ -34,6 +33,7 @@
 
 #include "planner/geometry/camera.hpp"
 #include "planner/geometry/depth_image.hpp"
+#include "planner/intent/dbscan.hpp"
 
 namespace gpa::intent {
 
@@ -42,8 +42,9 @@ struct TopologicalPathConfig {
   double max_depth = 4.5;          //    it are not obstacles (the paper's "maximum reliable range")
   int pixel_stride = 2;            // Algorithm 1 samples every stride-th pixel in u and v (1: all)
   double eps = 0.2;                // m, DBSCAN's eps between back-projected points
-  int min_points = 5;              // DBSCAN's minPts: a core point has this many neighbours (itself
-                                   // included; an interior sample has 9, an edge 6, a corner 4)
+  int min_points = 5;              // DBSCAN's minPts: a core point has this many points within eps
+                                   // (itself included); a surface at 4.5 m, sampled every 2nd
+                                   // pixel of the 320 x 240 stream, has about 60
   double min_cluster_area = 0.02;  // m^2 of surface; smaller clusters are noise (speckle, dust)
   // Points whose world z lies below this are ground, not obstacles: a floor would otherwise join
   // every pillar standing on it into one cluster. Empty: no ground removal.
@@ -89,25 +90,24 @@ class TopologicalPathGenerator {
 
  private:
   // One frame's samples on a grid padded by one sample on every side (padding and samples that
-  // are not obstacle points hold NaN, so every distance test with them fails), in plain arrays so
-  // the per-sample passes vectorise.
+  // are not obstacle points hold NaN), their points, and DBSCAN on them.
   void prepare(const geometry::DepthImage& depth, const geometry::CameraModel& camera,
                const geometry::Pose& pose);
-  // DBSCAN from a core anchor over the precomputed neighbour masks (one cluster).
+  // Claims the DBSCAN cluster of the core anchor sample (with its border points still free).
   void cluster(int anchor, Cluster& out);
 
   TopologicalPathConfig config_;
   TopologyClusters result_;
   int grid_w_ = 0, grid_h_ = 0, padded_w_ = 0;
   std::vector<float> z_;                 // depth per padded sample (NaN: not an obstacle point)
-  std::vector<std::uint8_t> forward_;    // eps-edges to the E, S, SE, SW neighbours (bits 0-3)
-  std::vector<std::uint8_t> mask_;       // eps-edges to all 8 neighbours (bit k: offsets_[k])
   std::vector<std::uint8_t> core_;       // 1: a core point
   std::vector<std::uint8_t> clustered_;  // 1: a member of a cluster ("labelled clustered")
-  std::vector<std::int32_t> stack_;      // DBSCAN expansion
   std::vector<float> ray_x_,
-      ray_y_;            // (u - cx) / fx per padded column, (v - cy) / fy per padded row
-  int offsets_[8] = {};  // E, S, SE, SW, W, N, NW, NE in padded linear units
+      ray_y_;  // (u - cx) / fx per padded column, (v - cy) / fy per padded row
+  std::vector<float> points_x_, points_y_, points_z_;  // the obstacle points, camera frame
+  std::vector<std::int32_t> point_sample_;             // a point's padded sample
+  std::vector<std::int32_t> point_of_sample_;          // a padded sample's point, or -1
+  Dbscan dbscan_;
   Eigen::Isometry3d world_from_camera_ = Eigen::Isometry3d::Identity();
   double fx_ = 1.0, fy_ = 1.0;
 };

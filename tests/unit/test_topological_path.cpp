@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 
 #include "common/intent_scenes.hpp"
 #include "planner/intent/intent.hpp"
@@ -253,141 +252,39 @@ TEST(TopologicalPath, StrideOneAgreesWithTheDefault) {
   EXPECT_NEAR(r.intent.path.waypoints[0].y(), 0.0, 0.02);
 }
 
-// Textbook DBSCAN (Ester et al. 1996: regionQuery, expandCluster with a growing seed list) over
-// the same samples and the same neighbourhood definition, written from the paper in double
-// precision: the independent truth for the generator's clusters.
-struct TextbookCluster {
-  int points = 0;
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  Eigen::Vector4i bbox = Eigen::Vector4i::Zero();
-  double area = 0.0;
-};
-
-std::vector<TextbookCluster> textbookDbscan(const geometry::DepthImage& depth,
-                                            const geometry::CameraModel& cam,
-                                            const geometry::Pose& pose,
-                                            const TopologicalPathConfig& c) {
-  const int s = c.pixel_stride, gw = (depth.width + s - 1) / s, gh = (depth.height + s - 1) / s;
-  const Eigen::Isometry3d wc = pose.worldFromBody() * cam.body_from_camera;
-  std::vector<Eigen::Vector3d> point(static_cast<std::size_t>(gw * gh));
-  std::vector<bool> valid(point.size());
-  for (int v = 0; v < gh; ++v) {
-    for (int u = 0; u < gw; ++u) {
-      const double z = depth.at(u * s, v * s);
-      const std::size_t i = static_cast<std::size_t>(v * gw + u);
-      point[i] = cam.backProject(u * s, v * s, z);
-      valid[i] = z >= c.min_depth && z <= c.max_depth &&
-                 (!c.ground_height || (wc * point[i]).z() >= *c.ground_height);
-    }
-  }
-  auto regionQuery = [&](int i) {
-    std::vector<int> n;
-    const int u = i % gw, v = i / gw;
-    for (int dv = -1; dv <= 1; ++dv) {
-      for (int du = -1; du <= 1; ++du) {
-        const int qu = u + du, qv = v + dv;
-        if (qu < 0 || qv < 0 || qu >= gw || qv >= gh) continue;
-        const int q = qv * gw + qu;
-        if (valid[static_cast<std::size_t>(q)] &&
-            (point[static_cast<std::size_t>(q)] - point[static_cast<std::size_t>(i)]).norm() <=
-                c.eps)
-          n.push_back(q);
-      }
-    }
-    return n;
-  };
-  constexpr int kUnclassified = 0, kNoise = -1;
-  std::vector<int> cluster_of(point.size(), kUnclassified);
-  int next = 1;
-  for (int p = 0; p < gw * gh; ++p) {
-    if (!valid[static_cast<std::size_t>(p)] ||
-        cluster_of[static_cast<std::size_t>(p)] != kUnclassified)
-      continue;
-    std::vector<int> seeds = regionQuery(p);
-    if (static_cast<int>(seeds.size()) < c.min_points) {
-      cluster_of[static_cast<std::size_t>(p)] = kNoise;
-      continue;
-    }
-    const int id = next++;
-    for (int q : seeds) cluster_of[static_cast<std::size_t>(q)] = id;
-    std::deque<int> queue(seeds.begin(), seeds.end());
-    while (!queue.empty()) {
-      const int q = queue.front();
-      queue.pop_front();
-      const std::vector<int> result = regionQuery(q);
-      if (static_cast<int>(result.size()) < c.min_points) continue;
-      for (int r : result) {
-        int& k = cluster_of[static_cast<std::size_t>(r)];
-        if (k == kUnclassified || k == kNoise) {
-          if (k == kUnclassified) queue.push_back(r);
-          k = id;
-        }
-      }
-    }
-  }
-  std::vector<TextbookCluster> out(static_cast<std::size_t>(next - 1));
-  for (auto& t : out) t.bbox = Eigen::Vector4i(1 << 20, 1 << 20, -1, -1);
-  for (int p = 0; p < gw * gh; ++p) {
-    const int k = cluster_of[static_cast<std::size_t>(p)];
-    if (k <= 0) continue;
-    TextbookCluster& t = out[static_cast<std::size_t>(k - 1)];
-    const int u = p % gw, v = p / gw;
-    t.points += 1;
-    t.center += wc * point[static_cast<std::size_t>(p)];
-    t.area += std::pow(s * point[static_cast<std::size_t>(p)].z(), 2) /
-              (cam.intrinsics.fx * cam.intrinsics.fy);
-    t.bbox =
-        Eigen::Vector4i(std::min(t.bbox(0), u * s), std::min(t.bbox(1), v * s),
-                        std::max(t.bbox(2), u * s + s - 1), std::max(t.bbox(3), v * s + s - 1));
-  }
-  std::vector<TextbookCluster> kept;
-  for (auto& t : out) {
-    t.center /= t.points;
-    if (t.area >= c.min_cluster_area) kept.push_back(t);
-  }
-  return kept;
-}
-
-TEST(TopologicalPath, ClustersAgreeWithTextbookDbscan) {
-  // Three nested free-floating frames and a wall, all around the gaze: every cluster is a hit,
-  // so Algorithm 1 reports every DBSCAN cluster of the image.
+// DBSCAN in 3-D, not in the image: a thin pole 1 m in front of a wall hides a strip of it narrower
+// than eps, so the wall on both sides is one cluster though no pixel of one side touches the
+// other; the pole is a cluster of its own.
+TEST(TopologicalPath, AThinPoleDoesNotSplitTheWallBehindIt) {
   traj::AnalyticDistanceField w = test::emptyScene();
-  // (half-widths 0.3, 0.8, 1.4 m: each frame shows beyond the one in front of it)
-  for (const auto& [x, h] : {std::pair{1.5, 0.3}, std::pair{2.5, 0.8}, std::pair{3.5, 1.4}}) {
-    const double b = 0.1, z = 1.0;
-    w.boxes.push_back(
-        {Eigen::Vector3d(x, -h - b, z + h), Eigen::Vector3d(x + 0.1, h + b, z + h + b)});
-    w.boxes.push_back(
-        {Eigen::Vector3d(x, -h - b, z - h - b), Eigen::Vector3d(x + 0.1, h + b, z - h)});
-    w.boxes.push_back({Eigen::Vector3d(x, h, z - h), Eigen::Vector3d(x + 0.1, h + b, z + h)});
-    w.boxes.push_back({Eigen::Vector3d(x, -h - b, z - h), Eigen::Vector3d(x + 0.1, -h, z + h)});
-  }
-  w.boxes.push_back({Eigen::Vector3d(4.3, -10, 0), Eigen::Vector3d(4.5, 10, 4)});
+  const double wall_x = kDronePosition.x() + 3.0, pole_x = kDronePosition.x() + 2.0;
+  w.boxes.push_back({Eigen::Vector3d(wall_x, -10, 0), Eigen::Vector3d(wall_x + 0.2, 10, 4)});
+  // 4 cm wide: 8 samples of the image at 2 m, a shadow of 6 cm on the wall (eps: 20 cm)
+  w.boxes.push_back({Eigen::Vector3d(pole_x, kDronePosition.y() - 0.02, 0),
+                     Eigen::Vector3d(pole_x + 0.04, kDronePosition.y() + 0.02, 4)});
   const geometry::CameraModel cam;
   const geometry::Pose pose = test::poseAt(kDronePosition);
-  for (unsigned seed = 1; seed <= 3; ++seed) {
-    SCOPED_TRACE("seed " + std::to_string(seed));
-    geometry::DepthImage depth = test::renderDepth(w, cam, pose);
-    test::corruptDepth(depth, seed, 0.05, 0.003, 0.005);
-    TopologicalPathGenerator generator;
-    const TopologyClusters& found =
-        generator.generate(depth, cam, pose, test::pixelOf({3, 0, 1}, cam, pose));
-    const std::vector<TextbookCluster> truth = textbookDbscan(depth, cam, pose, generator.config());
-    ASSERT_GE(truth.size(), 4u);
-    ASSERT_EQ(found.clusters.size(), truth.size());
-    for (const Cluster& c : found.clusters) {
-      EXPECT_EQ(c.role, ClusterRole::kHit);
-      const auto match =
-          std::min_element(truth.begin(), truth.end(), [&](const auto& a, const auto& b) {
-            return (a.center - c.center).norm() < (b.center - c.center).norm();
-          });
-      // Border samples two clusters share may fall either way (DBSCAN is order dependent there).
-      EXPECT_NEAR(c.points, match->points, 0.01 * match->points + 2);
-      EXPECT_LT((c.center - match->center).norm(), 0.005);
-      EXPECT_NEAR(c.area, match->area, 0.01 * match->area);
-      EXPECT_LE((c.bbox - match->bbox).cwiseAbs().maxCoeff(), 2);
-    }
+  const geometry::DepthImage depth = test::renderDepth(w, cam, pose);
+  TopologicalPathGenerator generator;
+  const Eigen::Vector3d look = kDronePosition + Eigen::Vector3d(3.0, 1.0, 0.0);  // the wall, left
+  const TopologyClusters& found =
+      generator.generate(depth, cam, pose, test::pixelOf(look, cam, pose));
+  const Eigen::Vector2d pole_pixel =
+      test::pixelOf({pole_x, kDronePosition.y(), kDronePosition.z()}, cam, pose);
+  const Cluster* wall = nullptr;
+  const Cluster* pole = nullptr;
+  for (const Cluster& c : found.clusters) {
+    if (c.center.x() > wall_x - 0.1) wall = &c;
+    if (std::abs(c.center.x() - pole_x - 0.02) < 0.05) pole = &c;
   }
+  ASSERT_NE(wall, nullptr);
+  EXPECT_EQ(wall->role, ClusterRole::kHit);
+  // The wall's one cluster spans the image on both sides of the pole.
+  EXPECT_LT(wall->bbox(0), pole_pixel.x() - 50);
+  EXPECT_GT(wall->bbox(2), pole_pixel.x() + 50);
+  EXPECT_NEAR(wall->center.y(), kDronePosition.y(), 0.1);  // its centre: behind the pole
+  ASSERT_NE(pole, nullptr);
+  EXPECT_NE(pole->role, ClusterRole::kHit);
 }
 
 TEST(TopologicalPath, RejectsBadInput) {
@@ -396,7 +293,7 @@ TEST(TopologicalPath, RejectsBadInput) {
   EXPECT_EQ(validate(bad), "eps: must be positive");
   EXPECT_THROW(TopologicalPathGenerator{bad}, std::invalid_argument);
   bad = {};
-  bad.min_points = 10;  // a 3 x 3 window holds 9
+  bad.min_points = 0;
   EXPECT_NE(validate(bad).find("min_points"), std::string::npos);
   TopologicalPathGenerator gen;
   const geometry::CameraModel cam;
