@@ -68,3 +68,14 @@ target_compile_definitions(recording_oracle PRIVATE
 add_dependencies(recording_oracle gpa-server mcap_peer gpa-plan)
 gtest_discover_tests(recording_oracle PROPERTIES LABELS oracle RUN_SERIAL TRUE TIMEOUT 300
   DISCOVERY_TIMEOUT 60)
+
+# Our DBSCAN (planner/intent/dbscan) against scikit-learn's (Debian python3-sklearn, run by
+# Debian's own python3, where apt installs it) on the points of noisy depth frames of the shipped
+# scenarios, as Algorithm 1 samples them: tests/oracle/dbscan/sklearn_dbscan.py drives dbscan_peer.
+add_executable(dbscan_peer dbscan_peer.cpp)
+target_link_libraries(dbscan_peer PRIVATE gpa_server nlohmann_json::nlohmann_json)
+find_program(DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+add_test(NAME dbscan_sklearn_oracle
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/dbscan/sklearn_dbscan.py
+                 $<TARGET_FILE:dbscan_peer> 3)
+set_tests_properties(dbscan_sklearn_oracle PROPERTIES LABELS oracle TIMEOUT 300)
