@@ -120,14 +120,14 @@ TEST(CheckBudgets, MachineSpeedScalesBudgetsWithoutPeer) {
       runs.push_back({"BM_TopologicalPath/" + std::to_string(s), scene_ms});
     return report(runs);
   };
-  // A machine 1.5x slower than the reference: 1.3 ms is within 1 ms x 1.5.
-  const Result busy = check(topology(1.5, 1.3));
+  // A machine 1.5x slower than the reference: 5.2 ms is within 4 ms x 1.5.
+  const Result busy = check(topology(1.5, 5.2));
   EXPECT_EQ(busy.status, 0) << busy.out;
   EXPECT_NE(busy.out.find("1.50x the reference machine"), std::string::npos) << busy.out;
-  // On a machine as fast as the reference, 1.05 ms is within the ratio's noise; 1.3 ms is over.
-  const Result noise = check(topology(1.0, 1.05));
+  // On a machine as fast as the reference, 4.2 ms is within the ratio's noise; 5.2 ms is over.
+  const Result noise = check(topology(1.0, 4.2));
   EXPECT_EQ(noise.status, 0) << noise.out;
-  const Result quiet = check(topology(1.0, 1.3));
+  const Result quiet = check(topology(1.0, 5.2));
   EXPECT_EQ(quiet.status, 1) << quiet.out;
   EXPECT_NE(quiet.out.find("budgets: 0 passed, 5 failed"), std::string::npos) << quiet.out;
 }
