@@ -32,6 +32,23 @@ constexpr std::array<std::array<int, 3>, kAll> kOffsets = [] {
 
 constexpr std::int64_t kMaxCells = std::int64_t{1} << 26;
 
+// A counting sort: the entries k < n with group(k) >= 0 (of `groups`), in order of k within each
+// group, as offsets `start` (groups + 1) into `items` (value(k) each); `fill` is scratch.
+template <class Group, class Value>
+void bucket(std::size_t n, int groups, Group group, Value value, std::vector<int>& start,
+            std::vector<int>& items, std::vector<int>& fill) {
+  start.assign(static_cast<std::size_t>(groups) + 1, 0);
+  for (std::size_t k = 0; k < n; ++k)
+    if (const int g = group(k); g >= 0) ++start[static_cast<std::size_t>(g) + 1];
+  for (int g = 0; g < groups; ++g)
+    start[static_cast<std::size_t>(g) + 1] += start[static_cast<std::size_t>(g)];
+  items.resize(static_cast<std::size_t>(start.back()));
+  fill.assign(start.begin(), start.end() - 1);
+  for (std::size_t k = 0; k < n; ++k)
+    if (const int g = group(k); g >= 0)
+      items[static_cast<std::size_t>(fill[static_cast<std::size_t>(g)]++)] = value(k);
+}
+
 }  // namespace
 
 int Dbscan::find(int cell) {
@@ -122,22 +139,13 @@ void Dbscan::run(const float* x, const float* y, const float* z, int n, double e
     cell_coord_[3 * c + 1] = static_cast<std::int32_t>(slot / dim[0] % dim[1]);
     cell_coord_[3 * c + 2] = static_cast<std::int32_t>(slot / (dim[0] * dim[1]));
   }
-  cell_start_.assign(slot_of_cell_.size() + 1, 0);
-  for (std::size_t i = 0; i < N; ++i) {
-    const std::int32_t cell = cell_of_slot_[static_cast<std::size_t>(point_cell_[i])];
-    point_cell_[i] = cell;
-    ++cell_start_[static_cast<std::size_t>(cell) + 1];
-  }
+  for (std::size_t i = 0; i < N; ++i)
+    point_cell_[i] = cell_of_slot_[static_cast<std::size_t>(point_cell_[i])];
   const std::size_t cells = slot_of_cell_.size();
-  for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_items_.resize(N);
-  {
-    std::vector<int>& fill = parent_;  // (a scratch copy of the starts)
-    fill.assign(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < N; ++i)
-      cell_items_[static_cast<std::size_t>(fill[static_cast<std::size_t>(point_cell_[i])]++)] =
-          static_cast<int>(i);
-  }
+  auto index = [](std::size_t k) { return static_cast<int>(k); };
+  bucket(
+      N, static_cast<int>(cells), [&](std::size_t i) { return point_cell_[i]; }, index, cell_start_,
+      cell_items_, fill_);
   // The cells of the 124 neighbour slots of cell c that hold points, through `visit(d)`.
   // (Offsets [first, last) of kOffsets only, when given.)
   std::int64_t slot_step[kAll];  // kOffsets in slots
@@ -315,19 +323,9 @@ void Dbscan::run(const float* x, const float* y, const float* z, int n, double e
     if (root_label[root] < 0) root_label[root] = clusters++;
     label_[i] = root_label[root];
   }
-  core_start_.assign(static_cast<std::size_t>(clusters) + 1, 0);
-  for (std::size_t i = 0; i < N; ++i)
-    if (label_[i] >= 0) ++core_start_[static_cast<std::size_t>(label_[i]) + 1];
-  for (int k = 0; k < clusters; ++k)
-    core_start_[static_cast<std::size_t>(k) + 1] += core_start_[static_cast<std::size_t>(k)];
-  core_points_.resize(static_cast<std::size_t>(core_start_.back()));
-  {
-    std::vector<int> fill(core_start_.begin(), core_start_.end() - 1);
-    for (std::size_t i = 0; i < N; ++i)
-      if (label_[i] >= 0)
-        core_points_[static_cast<std::size_t>(fill[static_cast<std::size_t>(label_[i])]++)] =
-            static_cast<int>(i);
-  }
+  bucket(
+      N, clusters, [&](std::size_t i) { return label_[i]; }, index, core_start_, core_points_,
+      fill_);
 
   // 5. The border points: every cluster with a core point within eps (the own cell's core points
   // all are), as (label, point) pairs, then per cluster. A cell's core points share one cluster,
@@ -358,18 +356,10 @@ void Dbscan::run(const float* x, const float* y, const float* z, int n, double e
       }
     }
   }
-  border_start_.assign(static_cast<std::size_t>(clusters) + 1, 0);
-  for (std::size_t k = 0; k < border_pairs_.size(); k += 2)
-    ++border_start_[static_cast<std::size_t>(border_pairs_[k]) + 1];
-  for (int k = 0; k < clusters; ++k)
-    border_start_[static_cast<std::size_t>(k) + 1] += border_start_[static_cast<std::size_t>(k)];
-  border_points_.resize(static_cast<std::size_t>(border_start_.back()));
-  {
-    std::vector<int> fill(border_start_.begin(), border_start_.end() - 1);
-    for (std::size_t k = 0; k < border_pairs_.size(); k += 2)
-      border_points_[static_cast<std::size_t>(fill[static_cast<std::size_t>(border_pairs_[k])]++)] =
-          border_pairs_[k + 1];
-  }
+  bucket(
+      border_pairs_.size() / 2, clusters, [&](std::size_t k) { return border_pairs_[2 * k]; },
+      [&](std::size_t k) { return border_pairs_[2 * k + 1]; }, border_start_, border_points_,
+      fill_);
   for (int k = 0; k < clusters; ++k) {
     auto* b = border_points_.data() + border_start_[static_cast<std::size_t>(k)];
     std::sort(b, border_points_.data() + border_start_[static_cast<std::size_t>(k) + 1]);

@@ -53,7 +53,7 @@ class Dbscan {
   std::vector<std::int32_t> cell_coord_;  // per cell: its x, y, z index
   std::vector<int> cell_start_, cell_items_, point_cell_, parent_;
   std::vector<float> box_;  // per cell: the bounding box of its core points (6 floats)
-  std::vector<int> cell_label_, cell_component_, border_pairs_;
+  std::vector<int> cell_label_, cell_component_, border_pairs_, fill_;
 };
 
 }  // namespace gpa::intent
