@@ -49,11 +49,18 @@ LocalTarget localTarget(const Ray3& ray, std::optional<double> surface_range,
                         const LocalTargetConfig& c, const traj::DistanceField* field) {
   LocalTarget t;
   double range = c.perception_range;
+  double free_range = c.perception_range;  // where the free ray ends (v)
+  auto aimed = [&]() -> LocalTarget& {
+    t.visibility_range = free_range;
+    t.visibility_point = ray.origin + free_range * ray.direction;
+    return t;
+  };
   if (surface_range && *surface_range - c.standoff < range) {
     if (field && passable(ray, *surface_range, c, *field)) {
       ++t.passed;
     } else {
       range = std::max(c.min_range, *surface_range - c.standoff);
+      free_range = std::min(free_range, *surface_range);
       t.moved = true;
     }
   }
@@ -71,6 +78,7 @@ LocalTarget localTarget(const Ray3& ray, std::optional<double> surface_range,
         continue;
       }
       range = std::max(c.min_range, r - c.standoff);
+      free_range = std::min(free_range, r);
       t.moved = true;
       break;
     }
@@ -107,14 +115,14 @@ LocalTarget localTarget(const Ray3& ray, std::optional<double> surface_range,
           t.clear = t.shifted = t.moved = true;
           t.point = best_point;
           t.range = (best_point - ray.origin).dot(ray.direction);
-          return t;
+          return aimed();
         }
       }
     }
   }
   t.range = range;
   t.point = ray.origin + range * ray.direction;
-  return t;
+  return aimed();
 }
 
 }  // namespace gpa::intent

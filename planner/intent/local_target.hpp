@@ -51,6 +51,11 @@ struct LocalTarget {
                          // max_shift of it, keeps the clearance
   bool shifted = false;  // moved off the ray to a clear point (the ray grazes an obstacle)
   int passed = 0;        // narrow obstacles the ray met and was let through (pass_shift)
+  // The visibility target v of Eq. 3 (what the gaze asks to see): the point on the free ray at
+  // the perception range, or where a surface that stops the ray begins (never moved back by
+  // standoff or clearance, never off the ray). It is the trajectory's end only on a free ray.
+  Eigen::Vector3d visibility_point = Eigen::Vector3d::Zero();
+  double visibility_range = 0.0;  // m along the ray
 };
 
 // `surface_range`: where the ray meets the measured surface (surfaceAlongRay), if it does.

@@ -146,7 +146,9 @@ Plan Planner::replan(const ReplanRequest& r) {
   if (!path.empty()) warm.push_back(path.back());
   if (warm.size() > 2) problem.path.assign(warm.begin() + 1, warm.end() - 1);
   problem.desired_speed = plan.desired_speed;
-  problem.visibility_target = plan.intent.target.point;  // v of Eq. 3: the target the gaze defines
+  // v of Eq. 3: the end of the free intent ray, apart from the trajectory's end where a surface
+  // stops the ray (the end stands off it; v is what is to be seen).
+  problem.visibility_target = plan.intent.target.visibility_point;
   problem.field = &esdf_;
   t0 = std::chrono::steady_clock::now();
   plan.result = optimizer_.optimize(problem);

@@ -84,6 +84,39 @@ TEST(LocalTarget, TheMapStopsTheRayAndKeepsTheClearance) {
   EXPECT_FALSE(localTarget(kAlongX, std::nullopt, c, &box).clear);
 }
 
+// v of Eq. 3 is where the free ray ends: at the perception range, or where a surface that stops
+// the ray begins (the depth image's or the map's); the standoff, the clearance's walk back and a
+// shift off the ray move only the trajectory's end.
+TEST(LocalTarget, TheVisibilityTargetIsTheEndOfTheFreeRay) {
+  const LocalTarget free = localTarget(kAlongX, std::nullopt, {});
+  EXPECT_EQ(free.visibility_point, free.point);
+  EXPECT_DOUBLE_EQ(free.visibility_range, 4.5);
+  const LocalTarget wall = localTarget(kAlongX, 3.0, {});  // the depth image's surface at 3 m
+  EXPECT_DOUBLE_EQ(wall.range, 2.2);
+  EXPECT_DOUBLE_EQ(wall.visibility_range, 3.0);
+  EXPECT_EQ(wall.visibility_point, Eigen::Vector3d(3.0, 0, 1));
+  EXPECT_DOUBLE_EQ(localTarget(kAlongX, 0.9, {}).visibility_range, 0.9);  // nearer than min_range
+  EXPECT_DOUBLE_EQ(localTarget(kAlongX, 5.4, {}).visibility_range, 4.5);  // beyond the range
+  LocalTargetConfig c;
+  c.pass_shift = 0.0;
+  traj::AnalyticDistanceField sphere;  // the map's surface met at x in (2.4, 2.5]
+  sphere.spheres.push_back({Eigen::Vector3d(3.0, 0.0, 1.0), 0.5});
+  const LocalTarget s = localTarget(kAlongX, std::nullopt, c, &sphere);
+  EXPECT_GT(s.visibility_range, 2.4 - 1e-9);
+  EXPECT_LE(s.visibility_range, 2.5 + 1e-9);
+  EXPECT_NEAR(s.visibility_range - s.range, c.standoff, 1e-9);
+  traj::AnalyticDistanceField beside;  // not met: the end walks back, v stays at the range
+  beside.spheres.push_back({Eigen::Vector3d(4.5, 0.5, 1.0), 0.3});
+  const LocalTarget b = localTarget(kAlongX, std::nullopt, c, &beside);
+  EXPECT_LT(b.range, 4.5);
+  EXPECT_DOUBLE_EQ(b.visibility_range, 4.5);
+  traj::AnalyticDistanceField grazing;  // the end shifted off the ray, v on it
+  grazing.boxes.push_back({Eigen::Vector3d(-5, 0.15, -5), Eigen::Vector3d(5, 5, 5)});
+  const LocalTarget g = localTarget(kAlongX, std::nullopt, c, &grazing);
+  ASSERT_TRUE(g.shifted);
+  EXPECT_EQ(g.visibility_point, Eigen::Vector3d(4.5, 0, 1));
+}
+
 TEST(LocalTarget, PassesANarrowObstacleButNotAWallOrTheFloor) {
   LocalTargetConfig c;
   // A pillar 0.2 m square on the ray, its face at x = 2: 0.4 m to the side of the face keeps

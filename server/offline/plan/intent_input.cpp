@@ -160,6 +160,7 @@ json intentReport(const IntentInput& in, const std::optional<FilterRun>& filtere
   out["waypoints"] = json::array();
   out["path"] = json::array();
   out["local_target"] = nullptr;
+  out["visibility_target"] = nullptr;
   if (i.valid) {
     out["direction"] = arr3(i.ray.direction);
     if (!in.rc) {
@@ -183,6 +184,7 @@ json intentReport(const IntentInput& in, const std::optional<FilterRun>& filtere
     }
     out["waypoints"] = polylineJson(i.path.waypoints);
     out["local_target"] = arr3(i.target.point);
+    out["visibility_target"] = arr3(i.target.visibility_point);
     out["target_range"] = i.target.range;
     out["target_moved"] = i.target.moved;
     out["target_clear"] = i.target.clear;
