@@ -50,7 +50,32 @@ OperatorKind operatorKindFromString(const std::string& name) {
   throw std::invalid_argument("unknown operator \"" + name + "\" (expected gaze or rc)");
 }
 
+std::string validate(const ErrorBudget& b) {
+  struct Bound {
+    double value;
+    const char* name;
+    bool positive;  // else only not negative
+  };
+  const Bound bounds[] = {
+      {b.direction_bias_deg, "direction_bias_deg", false},
+      {b.direction_bias_s, "direction_bias_s", true},
+      {b.direction_jitter_deg, "direction_jitter_deg", false},
+      {b.reaction_s, "reaction_s", false},
+      {b.lag_s, "lag_s", true},
+      {b.lead_s, "lead_s", false},
+      {b.give_up_s, "give_up_s", true},
+  };
+  for (const Bound& p : bounds) {
+    if (!std::isfinite(p.value) || p.value < 0.0 || (p.positive && p.value == 0.0))
+      return std::string(p.name) + (p.positive ? ": must be positive" : ": must not be negative");
+  }
+  if (b.direction_bias_deg >= 45.0 || b.direction_jitter_deg >= 45.0)
+    return "direction errors: must stay below 45 degrees";
+  return {};
+}
+
 std::string validate(const OperatorConfig& c) {
+  if (std::string e = validate(c.budget); !e.empty()) return "budget." + e;
   struct Positive {
     double value;
     const char* name;
@@ -74,8 +99,6 @@ std::string validate(const OperatorConfig& c) {
       {c.throttle_rate, "throttle_rate"},
       {c.throttle_ramp_s, "throttle_ramp_s"},
       {c.sticks_rate, "sticks_rate"},
-      {c.rc_lag_s, "rc_lag_s"},
-      {c.rc_wander_s, "rc_wander_s"},
   };
   for (const Positive& p : positives) {
     if (!(std::isfinite(p.value) && p.value > 0.0))
@@ -89,8 +112,6 @@ std::string validate(const OperatorConfig& c) {
       {c.search_max_yaw_deg, "search_max_yaw_deg"},
       {c.search_max_pitch_deg, "search_max_pitch_deg"},
       {c.look_height_band, "look_height_band"},
-      {c.noise_deg, "noise_deg"},
-      {c.saccade_latency_s, "saccade_latency_s"},
       {c.saccade_min_deg, "saccade_min_deg"},
       {c.blinks_per_minute, "blinks_per_minute"},
       {c.glance_min_deg, "glance_min_deg"},
@@ -98,9 +119,6 @@ std::string validate(const OperatorConfig& c) {
       {c.desired_speed, "desired_speed"},
       {c.throttle_noise, "throttle_noise"},
       {c.start_time, "start_time"},
-      {c.rc_reaction_s, "rc_reaction_s"},
-      {c.rc_wander, "rc_wander"},
-      {c.rc_jitter, "rc_jitter"},
   };
   for (const NonNegative& p : non_negatives) {
     if (!(std::isfinite(p.value) && p.value >= 0.0))
@@ -186,6 +204,10 @@ bool CourseFollower::reached(const Aim& aim, std::size_t i, const Eigen::Vector3
   const Eigen::Vector3d n = leg.normalized();
   return n.dot(a - aim.point) < 0.0 && n.dot(b - aim.point) >= 0.0 &&
          (b - aim.point).norm() <= config_.pass_radius;
+}
+
+void CourseFollower::skip() {
+  if (index_ < aims_.size()) ++index_;
 }
 
 bool CourseFollower::update(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -306,24 +328,46 @@ void SimOperator::observe(double now) {
   if (now <= observed_t_) return;
   observed_t_ = now;
   const Eigen::Vector3d position = vehicle_.state().position;
-  const bool aim_changed = follower_.update(last_position_, position);
+  bool aim_changed = follower_.update(last_position_, position);
   last_position_ = position;
   if (follower_.done()) {
     if (!done_t_) done_t_ = now;
     return;
   }
   if (now < config_.start_time) return;
+  const ErrorBudget& budget = config_.budget;
+  // The gaze leads: a corner the drone will reach within lead_s is done with.
+  if (const Aim* aim = follower_.current();
+      aim->element < 0 && !aim->goal && follower_.index() + 1 < follower_.aims().size() &&
+      (aim->point - position).norm() <= budget.lead_s * vehicle_.state().velocity.norm()) {
+    follower_.skip();
+    ++leads_;
+    aim_changed = true;
+  }
   // No headway for a while with the throttle up (ramped): that way does not work.
   bool stuck = false;
   if ((position - progress_position_).norm() >= config_.stuck_distance || aim_changed ||
       now < config_.start_time + config_.throttle_ramp_s) {
     progress_position_ = position;
     progress_t_ = now;
+    aim_progress_t_ = now;
   } else if (now - progress_t_ > config_.stuck_after_s && look_direction_) {
     avoid_.emplace_back(now + config_.avoid_for_s, *look_direction_);
     progress_t_ = now;
     stuck = true;
     ++gap_changes_;
+  }
+  // No headway towards a ring or gate for give_up_s: a miss, on to the next aim.
+  if (follower_.current()->element >= 0 && now - aim_progress_t_ > budget.give_up_s) {
+    follower_.skip();
+    ++given_up_;
+    aim_changed = true;
+    aim_progress_t_ = progress_t_ = now;
+    progress_position_ = position;
+    if (follower_.done()) {
+      done_t_ = now;
+      return;
+    }
   }
   std::erase_if(avoid_, [&](const auto& a) { return a.first < now; });
   if (!aim_changed && !stuck && look_ && now < next_decision_t_) return;
@@ -341,7 +385,7 @@ void SimOperator::observe(double now) {
     fixated_ = look;  // the first look: already there when the eyes start
   } else if (angleBetween(*fixated_ - eye, look - eye) > config_.saccade_min_deg * kDeg) {
     if (!pending_ || aim_changed || stuck)
-      pending_t_ = now + config_.saccade_latency_s + uniform(-0.05, 0.05);
+      pending_t_ = now + std::max(0.0, budget.reaction_s + uniform(-0.05, 0.05));
     pending_ = look;
   } else if (!pending_) {
     fixated_ = look;  // a small correction: followed smoothly
@@ -387,11 +431,29 @@ intent::GazeSample SimOperator::eyeSample(double t) {
     pending_.reset();
     ++saccades_;
   }
-  Eigen::Vector2d px = pixelOf(*fixated_);
+  const ErrorBudget& budget = config_.budget;
+  const double dt = last_eye_t_ < 0.0 ? 0.0 : t - last_eye_t_;
+  const Eigen::Vector2d target = pixelOf(*fixated_);
   const bool in_saccade = saccade_t0_ >= 0.0 && t - saccade_t0_ < config_.saccade_duration_s;
   if (in_saccade) {
-    px = saccade_from_ + (t - saccade_t0_) / config_.saccade_duration_s * (px - saccade_from_);
-  } else if (t >= next_glance_t_) {
+    pursuit_px_ =
+        saccade_from_ + (t - saccade_t0_) / config_.saccade_duration_s * (target - saccade_from_);
+  } else if (last_eye_t_ < 0.0 ||
+             (saccade_t0_ >= 0.0 && last_eye_t_ - saccade_t0_ < config_.saccade_duration_s)) {
+    pursuit_px_ = target;  // the first sample, or a saccade just landed: the eye is on it
+  } else {
+    pursuit_px_ += (target - pursuit_px_) * (1.0 - std::exp(-dt / budget.lag_s));
+    // Pursuit falls behind: a catch-up saccade (de Brouwer et al., J. Neurophysiol. 2002).
+    if ((target - pursuit_px_).norm() >
+        fpv_.intrinsics.fx * std::tan(config_.saccade_min_deg * kDeg)) {
+      saccade_from_ = pursuit_px_;
+      saccade_t0_ = t;
+      ++saccades_;
+    }
+  }
+  last_eye_t_ = t;
+  Eigen::Vector2d px = pursuit_px_;
+  if (!in_saccade && t >= next_glance_t_) {
     const Aim* aim = follower_.current();
     const bool quiet =
         aim && aim->element >= 0 &&
@@ -414,8 +476,19 @@ intent::GazeSample SimOperator::eyeSample(double t) {
                          std::clamp(g.y(), 0.0, in.height - 1.0));
   }
   last_pixel_ = px;
-  std::normal_distribution<double> noise(0.0, in.fx * std::tan(config_.noise_deg * kDeg));
-  const Eigen::Vector2d noisy(px.x() + noise(rng_), px.y() + noise(rng_));
+  // The budget's direction error: the wandering bias (Ornstein-Uhlenbeck, exact discretisation)
+  // and the jitter, as angles at the camera.
+  std::normal_distribution<double> unit(0.0, 1.0);
+  const double a = std::exp(-dt / budget.direction_bias_s);
+  const double jitter = budget.direction_jitter_deg * kDeg;
+  for (int k = 0; k < 2; ++k) {
+    gaze_bias_[k] =
+        a * gaze_bias_[k] + budget.direction_bias_deg * kDeg * std::sqrt(1.0 - a * a) * unit(rng_);
+  }
+  const Eigen::Vector2d error(gaze_bias_.x() + jitter * unit(rng_),
+                              gaze_bias_.y() + jitter * unit(rng_));
+  const Eigen::Vector2d noisy(px.x() + in.fx * std::tan(error.x()),
+                              px.y() + in.fy * std::tan(error.y()));
   return {t, noisy, uniform(0.85, 1.0)};
 }
 
@@ -477,6 +550,7 @@ std::optional<intent::RcSticks> SimOperator::Sticks::poll(double now) {
   o.observe(now);
   if (o.next_sticks_t_ > now + 1e-9) return std::nullopt;
   const OperatorConfig& c = o.config_;
+  const ErrorBudget& b = c.budget;
   while (o.next_sticks_t_ <= now + 1e-9) {
     const double t = o.next_sticks_t_;
     const double dt = std::max(0.0, t - o.last_sticks_t_);
@@ -488,20 +562,23 @@ std::optional<intent::RcSticks> SimOperator::Sticks::poll(double now) {
       const intent::RcSticks& d = o.seen_.back().second;
       o.stick_ = Eigen::Vector3d(d.roll, d.pitch, d.climb);
     }
-    // The reaction delay: the thumb acts on what the eyes saw rc_reaction_s ago.
-    while (o.seen_.size() > 1 && o.seen_[1].first <= t - c.rc_reaction_s) o.seen_.pop_front();
+    // The reaction delay: the thumb acts on what the eyes saw reaction_s ago.
+    while (o.seen_.size() > 1 && o.seen_[1].first <= t - b.reaction_s) o.seen_.pop_front();
     const intent::RcSticks& target =
-        o.seen_.front().second;  // the oldest kept: rc_reaction_s ago (or the first)
+        o.seen_.front().second;  // the oldest kept: reaction_s ago (or the first)
     const Eigen::Vector3d goal(target.roll, target.pitch, target.climb);
-    o.stick_ += (goal - o.stick_) * (1.0 - std::exp(-dt / c.rc_lag_s));
+    o.stick_ += (goal - o.stick_) * (1.0 - std::exp(-dt / b.lag_s));
+    // The direction bias: on a fully deflected main axis, a deflection of tan(angle) on another
+    // turns the direction by that angle.
     std::normal_distribution<double> unit(0.0, 1.0);
+    const double bias = std::tan(b.direction_bias_deg * kDeg);
     for (int k = 0; k < 3; ++k) {  // Ornstein-Uhlenbeck, exact discretisation
-      const double a = std::exp(-dt / c.rc_wander_s);
-      o.wander_[k] = a * o.wander_[k] + c.rc_wander * std::sqrt(1.0 - a * a) * unit(o.rng_);
+      const double a = std::exp(-dt / b.direction_bias_s);
+      o.wander_[k] = a * o.wander_[k] + bias * std::sqrt(1.0 - a * a) * unit(o.rng_);
     }
   }
   if (o.done()) return intent::RcSticks{};  // hands off: centred sticks
-  std::normal_distribution<double> jitter(0.0, c.rc_jitter);
+  std::normal_distribution<double> jitter(0.0, std::tan(b.direction_jitter_deg * kDeg));
   Eigen::Vector3d out = o.stick_ + o.wander_;
   for (int k = 0; k < 3; ++k) out[k] = std::clamp(out[k] + jitter(o.rng_), -1.0, 1.0);
   return intent::RcSticks{out.x(), out.y(), out.z()};

@@ -10,27 +10,42 @@
 // Where they look (chooseLook): a ring or gate: the centre of its opening, the gap they mean to
 // take. A route point or the goal: the direction towards it if a "fat" probe (seven parallel
 // rays: the centre, 0.175 and 0.35 m to either side, 0.35 m above and below) is free over the
-// look distance, else the free direction nearest to it
-// (yaw steps, then pitch steps, within a height band about the aim's), kept while it stays free
-// (a person commits to a gap). The look
+// look distance, else the free direction nearest to it (yaw steps, then pitch steps, within a
+// height band about the aim's), kept while it stays free (a person commits to a gap). The look
 // is re-decided every fixation (0.25-0.5 s) and at once when the aim changes.
 //
+// The gaze leads (ErrorBudget::lead_s): a route point (a corner) that the drone will reach within
+// lead_s is done with, and the eyes go on to the next one, into the next corridor, as pilots
+// look ahead: in FPV drone racing the first fixation on a gate comes about 1.5 s before it
+// (Pfeiffer and Scaramuzza, "Human-piloted drone racing: visual processing and control", RA-L
+// 2021), and in turns pilots look at the inside of the future path. A ring or gate is looked at
+// until it is passed (pilots move their gaze on about then: some 0.5 s after a hoop, Powell et
+// al., Journal of Vision 2021).
+//
+// One error budget for both operators (ErrorBudget): the direction they give (the eye's point
+// on the image, the sticks' direction) errs by a slowly wandering bias and a white jitter of the
+// same size in degrees; both react after the same delay and follow through the same first-order
+// lag; both give up on a ring or gate after the same time without progress. Their devices
+// differ only where the body does: the eye jumps in a 40 ms saccade and blinks; the thumb
+// holds its stick.
+//
 // The eye (gaze operator, a link::GazeSource at 120 Hz, Pupil Core's rate): the fixated world
-// point projected into the FPV image from the true pose, with about 1 degree of noise per axis;
-// a new look point is taken after a saccade latency (about 0.2 s) and reached in a 40 ms
-// saccade; blinks at about 15 a minute of 150 ms (confidence near 0, position garbage); glances
-// (a fixation of 0.1-0.2 s some 10-20 degrees away, about every 8 s, never while a course element
-// is near); a look point outside the image is looked at on the image's edge in its direction
-// (the drone then turns towards it).
+// point projected into the FPV image from the true pose, followed through the lag (smooth
+// pursuit), with the budget's direction error; a new look point is taken after the reaction
+// delay and reached in a 40 ms saccade; blinks at about 15 a minute of 150 ms (confidence near
+// 0, position garbage); glances (a fixation of 0.1-0.2 s some 10-20 degrees away, about every
+// 8 s, never while a course element is near); a look point outside the image is looked at on the
+// image's edge in its direction (the drone then turns towards it).
 //
 // The thumb (throttle, link::ThrottleSource at 50 Hz): the throttle that asks for the desired
 // speed (the inverse of intent::desiredSpeed), pushed up over about a second, with small
 // noise, released when the goal is reached.
 //
 // The RC pilot (link::SticksSource at 50 Hz): the direction to the same look point as stick
-// deflections about the current heading (full deflection on the main axis), after a reaction
-// delay, through a first-order lag, with a slowly wandering error (an Ornstein-Uhlenbeck process)
-// and jitter on each axis; the thumbs start on the first look's deflection.
+// deflections about the heading it sees (full deflection on the main axis), after the reaction
+// delay, through the lag, with the budget's direction error (tan of the angle, in stick units on
+// the minor axes); the thumbs start on the first look's deflection. The runtime holds the sticks'
+// frame while a command holds (intent::RcFrameHold), as a pilot expects.
 #pragma once
 
 #include <Eigen/Core>
@@ -53,7 +68,22 @@ const char* toString(OperatorKind kind);
 // "gaze" or "rc"; throws std::invalid_argument naming the value otherwise.
 OperatorKind operatorKindFromString(const std::string& name);
 
+// What both operators share (see the header comment). Angles are 1 sigma per axis.
+struct ErrorBudget {
+  double direction_bias_deg = 1.0;    // slowly wandering direction error (Ornstein-Uhlenbeck)
+  double direction_bias_s = 0.8;      // ... its correlation time
+  double direction_jitter_deg = 1.0;  // white direction error of each sample
+  double reaction_s = 0.22;  // from a new look point to the eye's or thumb's move (the mean; the
+                             // visual-motor latency Pfeiffer and Scaramuzza measured, 220 ms)
+  double lag_s = 0.15;       // first-order lag of the eye's pursuit and of the thumb
+  double lead_s = 1.5;       // a route point this near in time is done with: look at the next
+  double give_up_s = 6.0;    // no progress this long towards a ring or gate: on to the next one
+};
+// Empty when valid, else what is wrong ("lag_s: must be positive").
+std::string validate(const ErrorBudget& budget);
+
 struct OperatorConfig {
+  ErrorBudget budget;  // shared by both kinds
   // Course following.
   double reach_radius = 1.0;  // m: a route point within this is reached
   double pass_radius = 3.0;   // m: plane crossings farther from an element do not count
@@ -71,9 +101,7 @@ struct OperatorConfig {
   double avoid_deg = 10.0;      // ... away from the directions that did not work
   double avoid_for_s = 6.0;     // ... for this long
   // The eye.
-  double gaze_rate = 120.0;        // Hz
-  double noise_deg = 1.0;          // fixation noise, per image axis (1 sigma)
-  double saccade_latency_s = 0.2;  // mean; uniform within +-0.05 s
+  double gaze_rate = 120.0;  // Hz
   double saccade_duration_s = 0.04;
   double saccade_min_deg = 2.0;  // smaller look changes are followed without a saccade
   double blinks_per_minute = 15.0;
@@ -91,12 +119,7 @@ struct OperatorConfig {
   double throttle_noise = 0.005;  // 1 sigma, of the full range
   double start_time = 0.5;        // s: hands and eyes start here (the drone hovers before)
   // The RC pilot.
-  double sticks_rate = 50.0;    // Hz
-  double rc_reaction_s = 0.25;  // delay from seeing to moving the stick
-  double rc_lag_s = 0.3;        // first-order lag of the thumb
-  double rc_wander = 0.06;      // stationary 1 sigma of the slowly wandering error, per axis
-  double rc_wander_s = 0.8;     // its correlation time
-  double rc_jitter = 0.03;      // 1 sigma white jitter, per axis
+  double sticks_rate = 50.0;  // Hz
 };
 // Empty when valid, else what is wrong ("gaze_rate: must be positive").
 std::string validate(const OperatorConfig& config);
@@ -115,6 +138,9 @@ class CourseFollower {
   // The drone moved from a to b: advances past every aim that movement reached or passed.
   // Returns true when the current aim changed.
   bool update(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+  // Done with the current aim without reaching it (a corner the eyes have left for the next one,
+  // a ring given up on). No effect when done().
+  void skip();
   const std::vector<Aim>& aims() const { return aims_; }
   const Aim* current() const { return index_ < aims_.size() ? &aims_[index_] : nullptr; }
   std::size_t index() const { return index_; }
@@ -164,6 +190,8 @@ class SimOperator {
   int glances() const { return glances_; }
   int saccades() const { return saccades_; }
   int gapChanges() const { return gap_changes_; }  // looks given up for lack of progress
+  int leads() const { return leads_; }             // corners left early for the next aim
+  int givenUp() const { return given_up_; }        // rings and gates given up on
 
  private:
   struct Eye final : link::GazeSource {
@@ -215,6 +243,8 @@ class SimOperator {
   double progress_t_ = 0.0;
   std::vector<std::pair<double, Eigen::Vector3d>> avoid_;  // (until, direction)
   int gap_changes_ = 0;
+  double aim_progress_t_ = 0.0;  // the last headway towards the current aim (for give_up_s)
+  int leads_ = 0, given_up_ = 0;
   // The eye: what it fixates (after the saccade latency), the saccade under way.
   std::optional<Eigen::Vector3d> fixated_;
   std::optional<Eigen::Vector3d> pending_;
@@ -226,14 +256,17 @@ class SimOperator {
   double next_glance_t_ = 0.0, glance_end_t_ = -1.0;
   Eigen::Vector2d glance_offset_ = Eigen::Vector2d::Zero();  // px
   Eigen::Vector2d last_pixel_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d pursuit_px_ = Eigen::Vector2d::Zero();  // the eye, lagging its fixation point
+  Eigen::Vector2d gaze_bias_ = Eigen::Vector2d::Zero();   // rad, per image axis
+  double last_eye_t_ = -1.0;
   int blinks_ = 0, glances_ = 0, saccades_ = 0;
   // The thumb.
   double next_throttle_t_ = 0.0;
   // The RC pilot: desired deflections over time (for the reaction delay), the lagged output, the
   // wandering error.
   std::deque<std::pair<double, intent::RcSticks>> seen_;
-  Eigen::Vector3d stick_ = Eigen::Vector3d::Zero();  // roll, pitch, climb
-  Eigen::Vector3d wander_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d stick_ = Eigen::Vector3d::Zero();   // roll, pitch, climb
+  Eigen::Vector3d wander_ = Eigen::Vector3d::Zero();  // the direction bias, in stick units
   double next_sticks_t_ = 0.0, last_sticks_t_ = 0.0;
 };
 

@@ -71,9 +71,11 @@ Intent IntentEstimator::fromGaze(const FilteredGaze& gaze, const geometry::Camer
 
 Intent IntentEstimator::fromRc(const RcSticks& sticks, const geometry::CameraModel& depth_camera,
                                const geometry::Pose& pose, const geometry::DepthImage& depth,
-                               const traj::DistanceField* field) const {
+                               const traj::DistanceField* field,
+                               std::optional<double> heading) const {
   Intent out;
-  const std::optional<Eigen::Vector3d> direction = rcDirection(sticks, pose, config_.rc);
+  const std::optional<Eigen::Vector3d> direction =
+      rcDirection(sticks, heading ? *heading : headingOf(pose), config_.rc);
   if (!direction) {
     out.reason = "sticks centred";
     return out;
@@ -82,13 +84,8 @@ Intent IntentEstimator::fromRc(const RcSticks& sticks, const geometry::CameraMod
   out.ray = {pose.position, *direction};
   const std::optional<double> surface =
       surfaceAlongRay(out.ray, depth_camera, pose, depth, config_.registration);
-  // No pass_shift for the sticks: it answers the eye's fixation noise (a gaze meant for the gap
-  // lands on the thin tree in front of it); the stick points the drone, and what it points at
-  // stops it, as in the baseline the paper compares with. (Seen: an RC target let through a
-  // gate's post, and a brake too late to stop short of it.)
-  LocalTargetConfig target = config_.target;
-  target.pass_shift = 0.0;
-  out.target = localTarget(out.ray, surface, target, field);
+  // The same local-target rules as the gaze's (the paper gives none of its own for the sticks).
+  out.target = localTarget(out.ray, surface, config_.target, field);
   out.path.path = {pose.position, out.target.point};
   return out;
 }

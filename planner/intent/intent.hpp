@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -60,11 +61,13 @@ class IntentEstimator {
                   const geometry::CameraModel& depth_camera, const geometry::Pose& pose,
                   const geometry::DepthImage& depth, const traj::DistanceField* field = nullptr);
 
-  // The RC-only baseline: the stick direction from the drone's position, the same local target,
-  // a straight path (no gaze, no Algorithm 1).
+  // The RC-only baseline: the stick direction from the drone's position, read about `heading`
+  // (RcFrameHold's; none: the pose's), the same local target, a straight path (no gaze, no
+  // Algorithm 1).
   Intent fromRc(const RcSticks& sticks, const geometry::CameraModel& depth_camera,
                 const geometry::Pose& pose, const geometry::DepthImage& depth,
-                const traj::DistanceField* field = nullptr) const;
+                const traj::DistanceField* field = nullptr,
+                std::optional<double> heading = std::nullopt) const;
 
  private:
   IntentConfig config_;

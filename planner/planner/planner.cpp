@@ -111,9 +111,10 @@ Plan Planner::replan(const ReplanRequest& r) {
 
   // The intent rays leave the drone as it is now; Algorithm 1 reads the frame where it was taken.
   t0 = std::chrono::steady_clock::now();
-  plan.intent = r.gaze ? estimator_.fromGaze(*r.gaze, fpv_camera_, depth_camera_, r.depth_pose,
-                                             *r.depth, &esdf_)
-                       : estimator_.fromRc(*r.rc, depth_camera_, r.depth_pose, *r.depth, &esdf_);
+  plan.intent =
+      r.gaze
+          ? estimator_.fromGaze(*r.gaze, fpv_camera_, depth_camera_, r.depth_pose, *r.depth, &esdf_)
+          : estimator_.fromRc(*r.rc, depth_camera_, r.depth_pose, *r.depth, &esdf_, r.rc_heading);
   plan.intent_ms = msSince(t0);
   if (!plan.intent.valid) {
     plan.reason = plan.intent.reason;

@@ -51,10 +51,12 @@ const char* toString(PlanStatus status);
 struct ReplanRequest {
   traj::BoundaryState start = traj::BoundaryState::Zero();  // p, v, a
   std::optional<intent::FilteredGaze> gaze;                 // the gaze intent, or ...
-  std::optional<intent::RcSticks> rc;                       // ... the RC-only baseline
-  double throttle = 0.0;                                    // 0..1
-  const geometry::DepthImage* depth = nullptr;              // the frame for Algorithm 1 ...
-  geometry::Pose depth_pose;                                // ... and the body pose it was taken at
+  std::optional<intent::RcSticks> rc;                       // ... the RC-only baseline,
+  std::optional<double> rc_heading;  // read about this heading (intent::RcFrameHold's), or none:
+                                     // about depth_pose's
+  double throttle = 0.0;             // 0..1
+  const geometry::DepthImage* depth = nullptr;  // the frame for Algorithm 1 ...
+  geometry::Pose depth_pose;                    // ... and the body pose it was taken at
 };
 
 struct Plan {

@@ -69,6 +69,7 @@ std::string replanSnapshotJson(const ReplanSnapshot& s, const std::string& depth
                        {"support", r.gaze->support}};
   } else if (r.rc) {
     out["rc"] = {{"roll", r.rc->roll}, {"pitch", r.rc->pitch}, {"climb", r.rc->climb}};
+    if (r.rc_heading) out["rc"]["heading"] = *r.rc_heading;
   }
   return out.dump();
 }

@@ -21,13 +21,15 @@
 
 #include "server/files/optimizer_config_io.hpp"
 #include "server/offline/eval/eval_report.hpp"
+#include "server/offline/eval/operator_config_io.hpp"
 #include "server/offline/eval/trial.hpp"
 #include "server/offline/plan/plan_io.hpp"
 
 namespace {
 
 constexpr const char* kUsage =
-    "usage: gpa-eval --scenario NAME|FILE [--operator gaze|rc] [--trials N] [--seed S]\n"
+    "usage: gpa-eval --scenario NAME|FILE [--operator gaze|rc] [--operator-config FILE]\n"
+    "                [--trials N] [--seed S]\n"
     "                [--desired-speed V] [--no-visibility] [--json FILE] [--jobs J]\n"
     "                [--config FILE] [--world-seed W] [--time-limit S] [--depth-rate HZ]\n"
     "                [--trace-dir DIR] [--record DIR] [--shard K/N] [--quiet]\n"
@@ -39,7 +41,9 @@ constexpr const char* kUsage =
     "ground-truth metrics per trial and averaged. Trial k uses seed S + k (the operator, the "
     "depth\n"
     "noise); --world-seed reseeds the scenario's generators (forest). --config: a planner config\n"
-    "(assets/config/planner.json's format). --no-visibility turns J_vis off. --depth-rate: the\n"
+    "(assets/config/planner.json's format). --operator-config: the simulated operators' config\n"
+    "(assets/config/operators.json's format; its \"budget\" is the error budget both kinds share,\n"
+    "printed with every report). --no-visibility turns J_vis off. --depth-rate: the\n"
     "simulated depth camera's frame rate (default 10 Hz). --jobs: trials run\n"
     "side by side (default: the number of cores). --trace-dir: one CSV per trial "
     "(trial-<seed>.csv) of\n"
@@ -56,6 +60,7 @@ constexpr const char* kUsage =
 struct Options {
   std::string scenario;
   gpa::sim::OperatorKind kind = gpa::sim::OperatorKind::kGaze;
+  std::string operator_config;
   int trials = 1;
   std::uint32_t seed = 1;
   std::optional<double> desired_speed;
@@ -118,6 +123,8 @@ Options parse(int argc, char** argv) {
       } catch (const std::invalid_argument& e) {
         usageError(std::string("--operator: ") + e.what());
       }
+    } else if (a == "--operator-config") {
+      o.operator_config = value();
     } else if (a == "--trials") {
       o.trials = static_cast<int>(parseInteger(a, value(), 1, 1000000));
     } else if (a == "--seed") {
@@ -208,6 +215,8 @@ nlohmann::json runJson(const Options& o, const gpa::sim::Scenario& scenario,
   return {{"scenario", scenario.name},
           {"scenario_file", o.scenario},
           {"operator", gpa::sim::toString(o.kind)},
+          {"operator_config",
+           nlohmann::json::parse(gpa::eval::operatorConfigJson(base.operator_config))},
           {"visibility", o.visibility},
           {"trials", o.trials},
           {"seed", o.seed},
@@ -230,6 +239,13 @@ void printTitle(const nlohmann::json& run, int count) {
               run["scenario"].get<std::string>().c_str(),
               run["operator"].get<std::string>().c_str(), count, count == 1 ? "" : "s",
               shard.c_str(), run["visibility"].get<bool>() ? "on" : "off");
+  const nlohmann::json& b = run["operator_config"]["budget"];
+  std::printf(
+      "operator error budget (both kinds): direction %.2f deg wandering (%.2f s) + %.2f deg "
+      "jitter, reaction %.2f s, lag %.2f s, lead %.2f s, gives up after %.1f s\n",
+      b["direction_bias_deg"].get<double>(), b["direction_bias_s"].get<double>(),
+      b["direction_jitter_deg"].get<double>(), b["reaction_s"].get<double>(),
+      b["lag_s"].get<double>(), b["lead_s"].get<double>(), b["give_up_s"].get<double>());
 }
 
 bool writeJson(const std::string& path, const nlohmann::json& doc) {
@@ -346,6 +362,8 @@ int main(int argc, char** argv) {
   try {
     if (!o.config.empty())
       base.runtime.planner.optimizer = gpa::server::loadOptimizerConfig(o.config);
+    if (!o.operator_config.empty())
+      base.operator_config = gpa::eval::loadOperatorConfig(o.operator_config);
     scenario = gpa::sim::loadScenario(o.scenario, o.world_seed);
   } catch (const std::exception& e) {
     std::cerr << "gpa-eval: " << e.what() << "\n";

@@ -186,6 +186,62 @@ TEST(GpaEval, NamesWhatIsWrongWithItsArguments) {
   EXPECT_NE(r.err.find("racing"), std::string::npos) << r.err;
 }
 
+// The operators' file: the shipped one is the defaults; a changed budget is flown and reported,
+// and a bad file is refused naming the field.
+TEST(GpaEval, FliesWithTheOperatorConfigItIsGivenAndReportsIt) {
+  TempDir dir;
+  const std::string scenario = dir.path.string() + "/two_rings.json";
+  std::ofstream(scenario) << kTwoRings;
+  const std::string base = "--scenario " + scenario + " --operator rc --trials 1 --seed 4";
+  const EvalRun defaults = evalRun(dir, base);
+  ASSERT_EQ(defaults.run.exit_code, 0) << defaults.run.err;
+  const EvalRun shipped =
+      evalRun(dir, base + " --operator-config " GPA_SOURCE_DIR "/assets/config/operators.json");
+  ASSERT_EQ(shipped.run.exit_code, 0) << shipped.run.err;
+  EXPECT_EQ(shipped.doc["run"]["operator_config"], defaults.doc["run"]["operator_config"]);
+  EXPECT_EQ(shipped.doc["trials"][0]["finish_time_s"], defaults.doc["trials"][0]["finish_time_s"]);
+  EXPECT_NE(defaults.run.out.find("operator error budget (both kinds): direction 1.00 deg "
+                                  "wandering (0.80 s) + 1.00 deg jitter, reaction 0.22 s"),
+            std::string::npos)
+      << defaults.run.out;
+
+  const std::string file = dir.path.string() + "/operators.json";
+  std::ofstream(file) << R"({"budget": {"direction_jitter_deg": 3.0, "lag_s": 0.4}})";
+  const EvalRun changed = evalRun(dir, base + " --operator-config " + file);
+  ASSERT_EQ(changed.run.exit_code, 0) << changed.run.err;
+  const nlohmann::json& b = changed.doc["run"]["operator_config"]["budget"];
+  EXPECT_EQ(b["direction_jitter_deg"], 3.0);
+  EXPECT_EQ(b["lag_s"], 0.4);
+  EXPECT_EQ(b["reaction_s"], 0.22);  // what the file leaves out keeps its default
+  EXPECT_NE(changed.run.out.find("+ 3.00 deg jitter, reaction 0.22 s, lag 0.40 s"),
+            std::string::npos)
+      << changed.run.out;
+  EXPECT_NE(changed.doc["trials"][0]["finish_time_s"], defaults.doc["trials"][0]["finish_time_s"]);
+
+  struct Case {
+    std::string text, message;
+  };
+  const Case cases[] = {
+      {R"({"budget": {"lagg": 0.1}})", "budget.lagg: unknown field"},
+      {R"({"budget": {"lag_s": -1}})", "budget.lag_s: must be positive"},
+      {R"({"budget": {"lag_s": "slow"}})", "budget.lag_s: expected a number"},
+      {R"({"eyes": {}})", "eyes: unknown field"},
+      {R"({"budget": )", "operator config"},
+  };
+  for (const Case& c : cases) {
+    std::ofstream(file) << c.text;
+    const PlanRun r = runCommand(GPA_EVAL_EXE, base + " --operator-config " + file);
+    EXPECT_EQ(r.exit_code, 2) << c.text;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.text << ": " << r.err;
+    EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
+  }
+  const PlanRun missing =
+      runCommand(GPA_EVAL_EXE, base + " --operator-config " + dir.path.string() + "/none.json");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("none.json: cannot open operator config file"), std::string::npos)
+      << missing.err;
+}
+
 // The printed summary line of a run ("summary: success ...").
 std::string summaryLine(const std::string& out) {
   const std::size_t at = out.find("summary: ");

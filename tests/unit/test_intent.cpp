@@ -229,6 +229,64 @@ TEST(RcIntent, SticksGiveTheDirectionRelativeToTheHeading) {
   EXPECT_THROW(rcDirection({NAN, 0, 0}, yaw90), std::invalid_argument);
 }
 
+TEST(RcIntent, AHeldCommandKeepsItsFrameWhileTheDroneTurns) {
+  RcFrameHold hold;  // frame_hold 0.2
+  // Forward and to the right at heading 0: about heading 0.
+  EXPECT_EQ(hold.update({0.5, 1, 0}, 0.0), 0.0);
+  // The drone has turned 0.3 rad; the stick moved by 0.05 (within 0.2): still the same command.
+  EXPECT_EQ(hold.update({0.45, 1, 0}, 0.3), 0.0);
+  // Moved by 0.3 from where the command began: a new one, about the heading of its moment.
+  EXPECT_EQ(hold.update({0.2, 1, 0}, 0.4), 0.4);
+  EXPECT_EQ(hold.update({0.2, 1, 0}, 0.6), 0.4);
+  // Back to centre ends it; the next one begins at its own moment.
+  EXPECT_EQ(hold.update({0.02, 0, 0}, 0.5), 0.5);
+  EXPECT_EQ(hold.update({0.45, 1, 0}, 0.7), 0.7);
+  hold.reset();
+  EXPECT_EQ(hold.update({0.45, 1, 0}, 0.9), 0.9);
+  // frame_hold 0: always about the drone's heading now.
+  RcIntentConfig turning;
+  turning.frame_hold = 0.0;
+  RcFrameHold follow(turning);
+  EXPECT_EQ(follow.update({0.5, 1, 0}, 0.0), 0.0);
+  EXPECT_EQ(follow.update({0.5, 1, 0}, 0.3), 0.3);
+  RcIntentConfig bad;
+  bad.frame_hold = -0.1;
+  EXPECT_EQ(validate(bad), "frame_hold: must lie in [0, 2]");
+  EXPECT_THROW(RcFrameHold{bad}, std::invalid_argument);
+
+  // Closed loop, by hand: a drone that yaws towards where it flies (1 rad/s per rad of error),
+  // the sticks held forward and right. Held, the world direction is the command's from the
+  // start: atan2(-0.5, 1). About the turning heading, it turns for as long as the stick is held.
+  struct Flown {
+    Eigen::Vector3d direction;
+    double heading;  // unwrapped
+  };
+  auto fly = [](RcFrameHold& frame) {
+    Flown f{Eigen::Vector3d::UnitX(), 0.0};
+    for (int k = 0; k < 1000; ++k) {  // 10 s at 100 Hz
+      f.direction = *rcDirection({0.5, 1, 0}, frame.update({0.5, 1, 0}, f.heading));
+      f.heading += 0.01 * std::remainder(std::atan2(f.direction.y(), f.direction.x()) - f.heading,
+                                         2.0 * M_PI);
+    }
+    return f;
+  };
+  RcFrameHold held;
+  const Flown h = fly(held);
+  EXPECT_LT((h.direction - Eigen::Vector3d(1, -0.5, 0).normalized()).norm(), 1e-12);
+  EXPECT_NEAR(h.heading, std::atan2(-0.5, 1.0), 1e-3);  // the drone has turned to face it
+  RcFrameHold unheld(turning);
+  EXPECT_LT(fly(unheld).heading, -M_PI);  // more than half a turn in 10 s, and still turning
+
+  // The estimator reads the sticks about the heading it is given, not the pose's.
+  const geometry::CameraModel cam;
+  const geometry::Pose pose = test::poseAt(test::kDronePosition);
+  const geometry::DepthImage depth = test::renderDepth(test::twoPillars(), cam, pose);
+  const Intent i = IntentEstimator().fromRc({0, 1, 0}, cam, pose, depth, nullptr, M_PI / 2);
+  ASSERT_TRUE(i.valid);
+  EXPECT_LT((i.ray.direction - Eigen::Vector3d::UnitY()).norm(), 1e-12);
+  EXPECT_THROW(rcDirection({0, 1, 0}, NAN), std::invalid_argument);
+}
+
 TEST(RcIntent, TheBaselineFliesStraightAlongTheSticksAndStopsShortOfObstacles) {
   const geometry::CameraModel cam;
   const geometry::Pose pose = test::poseAt(test::kDronePosition);

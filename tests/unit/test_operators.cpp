@@ -140,13 +140,14 @@ EyeRun watch(SimOperator& person, double from, double until) {
   return r;
 }
 
-TEST(GazeOperator, FixatesTheRingWithAboutOneDegreeOfNoiseAndBlinksFifteenTimesAMinute) {
+TEST(GazeOperator, FixatesTheRingWithTheBudgetsErrorAndBlinksFifteenTimesAMinute) {
   const Scenario s = twoRings();
   SimVehicle vehicle;
   vehicle.reset(s.start.position, 0.0);
   const geometry::CameraModel fpv;
   OperatorConfig c;
   c.glance_interval_s = 1e9;  // no glances here: they are tested below
+  c.budget.give_up_s = 1e9;   // hovering: it would give the ring up
   SimOperator person(s, vehicle, fpv, OperatorKind::kGaze, 42, c);
   const EyeRun run = watch(person, 0.0, 120.5);
   // 120 Hz from the start time on.
@@ -174,11 +175,15 @@ TEST(GazeOperator, FixatesTheRingWithAboutOneDegreeOfNoiseAndBlinksFifteenTimesA
     sq_y += e.y() * e.y();
     ++n;
   }
-  const double sigma = fpv.intrinsics.fx * std::tan(1.0 * kDeg);
-  EXPECT_NEAR(std::sqrt(sq_x / n), sigma, 0.05 * sigma);
-  EXPECT_NEAR(std::sqrt(sq_y / n), sigma, 0.05 * sigma);
-  EXPECT_NEAR(sum_x / n, 0.0, 0.1 * sigma);
-  EXPECT_NEAR(sum_y / n, 0.0, 0.1 * sigma);
+  // The budget's bias and jitter together (the bias wanders with 0.8 s: some 75 independent
+  // values in two minutes, hence the margins).
+  const double sigma =
+      fpv.intrinsics.fx *
+      std::tan(std::hypot(c.budget.direction_bias_deg, c.budget.direction_jitter_deg) * kDeg);
+  EXPECT_NEAR(std::sqrt(sq_x / n), sigma, 0.15 * sigma);
+  EXPECT_NEAR(std::sqrt(sq_y / n), sigma, 0.15 * sigma);
+  EXPECT_NEAR(sum_x / n, 0.0, 0.25 * sigma);
+  EXPECT_NEAR(sum_y / n, 0.0, 0.25 * sigma);
   // Blinks: a Poisson process of 15 a minute (about 30 in two minutes; 4 sigma either side), each
   // 150 ms of low-confidence samples (18 at 120 Hz).
   EXPECT_GE(person.blinks(), 30 - 4 * 5);
@@ -195,6 +200,7 @@ TEST(GazeOperator, GlancesAwayOccasionallyAndBriefly) {
   vehicle.reset(s.start.position, 0.0);
   OperatorConfig c;
   c.blinks_per_minute = 0.0;
+  c.budget.give_up_s = 1e9;  // hovering: it would give the ring up
   SimOperator person(s, vehicle, geometry::CameraModel{}, OperatorKind::kGaze, 3, c);
   const EyeRun run = watch(person, 0.0, 240.0);
   // About every 8 s: some 30 in four minutes.
@@ -216,7 +222,7 @@ TEST(GazeOperator, LooksAtTheNextRingAfterASaccadeLatency) {
   OperatorConfig c;
   c.blinks_per_minute = 0.0;
   c.glance_interval_s = 1e9;
-  c.noise_deg = 0.0;
+  c.budget.direction_bias_deg = c.budget.direction_jitter_deg = 0.0;
   const geometry::CameraModel fpv;
   SimOperator person(s, vehicle, fpv, OperatorKind::kGaze, 9, c);
   watch(person, 0.0, 1.0);
@@ -225,7 +231,10 @@ TEST(GazeOperator, LooksAtTheNextRingAfterASaccadeLatency) {
   vehicle.reset({5.2, 0, 1}, 0.0, 1.0);
   const EyeRun run = watch(person, 1.01, 2.0);
   EXPECT_EQ(person.follower().nextElement(), 1);
-  EXPECT_EQ(person.saccades(), 1);
+  // The look at ring 2, and at most one catch-up saccade before it: ring 1, the old fixation,
+  // jumped to the image's edge when the vehicle was put beyond it.
+  EXPECT_GE(person.saccades(), 1);
+  EXPECT_LE(person.saccades(), 2);
   // Ring 2's centre in the image from the new pose.
   const Eigen::Vector3d eye = vehicle.state().position + fpv.body_from_camera.translation();
   Eigen::Vector2d ring2;
@@ -239,9 +248,9 @@ TEST(GazeOperator, LooksAtTheNextRingAfterASaccadeLatency) {
     }
   }
   ASSERT_GT(arrived, 0.0);
-  // latency 0.15-0.25 s, then the 40 ms saccade
-  EXPECT_GE(arrived - 1.01, 0.15 + 0.04 - 0.02);
-  EXPECT_LE(arrived - 1.01, 0.25 + 0.04 + 0.02);
+  // The reaction (0.22 s, within 0.05 s either way), then the 40 ms saccade.
+  EXPECT_GE(arrived - 1.01, c.budget.reaction_s - 0.05 + 0.04 - 0.02);
+  EXPECT_LE(arrived - 1.01, c.budget.reaction_s + 0.05 + 0.04 + 0.02);
 }
 
 TEST(GazeOperator, LooksAtTheImageEdgeTowardsATargetOutOfView) {
@@ -252,7 +261,7 @@ TEST(GazeOperator, LooksAtTheImageEdgeTowardsATargetOutOfView) {
   OperatorConfig c;
   c.blinks_per_minute = 0.0;
   c.glance_interval_s = 1e9;
-  c.noise_deg = 0.0;
+  c.budget.direction_bias_deg = c.budget.direction_jitter_deg = 0.0;
   const geometry::CameraModel fpv;
   SimOperator person(s, vehicle, fpv, OperatorKind::kGaze, 1, c);
   const EyeRun run = watch(person, 0.0, 1.0);
@@ -330,16 +339,147 @@ TEST(RcOperator, StickDirectionFollowsTheLookAfterTheReactionDelayAndLag) {
     const double t = k * 0.01;
     const auto st = person.sticks().poll(t);
     if (!st) continue;
-    if (t < change + c.rc_reaction_s - 0.02) {
+    if (t < change + c.budget.reaction_s - 0.02) {
       // not reacted yet: still straight on
       EXPECT_LT(angleTo(*st, Eigen::Vector3d::UnitX()), 15.0 * kDeg)
           << "moved before reacting, t " << t;
     }
-    if (t > change + c.rc_reaction_s + 4.0 * c.rc_lag_s) {
-      // The intended direction (0, 1, 0) within the wander's reach (0.06 sigma on each axis
-      // against a full deflection: well within 20 degrees).
+    if (t > change + c.budget.reaction_s + 4.0 * c.budget.lag_s) {
+      // The intended direction (0, 1, 0) within the budget's error (1.4 degrees, 1 sigma per
+      // axis: well within 20 degrees).
       EXPECT_LT(angleTo(*st, Eigen::Vector3d::UnitY()), 20.0 * kDeg) << "t " << t;
     }
+  }
+}
+
+// A vehicle that is where the test puts it, at the velocity it is given.
+struct PlacedVehicle final : link::Vehicle {
+  link::VehicleState s;
+  link::VehicleState state() const override { return s; }
+  void command(const link::TrajectorySetpoint&) override {}
+};
+
+// Both kinds hover facing a ring straight ahead for ten minutes; the direction each gives (the
+// eye's point on the image, the sticks' direction) errs by the budget's bias and jitter together,
+// in degrees, per axis, and wanders with the bias's correlation time.
+TEST(Operators, BothKindsShareTheDirectionErrorBudget) {
+  const Scenario s = twoRings();  // ring 1 at (5, 0, 1), straight ahead of the start
+  SimVehicle vehicle;
+  vehicle.reset(s.start.position, 0.0);
+  const geometry::CameraModel fpv;
+  OperatorConfig c;
+  c.blinks_per_minute = 0.0;
+  c.glance_interval_s = 1e9;
+  c.budget.give_up_s = 1e9;  // hovering: it would give the ring up
+  const double budget_deg = std::hypot(c.budget.direction_bias_deg, c.budget.direction_jitter_deg);
+  // Per axis: the RMS error (degrees) and the correlation of errors 0.1 s apart.
+  struct Spread {
+    double rms[2];
+    double correlation[2];
+  };
+  auto spread = [](const std::vector<Eigen::Vector2d>& e, int lag) {
+    Spread out{};
+    for (int k = 0; k < 2; ++k) {
+      double sq = 0, co = 0;
+      for (std::size_t i = 0; i < e.size(); ++i) {
+        sq += e[i][k] * e[i][k];
+        if (i >= static_cast<std::size_t>(lag)) co += e[i][k] * e[i - lag][k];
+      }
+      out.rms[k] = std::sqrt(sq / e.size());
+      out.correlation[k] = co / (e.size() - lag) / (sq / e.size());
+    }
+    return out;
+  };
+  // The eye: the angle at the camera between the sample and the ring's centre.
+  SimOperator eye(s, vehicle, fpv, OperatorKind::kGaze, 21, c);
+  Eigen::Vector2d truth;
+  ASSERT_TRUE(fpv.project(fpv.body_from_camera.linear().transpose() *
+                              (Eigen::Vector3d(5, 0, 1) -
+                               (vehicle.state().position + fpv.body_from_camera.translation())),
+                          truth));
+  std::vector<Eigen::Vector2d> eye_errors;
+  for (const intent::GazeSample& g : watch(eye, 0.0, 600.0).samples) {
+    const Eigen::Vector2d e = g.pixel - truth;
+    eye_errors.emplace_back(std::atan(e.x() / fpv.intrinsics.fx) / kDeg,
+                            std::atan(e.y() / fpv.intrinsics.fy) / kDeg);
+  }
+  // The thumb: the sticks' direction against straight ahead (pitch full), sideways and up.
+  SimOperator thumb(s, vehicle, fpv, OperatorKind::kRc, 21, c);
+  std::vector<Eigen::Vector2d> stick_errors;
+  for (int k = 0; k <= 60000; ++k) {
+    if (const auto st = thumb.sticks().poll(k * 0.01)) {
+      const Eigen::Vector3d d = *intent::rcDirection(*st, 0.0);
+      stick_errors.emplace_back(std::atan2(d.y(), d.x()) / kDeg,
+                                std::atan2(d.z(), std::hypot(d.x(), d.y())) / kDeg);
+    }
+  }
+  ASSERT_GT(eye_errors.size(), 70000u);
+  ASSERT_GT(stick_errors.size(), 29000u);
+  const Spread es = spread(eye_errors, 12), ss = spread(stick_errors, 5);  // 0.1 s apart
+  // Bias and jitter of equal size: half the variance stays correlated over 0.1 s (exp(-0.1/0.8)).
+  const double correlation = 0.5 * std::exp(-0.1 / c.budget.direction_bias_s);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NEAR(es.rms[k], budget_deg, 0.1 * budget_deg) << "eye, axis " << k;
+    EXPECT_NEAR(ss.rms[k], budget_deg, 0.1 * budget_deg) << "sticks, axis " << k;
+    EXPECT_NEAR(es.correlation[k], correlation, 0.08) << "eye, axis " << k;
+    EXPECT_NEAR(ss.correlation[k], correlation, 0.08) << "sticks, axis " << k;
+  }
+}
+
+// A route with a corner at (10, 0, 1), then (10, 10, 1): flying at 1.5 m/s, the operator is done
+// with the corner 2.25 m (lead_s = 1.5 s) before it and looks into the next leg; hovering, not.
+TEST(Operators, GazeLeadsIntoTheNextLegBeforeACorner) {
+  Scenario s;
+  s.world = World(Aabb{Eigen::Vector3d(-5, -10, 0), Eigen::Vector3d(30, 20, 4)});
+  s.world.addFloor();
+  s.start.position = {0, 0, 1};
+  s.task.route = {{0, 0, 1}, {10, 0, 1}, {10, 10, 1}};
+  s.task.goal = Goal{{10, 10, 1}, 1.0};
+  OperatorConfig c;
+  for (const OperatorKind kind : {OperatorKind::kGaze, OperatorKind::kRc}) {
+    PlacedVehicle vehicle;
+    vehicle.s.position = {0, 0, 1};
+    SimOperator person(s, vehicle, geometry::CameraModel{}, kind, 4, c);
+    auto at = [&](const Eigen::Vector3d& p, double speed, double t) {
+      vehicle.s.position = p;
+      vehicle.s.velocity = {speed, 0, 0};
+      person.throttle().poll(t);
+    };
+    at({1, 0, 1}, 1.5, 1.0);
+    at({7.6, 0, 1}, 0.0, 2.0);  // 2.4 m from the corner, hovering: no lead
+    at({7.8, 0, 1}, 0.0, 3.0);
+    EXPECT_EQ(person.follower().index(), 0u);
+    EXPECT_EQ(person.leads(), 0);
+    at({7.6, 0, 1}, 1.5, 4.0);  // 2.4 m away at 1.5 m/s: 1.6 s
+    EXPECT_EQ(person.follower().index(), 0u);
+    const Eigen::Vector3d before = *person.lookPoint();
+    EXPECT_LT(std::abs(std::atan2(before.y(), before.x() - 7.6)), 1e-6);  // along the corridor
+    at({7.8, 0, 1}, 1.5, 4.1);                                            // 2.2 m away: 1.47 s
+    EXPECT_EQ(person.follower().index(), 1u);
+    EXPECT_EQ(person.leads(), 1);
+    // The look now goes to the next route point (free space: straight at it).
+    const Eigen::Vector3d look = *person.lookPoint();
+    EXPECT_NEAR(std::atan2(look.y(), look.x() - 7.8), std::atan2(10.0, 2.2), 0.02);
+  }
+}
+
+// Hovering short of a ring that it cannot reach (the drone makes no headway), the operator gives
+// the ring up after give_up_s and aims at the next one; both kinds alike.
+TEST(Operators, GiveUpOnARingWithoutHeadwayAfterTheBudgetsTime) {
+  const Scenario s = twoRings();
+  OperatorConfig c;
+  for (const OperatorKind kind : {OperatorKind::kGaze, OperatorKind::kRc}) {
+    PlacedVehicle vehicle;
+    vehicle.s.position = {2, 0, 1};
+    SimOperator person(s, vehicle, geometry::CameraModel{}, kind, 6, c);
+    // Headway is counted from the end of the throttle's ramp (0.5 + 1.0 s).
+    const double give_up = c.start_time + c.throttle_ramp_s + c.budget.give_up_s;
+    for (int k = 0; k * 0.01 < give_up - 0.05; ++k) person.throttle().poll(k * 0.01);
+    EXPECT_EQ(person.follower().nextElement(), 0);
+    EXPECT_EQ(person.givenUp(), 0);
+    person.throttle().poll(give_up + 0.05);
+    EXPECT_EQ(person.follower().nextElement(), 1) << toString(kind);
+    EXPECT_EQ(person.givenUp(), 1);
   }
 }
 
@@ -367,8 +507,11 @@ TEST(Operators, RejectBadSettingsNamingThem) {
   c.gaze_rate = 0.0;
   EXPECT_EQ(validate(c), "gaze_rate: must be positive");
   c = {};
-  c.noise_deg = std::nan("");
-  EXPECT_EQ(validate(c), "noise_deg: must not be negative");
+  c.budget.direction_jitter_deg = std::nan("");
+  EXPECT_EQ(validate(c), "budget.direction_jitter_deg: must not be negative");
+  c = {};
+  c.budget.lag_s = 0.0;
+  EXPECT_EQ(validate(c), "budget.lag_s: must be positive");
   c = {};
   c.desired_speed = 2.5;
   EXPECT_NE(validate(c).find("desired_speed: 2.5"), std::string::npos) << validate(c);

@@ -80,6 +80,8 @@ json trialJson(const TrialResult& r, int index) {
       {"max_replan_ms", r.max_replan_ms},
       {"blinks", r.blinks},
       {"glances", r.glances},
+      {"leads", r.leads},
+      {"given_up", r.given_up},
   };
 }
 

@@ -153,6 +153,8 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   result.blinks = person.blinks();
   result.glances = person.glances();
   result.saccades = person.saccades();
+  result.leads = person.leads();
+  result.given_up = person.givenUp();
   result.metrics = recorder.metrics();
   result.trace = recorder.takeTrace();
   if (recorded) {

@@ -60,6 +60,7 @@ struct TrialResult {
   double wall_time_s = 0.0;  // real seconds it took
   double desired_speed = 0.0;
   int blinks = 0, glances = 0, saccades = 0;
+  int leads = 0, given_up = 0;  // corners the eyes left early, rings and gates given up on
   double mean_replan_ms = 0.0, max_replan_ms = 0.0;  // ESDF + intent + optimisation per replan
 };
 

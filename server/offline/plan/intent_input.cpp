@@ -61,7 +61,10 @@ intent::IntentConfig intentConfigFromJson(const Field& j, intent::IntentConfig c
     set(t, "max_speed", c.throttle.max_speed, false);
     set(t, "deadzone", c.throttle.deadzone, true);
   }
-  if (const auto r = group("rc", {"deadzone"})) set(r, "deadzone", c.rc.deadzone, true);
+  if (const auto r = group("rc", {"deadzone", "frame_hold"})) {
+    set(r, "deadzone", c.rc.deadzone, true);
+    set(r, "frame_hold", c.rc.frame_hold, true);
+  }
   if (const std::string e = intent::validate(c); !e.empty()) throw InputError(j.path() + "." + e);
   return c;
 }
@@ -114,12 +117,13 @@ IntentInput parseIntentInput(const Field& in, const std::string& base_dir) {
     r.time = r.gaze.back().t;
   } else {
     const Field rc = in["rc"];
-    rc.object("{roll, pitch, climb}").allowOnly({"roll", "pitch", "climb"});
+    rc.object("{roll, pitch, climb, heading?}").allowOnly({"roll", "pitch", "climb", "heading"});
     intent::RcSticks sticks;
     sticks.roll = rc.find("roll") ? rc["roll"].number(-1.0, 1.0) : sticks.roll;
     sticks.pitch = rc.find("pitch") ? rc["pitch"].number(-1.0, 1.0) : sticks.pitch;
     sticks.climb = rc.find("climb") ? rc["climb"].number(-1.0, 1.0) : sticks.climb;
     r.rc = sticks;
+    if (const auto h = rc.find("heading")) r.rc_heading = h->number(-10.0, 10.0);
   }
   if (const auto t = in.find("time")) r.time = t->number();
   r.frame.depth = readDepthImage(depth["image"], r.frame.camera, base_dir);

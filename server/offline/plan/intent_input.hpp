@@ -25,7 +25,8 @@ struct IntentInput {
   DepthFrame frame;           // the depth image, its camera and the body pose
   geometry::CameraModel fpv;  // the camera the operator looks at
   std::vector<intent::GazeSample> gaze;
-  std::optional<intent::RcSticks> rc;            // the RC-only baseline instead of gaze
+  std::optional<intent::RcSticks> rc;  // the RC-only baseline instead of gaze,
+  std::optional<double> rc_heading;    // ... read about this heading (rad), else the pose's
   std::optional<intent::FilteredGaze> fixation;  // or the filter's output itself (a snapshot)
   double time = 0.0;                             // when the intent is taken
   intent::IntentConfig config;

@@ -23,7 +23,8 @@ json solveIntent(const Field& in, const std::string& base_dir) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
     if (input.rc) {
-      i = estimator.fromRc(*input.rc, input.frame.camera, input.frame.pose, input.frame.depth);
+      i = estimator.fromRc(*input.rc, input.frame.camera, input.frame.pose, input.frame.depth,
+                           nullptr, input.rc_heading);
     } else {
       filtered = filterGaze(input);
       i = estimator.fromGaze(filtered->gaze, input.fpv, input.frame.camera, input.frame.pose,

@@ -112,6 +112,7 @@ json solveReplan(const Field& in, traj::OptimizerConfig config, const std::strin
   std::optional<FilterRun> filtered;
   if (input.rc) {
     request.rc = input.rc;
+    request.rc_heading = input.rc_heading;
   } else {
     filtered = filterGaze(input);
     request.gaze = filtered->gaze;

@@ -98,7 +98,8 @@ Runtime::Runtime(const RuntimeConfig& config, link::Vehicle& vehicle, link::Dept
       sticks_(sticks),
       planner_(config_.planner, depth.model(), fpv),
       filter_(config_.planner.intent.filter),
-      yaw_(config_.yaw) {
+      yaw_(config_.yaw),
+      rc_frame_(config_.planner.intent.rc) {
   if ((gaze == nullptr) == (sticks == nullptr))
     throw std::invalid_argument("runtime: give either a gaze source or a sticks source");
 }
@@ -195,6 +196,7 @@ void Runtime::suspend(const std::string& why) {
   mode_reason_ = why;
   have_focus_ = false;
   started_ = false;
+  rc_frame_.reset();
 }
 
 void Runtime::tick(double now) {
@@ -232,6 +234,7 @@ void Runtime::tick(double now) {
   } else if (std::optional<intent::RcSticks> s = sticks_->poll(now)) {
     sticks_sample_ = s;
     sticks_t_ = now;
+    rc_heading_ = rc_frame_.update(*s, yawOf(vehicle_.state().attitude));
   }
   if (std::optional<link::ThrottleSample> t = throttle_.poll(now)) throttle_sample_ = t;
 
@@ -258,6 +261,7 @@ void Runtime::tick(double now) {
       request.gaze = gaze_estimate_;
     } else {
       request.rc = sticks_sample_;
+      request.rc_heading = rc_heading_;
     }
     ReplanRecord record;
     record.t = now;

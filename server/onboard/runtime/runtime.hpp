@@ -182,6 +182,8 @@ class Runtime {
   std::optional<link::DepthFrame> depth_;  // the newest depth frame
   std::optional<link::ThrottleSample> throttle_sample_;
   std::optional<intent::RcSticks> sticks_sample_;
+  intent::RcFrameHold rc_frame_;
+  double rc_heading_ = 0.0;  // the heading sticks_sample_ is read about (rc_frame_'s)
   double sticks_t_ = -1e9;
   intent::FilteredGaze gaze_estimate_;
   Eigen::Vector2d last_planned_fixation_ = Eigen::Vector2d::Constant(-1e9);

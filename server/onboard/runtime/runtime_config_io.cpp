@@ -1,11 +1,9 @@
 #include "server/onboard/runtime/runtime_config_io.hpp"
 
-#include <limits>
 #include <nlohmann/json.hpp>
-#include <string_view>
-#include <vector>
 
 #include "hardware/json/field_reader.hpp"
+#include "server/files/config_visitor.hpp"
 #include "server/files/optimizer_config_io.hpp"
 #include "server/files/problem_io.hpp"
 
@@ -14,6 +12,8 @@ namespace {
 
 using fields::Field;
 using nlohmann::json;
+using server::ConfigReader;
+using server::ConfigWriter;
 
 // Each config struct's fields, listed once for both directions: v(key, member) for a value,
 // v.section(key, fn) for a nested struct.
@@ -66,7 +66,10 @@ void visit(V& v, intent::IntentConfig& c) {
     s("max_speed", c.throttle.max_speed);
     s("deadzone", c.throttle.deadzone);
   });
-  v.section("rc", [&](V& s) { s("deadzone", c.rc.deadzone); });
+  v.section("rc", [&](V& s) {
+    s("deadzone", c.rc.deadzone);
+    s("frame_hold", c.rc.frame_hold);
+  });
 }
 template <class V>
 void visit(V& v, map::LocalGridConfig& c) {
@@ -120,69 +123,6 @@ void visit(V& v, RuntimeConfig& c) {
   v("escape_speed", c.escape_speed);
 }
 
-struct Writer {
-  json& out;
-  template <class T>
-  void operator()(const char* key, const T& value) {
-    out[key] = value;
-  }
-  void operator()(const char* key, const std::optional<double>& value) {
-    out[key] = value ? json(*value) : json(nullptr);
-  }
-  void operator()(const char* key, const Eigen::Vector3d& value) {
-    out[key] = {value.x(), value.y(), value.z()};
-  }
-  template <class F>
-  void section(const char* key, F&& fill) {
-    Writer inner{out[key] = json::object()};
-    fill(inner);
-  }
-  void optimizer(const char* key, const traj::OptimizerConfig& c) {
-    out[key] = json::parse(server::optimizerConfigJson(c));
-  }
-};
-
-struct Reader {
-  const Field& in;
-  std::vector<std::string_view> keys = {};  // every key this level knows (allowOnly, after)
-
-  std::optional<Field> find(const char* key) {
-    keys.emplace_back(key);
-    return in.find(key);
-  }
-  void operator()(const char* key, double& value) {
-    if (const auto f = find(key)) value = f->number();
-  }
-  void operator()(const char* key, int& value) {
-    if (const auto f = find(key))
-      value = f->integer(std::numeric_limits<int>::min(), std::numeric_limits<int>::max());
-  }
-  void operator()(const char* key, std::size_t& value) {
-    if (const auto f = find(key))
-      value = static_cast<std::size_t>(f->integer(0, std::numeric_limits<int>::max()));
-  }
-  void operator()(const char* key, bool& value) {
-    if (const auto f = find(key)) value = f->boolean();
-  }
-  void operator()(const char* key, std::optional<double>& value) {
-    if (const auto f = find(key)) value = f->nullableNumber();
-  }
-  void operator()(const char* key, Eigen::Vector3d& value) {
-    if (const auto f = find(key)) value = f->vec<3>();
-  }
-  template <class F>
-  void section(const char* key, F&& fill) {
-    if (const auto f = find(key)) {
-      Reader inner{f->object()};
-      fill(inner);
-      inner.in.allowOnly(inner.keys);
-    }
-  }
-  void optimizer(const char* key, traj::OptimizerConfig& c) {
-    if (const auto f = find(key)) c = server::problem::applyOptimizerConfig(f->object(), c);
-  }
-};
-
 }  // namespace
 
 FlightConfig flightConfigOf(const Runtime& runtime) {
@@ -192,7 +132,7 @@ FlightConfig flightConfigOf(const Runtime& runtime) {
 
 std::string flightConfigJson(const FlightConfig& config) {
   json runtime = json::object();
-  Writer w{runtime};
+  ConfigWriter w{runtime};
   RuntimeConfig c = config.runtime;  // (visit takes a mutable config; the writer only reads)
   visit(w, c);
   return json{{"runtime", std::move(runtime)},
@@ -209,7 +149,7 @@ FlightConfig parseFlightConfig(const std::string& json_text) {
     root.object().allowOnly({"runtime", "depth_camera", "fpv_camera", "intent"});
     FlightConfig out;
     if (const auto r = root.find("runtime")) {
-      Reader reader{r->object()};
+      ConfigReader reader{r->object()};
       visit(reader, out.runtime);
       r->allowOnly(reader.keys);
     }
