@@ -1,5 +1,5 @@
 // Simulated operators: a person flying the scenario's course by gaze and throttle, and
-// the RC-only pilot of the paper's comparison (Sec. VI-B), both seeded and both seeing the true
+// the RC-only pilot of the paper's comparison (Sec. VI-C), both seeded and both seeing the true
 // world, as a person sees the FPV image.
 //
 // What they mean to do (CourseFollower): the task's route if the scenario gives one, else the

@@ -98,7 +98,7 @@ struct Primitive {
   std::string id;
   Shape shape;
   Eigen::Vector3f color = Eigen::Vector3f(0.6f, 0.6f, 0.6f);  // linear RGB in [0, 1]
-  bool surprise = false;  // a surprise obstacle (hidden until close, Sec. VI-C of the paper)
+  bool surprise = false;  // a surprise obstacle (hidden until close, Sec. VI-D of the paper)
 
   PrimitiveKind kind() const { return static_cast<PrimitiveKind>(shape.index()); }
   bool isCourseElement() const {

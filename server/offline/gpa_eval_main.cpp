@@ -4,15 +4,12 @@
 // seed (seed + trial index), so the table and the JSON are the same on every run but for the wall
 // times.
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -21,8 +18,10 @@
 
 #include "server/files/optimizer_config_io.hpp"
 #include "server/offline/eval/eval_report.hpp"
+#include "server/offline/eval/experiment.hpp"
 #include "server/offline/eval/operator_config_io.hpp"
 #include "server/offline/eval/trial.hpp"
+#include "server/offline/eval/trial_pool.hpp"
 #include "server/offline/plan/plan_io.hpp"
 
 namespace {
@@ -34,6 +33,8 @@ constexpr const char* kUsage =
     "                [--config FILE] [--world-seed W] [--time-limit S] [--depth-rate HZ]\n"
     "                [--trace-dir DIR] [--record DIR] [--shard K/N] [--quiet]\n"
     "       gpa-eval merge SHARD.json... [--json FILE]\n"
+    "       gpa-eval experiment racing|maze|visibility|indoor|outdoor [--seeds N] [--seed S]\n"
+    "                [--jobs J] [--out DIR] [--operator-config FILE] [--time-limit S] [--quiet]\n"
     "Flies N trials of the scenario (a name from assets/scenarios or a .json file) with a "
     "simulated\n"
     "operator through the whole onboard pipeline, headless and faster than real time, and prints "
@@ -55,7 +56,10 @@ constexpr const char* kUsage =
     "commanded, every replan's statistics, the trial's metadata and the scenario file.\n"
     "--shard K/N: fly only trials K, K+N, K+2N, ... of the N trials (0 <= K < N), for a job array\n"
     "of N tasks; gpa-eval merge reads the shards' --json files (all N of one run) and prints and\n"
-    "writes what one run of all the trials would, the same summary to the bit.\n";
+    "writes what one run of all the trials would, the same summary to the bit.\n"
+    "experiment: one of the paper's experiments with its baseline, N seeds per arm (default 10,\n"
+    "from 101): each metric per arm with a 95 % confidence interval, the difference, the paper's\n"
+    "result beside it; data.json and SVG plots in --out (default experiment-NAME).\n";
 
 struct Options {
   std::string scenario;
@@ -352,10 +356,48 @@ int merge(int argc, char** argv) {
   return 0;
 }
 
+// gpa-eval experiment NAME [options]: a preset of the paper's experiments (experiment.hpp).
+int experiment(int argc, char** argv) {
+  gpa::eval::ExperimentOptions o;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usageError(a + ": needs a value");
+      return argv[++i];
+    };
+    if (a == "--seeds") {
+      o.seeds = static_cast<int>(parseInteger(a, value(), 1, 100000));
+    } else if (a == "--seed") {
+      o.seed = static_cast<std::uint32_t>(parseInteger(a, value(), 0, 4000000000L));
+    } else if (a == "--jobs") {
+      o.jobs = static_cast<int>(parseInteger(a, value(), 1, 256));
+    } else if (a == "--out") {
+      o.out_dir = value();
+    } else if (a == "--operator-config") {
+      o.operator_config = value();
+    } else if (a == "--time-limit") {
+      o.time_limit = parseNumber(a, value());
+      if (!(*o.time_limit > 0.0)) usageError("--time-limit: must be positive");
+    } else if (a == "--quiet") {
+      o.quiet = true;
+    } else if (!a.empty() && a[0] == '-') {
+      usageError("experiment: unknown argument \"" + a + "\"");
+    } else if (o.name.empty()) {
+      o.name = a;
+    } else {
+      usageError("experiment: one experiment at a time, got \"" + o.name + "\" and \"" + a + "\"");
+    }
+  }
+  if (o.name.empty())
+    usageError("experiment: which one? (racing, maze, visibility, indoor, outdoor)");
+  return gpa::eval::runExperiment(o, stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "merge") return merge(argc, argv);
+  if (argc >= 2 && std::string(argv[1]) == "experiment") return experiment(argc, argv);
   const Options o = parse(argc, argv);
   gpa::eval::TrialConfig base;
   gpa::sim::Scenario scenario;
@@ -408,48 +450,29 @@ int main(int argc, char** argv) {
   }
   const int count = static_cast<int>(indices.size());
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int jobs = std::clamp(o.jobs > 0 ? o.jobs : cores, 1, count);
-  std::vector<gpa::eval::TrialResult> results(static_cast<std::size_t>(count));
-  std::vector<std::string> errors(static_cast<std::size_t>(count));
-  std::atomic<int> next{0};
-  std::mutex print;
-  // The cores are shared out among the trials in flight: when the last trials run alone, they
-  // render and refresh their ESDF on the cores the finished ones left (the results are the same).
-  std::atomic<int> running{0};
-  base.threads = [&running, cores] { return std::max(1, cores / std::max(1, running.load())); };
-  const auto wall0 = std::chrono::steady_clock::now();
-  auto worker = [&] {
-    for (int n = next++; n < count; n = next++) {
-      const int k = indices[static_cast<std::size_t>(n)];
-      gpa::eval::TrialConfig c = base;
-      c.seed = o.seed + static_cast<std::uint32_t>(k);
-      if (!o.record_dir.empty())
-        c.record_file =
-            std::filesystem::path(o.record_dir) / ("trial-" + std::to_string(c.seed) + ".mcap");
-      ++running;
-      try {
-        results[static_cast<std::size_t>(n)] = gpa::eval::runTrial(scenario, c);
-      } catch (const std::exception& e) {
-        errors[static_cast<std::size_t>(n)] = e.what();
-      }
-      --running;
-      if (!o.quiet) {
-        std::lock_guard lock(print);
-        const gpa::eval::TrialResult& r = results[static_cast<std::size_t>(n)];
-        std::fprintf(stderr, "gpa-eval: trial %d (seed %u) done: %.1f s simulated in %.1f s\n", k,
-                     c.seed, r.sim_time_s, r.wall_time_s);
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
-  for (std::thread& t : pool) t.join();
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  std::vector<gpa::eval::TrialJob> jobs_list;
+  for (const int k : indices) {
+    gpa::eval::TrialJob job{base, k};
+    job.config.seed = o.seed + static_cast<std::uint32_t>(k);
+    if (!o.record_dir.empty())
+      job.config.record_file = std::filesystem::path(o.record_dir) /
+                               ("trial-" + std::to_string(job.config.seed) + ".mcap");
+    jobs_list.push_back(std::move(job));
+  }
+  const gpa::eval::PoolResult pool = gpa::eval::runTrials(
+      scenario, std::move(jobs_list), o.jobs,
+      [&o](const gpa::eval::TrialJob& job, const gpa::eval::TrialResult& r) {
+        if (!o.quiet)
+          std::fprintf(stderr, "gpa-eval: trial %d (seed %u) done: %.1f s simulated in %.1f s\n",
+                       job.index, job.config.seed, r.sim_time_s, r.wall_time_s);
+      });
+  const std::vector<gpa::eval::TrialResult>& results = pool.results;
+  const int jobs = pool.jobs;
+  const double wall = pool.wall_s;
   for (int n = 0; n < count; ++n) {
-    if (!errors[static_cast<std::size_t>(n)].empty()) {
+    if (!pool.errors[static_cast<std::size_t>(n)].empty()) {
       std::cerr << "gpa-eval: trial " << indices[static_cast<std::size_t>(n)] << ": "
-                << errors[static_cast<std::size_t>(n)] << "\n";
+                << pool.errors[static_cast<std::size_t>(n)] << "\n";
       return 1;
     }
   }

@@ -10,6 +10,9 @@ target_compile_definitions(test_gpa_eval PRIVATE GPA_EVAL_EXE="$<TARGET_FILE:gpa
                                                GPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_gpa_eval gpa-eval)
 target_link_libraries(test_gpa_eval PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(test_gpa_eval_experiment PRIVATE GPA_EVAL_EXE="$<TARGET_FILE:gpa-eval>")
+add_dependencies(test_gpa_eval_experiment gpa-eval)
+target_link_libraries(test_gpa_eval_experiment PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(test_foxglove_protocol PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(test_session_messages PRIVATE nlohmann_json::nlohmann_json)
 # Independent readers and writers for the map tests: OctoMap's own OcTree reads our .bt export,

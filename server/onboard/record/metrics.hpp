@@ -130,7 +130,7 @@ struct SpeedResult {
 };
 SpeedResult speed(const std::vector<TraceSample>& samples, const MetricsConfig& config = {});
 
-// ---- 6. First seen (surprise obstacles, Sec. VI-C)
+// ---- 6. First seen (surprise obstacles, Sec. VI-D)
 // ------------------------------------------------- For each surprise obstacle of the world, in
 // world index order: the distance from the FPV camera centre to its surface
 // (World::primitiveDistance) at the first view where it is fully in view. Fully in view: the 8
