@@ -93,6 +93,14 @@ Trajectory UniformBspline::toTrajectory() const {
   return Trajectory(std::move(pieces));
 }
 
+std::array<Eigen::Vector3d, 3> UniformBspline::boundaryPoints(const BoundaryState& state,
+                                                              double ts) {
+  const Eigen::Vector3d p = state.col(0), v = state.col(1), a = state.col(2);
+  const Eigen::Vector3d q1 = p - a * ts * ts / 6.0;
+  const Eigen::Vector3d half_sum = q1 + a * ts * ts / 2.0;  // (Q0 + Q2) / 2
+  return {half_sum - v * ts, q1, half_sum + v * ts};
+}
+
 UniformBspline UniformBspline::fit(const std::vector<Eigen::Vector3d>& points, double ts,
                                    const BoundaryState& start, const BoundaryState& end) {
   if (points.size() < 2)

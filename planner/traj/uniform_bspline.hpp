@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <vector>
 
 #include "planner/traj/minco.hpp"
@@ -45,6 +46,11 @@ class UniformBspline {
   // velocity and acceleration at both ends: the (K + 4) x (K + 2) least-squares system of
   // EGO-Planner's parameterizeToBspline (its 1-4-1 rows, the end derivatives' rows), solved
   // once for the three axes by a sparse QR. Throws std::invalid_argument on bad input.
+  // The three control points that give a segment's end exactly the state (p, v, a): with
+  // Q1 = p - a ts^2 / 6, Q0 = Q1 + a ts^2 / 2 - v ts, Q2 = Q1 + a ts^2 / 2 + v ts (from
+  // p = (Q0 + 4 Q1 + Q2) / 6, v = (Q2 - Q0) / (2 ts), a = (Q0 - 2 Q1 + Q2) / ts^2).
+  static std::array<Eigen::Vector3d, 3> boundaryPoints(const BoundaryState& state, double ts);
+
   static UniformBspline fit(const std::vector<Eigen::Vector3d>& points, double knot_span,
                             const BoundaryState& start, const BoundaryState& end);
 

@@ -131,6 +131,24 @@ TEST(UniformBspline, AFitReproducesACubicPolynomialExactly) {
   }
 }
 
+TEST(UniformBspline, ItsBoundaryPointsGiveTheStateExactly) {
+  BoundaryState state;
+  state << Eigen::Vector3d(1, -2, 0.5), Eigen::Vector3d(0.7, 0.2, -0.1),
+      Eigen::Vector3d(-1.5, 0.4, 2.0);
+  const double ts = 0.3;
+  const auto head = UniformBspline::boundaryPoints(state, ts);
+  std::vector<Eigen::Vector3d> q(head.begin(), head.end());
+  q.emplace_back(3, 3, 3);
+  const UniformBspline s(q, ts);
+  for (int n = 0; n < 3; ++n) EXPECT_LT((s.derivative(0.0, n) - state.col(n)).norm(), 1e-12);
+  // At the end: the last three points of the mirrored spline.
+  std::vector<Eigen::Vector3d> r = {Eigen::Vector3d(3, 3, 3)};
+  r.insert(r.end(), head.begin(), head.end());
+  const UniformBspline e(r, ts);
+  for (int n = 0; n < 3; ++n)
+    EXPECT_LT((e.derivative(e.duration(), n) - state.col(n)).norm(), 1e-12) << n;
+}
+
 TEST(UniformBspline, RefusesWhatIsNotACurve) {
   EXPECT_THROW(UniformBspline(randomPoints(3, 5), 0.4), std::invalid_argument);
   EXPECT_THROW(UniformBspline(randomPoints(4, 5), 0.0), std::invalid_argument);
