@@ -52,7 +52,8 @@ Planner::Planner(const PlannerConfig& config, const geometry::CameraModel& depth
       fpv_camera_(fpv_camera),
       grid_(config_.grid),
       estimator_(config_.intent),
-      optimizer_(config_.optimizer) {
+      optimizer_(config_.optimizer),
+      bspline_(config_.bspline_config, config_.optimizer) {
   if (const std::string e = geometry::validate(depth_camera.intrinsics); !e.empty())
     throw std::invalid_argument("depth camera: " + e);
   if (const std::string e = geometry::validate(fpv_camera.intrinsics); !e.empty())
@@ -152,7 +153,7 @@ Plan Planner::replan(const ReplanRequest& r) {
   problem.visibility_target = plan.intent.target.visibility_point;
   problem.field = &esdf_;
   t0 = std::chrono::steady_clock::now();
-  plan.result = optimizer_.optimize(problem);
+  plan.result = config_.bspline ? bspline_.optimize(problem) : optimizer_.optimize(problem);
   plan.optimize_ms = msSince(t0);
   plan.optimized = true;
   if (plan.result.status == traj::OptimizerStatus::kInvalidInput)

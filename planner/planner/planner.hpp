@@ -18,6 +18,7 @@
 #include "planner/map/esdf.hpp"
 #include "planner/map/grid_path_search.hpp"
 #include "planner/map/occupancy_grid.hpp"
+#include "planner/traj/bspline_optimizer.hpp"
 #include "planner/traj/optimizer_config.hpp"
 #include "planner/traj/trajectory_optimizer.hpp"
 
@@ -35,6 +36,10 @@ struct PlannerConfig {
   // default 0.1 m voxels), so that its clearance holds against the true surfaces.
   double voxel_allowance = 0.05;
   map::GridPathSearchConfig search;  // A* for warm-start legs the map blocks (see replan)
+  // EGO-Planner's uniform B-spline optimiser instead of ours: the baseline of the paper's
+  // speed-keeping comparison (Sec. VI-B), on the same map, intent and warm start.
+  bool bspline = false;
+  traj::BsplineOptimizerConfig bspline_config;
 };
 std::string validate(const PlannerConfig& config);
 
@@ -113,6 +118,7 @@ class Planner {
   map::BinaryOccupancy occupancy_;
   intent::IntentEstimator estimator_;
   traj::TrajectoryOptimizer optimizer_;
+  traj::BsplineOptimizer bspline_;
   bool window_locked_ = false;
   bool esdf_stale_ = true;  // the grid changed since the ESDF was computed
 };

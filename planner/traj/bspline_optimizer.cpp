@@ -108,72 +108,82 @@ OptimizationResult BsplineOptimizer::optimize(const OptimizationProblem& problem
   };
   std::vector<Eigen::Vector3d> q = pinned(UniformBspline::fit(points, ts, problem.start, end));
   UniformBspline spline(q, ts);
-  const lbfgs::Result rebound =
-      solve(q, config_.solver,
-            [&](const std::vector<Eigen::Vector3d>& x, std::vector<Eigen::Vector3d>& g) {
-              return bsplineCost(x, ts, problem.field, cost, &g).total();
-            });
-  out.iterations = rebound.iterations;
-  out.evaluations = rebound.evaluations;
-  spline = UniformBspline(q, ts);
-
-  // 3. Lengthen the time when a limit is exceeded, then refine.
-  const double ratio = limitRatio(spline, cost.max_v, cost.max_a);
-  if (ratio > config_.feasibility_tolerance) {
-    ++out.restarts;
-    std::vector<Eigen::Vector3d> reference;  // the curve at its knots: the shape to keep
-    for (int i = 0; i <= spline.segmentCount(); ++i) reference.push_back(spline.position(i * ts));
-    ts *= ratio;
-    q = pinned(UniformBspline::fit(reference, ts, problem.start, end));
-    BsplineCostConfig refine = cost;
-    refine.collision = 0.0;
-    const lbfgs::Result r = solve(
-        q, config_.solver,
-        [&](const std::vector<Eigen::Vector3d>& x, std::vector<Eigen::Vector3d>& g) {
-          double f = bsplineCost(x, ts, nullptr, refine, &g).total();
-          // The fitness: each knot's point against the reference, anisotropic about its tangent.
-          for (std::size_t j = 0; j < reference.size(); ++j) {
-            const Eigen::Vector3d p = (x[j] + 4.0 * x[j + 1] + x[j + 2]) / 6.0;
-            const Eigen::Vector3d along =
-                reference[std::min(j + 1, reference.size() - 1)] - reference[j > 0 ? j - 1 : 0];
-            const Eigen::Vector3d t =
-                along.norm() > 1e-9 ? Eigen::Vector3d(along.normalized()) : Eigen::Vector3d::Zero();
-            const Eigen::Vector3d d = p - reference[j];
-            const double dt = d.dot(t);
-            const Eigen::Vector3d across = d - dt * t;
-            f += config_.fitness * (config_.fitness_tangent * dt * dt + across.squaredNorm());
-            const Eigen::Vector3d gp =
-                config_.fitness * (2.0 * config_.fitness_tangent * dt * t + 2.0 * across);
-            g[j] += gp / 6.0;
-            g[j + 1] += 4.0 * gp / 6.0;
-            g[j + 2] += gp / 6.0;
-          }
-          return f;
-        });
-    out.iterations += r.iterations;
-    out.evaluations += r.evaluations;
+  const TrajectoryOptimizer checker(check_config_);
+  out.limits = check_config_.limits;
+  for (int attempt = 0;; ++attempt) {
+    const lbfgs::Result rebound =
+        solve(q, config_.solver,
+              [&](const std::vector<Eigen::Vector3d>& x, std::vector<Eigen::Vector3d>& g) {
+                return bsplineCost(x, ts, problem.field, cost, &g).total();
+              });
+    out.iterations += rebound.iterations;
+    out.evaluations += rebound.evaluations;
     spline = UniformBspline(q, ts);
+    // 3. Lengthen the time when a limit is exceeded, then refine.
+    const double ratio = limitRatio(spline, cost.max_v, cost.max_a);
+    if (ratio > config_.feasibility_tolerance) {
+      ++out.restarts;
+      std::vector<Eigen::Vector3d> reference;  // the curve at its knots: the shape to keep
+      for (int i = 0; i <= spline.segmentCount(); ++i) reference.push_back(spline.position(i * ts));
+      ts *= ratio;
+      q = pinned(UniformBspline::fit(reference, ts, problem.start, end));
+      refine(q, reference, ts, cost);
+      spline = UniformBspline(q, ts);
+    }
+    // 4. The same post-check as our optimiser's, against the vehicle's limits; on a collision,
+    // the rebound stage again with lambda_c doubled.
+    out.trajectory = spline.toTrajectory();
+    out.check = checker.check(out.trajectory, problem.field, out.limits);
+    if (out.check.collision_free || attempt >= config_.collision_restarts) {
+      out.status = rebound.status == lbfgs::Status::kMaxIterations ? OptimizerStatus::kMaxIterations
+                                                                   : OptimizerStatus::kConverged;
+      break;
+    }
+    cost.collision *= 2.0;
   }
   const BsplineCostTerms terms = bsplineCost(q, ts, problem.field, cost);
   out.cost.energy = terms.smoothness;
   out.cost.collision = terms.collision;
   out.cost.feasibility = terms.feasibility;
-
-  // 4. The same post-check as our optimiser's, against the vehicle's limits.
-  out.trajectory = spline.toTrajectory();
-  out.limits = check_config_.limits;
-  const TrajectoryOptimizer checker(check_config_);
-  out.check = checker.check(out.trajectory, problem.field, out.limits);
   if (!out.check.collision_free || !out.check.within_limits) {
     out.status = OptimizerStatus::kInfeasible;
     out.message = !out.check.collision_free
                       ? "clearance " + std::to_string(out.check.min_clearance) + " m"
                       : "over the vehicle's limits";
-  } else {
-    out.status = rebound.status == lbfgs::Status::kMaxIterations ? OptimizerStatus::kMaxIterations
-                                                                 : OptimizerStatus::kConverged;
   }
   return out;
+}
+
+void BsplineOptimizer::refine(std::vector<Eigen::Vector3d>& q,
+                              const std::vector<Eigen::Vector3d>& reference, double ts,
+                              const BsplineCostConfig& cost) const {
+  BsplineCostConfig smooth = cost;
+  smooth.collision = 0.0;
+  const lbfgs::Result r =
+      solve(q, config_.solver,
+            [&](const std::vector<Eigen::Vector3d>& x, std::vector<Eigen::Vector3d>& g) {
+              double f = bsplineCost(x, ts, nullptr, smooth, &g).total();
+              // The fitness: each knot's point against the reference, anisotropic about its
+              // tangent.
+              for (std::size_t j = 0; j < reference.size(); ++j) {
+                const Eigen::Vector3d p = (x[j] + 4.0 * x[j + 1] + x[j + 2]) / 6.0;
+                const Eigen::Vector3d along =
+                    reference[std::min(j + 1, reference.size() - 1)] - reference[j > 0 ? j - 1 : 0];
+                const Eigen::Vector3d t = along.norm() > 1e-9 ? Eigen::Vector3d(along.normalized())
+                                                              : Eigen::Vector3d::Zero();
+                const Eigen::Vector3d d = p - reference[j];
+                const double dt = d.dot(t);
+                const Eigen::Vector3d across = d - dt * t;
+                f += config_.fitness * (config_.fitness_tangent * dt * dt + across.squaredNorm());
+                const Eigen::Vector3d gp =
+                    config_.fitness * (2.0 * config_.fitness_tangent * dt * t + 2.0 * across);
+                g[j] += gp / 6.0;
+                g[j + 1] += 4.0 * gp / 6.0;
+                g[j + 2] += gp / 6.0;
+              }
+              return f;
+            });
+  (void)r;  // its iterations are not reported: the rebound stage's are
 }
 
 }  // namespace gpa::traj

@@ -13,7 +13,8 @@
 //      curve refitted from the drone's state, and refined: smoothness + feasibility + an
 //      anisotropic fitness to the stretched curve (moving along its tangent 25 times cheaper
 //      than across it), no clearance term;
-//   4. the post-check of TrajectoryOptimizer (clearance, the vehicle's limits).
+//   4. the post-check of TrajectoryOptimizer (clearance, the vehicle's limits); on a collision
+//      the rebound stage runs again from where it ended with lambda_c doubled, up to 3 times.
 #pragma once
 
 #include "planner/traj/bspline_cost.hpp"
@@ -28,7 +29,9 @@ struct BsplineOptimizerConfig {
   double speed_margin = 1.2;     // v_max per axis = this x the desired speed
   BsplineCostConfig cost;        // lambda_s 1, lambda_c 0.5, lambda_f 0.1, s_f 0.5 m, a_max 6
   double feasibility_tolerance = 1.05;
-  double fitness = 1.0;               // lambda of the refine stage's fitness term
+  int collision_restarts = 3;  // a post-check that finds a collision re-runs the rebound stage
+                               // with lambda_c doubled, at most this often (EGO-Planner's loop)
+  double fitness = 1.0;        // lambda of the refine stage's fitness term
   double fitness_tangent = 1.0 / 25;  // its weight along the curve's tangent (across: 1)
   lbfgs::Parameters solver = [] {
     lbfgs::Parameters p;
@@ -50,6 +53,11 @@ class BsplineOptimizer {
   OptimizationResult optimize(const OptimizationProblem& problem) const;
 
  private:
+  // The refine stage: smoothness + feasibility + the anisotropic fitness to `reference` (the
+  // curve's points at its knots before the time was lengthened).
+  void refine(std::vector<Eigen::Vector3d>& q, const std::vector<Eigen::Vector3d>& reference,
+              double ts, const BsplineCostConfig& cost) const;
+
   BsplineOptimizerConfig config_;
   OptimizerConfig check_config_;
 };

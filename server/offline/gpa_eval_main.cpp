@@ -28,13 +28,15 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: gpa-eval --scenario NAME|FILE [--operator gaze|rc] [--operator-config FILE]\n"
+    "                [--planner minco|bspline]\n"
     "                [--trials N] [--seed S]\n"
     "                [--desired-speed V] [--no-visibility] [--json FILE] [--jobs J]\n"
     "                [--config FILE] [--world-seed W] [--time-limit S] [--depth-rate HZ]\n"
     "                [--trace-dir DIR] [--record DIR] [--shard K/N] [--quiet]\n"
     "       gpa-eval merge SHARD.json... [--json FILE]\n"
-    "       gpa-eval experiment racing|maze|visibility|indoor|outdoor [--seeds N] [--seed S]\n"
-    "                [--jobs J] [--out DIR] [--operator-config FILE] [--time-limit S] [--quiet]\n"
+    "       gpa-eval experiment speed|racing|maze|visibility|indoor|outdoor [--seeds N]\n"
+    "                [--seed S] [--jobs J] [--out DIR] [--operator-config FILE] [--time-limit S]\n"
+    "                [--quiet]\n"
     "Flies N trials of the scenario (a name from assets/scenarios or a .json file) with a "
     "simulated\n"
     "operator through the whole onboard pipeline, headless and faster than real time, and prints "
@@ -65,6 +67,7 @@ struct Options {
   std::string scenario;
   gpa::sim::OperatorKind kind = gpa::sim::OperatorKind::kGaze;
   std::string operator_config;
+  bool bspline = false;
   int trials = 1;
   std::uint32_t seed = 1;
   std::optional<double> desired_speed;
@@ -129,6 +132,11 @@ Options parse(int argc, char** argv) {
       }
     } else if (a == "--operator-config") {
       o.operator_config = value();
+    } else if (a == "--planner") {
+      const std::string p = value();
+      if (p != "minco" && p != "bspline")
+        usageError("--planner: expected minco or bspline, got \"" + p + "\"");
+      o.bspline = p == "bspline";
     } else if (a == "--trials") {
       o.trials = static_cast<int>(parseInteger(a, value(), 1, 1000000));
     } else if (a == "--seed") {
@@ -222,6 +230,7 @@ nlohmann::json runJson(const Options& o, const gpa::sim::Scenario& scenario,
           {"operator_config",
            nlohmann::json::parse(gpa::eval::operatorConfigJson(base.operator_config))},
           {"visibility", o.visibility},
+          {"planner", o.bspline ? "bspline" : "minco"},
           {"trials", o.trials},
           {"seed", o.seed},
           {"desired_speed", optional(o.desired_speed)},
@@ -239,10 +248,11 @@ void printTitle(const nlohmann::json& run, int count) {
     shard = ", shard " + std::to_string(run["shard"]["index"].get<int>()) + "/" +
             std::to_string(run["shard"]["count"].get<int>()) + " of " +
             std::to_string(run["trials"].get<int>());
-  std::printf("%s, %s operator, %d trial%s%s, J_vis %s\n",
-              run["scenario"].get<std::string>().c_str(),
-              run["operator"].get<std::string>().c_str(), count, count == 1 ? "" : "s",
-              shard.c_str(), run["visibility"].get<bool>() ? "on" : "off");
+  std::printf(
+      "%s, %s operator, %d trial%s%s, J_vis %s%s\n", run["scenario"].get<std::string>().c_str(),
+      run["operator"].get<std::string>().c_str(), count, count == 1 ? "" : "s", shard.c_str(),
+      run["visibility"].get<bool>() ? "on" : "off",
+      run.value("planner", "minco") == "bspline" ? ", EGO-Planner's B-spline optimiser" : "");
   const nlohmann::json& b = run["operator_config"]["budget"];
   std::printf(
       "operator error budget (both kinds): direction %.2f deg wandering (%.2f s) + %.2f deg "
@@ -389,7 +399,7 @@ int experiment(int argc, char** argv) {
     }
   }
   if (o.name.empty())
-    usageError("experiment: which one? (racing, maze, visibility, indoor, outdoor)");
+    usageError("experiment: which one? (speed, racing, maze, visibility, indoor, outdoor)");
   return gpa::eval::runExperiment(o, stdout);
 }
 
@@ -412,6 +422,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   base.operator_kind = o.kind;
+  base.runtime.planner.bspline = o.bspline;
   base.desired_speed = o.desired_speed;
   base.visibility = o.visibility;
   base.time_limit_s = o.time_limit;

@@ -44,6 +44,11 @@ struct Preset {
 
 TEST(Experiment, EveryPresetReportsItsArmsTheirIntervalsAndThePaper) {
   const Preset presets[] = {
+      {"speed",
+       10.0,
+       {"MINCO (ours), J_vis off", "EGO-Planner B-spline"},
+       {"speed-mean-speed.svg", "speed-speed.svg"},
+       "Fig. 7"},
       {"racing",
        10.0,
        {"gaze (ours)", "RC method"},
@@ -106,9 +111,10 @@ TEST(Experiment, EveryPresetReportsItsArmsTheirIntervalsAndThePaper) {
   TempDir dir;
   const PlanRun bad = runCommand(GPA_EVAL_EXE, "experiment speedway --out " + dir.path.string());
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.err.find("unknown experiment \"speedway\" (available: racing, maze, visibility, "
-                         "indoor, outdoor)"),
-            std::string::npos)
+  EXPECT_NE(
+      bad.err.find("unknown experiment \"speedway\" (available: speed, racing, maze, visibility, "
+                   "indoor, outdoor)"),
+      std::string::npos)
       << bad.err;
   const PlanRun none = runCommand(GPA_EVAL_EXE, "experiment");
   EXPECT_EQ(none.exit_code, 2);

@@ -27,6 +27,7 @@ struct Arm {
   sim::OperatorKind kind = sim::OperatorKind::kGaze;
   bool visibility = true;
   traj::VisibilityForm form = traj::VisibilityForm::kRatio;
+  bool bspline = false;  // EGO-Planner's B-spline optimiser instead of ours
 };
 
 // One metric of a trial; none where the trial has nothing to measure.
@@ -102,7 +103,24 @@ std::vector<Preset> presets() {
   const Value max_speed = [](const TrialResult& r) -> std::optional<double> {
     return r.metrics.max_speed;
   };
+  const Value mean_speed = [](const TrialResult& r) { return r.metrics.mean_speed; };
+  const Value speed_std = [](const TrialResult& r) { return r.metrics.speed_std; };
   std::vector<Preset> p;
+  p.push_back({"speed",
+               "forest",
+               "keeping the desired speed: ours against EGO-Planner's B-spline (paper Sec. VI-B)",
+               {{"MINCO (ours), J_vis off", sim::OperatorKind::kGaze, false},
+                {"EGO-Planner B-spline", sim::OperatorKind::kGaze, false,
+                 traj::VisibilityForm::kRatio, true}},
+               {{"mean speed", "m/s", mean_speed, 1.5, "ours nearer 1.5 m/s (Fig. 7)"},
+                {"speed std", "m/s", speed_std, {}, "ours steadier (Fig. 7)"},
+                {"max speed", "m/s", max_speed, {}, "not given"},
+                {"T (finish)", "s", finish, {}, "not given"}},
+               true,
+               true,
+               "Both arms: the forest, the gaze operator asking for 1.5 m/s, the same map, intent "
+               "and warm start; J_vis off in ours, as in the paper; EGO-Planner's knots spaced for "
+               "the desired speed, its per-axis limit 1.2 x it."});
   p.push_back({"racing",
                "racing",
                "drone racing: gaze against the RC method (paper Sec. VI-C)",
@@ -352,6 +370,7 @@ int runExperiment(const ExperimentOptions& o, std::FILE* out) {
       job.config.operator_kind = p.arms[a].kind;
       job.config.visibility = p.arms[a].visibility;
       job.config.runtime.planner.optimizer.visibility.form = p.arms[a].form;
+      job.config.runtime.planner.bspline = p.arms[a].bspline;
       jobs.push_back(std::move(job));
     }
   }
@@ -486,6 +505,7 @@ int runExperiment(const ExperimentOptions& o, std::FILE* out) {
          {"operator", sim::toString(p.arms[a].kind)},
          {"visibility", p.arms[a].visibility},
          {"visibility_form", p.arms[a].form == traj::VisibilityForm::kRatio ? "ratio" : "iros2021"},
+         {"planner", p.arms[a].bspline ? "bspline" : "minco"},
          {"trials", trials}});
   }
   if (p.speed_profile &&

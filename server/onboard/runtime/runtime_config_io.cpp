@@ -92,6 +92,7 @@ void visit(V& v, map::LocalGridConfig& c) {
 }
 template <class V>
 void visit(V& v, planner::PlannerConfig& c) {
+  v("bspline", c.bspline);
   v.section("intent", [&](V& s) { visit(s, c.intent); });
   v.section("grid", [&](V& s) { visit(s, c.grid); });
   v.optimizer("optimizer", c.optimizer);
