@@ -28,7 +28,7 @@ BsplineCostTerms bsplineCost(const std::vector<Eigen::Vector3d>& q, double ts,
     const double sf = c.clearance;
     for (std::size_t i = 0; i < n; ++i) {
       const DistanceSample d = field->evaluate(q[i], 0.0);
-      const double e = sf - d.distance;
+      const double e = sf - (d.distance - c.inflation);
       if (e <= 0.0) continue;
       double f, df;
       if (e <= sf) {

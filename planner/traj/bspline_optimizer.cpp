@@ -90,6 +90,7 @@ OptimizationResult BsplineOptimizer::optimize(const OptimizationProblem& problem
   double ts = spacing / problem.desired_speed;
   BsplineCostConfig cost = config_.cost;
   cost.max_v = config_.speed_margin * problem.desired_speed;
+  cost.inflation = check_config_.drone_radius + check_config_.safety_margin;
   BoundaryState end = BoundaryState::Zero();
   end.col(0) = problem.target;
 
@@ -127,7 +128,7 @@ OptimizationResult BsplineOptimizer::optimize(const OptimizationProblem& problem
       for (int i = 0; i <= spline.segmentCount(); ++i) reference.push_back(spline.position(i * ts));
       ts *= ratio;
       q = pinned(UniformBspline::fit(reference, ts, problem.start, end));
-      refine(q, reference, ts, cost);
+      refine(q, reference, ts, cost, problem.field);
       spline = UniformBspline(q, ts);
     }
     // 4. The same post-check as our optimiser's, against the vehicle's limits; on a collision,
@@ -156,13 +157,11 @@ OptimizationResult BsplineOptimizer::optimize(const OptimizationProblem& problem
 
 void BsplineOptimizer::refine(std::vector<Eigen::Vector3d>& q,
                               const std::vector<Eigen::Vector3d>& reference, double ts,
-                              const BsplineCostConfig& cost) const {
-  BsplineCostConfig smooth = cost;
-  smooth.collision = 0.0;
+                              const BsplineCostConfig& cost, const DistanceField* field) const {
   const lbfgs::Result r =
       solve(q, config_.solver,
             [&](const std::vector<Eigen::Vector3d>& x, std::vector<Eigen::Vector3d>& g) {
-              double f = bsplineCost(x, ts, nullptr, smooth, &g).total();
+              double f = bsplineCost(x, ts, field, cost, &g).total();
               // The fitness: each knot's point against the reference, anisotropic about its
               // tangent.
               for (std::size_t j = 0; j < reference.size(); ++j) {

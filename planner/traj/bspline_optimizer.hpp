@@ -7,12 +7,16 @@
 //      v_max = speed_margin x desired speed (EGO-Planner's ts = 0.4 m / v_max x 1.2: it cruises
 //      at about v_max / 1.2, here the desired speed);
 //   2. the rebound stage: L-BFGS on all but the first and last three control points over
-//      bsplineCost (smoothness, clearance, per-axis feasibility);
+//      bsplineCost (smoothness, clearance, per-axis feasibility); the clearance is counted from
+//      the obstacles inflated by the drone's radius and the safety margin, the clearance our
+//      optimiser's J_c asks for (the same error budget for both arms);
 //   3. if a velocity or acceleration point exceeds its limit by more than 5 %, the time is
 //      lengthened by ratio = max(v / v_max, sqrt(a / a_max)) (never shortened), the stretched
 //      curve refitted from the drone's state, and refined: smoothness + feasibility + an
 //      anisotropic fitness to the stretched curve (moving along its tangent 25 times cheaper
-//      than across it), no clearance term;
+//      than across it) + the clearance term. (EGO-Planner's refine has no clearance term;
+//      without it the refitted curve drifted into the trees: in the forest, seed 101, 228 of
+//      about 750 replans failed the post-check, with it 147.)
 //   4. the post-check of TrajectoryOptimizer (clearance, the vehicle's limits); on a collision
 //      the rebound stage runs again from where it ended with lambda_c doubled, up to 3 times.
 #pragma once
@@ -53,10 +57,10 @@ class BsplineOptimizer {
   OptimizationResult optimize(const OptimizationProblem& problem) const;
 
  private:
-  // The refine stage: smoothness + feasibility + the anisotropic fitness to `reference` (the
-  // curve's points at its knots before the time was lengthened).
+  // The refine stage: smoothness + feasibility + clearance (on `field`) + the anisotropic
+  // fitness to `reference` (the curve's points at its knots before the time was lengthened).
   void refine(std::vector<Eigen::Vector3d>& q, const std::vector<Eigen::Vector3d>& reference,
-              double ts, const BsplineCostConfig& cost) const;
+              double ts, const BsplineCostConfig& cost, const DistanceField* field) const;
 
   BsplineOptimizerConfig config_;
   OptimizerConfig check_config_;

@@ -37,6 +37,11 @@ TEST(BsplineCost, HandWorkedValues) {
   EXPECT_NEAR(bsplineCost({Eigen::Vector3d(0.8, 0, 0)}, 0.4, &field, only(0, 1, 0)).collision,
               0.335, 1e-12);
   EXPECT_EQ(bsplineCost({Eigen::Vector3d(1.6, 0, 0)}, 0.4, &field, only(0, 1, 0)).collision, 0.0);
+  // Inflated by 0.2 m (the drone's radius), the point 0.2 m out stands on the surface: e = 0.5.
+  BsplineCostConfig inflated = only(0, 1, 0);
+  inflated.inflation = 0.2;
+  EXPECT_NEAR(bsplineCost({Eigen::Vector3d(1.2, 0, 0)}, 0.4, &field, inflated).collision, 0.125,
+              1e-12);
   // Feasibility: 1 m in one span of 0.25 s is 4 m/s on x, 2 over the limit: 2^2 / ts^2 x 0.1.
   const BsplineCostTerms f = bsplineCost({Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 0)}, 0.25,
                                          nullptr, only(0, 0, 0.1));
