@@ -239,6 +239,9 @@ TEST(MetricsSpeed, ConstantCruiseAfterARampFromRest) {
   for (int k = 90; k < 100; ++k) var += std::pow(1.5 * (k + 0.5) / 100 - mean, 2);
   EXPECT_NEAR(*r.mean, mean, 1e-12);
   EXPECT_NEAR(*r.stddev, std::sqrt(var / 510), 1e-12);
+  double error = 0.0;  // against the desired 1.5, not the mean
+  for (int k = 90; k < 100; ++k) error += std::pow(1.5 * (k + 0.5) / 100 - 1.5, 2);
+  EXPECT_NEAR(*r.rms_error, std::sqrt(error / 510), 1e-12);
 }
 
 TEST(MetricsSpeed, SinusoidalSpeedHasTheAnalyticMeanAndDeviation) {
@@ -252,6 +255,7 @@ TEST(MetricsSpeed, SinusoidalSpeedHasTheAnalyticMeanAndDeviation) {
   EXPECT_EQ(r.cruise_samples, 2000);
   EXPECT_NEAR(*r.mean, 1.5, 1e-12);
   EXPECT_NEAR(*r.stddev, 0.3 / std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(*r.rms_error, 0.3 / std::sqrt(2.0), 1e-12);  // the desired speed is the mean
   EXPECT_NEAR(r.max, 1.8, 1e-12);
 }
 

@@ -56,6 +56,7 @@ json trialJson(const TrialResult& r, int index) {
       {"min_clearance_m", optional(m.min_clearance_m)},
       {"mean_speed", optional(m.mean_speed)},
       {"speed_std", optional(m.speed_std)},
+      {"speed_error_rms", optional(m.speed_error_rms)},
       {"max_speed", m.max_speed},
       {"first_seen_m", first_seen},
       // Beyond the metrics: what a reader needs to interpret them.
@@ -111,6 +112,7 @@ json summaryJson(const json& trials) {
       {"min_clearance_m", optional(meanOf(trials, "min_clearance_m"))},
       {"mean_speed", optional(meanOf(trials, "mean_speed"))},
       {"speed_std", optional(meanOf(trials, "speed_std"))},
+      {"speed_error_rms", optional(meanOf(trials, "speed_error_rms"))},
       {"max_speed", optional(meanOf(trials, "max_speed"))},
       {"first_seen_m", first_seen},
       {"finished", finished / n},

@@ -105,6 +105,7 @@ std::vector<Preset> presets() {
   };
   const Value mean_speed = [](const TrialResult& r) { return r.metrics.mean_speed; };
   const Value speed_std = [](const TrialResult& r) { return r.metrics.speed_std; };
+  const Value speed_error = [](const TrialResult& r) { return r.metrics.speed_error_rms; };
   std::vector<Preset> p;
   p.push_back({"speed",
                "forest",
@@ -113,6 +114,7 @@ std::vector<Preset> presets() {
                 {"EGO-Planner B-spline", sim::OperatorKind::kGaze, false,
                  traj::VisibilityForm::kRatio, true}},
                {{"mean speed", "m/s", mean_speed, 1.5, "ours nearer 1.5 m/s (Fig. 7)"},
+                {"speed error (RMS)", "m/s", speed_error, {}, "ours smaller (Fig. 7)"},
                 {"speed std", "m/s", speed_std, {}, "ours steadier (Fig. 7)"},
                 {"max speed", "m/s", max_speed, {}, "not given"},
                 {"T (finish)", "s", finish, {}, "not given"}},

@@ -174,12 +174,16 @@ SpeedResult speed(const std::vector<TraceSample>& samples, const MetricsConfig& 
     }
   if (count == 0) return r;
   const double mean = sum / count;
-  double var = 0.0;  // two passes: no cancellation at a constant speed
+  double var = 0.0, error = 0.0;  // two passes: no cancellation at a constant speed
   for (std::size_t k = start; k < samples.size(); ++k)
-    if (samples[k].flying) var += std::pow(samples[k].velocity.norm() - mean, 2);
+    if (samples[k].flying) {
+      var += std::pow(samples[k].velocity.norm() - mean, 2);
+      error += std::pow(samples[k].velocity.norm() - samples[k].desired_speed, 2);
+    }
   r.mean = mean;
   r.stddev = std::sqrt(var / count);
   r.mean_desired = desired / count;
+  r.rms_error = std::sqrt(error / count);
   r.cruise_samples = count;
   r.cruise_start = samples[start].t - samples.front().t;
   return r;
@@ -303,6 +307,7 @@ TrialMetrics computeMetrics(const sim::Scenario& scenario, const Trace& trace,
   m.mean_speed = s.mean;
   m.speed_std = s.stddev;
   m.mean_desired_speed = s.mean_desired;
+  m.speed_error_rms = s.rms_error;
   m.max_speed = s.max;
 
   for (const FirstSeen& f : firstSeen(world, trace.views, fpv, config)) {

@@ -124,6 +124,7 @@ CollisionResult collisions(const sim::World& world, const std::vector<TraceSampl
 // speed (nullopt when there is none). max_speed: over all samples.
 struct SpeedResult {
   std::optional<double> mean, stddev, mean_desired;
+  std::optional<double> rms_error;  // sqrt(mean (|v| - desired)^2), m/s: how well it keeps it
   double max = 0.0;
   int cruise_samples = 0;
   std::optional<double> cruise_start;  // s
@@ -169,7 +170,7 @@ struct TrialMetrics {
   int collisions = 0;
   std::optional<double> min_clearance_m;
   std::string min_clearance_id;  // the primitive at the minimum ("" none)
-  std::optional<double> mean_speed, speed_std, mean_desired_speed;
+  std::optional<double> mean_speed, speed_std, mean_desired_speed, speed_error_rms;
   double max_speed = 0.0;
   std::vector<std::optional<double>> first_seen_m;  // per surprise obstacle, world index order
   std::vector<std::string> first_seen_ids;          // their ids, alongside
