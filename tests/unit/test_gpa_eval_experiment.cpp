@@ -9,6 +9,7 @@
 
 #include "common/gpa_plan_runner.hpp"
 #include "server/offline/eval/experiment.hpp"
+#include "server/offline/eval/svg_plot.hpp"
 
 namespace gpa::test {
 namespace {
@@ -41,6 +42,16 @@ struct Preset {
   std::vector<std::string> arms, plots;
   std::string paper;
 };
+
+TEST(Experiment, PlotTicksAreRoundNumbers) {
+  // All zeros around 0 (a rate of 0 %): the axis runs -0.6 .. 0.6 in steps of 0.2, and its
+  // middle tick is 0, not the 5.55e-17 that adding 0.2 up from -0.6 gives.
+  const std::string svg = eval::boxPlotSvg("S", "%", {{"a", {0.0, 0.0}, 0.0, 0.0, 0.0}});
+  EXPECT_NE(svg.find(">0</text>"), std::string::npos) << svg;
+  EXPECT_EQ(svg.find("e-1"), std::string::npos) << svg;
+  for (const char* tick : {">-0.6<", ">-0.4<", ">-0.2<", ">0.2<", ">0.4<", ">0.6<"})
+    EXPECT_NE(svg.find(tick), std::string::npos) << tick;
+}
 
 TEST(Experiment, EveryPresetReportsItsArmsTheirIntervalsAndThePaper) {
   const Preset presets[] = {

@@ -73,9 +73,21 @@ std::string header(const std::string& title) {
          escaped(title) + "</text>\n";
 }
 
+// The axis' tick values lo, lo + step, .., hi, each computed from lo (no drift from adding the
+// step up) and a zero printed as 0, not as a rounding error's 5.55e-17.
+std::vector<double> ticks(const Axis& a) {
+  std::vector<double> out;
+  const int n = static_cast<int>(std::lround((a.hi - a.lo) / a.step));
+  for (int k = 0; k <= n; ++k) {
+    const double v = a.lo + k * a.step;
+    out.push_back(std::abs(v) < 1e-9 * a.step ? 0.0 : v);
+  }
+  return out;
+}
+
 std::string valueAxis(const Axis& a, const std::string& unit) {
   std::string s;
-  for (double v = a.lo; v <= a.hi + 1e-9 * a.step; v += a.step) {
+  for (const double v : ticks(a)) {
     s += fmt("<line x1=\"%.1f\" x2=\"%.1f\" y1=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>\n", kLeft,
              kWidth - kRight, a.y(v), a.y(v));
     s += fmt("<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%g</text>\n", kLeft - 6, a.y(v) + 4,
@@ -180,7 +192,7 @@ std::string linePlotSvg(const std::string& title, const std::string& x_unit,
   }
   const Axis ya(0.0, y_hi > 0 ? y_hi : 1.0), xa(0.0, x_hi > 0 ? x_hi : 1.0);
   std::string s = header(title) + valueAxis(ya, y_unit);
-  for (double v = xa.lo; v <= xa.hi + 1e-9 * xa.step; v += xa.step)
+  for (const double v : ticks(xa))
     s += fmt("<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%g</text>\n", xa.x(v),
              kHeight - kBottom + 16, v);
   s += fmt("<text x=\"%.0f\" y=\"%.0f\" text-anchor=\"middle\">", kWidth / 2,
