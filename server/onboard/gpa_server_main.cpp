@@ -26,6 +26,7 @@ const char* const kUsage =
     "                  [--pilot-token T] [--realtime|--fast] [--web-root DIR] [--snapshot-dir "
     "DIR]\n"
     "                  [--results-dir DIR] [--record-dir DIR | --no-record]\n"
+    "                  [--experiments-dir DIR]\n"
     "                  [--record-compression zstd|lz4|none] [--replay FILE [--replay-speed X]\n"
     "                  [--replay-paused]] [--gaze "
     "browser|pupil:tcp://HOST[:PORT][?surface=NAME]]\n"
@@ -53,6 +54,8 @@ const char* const kUsage =
     "--record-dir: where every flight is recorded, one MCAP file each (every channel, what the\n"
     "planner consumed, metadata and the scenario and config files; the recordings service lists\n"
     "them, GET /recordings/download?file=NAME gives one; default: <results-dir>/recordings).\n"
+    "--experiments-dir: the folders `gpa-eval experiment --out` wrote, which the console's\n"
+    "results page (results.html) shows (default: <results-dir>/experiments).\n"
     "--no-record: record nothing. --record-compression: the chunks' (default zstd).\n"
     "--replay: serve a recording instead of flying (observers only: nothing flies): its channels\n"
     "as recorded, /replay/status, and the replay_play, replay_pause, replay_seek {position_s} and\n"
@@ -154,6 +157,9 @@ int main(int argc, char** argv) {
     } else if (a == "--results-dir") {
       config.results_dir = value();
       if (config.results_dir.empty()) usageError("--results-dir: must not be empty");
+    } else if (a == "--experiments-dir") {
+      config.experiments_dir = value();
+      if (config.experiments_dir.empty()) usageError("--experiments-dir: must not be empty");
     } else if (a == "--record-dir") {
       config.record_dir = value();
       if (config.record_dir.empty()) usageError("--record-dir: must not be empty");

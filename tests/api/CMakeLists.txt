@@ -3,7 +3,8 @@
 # test_gpa_server_live runs gpa-server in real time and measures rates: label `live` (API tests
 # in real time; one label, as gtest_discover_tests cannot give a list), run alone (RUN_SERIAL),
 # and not under the sanitizers (tests/run), whose slowdown is not the server's.
-foreach(name test_api_server test_gpa_server test_gpa_server_training test_gpa_server_live test_gpa_server_replay)
+foreach(name test_api_server test_gpa_server test_gpa_server_training test_gpa_server_experiments
+             test_gpa_server_live test_gpa_server_replay)
   add_executable(${name} ${name}.cpp)
   gpa_test_uses_pch(${name})
   target_link_libraries(${name} PRIVATE gpa_test_common gpa_server nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
@@ -15,6 +16,10 @@ endforeach()
 gtest_discover_tests(test_api_server PROPERTIES LABELS api DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(test_gpa_server PROPERTIES LABELS api DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(test_gpa_server_training PROPERTIES LABELS api DISCOVERY_TIMEOUT 60)
+# The experiments service reads what gpa-eval experiment writes: the test runs two smoke runs.
+target_compile_definitions(test_gpa_server_experiments PRIVATE GPA_EVAL_EXE="$<TARGET_FILE:gpa-eval>")
+add_dependencies(test_gpa_server_experiments gpa-eval)
+gtest_discover_tests(test_gpa_server_experiments PROPERTIES LABELS api DISCOVERY_TIMEOUT 60)
 target_link_libraries(test_gpa_server_live PRIVATE opencv_core opencv_imgcodecs)
 target_compile_definitions(test_gpa_server_live PRIVATE GPA_PLAN_EXE="$<TARGET_FILE:gpa-plan>")
 add_dependencies(test_gpa_server_live gpa-plan)

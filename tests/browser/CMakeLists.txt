@@ -24,3 +24,7 @@ set_tests_properties(browser_flight_controller PROPERTIES LABELS browser RUN_SER
 add_test(NAME browser_replay COMMAND ${NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/replay.test.mjs)
 set_tests_properties(browser_replay PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 300
   ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")
+# The experiments page on two smoke runs of gpa-eval experiment.
+add_test(NAME browser_results COMMAND ${NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/results.test.mjs)
+set_tests_properties(browser_results PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 300
+  ENVIRONMENT "GPA_SERVER=$<TARGET_FILE:gpa-server>;GPA_EVAL=$<TARGET_FILE:gpa-eval>;GPA_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;GPA_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts;PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")

@@ -119,6 +119,9 @@ struct GpaApp::Impl {
   void endRecording(const session::FlightReport& report);    // (the control or closing thread)
   std::optional<std::string> recordingOf(int flight) const;  // its recording's file name
   void addRecordingServices(const AddService& service);      // recordings, /recordings/download
+  // ---- The experiments' results (experiment_services.cpp): experiments, /experiments/file ----
+  std::filesystem::path experiments_dir;
+  void addExperimentServices(const AddService& service);
   // "" unless a training run flies (then why a reset or another scenario must wait).
   std::string refuseDuringRun() const;
   // GET /training/results.csv[?volunteer=ID].

@@ -116,6 +116,7 @@ void GpaApp::Impl::addServices() {
   addVehicleServices(service);
   addTrainingServices(service);
   addRecordingServices(service);
+  addExperimentServices(service);
   // ping answers on the I/O thread at once (the console estimates the clock offset and the
   // round trip from it): not queued behind a reset on the worker.
   server.addService(
@@ -142,6 +143,8 @@ GpaApp::GpaApp(GpaAppConfig config) {
       m.config.results_dir.empty() ? std::filesystem::temp_directory_path() / "gpa-training"
                                    : m.config.results_dir;
   m.setUpRecordings(results_dir);
+  m.experiments_dir =
+      m.config.experiments_dir.empty() ? results_dir / "experiments" : m.config.experiments_dir;
   auto add = [&](Topic topic, const session::ChannelSchema& schema) {
     // Events and replan records are each one of a kind: never replaced by a newer one in a queue.
     const bool every = topic == Topic::kSessionEvents || topic == Topic::kPlanStats;

@@ -49,6 +49,9 @@ struct GpaAppConfig {
   // record_dir ("": <results_dir>/recordings). gpa-server records unless --no-record.
   bool record = false;
   std::filesystem::path record_dir;
+  // The results page lists the `gpa-eval experiment` folders in experiments_dir ("":
+  // <results_dir>/experiments; experiment_results.hpp).
+  std::filesystem::path experiments_dir;
   record::RecordingOptions recording;
 };
 
