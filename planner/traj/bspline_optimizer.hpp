@@ -14,9 +14,8 @@
 //      lengthened by ratio = max(v / v_max, sqrt(a / a_max)) (never shortened), the stretched
 //      curve refitted from the drone's state, and refined: smoothness + feasibility + an
 //      anisotropic fitness to the stretched curve (moving along its tangent 25 times cheaper
-//      than across it) + the clearance term. (EGO-Planner's refine has no clearance term;
-//      without it the refitted curve drifted into the trees: in the forest, seed 101, 228 of
-//      about 750 replans failed the post-check, with it 147.)
+//      than across it) + the clearance term (EGO-Planner's refine has none; without it the
+//      refitted curve cuts back into the obstacles the rebound stage had cleared);
 //   4. the post-check of TrajectoryOptimizer (clearance, the vehicle's limits); on a collision
 //      the rebound stage runs again from where it ended with lambda_c doubled, up to 3 times.
 #pragma once
