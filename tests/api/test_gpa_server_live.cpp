@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -341,22 +342,29 @@ const char* const kBallDepth =
     "video/x-raw,format=GRAY16_LE,width=320,height=240,framerate=30/1";
 
 // Gaze at the image's centre and some throttle, 50 times a second, from the pilot connection.
+// stop() it before the server stops: a connection the server closes while the pilot is still
+// flying is a test failure (named), never an exception escaping the pilot's thread.
 class SteadyPilot {
  public:
   explicit SteadyPilot(unsigned short port) : client_(port, std::string("/?token=") + kToken) {
     gaze_ = client_.advertise("/operator/gaze", "gpa.GazeInput");
     throttle_ = client_.advertise("/operator/throttle", "gpa.ThrottleInput");
     thread_ = std::thread([this] {
-      while (!quit_) {
-        client_.publish(gaze_, json{{"u", 0.5}, {"v", 0.5}, {"confidence", 1.0}}.dump());
-        client_.publish(throttle_, json{{"value", 0.4}}.dump());
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      try {
+        while (!quit_) {
+          client_.publish(gaze_, json{{"u", 0.5}, {"v", 0.5}, {"confidence", 1.0}}.dump());
+          client_.publish(throttle_, json{{"value", 0.4}}.dump());
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << "the pilot's connection failed while flying: " << e.what();
       }
     });
   }
-  ~SteadyPilot() {
+  ~SteadyPilot() { stop(); }
+  void stop() {
     quit_ = true;
-    thread_.join();
+    if (thread_.joinable()) thread_.join();
   }
 
  private:
@@ -405,6 +413,7 @@ TEST(GpaServerLive, RealCamerasFeedTheVideoAndTheReplans) {
       ++decoded;
     }
   }
+  pilot.stop();
   const json cameras = camerasJson(app.session().config());
   app.stop();
   std::sort(depth_ages.begin(), depth_ages.end());
@@ -450,6 +459,7 @@ TEST(GpaServerLive, AFrozenDepthCameraIsToldAndNotFlownOn) {
         e["message"].get<std::string>().find("frozen") != std::string::npos)
       frozen = e["message"];
   }
+  pilot.stop();
   const json cameras = camerasJson(app.session().config());
   const session::SessionStatus s = app.session().status();
   app.stop();

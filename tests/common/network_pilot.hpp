@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <exception>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
@@ -51,7 +52,14 @@ class NetworkPilot {
     client_.subscribe("/vehicle/state");
     client_.subscribe("/session/events");
     client_.subscribe("/session/metrics");
-    thread_ = std::thread([this] { fly(); });
+    thread_ = std::thread([this] {
+      try {
+        fly();
+      } catch (const std::exception& e) {  // a failure named in the test, not std::terminate
+        ++errors_;
+        ADD_FAILURE() << "the pilot's connection failed while flying: " << e.what();
+      }
+    });
   }
   ~NetworkPilot() {
     quit_ = true;
