@@ -6,12 +6,12 @@
 #             the planner config files, replan snapshots.
 # Dependencies run one way: offline -> onboard -> files (and all of them -> hardware, planner).
 
-# Map and depth files (OpenCV imgcodecs, PCL io, OctoMap) in a library of their own, so those
+# Map and depth files (OpenCV imgcodecs, PCL io, OctoMap, zlib) in a library of their own, so those
 # headers and flags reach only map_files.cpp.
 add_library(gpa_mapio STATIC files/map_files.cpp)
 target_include_directories(gpa_mapio PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gpa_mapio PUBLIC gpa_planner gpa_global_map
-  PRIVATE opencv_core opencv_imgcodecs octomap octomath ${PCL_LIBRARIES})
+  PRIVATE opencv_core opencv_imgcodecs octomap octomath ${PCL_LIBRARIES} PkgConfig::Zlib)
 target_include_directories(gpa_mapio SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
 target_compile_definitions(gpa_mapio PRIVATE ${PCL_DEFINITIONS})
 

@@ -9,7 +9,9 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+#include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -123,6 +125,80 @@ void writeDepthPng(const std::string& path, const geometry::DepthImage& depth) {
             static_cast<std::streamsize>(bytes.size()));
   out.close();
   if (!out) fail(path, "cannot write: write failed");
+}
+
+VoxelStates voxelStates(const std::vector<Eigen::Vector3i>& free,
+                        const std::vector<Eigen::Vector3i>& occupied, double resolution) {
+  VoxelStates v;
+  v.box.resolution = resolution;
+  if (free.empty() && occupied.empty()) return v;
+  Eigen::Vector3i lo = (free.empty() ? occupied : free).front(), hi = lo;
+  for (const auto* list : {&free, &occupied})
+    for (const Eigen::Vector3i& i : *list) {
+      lo = lo.cwiseMin(i);
+      hi = hi.cwiseMax(i);
+    }
+  v.box.min_index = lo;
+  v.box.size = hi - lo + Eigen::Vector3i::Ones();
+  v.states.assign(v.box.count(), 0);
+  for (const Eigen::Vector3i& i : free) v.states[v.box.linear(i - lo)] = 1;
+  for (const Eigen::Vector3i& i : occupied) v.states[v.box.linear(i - lo)] = 2;
+  return v;
+}
+
+void voxelLists(const VoxelStates& v, std::vector<Eigen::Vector3i>& free,
+                std::vector<Eigen::Vector3i>& occupied) {
+  free.clear();
+  occupied.clear();
+  std::size_t k = 0;
+  for (int z = 0; z < v.box.size.z(); ++z)
+    for (int y = 0; y < v.box.size.y(); ++y)
+      for (int x = 0; x < v.box.size.x(); ++x, ++k) {
+        if (v.states[k] == 1) free.push_back(v.box.min_index + Eigen::Vector3i(x, y, z));
+        if (v.states[k] == 2) occupied.push_back(v.box.min_index + Eigen::Vector3i(x, y, z));
+      }
+}
+
+void writeVoxelStates(const std::string& path, const VoxelStates& v) {
+  if (v.states.size() != v.box.count())
+    fail(path, "cannot write: " + std::to_string(v.states.size()) + " states for a box of " +
+                   std::to_string(v.box.count()) + " voxels");
+  gzFile f = gzopen(path.c_str(), "wb9");
+  if (!f) fail(path, "cannot write: cannot open the file");
+  const bool written =
+      v.states.empty() || gzwrite(f, v.states.data(), static_cast<unsigned>(v.states.size())) ==
+                              static_cast<int>(v.states.size());
+  if (gzclose(f) != Z_OK || !written) fail(path, "cannot write: the gzip stream failed");
+}
+
+VoxelStates readVoxelStates(const std::string& path, const map::VoxelBox& box) {
+  if ((box.size.array() < 0).any() || box.count() > (std::size_t{1} << 30))
+    fail(path, "the box of " + std::to_string(box.size.x()) + " x " + std::to_string(box.size.y()) +
+                   " x " + std::to_string(box.size.z()) + " voxels is not a grid's");
+  checkReadable(path);
+  gzFile f = gzopen(path.c_str(), "rb");
+  if (!f) fail(path, "cannot read: cannot open the file");
+  VoxelStates v;
+  v.box = box;
+  v.states.resize(box.count() + 1);  // one more: a longer file is caught
+  const int got =
+      v.states.empty() ? 0 : gzread(f, v.states.data(), static_cast<unsigned>(v.states.size()));
+  int error = Z_OK;
+  const char* message = gzerror(f, &error);
+  const std::string why = (got < 0 || (error != Z_OK && error != Z_STREAM_END)) ? message : "";
+  gzclose(f);
+  if (!why.empty()) fail(path, "not a gzip file of voxel states: " + why);
+  if (static_cast<std::size_t>(got) != box.count())
+    fail(path,
+         "holds " + std::string(static_cast<std::size_t>(got) > box.count() ? "more than " : "") +
+             std::to_string(std::min<std::size_t>(static_cast<std::size_t>(got), box.count())) +
+             " voxel states, the box has " + std::to_string(box.count()));
+  v.states.resize(box.count());
+  for (std::size_t k = 0; k < v.states.size(); ++k)
+    if (v.states[k] > 2)
+      fail(path, "voxel " + std::to_string(k) + " has state " + std::to_string(v.states[k]) +
+                     " (0 unknown, 1 free, 2 occupied)");
+  return v;
 }
 
 std::vector<Eigen::Vector3f> readPointCloudPcd(const std::string& path) {

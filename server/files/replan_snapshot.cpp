@@ -12,19 +12,14 @@ using nlohmann::json;
 
 json vec3Json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-json voxelsJson(const std::vector<Eigen::Vector3i>& voxels) {
-  json out = json::array();
-  for (const Eigen::Vector3i& v : voxels) out.push_back({v.x(), v.y(), v.z()});
-  return out;
-}
-
 }  // namespace
 
 std::string trajectoryPiecesJson(const traj::Trajectory& trajectory) {
   return problem::piecesJson(trajectory).dump();
 }
 
-std::string replanSnapshotJson(const ReplanSnapshot& s, const std::string& depth_png) {
+std::string replanSnapshotJson(const ReplanSnapshot& s, const std::string& depth_png,
+                               const std::string& voxels_file) {
   const planner::ReplanRequest& r = s.request;
   const map::LocalGridConfig& g = s.config.grid;
   json grid = {{"size", vec3Json(g.size)},   {"resolution", g.resolution},
@@ -59,8 +54,11 @@ std::string replanSnapshotJson(const ReplanSnapshot& s, const std::string& depth
        {{"grid", grid},
         {"center", vec3Json(s.window_center)},
         {"fuse_depth", false},
-        {"free_voxels", voxelsJson(s.free)},
-        {"occupied_voxels", voxelsJson(s.occupied)}}}};
+        {"voxels",
+         {{"file", voxels_file},
+          {"min",
+           {s.voxels.box.min_index.x(), s.voxels.box.min_index.y(), s.voxels.box.min_index.z()}},
+          {"size", {s.voxels.box.size.x(), s.voxels.box.size.y(), s.voxels.box.size.z()}}}}}}};
   if (r.gaze) {
     out["fixation"] = {{"u", r.gaze->pixel.x()},
                        {"v", r.gaze->pixel.y()},

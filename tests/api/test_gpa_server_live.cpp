@@ -180,6 +180,7 @@ TEST(GpaServerLive, PilotFliesTheRacingCourseByGazeAndThrottleAndPassesRings) {
   EXPECT_LE(worst, 1e-9);
   std::filesystem::remove(problem);
   std::filesystem::remove(r["depth"].get<std::string>());
+  std::filesystem::remove(r["voxels"].get<std::string>());
 }
 
 TEST(GpaServerLive, EightViewersAndOneClientThatNeverReadsLeaveThePilotsReplanRate) {

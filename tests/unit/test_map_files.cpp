@@ -1,10 +1,12 @@
 // Map and depth files: 16-bit depth PNGs checked against OpenCV reading and writing them directly,
 // PCD files against a hand-written ASCII file of the format, .bt files round trip; and every
-// bad file gives an InputError that names the file and says what is wrong.
+// bad file gives an InputError that names the file and says what is wrong. Voxel state files
+// against GNU gzip packing and unpacking them.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -239,4 +241,94 @@ TEST_F(MapFiles, BadBtFilesNameTheFileAndTheReason) {
   const std::string nowhere = path("no/such/dir/out.bt");
   expectInputError([&] { gpa::server::writeOctreeBt(nowhere, gpa::map::GlobalMap()); }, nowhere,
                    "cannot write");
+}
+
+// Voxel states: what GNU gzip (/usr/bin/gzip, not zlib's reader) unpacks is the box's states laid
+// out by hand, x fastest; a file GNU gzip packed from hand-laid bytes reads back as those voxels.
+namespace {
+
+std::string gnuGzip(const std::string& args) {
+  std::string out;
+  FILE* p = ::popen(("gzip " + args).c_str(), "r");
+  if (!p) return out;
+  char buffer[4096];
+  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, p)) > 0;) out.append(buffer, n);
+  ::pclose(p);
+  return out;
+}
+
+}  // namespace
+
+TEST_F(MapFiles, VoxelStatesAreTheBoxXFastestInGzip) {
+  using Eigen::Vector3i;
+  const std::vector<Vector3i> free = {{-1, 0, 0}, {1, 2, 3}}, occupied = {{0, 0, 0}, {1, 0, 1}};
+  const gpa::server::VoxelStates v = gpa::server::voxelStates(free, occupied, 0.1);
+  EXPECT_EQ(v.box.min_index, Vector3i(-1, 0, 0));
+  EXPECT_EQ(v.box.size, Vector3i(3, 3, 4));
+  const std::string file = path("grid-voxels.gz");
+  gpa::server::writeVoxelStates(file, v);
+  std::string expected(36, '\0');     // index x + 3 (y + 3 z), from the box's minimum corner
+  expected[0] = 1;                    // (-1, 0, 0)
+  expected[1] = 2;                    // (0, 0, 0)
+  expected[2 + 3 * (0 + 3 * 1)] = 2;  // (1, 0, 1)
+  expected[2 + 3 * (2 + 3 * 3)] = 1;  // (1, 2, 3)
+  EXPECT_EQ(gnuGzip("-dc '" + file + "'"), expected);
+
+  std::vector<Vector3i> back_free, back_occupied;
+  gpa::server::voxelLists(gpa::server::readVoxelStates(file, v.box), back_free, back_occupied);
+  EXPECT_EQ(back_free, free);
+  EXPECT_EQ(back_occupied, occupied);
+
+  // Packed by GNU gzip: a 2 x 1 x 2 box at (5, -3, 7), one free voxel and one occupied.
+  const std::string raw = path("raw");
+  writeText(raw, std::string("\x00\x01\x00\x02", 4));
+  const std::string packed = path("packed.gz");
+  writeText(packed, gnuGzip("-c '" + raw + "'"));
+  gpa::map::VoxelBox box;
+  box.min_index = Vector3i(5, -3, 7);
+  box.size = Vector3i(2, 1, 2);
+  gpa::server::voxelLists(gpa::server::readVoxelStates(packed, box), back_free, back_occupied);
+  EXPECT_EQ(back_free, std::vector<Vector3i>{Vector3i(6, -3, 7)});
+  EXPECT_EQ(back_occupied, std::vector<Vector3i>{Vector3i(6, -3, 8)});
+
+  const gpa::server::VoxelStates none = gpa::server::voxelStates({}, {}, 0.1);  // an empty grid
+  EXPECT_EQ(none.box.count(), 0u);
+  gpa::server::writeVoxelStates(path("none.gz"), none);
+  EXPECT_TRUE(gpa::server::readVoxelStates(path("none.gz"), none.box).states.empty());
+}
+
+TEST_F(MapFiles, BadVoxelStateFilesNameTheFileAndTheReason) {
+  gpa::map::VoxelBox box;
+  box.size = Eigen::Vector3i(2, 2, 2);
+  auto pack = [&](const std::string& name, const std::string& bytes) {
+    writeText(path(name + ".raw"), bytes);
+    writeText(path(name), gnuGzip("-c '" + path(name + ".raw") + "'"));
+    return path(name);
+  };
+  const std::string missing = path("missing.gz");
+  expectInputError([&] { gpa::server::readVoxelStates(missing, box); }, missing, "cannot read");
+  const std::string short_file = pack("short.gz", std::string(7, '\1'));
+  expectInputError([&] { gpa::server::readVoxelStates(short_file, box); }, short_file,
+                   "holds 7 voxel states, the box has 8");
+  const std::string long_file = pack("long.gz", std::string(9, '\1'));
+  expectInputError([&] { gpa::server::readVoxelStates(long_file, box); }, long_file,
+                   "holds more than 8 voxel states, the box has 8");
+  const std::string bad_state = pack("bad.gz", std::string("\0\1\2\0\0\3\0\0", 8));
+  expectInputError([&] { gpa::server::readVoxelStates(bad_state, box); }, bad_state,
+                   "voxel 5 has state 3 (0 unknown, 1 free, 2 occupied)");
+  const std::string whole = pack("whole.gz", std::string(8, '\1'));
+  std::string bytes = gnuGzip("-c '" + path("whole.gz.raw") + "'");
+  bytes.resize(bytes.size() - 6);  // the stream cut short
+  const std::string cut = path("cut.gz");
+  writeText(cut, bytes);
+  expectInputError([&] { gpa::server::readVoxelStates(cut, box); }, cut,
+                   "not a gzip file of voxel states");
+  gpa::map::VoxelBox negative = box;
+  negative.size.y() = -1;
+  expectInputError([&] { gpa::server::readVoxelStates(whole, negative); }, whole,
+                   "is not a grid's");
+  const std::string nowhere = path("no/such/dir/out.gz");
+  expectInputError(
+      [&] { gpa::server::writeVoxelStates(nowhere, gpa::server::voxelStates({}, {}, 0.1)); },
+      nowhere, "cannot write");
 }

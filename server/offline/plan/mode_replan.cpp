@@ -1,31 +1,51 @@
 #include <chrono>
+#include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "hardware/json/field_reader.hpp"
 #include "planner/map/occupancy_grid.hpp"
 #include "planner/planner/planner.hpp"
 #include "server/files/input_error.hpp"
+#include "server/files/map_files.hpp"
 #include "server/files/problem_io.hpp"
 #include "server/offline/plan/intent_input.hpp"
 #include "server/offline/plan/problem_modes.hpp"
+#include "server/offline/plan/replan_problem.hpp"
 
 namespace gpa::server::problem {
 
 using fields::Field;
 using nlohmann::json;
 
-// One replan (the server's snapshot format), through the same planner facade the runtime uses:
-// the depth image (and the map's extra frames or prior file) fused into the local grid, the
-// intent, then the optimiser at the throttle's speed.
-json solveReplan(const Field& in, traj::OptimizerConfig config, const std::string& base_dir) {
+namespace {
+
+// A replan problem posed: the planner facade with its grid, the request, and what the report
+// tells of them. Heap-held (request.depth points into it).
+struct PosedReplan {
+  std::unique_ptr<planner::Planner> planner;
+  IntentInput input;
+  std::optional<FilterRun> filtered;
+  MapSummary summary;
+  planner::ReplanRequest request;  // request.depth -> input.frame.depth
+};
+
+// The depth image (and the map's extra frames, prior file or saved voxels) fused into the local
+// grid, and the request: the filtered gaze (or the sticks), the start, the throttle.
+std::unique_ptr<PosedReplan> poseReplan(const Field& in, traj::OptimizerConfig config,
+                                        const std::string& base_dir) {
+  auto posed = std::make_unique<PosedReplan>();
   in.allowOnly({"mode", "depth", "fpv", "pose", "gaze", "fixation", "rc", "time", "intent",
                 "throttle", "position", "velocity", "acceleration", "map", "optimizer", "limits",
                 "weights"});
   // (settings first: they fail before any file is read)
   if (const auto o = in.find("optimizer")) config = applyOptimizerConfig(*o, config);
-  const IntentInput input = parseIntentInput(in, base_dir);
+  posed->input = parseIntentInput(in, base_dir);
+  const IntentInput& input = posed->input;
   const double throttle = in["throttle"].number(0.0, 1.0);
   if (const auto l = in.find("limits")) applyLimits(*l, config.limits);
   if (const auto w = in.find("weights")) applyWeights(*w, config.weights);
@@ -34,15 +54,16 @@ json solveReplan(const Field& in, traj::OptimizerConfig config, const std::strin
   pc.optimizer = config;
   const std::optional<Field> m = in.find("map");
   if (m) {
-    m->allowOnly(
-        {"depth_frames", "file", "grid", "center", "fuse_depth", "occupied_voxels", "free_voxels"});
+    m->allowOnly({"depth_frames", "file", "grid", "center", "fuse_depth", "occupied_voxels",
+                  "free_voxels", "voxels"});
     if (const auto g = m->find("grid")) applyGridConfig(*g, pc.grid);
   }
-  planner::Planner planner(pc, input.frame.camera, input.fpv);
+  posed->planner = std::make_unique<planner::Planner>(pc, input.frame.camera, input.fpv);
+  planner::Planner& planner = *posed->planner;
   if (const auto center = m ? m->find("center") : std::nullopt)
     planner.moveWindow(center->vec<3>(), true);
 
-  MapSummary summary;
+  MapSummary& summary = posed->summary;
   const auto t0 = std::chrono::steady_clock::now();
   auto integrate = [&](const geometry::DepthImage& depth, const geometry::Pose& pose,
                        const std::string& where) {
@@ -87,10 +108,30 @@ json solveReplan(const Field& in, traj::OptimizerConfig config, const std::strin
     list->each([&](const Field& v) { out.push_back(v.integers(3, -1000000, 1000000)); });
     return out;
   };
-  planner.markFree(voxelList("free_voxels"));
+  std::vector<Eigen::Vector3i> free = voxelList("free_voxels"),
+                               occupied = voxelList("occupied_voxels");
+  // Or all of them at once, a gzip file of the states of a box (map_files.hpp).
+  if (const auto voxels = m ? m->find("voxels") : std::nullopt) {
+    voxels->allowOnly({"file", "min", "size"});
+    map::VoxelBox box;
+    box.resolution = pc.grid.resolution;
+    box.min_index = (*voxels)["min"].integers(3, -1000000, 1000000);
+    box.size = (*voxels)["size"].integers(3, 0, 100000);
+    const Field file = (*voxels)["file"];
+    std::vector<Eigen::Vector3i> more_free, more_occupied;
+    try {
+      voxelLists(readVoxelStates(resolvePath(file.nonEmptyString(), base_dir), box), more_free,
+                 more_occupied);
+    } catch (const InputError& e) {
+      throw InputError(file.path() + ": " + e.what());
+    }
+    free.insert(free.end(), more_free.begin(), more_free.end());
+    occupied.insert(occupied.end(), more_occupied.begin(), more_occupied.end());
+  }
+  planner.markFree(free);
   {
     std::vector<Eigen::Vector3f> centres;
-    for (const Eigen::Vector3i& v : voxelList("occupied_voxels")) {
+    for (const Eigen::Vector3i& v : occupied) {
       centres.push_back(map::voxelCenter(v, pc.grid.resolution).cast<float>());
     }
     summary.prior_points += planner.markOccupied(centres);
@@ -98,7 +139,7 @@ json solveReplan(const Field& in, traj::OptimizerConfig config, const std::strin
   summary.fusion_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
-  planner::ReplanRequest request;
+  planner::ReplanRequest& request = posed->request;
   const auto position = in.find("position");
   const auto velocity = in.find("velocity");
   const auto acceleration = in.find("acceleration");
@@ -109,14 +150,27 @@ json solveReplan(const Field& in, traj::OptimizerConfig config, const std::strin
   request.depth = &input.frame.depth;
   request.depth_pose = input.frame.pose;
   request.throttle = throttle;
-  std::optional<FilterRun> filtered;
   if (input.rc) {
     request.rc = input.rc;
     request.rc_heading = input.rc_heading;
   } else {
-    filtered = filterGaze(input);
-    request.gaze = filtered->gaze;
+    posed->filtered = filterGaze(input);
+    request.gaze = posed->filtered->gaze;
   }
+  return posed;
+}
+
+}  // namespace
+
+// One replan (the server's snapshot format), through the same planner facade the runtime uses:
+// the problem posed, the intent, then the optimiser at the throttle's speed.
+json solveReplan(const Field& in, traj::OptimizerConfig config, const std::string& base_dir) {
+  const std::unique_ptr<PosedReplan> posed = poseReplan(in, std::move(config), base_dir);
+  planner::Planner& planner = *posed->planner;
+  const planner::ReplanRequest& request = posed->request;
+  const IntentInput& input = posed->input;
+  const std::optional<FilterRun>& filtered = posed->filtered;
+  MapSummary& summary = posed->summary;
   planner::Plan plan;
   try {
     plan = planner.replan(request);
@@ -125,7 +179,7 @@ json solveReplan(const Field& in, traj::OptimizerConfig config, const std::strin
   }
   json out;
   out["intent"] = intentReport(input, filtered, plan.intent, plan.intent_ms);
-  out["throttle"] = throttle;
+  out["throttle"] = request.throttle;
   out["desired_speed"] = plan.desired_speed;
   out["status"] = planner::toString(plan.status);
   if (!plan.reason.empty()) out["reason"] = plan.reason;
@@ -147,3 +201,31 @@ json solveReplan(const Field& in, traj::OptimizerConfig config, const std::strin
 }
 
 }  // namespace gpa::server::problem
+
+namespace gpa::server {
+
+std::unique_ptr<ReplanProblem> readReplanProblem(const std::filesystem::path& file,
+                                                 const traj::OptimizerConfig& config) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file.string() + ": cannot read the file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  const nlohmann::json doc = problem::parseDocument(text.str(), file.string());
+  if (!doc.is_object()) throw InputError(file.string() + ": expected a JSON object");
+  try {
+    const fields::Field root(doc);
+    if (root["mode"].string() != "replan") root["mode"].fail("expected \"replan\"");
+    std::unique_ptr<problem::PosedReplan> posed =
+        problem::poseReplan(root, config, file.parent_path().string());
+    auto out = std::make_unique<ReplanProblem>();
+    out->planner = std::move(posed->planner);
+    out->depth = std::move(posed->input.frame.depth);
+    out->request = posed->request;
+    out->request.depth = &out->depth;
+    return out;
+  } catch (const fields::FieldError& e) {
+    throw InputError(file.string() + ": " + e.what());
+  }
+}
+
+}  // namespace gpa::server

@@ -90,6 +90,7 @@ void GpaApp::Impl::addSessionServices(const AddService& service) {
                 okReply("saved: gpa-plan " + snap.problem.string() + " reproduces it",
                         {{"problem", snap.problem.string()},
                          {"depth", snap.depth.string()},
+                         {"voxels", snap.voxels.string()},
                          {"t", snap.t},
                          {"status", snap.status},
                          {"pieces", snap.pieces.empty() ? json(nullptr) : json::parse(snap.pieces)},

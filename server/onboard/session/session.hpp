@@ -194,9 +194,9 @@ class Session {
   // depth PNG in snapshot_dir. Throws std::runtime_error when no replan comes in time (nobody
   // flies) or a file cannot be written.
   struct Snapshot {
-    std::filesystem::path problem, depth;  // the files
-    double t = 0.0;                        // the replan's time
-    std::string status;                    // its plan status
+    std::filesystem::path problem, depth, voxels;  // the files
+    double t = 0.0;                                // the replan's time
+    std::string status;                            // its plan status
     std::string pieces;  // its trajectory, as gpa-plan prints it (JSON), "" if none
     Eigen::Vector3d local_target = Eigen::Vector3d::Zero();
     std::vector<Eigen::Vector3d> path;  // its topological path (start, waypoints, local target)
