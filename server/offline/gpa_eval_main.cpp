@@ -32,7 +32,8 @@ constexpr const char* kUsage =
     "                [--trials N] [--seed S]\n"
     "                [--desired-speed V] [--no-visibility] [--json FILE] [--jobs J]\n"
     "                [--config FILE] [--world-seed W] [--time-limit S] [--depth-rate HZ]\n"
-    "                [--trace-dir DIR] [--record DIR] [--shard K/N] [--quiet]\n"
+    "                [--trace-dir DIR] [--record DIR] [--snapshots DIR [--snapshot-every K]]\n"
+    "                [--shard K/N] [--quiet]\n"
     "       gpa-eval merge SHARD.json... [--json FILE]\n"
     "       gpa-eval experiment speed|racing|maze|visibility|indoor|outdoor [--seeds N]\n"
     "                [--seed S] [--jobs J] [--out DIR] [--operator-config FILE] [--time-limit S]\n"
@@ -56,6 +57,8 @@ constexpr const char* kUsage =
     "the local target's range, the desired speed and the warm-start legs replaced by A*.\n"
     "--record: one MCAP file per trial (trial-<seed>.mcap): what the runtime consumed and\n"
     "commanded, every replan's statistics, the trial's metadata and the scenario file.\n"
+    "--snapshots: every K-th replan (default 20) saved as gpa-server saves a replan snapshot,\n"
+    "gpa-plan's replan problem (<scenario>-<seed>-r<replan>.json and -depth.png).\n"
     "--shard K/N: fly only trials K, K+N, K+2N, ... of the N trials (0 <= K < N), for a job array\n"
     "of N tasks; gpa-eval merge reads the shards' --json files (all N of one run) and prints and\n"
     "writes what one run of all the trials would, the same summary to the bit.\n"
@@ -80,6 +83,8 @@ struct Options {
   std::optional<double> depth_rate;
   std::string trace_dir;
   std::string record_dir;
+  std::string snapshot_dir;
+  int snapshot_every = 20;
   int shard = 0, shards = 1;  // --shard K/N
   bool quiet = false;
 };
@@ -165,6 +170,10 @@ Options parse(int argc, char** argv) {
       o.trace_dir = value();
     } else if (a == "--record") {
       o.record_dir = value();
+    } else if (a == "--snapshots") {
+      o.snapshot_dir = value();
+    } else if (a == "--snapshot-every") {
+      o.snapshot_every = static_cast<int>(parseInteger(a, value(), 1, 1000000));
     } else if (a == "--shard") {
       const std::string v = value();
       const std::size_t slash = v.find('/');
@@ -440,7 +449,8 @@ int main(int argc, char** argv) {
 
   // The folders, made (or found) before the trials, so a bad path costs nothing.
   for (const auto& [flag, dir] : {std::pair<const char*, std::string>{"--trace-dir", o.trace_dir},
-                                  {"--record", o.record_dir}}) {
+                                  {"--record", o.record_dir},
+                                  {"--snapshots", o.snapshot_dir}}) {
     if (dir.empty()) continue;
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
@@ -468,6 +478,11 @@ int main(int argc, char** argv) {
     if (!o.record_dir.empty())
       job.config.record_file = std::filesystem::path(o.record_dir) /
                                ("trial-" + std::to_string(job.config.seed) + ".mcap");
+    if (!o.snapshot_dir.empty()) {
+      job.config.snapshot_every = o.snapshot_every;
+      job.config.snapshot_dir = o.snapshot_dir;
+      job.config.snapshot_prefix = scenario.name + "-" + std::to_string(job.config.seed);
+    }
     jobs_list.push_back(std::move(job));
   }
   const gpa::eval::PoolResult pool = gpa::eval::runTrials(

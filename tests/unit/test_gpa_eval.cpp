@@ -1,14 +1,17 @@
 // gpa-eval as a user runs it: a small scenario file (two rings straight ahead, then a goal),
 // trials with each operator, the table and the JSON (its metric keys), the same numbers for the
-// same seed, two shards merged into the very summary of one run, and a clear error for each bad
-// argument.
+// same seed, two shards merged into the very summary of one run, replan snapshots that gpa-plan
+// replans alike, and a clear error for each bad argument.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/gpa_plan_runner.hpp"
@@ -152,6 +155,58 @@ TEST(GpaEval, RecordsEachTrialWithoutChangingIt) {
   }
 }
 
+// --snapshots: every K-th replan saved as gpa-server saves one; the trial is unchanged, and
+// gpa-plan, given a snapshot, comes to the status the trial's replan had (its replans CSV).
+TEST(GpaEval, SavesReplanSnapshotsThatGpaPlanReplansAlike) {
+  TempDir dir;
+  const std::string scenario = dir.path.string() + "/two_rings.json";
+  std::ofstream(scenario) << kTwoRings;
+  const std::string args = "--scenario " + scenario + " --trials 1 --seed 8";
+  const std::string snapshots = dir.path.string() + "/snapshots";
+  const EvalRun plain = evalRun(dir, args);
+  const EvalRun saved =
+      evalRun(dir, args + " --snapshots " + snapshots + " --snapshot-every 25 --trace-dir " +
+                       dir.path.string() + "/traces");
+  ASSERT_EQ(plain.run.exit_code, 0) << plain.run.err;
+  ASSERT_EQ(saved.run.exit_code, 0) << saved.run.err;
+  nlohmann::json a = plain.doc["trials"][0], b = saved.doc["trials"][0];
+  for (const char* wall : {"wall_time_s", "mean_replan_ms", "max_replan_ms"}) {
+    a.erase(wall);
+    b.erase(wall);
+  }
+  EXPECT_EQ(a, b) << "saving snapshots changed the trial";
+  const int replans = b["replans"].get<int>();
+  ASSERT_GE(replans, 50);
+  // The replans CSV: t,status,... per replan, in order.
+  std::vector<std::pair<double, std::string>> rows;
+  {
+    std::istringstream csv(readTextFile(dir.path.string() + "/traces/replans-8.csv"));
+    std::string line;
+    std::getline(csv, line);  // the header
+    while (std::getline(csv, line)) {
+      const std::size_t c1 = line.find(','), c2 = line.find(',', c1 + 1);
+      rows.emplace_back(std::stod(line.substr(0, c1)), line.substr(c1 + 1, c2 - c1 - 1));
+    }
+  }
+  ASSERT_EQ(static_cast<int>(rows.size()), replans);
+  int checked = 0;
+  for (int n = 25; n <= replans; n += 25) {
+    char stem[32];
+    std::snprintf(stem, sizeof stem, "/two_rings-8-r%04d", n);
+    const std::string problem = snapshots + stem + ".json";
+    for (const char* part : {".json", "-depth.png", "-voxels.gz"})
+      ASSERT_TRUE(std::filesystem::exists(snapshots + stem + part)) << stem << part;
+    const nlohmann::json doc = nlohmann::json::parse(readTextFile(problem));
+    EXPECT_NEAR(doc["time"].get<double>(), rows[n - 1].first, 1e-6) << stem;
+    const PlanRun replayed = runCommand(GPA_PLAN_EXE, "'" + problem + "'");
+    ASSERT_EQ(replayed.exit_code, 0) << replayed.err;
+    EXPECT_EQ(nlohmann::json::parse(replayed.out)["status"], rows[n - 1].second) << stem;
+    ++checked;
+  }
+  EXPECT_EQ(checked, replans / 25);
+  EXPECT_FALSE(std::filesystem::exists(snapshots + "/two_rings-8-r0024.json"));
+}
+
 TEST(GpaEval, NamesWhatIsWrongWithItsArguments) {
   TempDir dir;
   struct Case {
@@ -174,6 +229,10 @@ TEST(GpaEval, NamesWhatIsWrongWithItsArguments) {
       {"--scenario racing --depth-rate 0", "--depth-rate: must lie in (0, 100] Hz"},
       {"--scenario racing --trace-dir " + dir.path.string() + "/file.txt/sub",
        "--trace-dir " + dir.path.string() + "/file.txt/sub"},
+      {"--scenario racing --snapshots " + dir.path.string() + "/file.txt/sub",
+       "--snapshots " + dir.path.string() + "/file.txt/sub"},
+      {"--scenario racing --snapshot-every 0",
+       "--snapshot-every: expected a whole number in [1, 1000000], got 0"},
   };
   std::ofstream(dir.path / "file.txt") << "a file, not a folder";
   for (const Case& c : cases) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <stdexcept>
 #include <thread>
@@ -12,6 +13,7 @@
 #include "hardware/sim/sim_vehicle.hpp"
 #include "server/offline/eval/trial_recording.hpp"
 #include "server/onboard/record/flight_recorder.hpp"
+#include "server/onboard/session/snapshot.hpp"
 
 namespace gpa::eval {
 namespace {
@@ -39,6 +41,8 @@ std::string validate(const TrialConfig& c) {
   if (!(std::isfinite(c.settle_s) && c.settle_s >= 0.0)) return "settle_s: must not be negative";
   if (c.time_limit_s && !positive(*c.time_limit_s)) return "time_limit_s: must be positive";
   if (std::string e = validate(c.metrics); !e.empty()) return "metrics." + e;
+  if (c.snapshot_every < 0) return "snapshot_every: must not be negative";
+  if (c.snapshot_every > 0 && c.snapshot_dir.empty()) return "snapshot_dir: none given";
   return {};
 }
 
@@ -117,6 +121,7 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
   const double dt = 1.0 / config.control_rate;
   recorder.reserve(static_cast<std::size_t>(std::ceil(recording.time_limit_s / dt)) + 1);
   int lent = 1;
+  int snapshot_seen = 0;  // the replans counted when the last snapshot was due
   for (long k = 0;; ++k) {
     const double t = k * dt;
     if (config.threads) {
@@ -130,6 +135,13 @@ TrialResult runTrial(const sim::Scenario& scenario, const TrialConfig& config) {
     if (recorded) runtime_vehicle->state();  // recorded at the control rate
     runtime.tick(t);
     if (recorded) recorded->replans(runtime);
+    if (const int n = runtime.stats().replans;
+        config.snapshot_every > 0 && n != snapshot_seen && n % config.snapshot_every == 0) {
+      char number[16];
+      std::snprintf(number, sizeof number, "-r%04d", n);
+      session::writeReplanSnapshot(runtime, config.snapshot_dir, config.snapshot_prefix + number);
+    }
+    snapshot_seen = runtime.stats().replans;
     recorder.tick(t, vehicle.state(), runtime.throttleSample(),
                   runtime.mode() == runtime::Mode::kFlying);
     // A new plan is being flown: the element the operator means to take is its target.

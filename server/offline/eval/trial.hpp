@@ -45,6 +45,12 @@ struct TrialConfig {
   std::function<int()> threads;
   // Records the trial into this MCAP file (trial_recording.hpp); "": not recorded.
   std::filesystem::path record_file;
+  // Replan snapshots (gpa-plan's replan problems, as gpa-server saves them) of every
+  // snapshot_every-th replan into snapshot_dir, named <snapshot_prefix>-r<replan number>
+  // (.json and -depth.png); 0: none.
+  int snapshot_every = 0;
+  std::filesystem::path snapshot_dir;
+  std::string snapshot_prefix = "replan";
 };
 // Empty when valid, else what is wrong.
 std::string validate(const TrialConfig& config);
