@@ -4,6 +4,8 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cp
 add_executable(gpa-bench ${bench_sources})
 target_include_directories(gpa-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(gpa-bench PRIVATE gpa_planner gpa_server dynamicedt3d benchmark::benchmark_main Boost::headers Threads::Threads)
+# BM_ReplanRecorded's replan snapshots (tests/bench/data/README.md).
+target_compile_definitions(gpa-bench PRIVATE GPA_BENCH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 # GCC 12's false -Wmaybe-uninitialized in Beast's parsers (see tests/api/CMakeLists.txt), inlined
 # into the FPV stream benchmark's viewers.
 set_source_files_properties(bench_fpv_stream.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
@@ -15,7 +17,7 @@ target_link_libraries(gpa-bench-check PRIVATE nlohmann_json::nlohmann_json)
 
 # One ctest test per group (label `bench`, run alone): same-run comparisons gate; the absolute
 # budgets are printed and gate only in `tests/bench/run --strict`.
-foreach(group minco map intent render stream record)
+foreach(group minco map intent render stream record replan)
   add_test(NAME ${group}_budgets COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/run --build ${CMAKE_BINARY_DIR} ${group})
   set_tests_properties(${group}_budgets PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 600)
 endforeach()

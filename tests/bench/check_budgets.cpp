@@ -21,6 +21,8 @@
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -40,6 +42,8 @@ struct Figure {
   double cpu_ns = -1.0;     // fastest repetition's CPU time per iteration
   double per_piece_s = -1;  // the MINCO benchmarks' counter, fastest repetition
   double max_abs_err_m = -1;
+  std::map<std::string, double> counters;  // the replan benchmark's, fastest repetition each
+  std::string error;                       // a repetition's error_message (skipped)
   int repetitions = 0;
 };
 
@@ -50,13 +54,15 @@ double toNs(double t, const std::string& unit) {
   return t * 1e9;
 }
 
-// "BM_X/40/real_time" and "BM_X/process_time/real_time" name the benchmark "BM_X/40"; thread
-// counts stay ("BM_X/threads:2").
+// "BM_X/40/real_time", "BM_X/process_time/real_time" and "BM_X/40/iterations:10/manual_time"
+// name the benchmark "BM_X/40"; thread counts stay ("BM_X/threads:2").
 std::string benchmarkName(std::string name) {
-  for (const char* tag : {"/real_time", "/process_time"}) {
+  for (const char* tag : {"/real_time", "/process_time", "/manual_time"}) {
     for (std::size_t at; (at = name.find(tag)) != std::string::npos;)
       name.erase(at, std::strlen(tag));
   }
+  if (const std::size_t at = name.find("/iterations:"); at != std::string::npos)
+    name.erase(at, name.find('/', at + 1) - at);  // (to the end when it is the last part)
   return name;
 }
 
@@ -74,6 +80,18 @@ void read(const nlohmann::json& report, std::map<std::string, Figure>& figures) 
     if (b.contains("per_piece")) fastest(f.per_piece_s, b.at("per_piece").get<double>());
     if (b.contains("max_abs_err_m"))
       f.max_abs_err_m = std::max(f.max_abs_err_m, b.at("max_abs_err_m").get<double>());
+    if (b.value("error_occurred", false))
+      f.error = b.value("error_message", std::string("an error"));
+    for (const char* stage : {"all", "esdf", "intent", "optimize"})
+      for (const char* q : {"_p50", "_p99"}) {
+        const std::string key = std::string(stage) + q;
+        if (!b.contains(key)) continue;
+        auto it = f.counters.find(key);
+        const double v = b.at(key).get<double>();
+        f.counters[key] = it == f.counters.end() ? v : std::min(it->second, v);
+      }
+    for (const char* key : {"snapshots", "failed_pct"})
+      if (b.contains(key)) f.counters[key] = b.at(key).get<double>();
     ++f.repetitions;
   }
 }
@@ -100,6 +118,9 @@ class Checker {
   void absolute(bool ok, const std::string& what) {
     row(strict_, ok, what + (strict_ ? "" : "  [gates with --strict]"));
   }
+
+  // A figure printed for the record: no verdict.
+  void info(const std::string& what) { std::printf("%-5s %-6s %s\n", "info", "", what.c_str()); }
 
   // How much slower than on the reference machine the kernel ran in this run.
   double machineFactor() {
@@ -261,6 +282,37 @@ void checkRecord(Checker& c) {
                   factor));
 }
 
+// The replan benchmark (BM_ReplanRecorded, the planner's own clocks over recorded replans): that
+// every scenario's snapshots were replanned gates; the stage times are the planner's wall clocks
+// (load inflates them, and no peer does the same job), so their budgets, one replan's all stages
+// at p50 <= 1.5 ms and p99 <= 5 ms, are absolute.
+void checkReplan(Checker& c) {
+  for (const char* scenario : {"forest", "racing"}) {
+    const std::string name = std::string("BM_ReplanRecorded/") + scenario;
+    const Figure* f = c.need(name);
+    if (!f) continue;
+    const auto& k = f->counters;
+    const bool ran = f->error.empty() && k.count("snapshots") && k.at("snapshots") >= 1 &&
+                     k.count("all_p50") && k.count("all_p99");
+    c.gate(ran, ran ? format("%s: %.0f snapshots replanned", name.c_str(), k.at("snapshots"))
+                    : name + ": not replanned" + (f->error.empty() ? "" : ": " + f->error));
+    if (!ran) continue;
+    c.absolute(k.at("all_p50") <= 1.5,
+               format("%s: one replan, all stages, p50 %.2f ms (budget 1.5)", name.c_str(),
+                      k.at("all_p50")));
+    c.absolute(k.at("all_p99") <= 5.0, format("%s: one replan, all stages, p99 %.2f ms (budget 5)",
+                                              name.c_str(), k.at("all_p99")));
+    std::string stages;
+    for (const char* stage : {"esdf", "intent", "optimize"}) {
+      const std::string p50 = std::string(stage) + "_p50", p99 = std::string(stage) + "_p99";
+      if (k.count(p50) && k.count(p99))
+        stages += format(" %s %.2f / %.2f;", stage, k.at(p50), k.at(p99));
+    }
+    c.info(format("%s: p50 / p99 ms:%s failed %.1f %%", name.c_str(), stages.c_str(),
+                  k.count("failed_pct") ? k.at("failed_pct") : -1.0));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -289,7 +341,13 @@ int main(int argc, char** argv) {
       return 2;
     }
     try {
-      read(nlohmann::json::parse(in), figures);
+      // Google Benchmark writes NaN for an aggregate it cannot compute (the coefficient of
+      // variation of a counter that is 0 in every repetition), which JSON has no word for.
+      std::stringstream text;
+      text << in.rdbuf();
+      read(nlohmann::json::parse(std::regex_replace(
+               text.str(), std::regex(R"(:\s*-?(NaN|nan|inf|Inf)\b)"), ": null")),
+           figures);
     } catch (const std::exception& e) {
       std::cerr << "gpa-bench-check: " << path << ": " << e.what() << "\n";
       return 2;
@@ -304,7 +362,8 @@ int main(int argc, char** argv) {
       {"BM_TopologicalPath", checkTopology},
       {"BM_RenderFrames", checkRender},
       {"BM_FpvStream", checkStream},
-      {"BM_RecordFlightSecond", checkRecord}};
+      {"BM_RecordFlightSecond", checkRecord},
+      {"BM_ReplanRecorded", checkReplan}};
   for (const auto& [prefix, check] : groups) {
     if (!c.holds(prefix)) continue;
     any = true;
@@ -312,7 +371,7 @@ int main(int argc, char** argv) {
   }
   if (!any) {
     std::cerr << "gpa-bench-check: the reports hold no MINCO, ESDF, depth fusion, topological "
-                 "path, render, stream or record benchmarks\n";
+                 "path, render, stream, record or replan benchmarks\n";
     return 2;
   }
   std::printf("budgets%s: %d passed, %d failed\n", strict ? " (strict)" : "", c.passed(),

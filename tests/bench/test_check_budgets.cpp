@@ -1,6 +1,7 @@
 // gpa-bench-check on hand-written reports: the fastest repetition is the one judged, a same-run
 // comparison gates and an absolute budget only with --strict, BM_MachineSpeed scales the budgets
-// without a peer, and a missing benchmark or an unreadable report fails.
+// without a peer, the replan group gates on its snapshots having replanned, and a missing
+// benchmark or an unreadable report fails.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -139,6 +140,63 @@ TEST(CheckBudgets, MissingPeerFailsNamingIt) {
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("BM_DynamicEdt3dReference is missing from the report"), std::string::npos)
       << r.out;
+}
+
+// The replan group: the fastest repetition's percentiles are judged against the absolute budgets
+// (1.5 ms p50, 5 ms p99), which gate only with --strict; a scenario whose snapshots did not
+// replan (the benchmark skipped with an error) or that is missing fails.
+TEST(CheckBudgets, ReplansGateOnRunningAndTheirTimesOnlyWhenStrict) {
+  auto replan = [](const std::string& scenario, double p50, double p99, const std::string& more) {
+    char extra[256];
+    std::snprintf(extra, sizeof extra,
+                  ", \"all_p50\": %g, \"all_p99\": %g, \"esdf_p50\": 0.5, \"esdf_p99\": 0.9, "
+                  "\"snapshots\": 24, \"failed_pct\": 2.5%s",
+                  p50, p99, more.c_str());
+    return BenchRun{"BM_ReplanRecorded/" + scenario + "/iterations:10/manual_time", p50, -1, extra};
+  };
+  // Fastest repetition of the forest: p50 1.2 ms, p99 4.0 ms (the other 2.0 / 9.0).
+  const std::vector<BenchRun> within = {replan("forest", 2.0, 9.0, ""),
+                                        replan("forest", 1.2, 4.0, ""),
+                                        replan("racing", 1.0, 3.0, "")};
+  // (with the NaN Google Benchmark writes for an aggregate's coefficient of variation of 0 / 0)
+  std::string text = report(within);
+  text.insert(text.rfind(']'),
+              ", {\"name\": \"BM_ReplanRecorded/forest_cv\", \"run_name\": "
+              "\"BM_ReplanRecorded/forest\", \"run_type\": \"aggregate\", "
+              "\"failed_pct\": NaN}");
+  const Result r = check(text, "--strict");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("PASS   BM_ReplanRecorded/forest: one replan, all stages, p50 1.20 ms"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("esdf 0.50 / 0.90; failed 2.5 %"), std::string::npos) << r.out;
+
+  const std::vector<BenchRun> slow = {replan("forest", 7.5, 14.0, ""),
+                                      replan("racing", 5.0, 15.0, "")};
+  const Result relaxed = check(report(slow));
+  EXPECT_EQ(relaxed.status, 0) << relaxed.out;
+  EXPECT_NE(relaxed.out.find("abs   over   BM_ReplanRecorded/forest: one replan, all stages, p50 "
+                             "7.50 ms (budget 1.5)"),
+            std::string::npos)
+      << relaxed.out;
+  EXPECT_NE(relaxed.out.find("budgets: 2 passed, 0 failed"), std::string::npos) << relaxed.out;
+  EXPECT_EQ(check(report(slow), "--strict").status, 1);
+
+  const std::vector<BenchRun> broken = {
+      replan("forest", 1.0, 2.0, ""),
+      {"BM_ReplanRecorded/racing", 0.0, -1,
+       ", \"error_occurred\": true, \"error_message\": \"racing-101-r0030.json: no such file\""}};
+  const Result failed = check(report(broken));
+  EXPECT_EQ(failed.status, 1) << failed.out;
+  EXPECT_NE(
+      failed.out.find("FAIL   BM_ReplanRecorded/racing: not replanned: racing-101-r0030.json"),
+      std::string::npos)
+      << failed.out;
+  const Result missing = check(report({replan("forest", 1.0, 2.0, "")}));
+  EXPECT_EQ(missing.status, 1) << missing.out;
+  EXPECT_NE(missing.out.find("BM_ReplanRecorded/racing is missing from the report"),
+            std::string::npos)
+      << missing.out;
 }
 
 TEST(CheckBudgets, UnreadableReportsAreErrors) {
