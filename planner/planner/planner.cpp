@@ -1,5 +1,7 @@
 #include "planner/planner/planner.hpp"
 
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -17,9 +19,25 @@ PlannerConfig prepared(PlannerConfig c) {
   return c;
 }
 
-double msSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
+// A stage's wall time and the CPU time of the calling thread (POSIX CLOCK_THREAD_CPUTIME_ID).
+class StageClock {
+ public:
+  StageClock() : wall0_(std::chrono::steady_clock::now()), cpu0_(threadCpuMs()) {}
+  void stop(double& wall_ms, double& cpu_ms) const {
+    cpu_ms = threadCpuMs() - cpu0_;
+    wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0_)
+                  .count();
+  }
+
+ private:
+  static double threadCpuMs() {
+    timespec t{};
+    ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+  }
+  std::chrono::steady_clock::time_point wall0_;
+  double cpu0_;
+};
 
 }  // namespace
 
@@ -100,7 +118,7 @@ Plan Planner::replan(const ReplanRequest& r) {
   plan.desired_speed =
       intent::desiredSpeed(r.throttle, config_.intent.throttle);  // throws outside [0, 1]
 
-  auto t0 = std::chrono::steady_clock::now();
+  const StageClock esdf_clock;
   if (esdf_stale_) {
     // Of the virtual floor's (ceiling's) layers the ESDF keeps two, its half-space the rest:
     // the same field above the floor, for a fifth fewer voxels at the usual 1 m of altitude.
@@ -108,15 +126,15 @@ Plan Planner::replan(const ReplanRequest& r) {
     esdf_.compute(occupancy_, workers_);
     esdf_stale_ = false;
   }
-  plan.esdf_ms = msSince(t0);
+  esdf_clock.stop(plan.esdf_ms, plan.esdf_cpu_ms);
 
   // The intent rays leave the drone as it is now; Algorithm 1 reads the frame where it was taken.
-  t0 = std::chrono::steady_clock::now();
+  const StageClock intent_clock;
   plan.intent =
       r.gaze
           ? estimator_.fromGaze(*r.gaze, fpv_camera_, depth_camera_, r.depth_pose, *r.depth, &esdf_)
           : estimator_.fromRc(*r.rc, depth_camera_, r.depth_pose, *r.depth, &esdf_, r.rc_heading);
-  plan.intent_ms = msSince(t0);
+  intent_clock.stop(plan.intent_ms, plan.intent_cpu_ms);
   if (!plan.intent.valid) {
     plan.reason = plan.intent.reason;
     return plan;
@@ -152,9 +170,9 @@ Plan Planner::replan(const ReplanRequest& r) {
   // stops the ray (the end stands off it; v is what is to be seen).
   problem.visibility_target = plan.intent.target.visibility_point;
   problem.field = &esdf_;
-  t0 = std::chrono::steady_clock::now();
+  const StageClock optimize_clock;
   plan.result = config_.bspline ? bspline_.optimize(problem) : optimizer_.optimize(problem);
-  plan.optimize_ms = msSince(t0);
+  optimize_clock.stop(plan.optimize_ms, plan.optimize_cpu_ms);
   plan.optimized = true;
   if (plan.result.status == traj::OptimizerStatus::kInvalidInput)
     throw std::invalid_argument("replan: " + plan.result.message);

@@ -71,7 +71,11 @@ struct Plan {
   double desired_speed = 0.0;
   traj::OptimizationResult result;  // valid when the optimiser ran
   bool optimized = false;
+  // Each stage's wall time, and the CPU time the replanning thread spent in it: the planner's
+  // work, which a busy machine's other processes do not inflate (threads lent by setWorkers are
+  // not counted in it).
   double esdf_ms = 0.0, intent_ms = 0.0, optimize_ms = 0.0;
+  double esdf_cpu_ms = 0.0, intent_cpu_ms = 0.0, optimize_cpu_ms = 0.0;
   int searched_legs = 0;  // warm-start legs the map blocked, replaced by A* polylines
 };
 

@@ -211,7 +211,7 @@ bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
   std::ofstream out(path);
   out << "t,status,reason,esdf_ms,intent_ms,optimize_ms,iterations,restarts,target_range,desired_"
          "speed,searched_legs,"
-         "target_moved,target_passed,head_clearance,min_clearance\n";
+         "target_moved,target_passed,head_clearance,min_clearance,cpu_ms\n";
   char line[192];
   for (const gpa::runtime::ReplanRecord& p : r.stats.history) {
     std::string reason = p.reason;
@@ -219,10 +219,10 @@ bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
     std::replace(reason.begin(), reason.end(), '\n', ' ');
     std::snprintf(line, sizeof line, "%.2f,%s,", p.t, gpa::planner::toString(p.status));
     out << line << reason;
-    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%d,%.3f,%.3f,%d,%d,%d,%.3f,%.3f\n",
+    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%d,%.3f,%.3f,%d,%d,%d,%.3f,%.3f,%.3f\n",
                   p.esdf_ms, p.intent_ms, p.optimize_ms, p.iterations, p.restarts, p.target_range,
                   p.desired_speed, p.searched_legs, p.target_moved ? 1 : 0, p.target_passed,
-                  p.head_clearance, p.min_clearance);
+                  p.head_clearance, p.min_clearance, p.cpu_ms);
     out << line;
   }
   return static_cast<bool>(out);

@@ -9,9 +9,9 @@
 //
 // Time: manual, the mean over the group of the three stages' sum (the planner's own clocks).
 // Counters over every replan of every iteration (nearest rank, ms): {esdf,intent,optimize,all}
-// _{p50,p90,p99}, fusion_p50 (the frame's fusion, before the replan), snapshots, failed_pct
-// (replans whose optimisation found no safe trajectory) and evaluations (cost evaluations per
-// optimisation, mean).
+// _{p50,p90,p99} (wall), cpu_{p50,p90,p99} (the three stages' CPU time on the thread), fusion_p50
+// (the frame's fusion, before the replan), snapshots, failed_pct (replans whose optimisation found
+// no safe trajectory) and evaluations (cost evaluations per optimisation, mean).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -73,6 +73,7 @@ void replanRecorded(benchmark::State& state, const std::vector<std::filesystem::
       ms["intent"].push_back(plan.intent_ms);
       ms["optimize"].push_back(plan.optimize_ms);
       ms["all"].push_back(all);
+      ms["cpu"].push_back(plan.esdf_cpu_ms + plan.intent_cpu_ms + plan.optimize_cpu_ms);
       ms["fusion"].push_back(fusion);
       sum += all;
       ++replans;

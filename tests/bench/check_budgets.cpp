@@ -82,7 +82,7 @@ void read(const nlohmann::json& report, std::map<std::string, Figure>& figures) 
       f.max_abs_err_m = std::max(f.max_abs_err_m, b.at("max_abs_err_m").get<double>());
     if (b.value("error_occurred", false))
       f.error = b.value("error_message", std::string("an error"));
-    for (const char* stage : {"all", "esdf", "intent", "optimize"})
+    for (const char* stage : {"all", "esdf", "intent", "optimize", "cpu"})
       for (const char* q : {"_p50", "_p99"}) {
         const std::string key = std::string(stage) + q;
         if (!b.contains(key)) continue;
@@ -308,6 +308,8 @@ void checkReplan(Checker& c) {
       if (k.count(p50) && k.count(p99))
         stages += format(" %s %.2f / %.2f;", stage, k.at(p50), k.at(p99));
     }
+    if (k.count("cpu_p50") && k.count("cpu_p99"))
+      stages += format(" all stages' CPU time %.2f / %.2f;", k.at("cpu_p50"), k.at("cpu_p99"));
     c.info(format("%s: p50 / p99 ms:%s failed %.1f %%", name.c_str(), stages.c_str(),
                   k.count("failed_pct") ? k.at("failed_pct") : -1.0));
   }

@@ -1,8 +1,10 @@
 // The planner facade (one replan = inputs -> Plan) and the yaw that keeps the topology in view:
-// a replan through the gap the gaze chooses, checked against the true pillars; hover without
+// a replan through the gap the gaze chooses, checked against the true pillars; each stage's CPU
+// time against its wall time and the process's CPU clock; hover without
 // intent or speed; the window following the drone; yaw tracking against its rate and
 // acceleration limits and the analytic bang-bang time.
 #include <gtest/gtest.h>
+#include <time.h>
 
 #include <cmath>
 #include <numbers>
@@ -61,6 +63,34 @@ TEST(Planner, ReplansThroughTheGapTheGazeChooses) {
   EXPECT_TRUE((kDronePosition.array() > box.minCorner().array()).all());
   EXPECT_TRUE((Eigen::Vector3d(4.5, 0, 1).array() < box.maxCorner().array()).all());
   EXPECT_NEAR(s.planner.windowCenter(s.pose).x(), 2.25, 1e-12);
+}
+
+// Each stage's CPU time is the replanning thread's: within its wall time, and all of them within
+// the process's CPU time over the call (this test is the process's only busy thread).
+TEST(Planner, ReportsEachStagesCpuTimeWithinItsWallTime) {
+  Rig s;
+  const auto world = test::twoPillars();
+  s.depth = test::renderDepth(world, s.cam, s.pose);
+  s.planner.integrateDepth(s.depth, s.pose);
+  ReplanRequest r = requestFor(s, 0.8);
+  r.gaze = fixationOn({3.0, 0.0, 1.0}, s);
+  auto processCpuMs = [] {
+    timespec t{};
+    ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+  };
+  const double before = processCpuMs();
+  const Plan plan = s.planner.replan(r);
+  const double process_ms = processCpuMs() - before;
+  ASSERT_EQ(plan.status, PlanStatus::kPlanned) << plan.reason;
+  const double stages[][2] = {{plan.esdf_cpu_ms, plan.esdf_ms},
+                              {plan.intent_cpu_ms, plan.intent_ms},
+                              {plan.optimize_cpu_ms, plan.optimize_ms}};
+  for (const auto& [cpu, wall] : stages) {
+    EXPECT_GT(cpu, 0.0);
+    EXPECT_LE(cpu, wall + 0.01);
+  }
+  EXPECT_LE(plan.esdf_cpu_ms + plan.intent_cpu_ms + plan.optimize_cpu_ms, process_ms + 0.01);
 }
 
 TEST(Planner, HoversWithoutIntentOrSpeedAndSaysWhy) {

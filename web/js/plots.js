@@ -1,6 +1,6 @@
 // Strip charts (uPlot, served from web/node_modules) over the last minute of the flight's
 // simulation clock: speed against desired speed, clearance (the true one of the vehicle state and
-// the planner's own figure for its trajectory), and the replan's solve time. A flight that starts
+// the planner's own figure for its trajectory), and the replan's time (wall and CPU). A flight that starts
 // again (its clock runs backwards) clears them. Its root is the plots' box; it reads vehicle and
 // planStats from the store.
 
@@ -95,8 +95,11 @@ export class Plots {
       { label: "true", stroke: "#66bb6a" },
       { label: "plan (map)", stroke: "#ce93d8" },
     ], "m", height, false, (min, max) => [Math.min(0, min), Math.max(1, max * 1.1)], window);
-    this.solve = new Strip(box("solve"), "Replan time: total (red), optimisation (blue), ms", [
-      { label: "total", stroke: "#ef9a9a" },
+    // Wall time grows with the machine's load; the replanning thread's CPU time is the planner's
+    // own work, so the two apart say whether the planner or the machine is slow.
+    this.solve = new Strip(box("solve"), "Replan time: wall (red), CPU (green), optimisation wall (blue), ms", [
+      { label: "wall", stroke: "#ef9a9a" },
+      { label: "CPU", stroke: "#a5d6a7" },
       { label: "optimise", stroke: "#90caf9" },
     ], "ms", height, true, (min, max) => [0, Math.max(5, max * 1.1)], window);
     this.strips = [this.speed, this.clearance, this.solve];
@@ -140,6 +143,6 @@ export class Plots {
     // window holds no obstacle at all).
     this.planClearance = p.status === "planned" && p.min_clearance !== null ? Math.min(p.min_clearance, 5) : null;
     const total = (p.esdf_ms ?? 0) + (p.intent_ms ?? 0) + (p.optimize_ms ?? 0);
-    this.solve.push(p.t, [total, p.optimize_ms ?? null]);
+    this.solve.push(p.t, [total, p.cpu_ms ?? null, p.optimize_ms ?? null]);
   }
 }
