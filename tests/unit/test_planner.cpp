@@ -41,13 +41,19 @@ ReplanRequest requestFor(const Rig& s, double throttle) {
   return r;
 }
 
-TEST(Planner, ReplansThroughTheGapTheGazeChooses) {
-  Rig s;
-  const auto world = test::twoPillars();
+// The two pillars seen from the rig, the gaze on the gap between them, throttle 0.8.
+ReplanRequest gapBetweenPillars(Rig& s, const traj::AnalyticDistanceField& world) {
   s.depth = test::renderDepth(world, s.cam, s.pose);
   s.planner.integrateDepth(s.depth, s.pose);
   ReplanRequest r = requestFor(s, 0.8);
   r.gaze = fixationOn({3.0, 0.0, 1.0}, s);
+  return r;
+}
+
+TEST(Planner, ReplansThroughTheGapTheGazeChooses) {
+  Rig s;
+  const auto world = test::twoPillars();
+  const ReplanRequest r = gapBetweenPillars(s, world);
   const Plan plan = s.planner.replan(r);
   ASSERT_EQ(plan.status, PlanStatus::kPlanned) << plan.reason;
   EXPECT_NEAR(plan.desired_speed, 2.0 * (0.8 - 0.05) / 0.95, 1e-12);
@@ -70,10 +76,7 @@ TEST(Planner, ReplansThroughTheGapTheGazeChooses) {
 TEST(Planner, ReportsEachStagesCpuTimeWithinItsWallTime) {
   Rig s;
   const auto world = test::twoPillars();
-  s.depth = test::renderDepth(world, s.cam, s.pose);
-  s.planner.integrateDepth(s.depth, s.pose);
-  ReplanRequest r = requestFor(s, 0.8);
-  r.gaze = fixationOn({3.0, 0.0, 1.0}, s);
+  const ReplanRequest r = gapBetweenPillars(s, world);
   auto processCpuMs = [] {
     timespec t{};
     ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);

@@ -142,8 +142,6 @@ test("hudFields: only the readings of the changed keys, formatted as the HUD sho
   assert.deepEqual(hudFields(s, all("metrics", "planStats"), 0), {
     replans: "10.0 Hz", course: "3 / 10 passed", contacts: "1", solve: "4.8 ms (planned)", gaze: "–",
   });
-  assert.equal(hudFields({ ...s, planStats: { ...s.planStats, cpu_ms: 4.25 } }, all("planStats"), 0).solve,
-    "4.8 ms, 4.3 ms CPU (planned)", "the planner's CPU time beside the wall time, when the server reports it");
   const gaze = { ...s.metrics, gaze_rate: 119.6, gaze_confidence: 0.946, gaze_age_ms: 19.4, gaze_state: "fixating" };
   assert.equal(hudFields({ ...s, metrics: gaze }, all("metrics"), 0).gaze, "120 Hz · conf 0.95 · age 19 ms · fixating");
   assert.equal(hudFields({ ...s, metrics: { ...gaze, gaze_rate: 0, gaze_confidence: null, gaze_age_ms: null, gaze_state: "lost" } },

@@ -67,9 +67,7 @@ export function hudFields(s, changed, nowMs) {
   if (changed.has("planStats") && s.planStats) {
     const p = s.planStats;
     const total = (p.esdf_ms ?? 0) + (p.intent_ms ?? 0) + (p.optimize_ms ?? 0);
-    // The wall time, and the planner's own CPU time when the server reports it.
-    const cpu = typeof p.cpu_ms === "number" ? `, ${p.cpu_ms.toFixed(1)} ms CPU` : "";
-    out.solve = `${total.toFixed(1)} ms${cpu} (${p.status})`;
+    out.solve = `${total.toFixed(1)} ms (${p.status})`;  // wall; the chart draws the CPU time too
   }
   if (changed.has("frameStampNs") && s.frameStampNs !== null) {
     // A replay's frames were captured when it was recorded: their age says nothing of the link.
