@@ -232,7 +232,9 @@ test("a cut link: the banner says LINK LOST within 3 s; a command then fails wit
   await shot(page, "fc07-command-failed");
   autopilot.command("restore");
   await until("the link back", async () => (await panel(page)).link === "LINK OK", 5000);
-  assert.match(await banner(page), /^FLIGHT CONTROLLER LEFT OFFBOARD/, "still armed in POSCTL: the left-OFFBOARD banner again");
+  // The banner follows the panel by up to a status message: waited for, as the cut's was.
+  await until("the left-OFFBOARD banner again (still armed in POSCTL)", async () =>
+    (await banner(page)).startsWith("FLIGHT CONTROLLER LEFT OFFBOARD"), BANNER_MS);
 });
 
 test("an ArduPilot: Guided in place of Offboard, and GUIDED is the mode the planner steers in", async () => {
