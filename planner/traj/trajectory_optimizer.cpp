@@ -35,6 +35,20 @@ std::string limitsMessage(const TrajectoryCheck& c, const DynamicLimits& limits,
   return out;
 }
 
+// Where the post-check found the trajectory too near an obstacle: "post-check: clearance 0.165 m
+// is below the drone radius 0.250 m at 1.37 s of 3.51 s, (5.28, -2.13, 1.55)".
+std::string clearanceMessage(const TrajectoryCheck& c, double duration, double drone_radius) {
+  const bool head = c.required_clearance < drone_radius;
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "post-check: clearance %.3f m is below %s %.3f m at %.2f s of %.2f s, "
+                "(%.2f, %.2f, %.2f)",
+                c.min_clearance, head ? "the clearance at the start" : "the drone radius",
+                c.required_clearance, c.min_clearance_t, duration, c.min_clearance_at.x(),
+                c.min_clearance_at.y(), c.min_clearance_at.z());
+  return text;
+}
+
 bool finite(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.allFinite(); }
 
 // The weighted J_d above which the warm start is stretched in time before the solve (limits
@@ -168,7 +182,11 @@ TrajectoryCheck TrajectoryOptimizer::check(const Trajectory& trajectory, const D
       out.max_a = std::max(out.max_a, D.col(2).norm());
       out.max_j = std::max(out.max_j, D.col(3).norm());
       if (field) {
-        out.min_clearance = std::min(out.min_clearance, field->evaluate(D.col(0), t0 + t).distance);
+        if (const double d = field->evaluate(D.col(0), t0 + t).distance; d < out.min_clearance) {
+          out.min_clearance = d;
+          out.min_clearance_t = t0 + t;
+          out.min_clearance_at = D.col(0);
+        }
       }
     }
     t0 += piece.duration;
@@ -336,12 +354,10 @@ OptimizationResult TrajectoryOptimizer::optimize(const OptimizationProblem& prob
 
   if (!result.check.collision_free || !result.check.within_limits) {
     result.status = OptimizerStatus::kInfeasible;
-    result.message = !result.check.collision_free
-                         ? "post-check: clearance " + std::to_string(result.check.min_clearance) +
-                               (result.check.required_clearance < config_.drone_radius
-                                    ? " m is below the clearance at the start"
-                                    : " m is below the drone radius")
-                         : limitsMessage(result.check, limits_, config_.check.limit_tolerance);
+    result.message =
+        !result.check.collision_free
+            ? clearanceMessage(result.check, result.trajectory.duration(), config_.drone_radius)
+            : limitsMessage(result.check, limits_, config_.check.limit_tolerance);
   } else if (lbfgs::isConverged(solve.status)) {
     result.status = OptimizerStatus::kConverged;
   } else if (solve.status == lbfgs::Status::kMaxIterations) {

@@ -44,7 +44,9 @@ struct CostBreakdown {
 
 // The fine post-check on the finished trajectory.
 struct TrajectoryCheck {
-  double min_clearance = 0.0;  // m, distance of the path to the nearest obstacle surface
+  double min_clearance = 0.0;    // m, distance of the path to the nearest obstacle surface
+  double min_clearance_t = 0.0;  // s from the trajectory's start: where that minimum lies ...
+  Eigen::Vector3d min_clearance_at = Eigen::Vector3d::Zero();  // ... and its position
   double max_v = 0.0, max_a = 0.0, max_j = 0.0;
   double head_clearance = 0.0;      // m, at the trajectory's start
   double required_clearance = 0.0;  // drone radius, or less when the head is nearer (see below)

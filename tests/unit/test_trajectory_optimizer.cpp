@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
 
 #include "common/finite_difference.hpp"
 #include "common/scenes.hpp"
@@ -191,6 +194,28 @@ TEST(TrajectoryOptimizer, ReportsInfeasibleWhenAWallBlocksTheWay) {
   EXPECT_LT(r.check.min_clearance, 0.2);
   EXPECT_NE(r.message.find("clearance"), std::string::npos);
   EXPECT_GT(r.restarts, 0);
+  // Where: the nearest approach of a fine sweep of the trajectory through the analytic field (the
+  // check samples about every 2 cm of arc, so it may miss it by that much of a slope-1 field), and
+  // the message names that time and place.
+  double best = std::numeric_limits<double>::infinity(), best_t = 0.0;
+  for (double t = 0.0; t <= r.trajectory.duration(); t += 1e-3) {
+    const double d = scene.field.evaluate(r.trajectory.position(t), t).distance;
+    if (d < best) best = d, best_t = t;
+  }
+  EXPECT_NEAR(r.check.min_clearance, best, 0.02);
+  EXPECT_NEAR(r.check.min_clearance_t, best_t, 0.05);
+  EXPECT_LT((r.check.min_clearance_at - r.trajectory.position(best_t)).norm(), 0.05);
+  double at_t = -1.0, of_t = -1.0;
+  Vector3d at;
+  const std::size_t where = r.message.find(" at ");
+  ASSERT_NE(where, std::string::npos) << r.message;
+  ASSERT_EQ(std::sscanf(r.message.c_str() + where, " at %lf s of %lf s, (%lf, %lf, %lf)", &at_t,
+                        &of_t, &at.x(), &at.y(), &at.z()),
+            5)
+      << r.message;
+  EXPECT_NEAR(at_t, r.check.min_clearance_t, 0.006);
+  EXPECT_NEAR(of_t, r.trajectory.duration(), 0.006);
+  EXPECT_LT((at - r.check.min_clearance_at).norm(), 0.01);
 }
 
 TEST(TrajectoryOptimizer, NeverReportsConvergedWhenStoppedEarly) {
