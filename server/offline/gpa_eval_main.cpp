@@ -85,6 +85,7 @@ struct Options {
   std::string record_dir;
   std::string snapshot_dir;
   int snapshot_every = 20;
+  bool snapshot_every_given = false;
   int shard = 0, shards = 1;  // --shard K/N
   bool quiet = false;
 };
@@ -174,6 +175,7 @@ Options parse(int argc, char** argv) {
       o.snapshot_dir = value();
     } else if (a == "--snapshot-every") {
       o.snapshot_every = static_cast<int>(parseInteger(a, value(), 1, 1000000));
+      o.snapshot_every_given = true;
     } else if (a == "--shard") {
       const std::string v = value();
       const std::size_t slash = v.find('/');
@@ -187,6 +189,8 @@ Options parse(int argc, char** argv) {
     }
   }
   if (o.scenario.empty()) usageError("--scenario is required");
+  if (o.snapshot_every_given && o.snapshot_dir.empty())
+    usageError("--snapshot-every: saves nothing without --snapshots DIR");
   return o;
 }
 

@@ -233,6 +233,8 @@ TEST(GpaEval, NamesWhatIsWrongWithItsArguments) {
        "--snapshots " + dir.path.string() + "/file.txt/sub"},
       {"--scenario racing --snapshot-every 0",
        "--snapshot-every: expected a whole number in [1, 1000000], got 0"},
+      {"--scenario racing --snapshot-every 5",
+       "--snapshot-every: saves nothing without --snapshots DIR"},
   };
   std::ofstream(dir.path / "file.txt") << "a file, not a folder";
   for (const Case& c : cases) {
