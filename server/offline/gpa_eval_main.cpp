@@ -84,9 +84,8 @@ struct Options {
   std::string trace_dir;
   std::string record_dir;
   std::string snapshot_dir;
-  int snapshot_every = 20;
-  bool snapshot_every_given = false;
-  int shard = 0, shards = 1;  // --shard K/N
+  std::optional<int> snapshot_every;  // default 20; only with snapshot_dir
+  int shard = 0, shards = 1;          // --shard K/N
   bool quiet = false;
 };
 
@@ -175,7 +174,6 @@ Options parse(int argc, char** argv) {
       o.snapshot_dir = value();
     } else if (a == "--snapshot-every") {
       o.snapshot_every = static_cast<int>(parseInteger(a, value(), 1, 1000000));
-      o.snapshot_every_given = true;
     } else if (a == "--shard") {
       const std::string v = value();
       const std::size_t slash = v.find('/');
@@ -189,7 +187,7 @@ Options parse(int argc, char** argv) {
     }
   }
   if (o.scenario.empty()) usageError("--scenario is required");
-  if (o.snapshot_every_given && o.snapshot_dir.empty())
+  if (o.snapshot_every && o.snapshot_dir.empty())
     usageError("--snapshot-every: saves nothing without --snapshots DIR");
   return o;
 }
@@ -483,7 +481,7 @@ int main(int argc, char** argv) {
       job.config.record_file = std::filesystem::path(o.record_dir) /
                                ("trial-" + std::to_string(job.config.seed) + ".mcap");
     if (!o.snapshot_dir.empty()) {
-      job.config.snapshot_every = o.snapshot_every;
+      job.config.snapshot_every = o.snapshot_every.value_or(20);
       job.config.snapshot_dir = o.snapshot_dir;
       job.config.snapshot_prefix = scenario.name + "-" + std::to_string(job.config.seed);
     }

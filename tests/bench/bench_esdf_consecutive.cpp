@@ -22,7 +22,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <memory>
@@ -110,6 +109,10 @@ void BM_EsdfConsecutiveFrames(benchmark::State& state) {
     sum.entering += c.entering;
     moved += c.moved;
   }
+  if (refreshed == 0) {
+    state.SkipWithError("no two consecutive snapshots differ");
+    return;
+  }
   map::Esdf esdf;
   esdf.compute(frames.front());  // the buffers, warm
   std::size_t next = 0;
@@ -120,10 +123,6 @@ void BM_EsdfConsecutiveFrames(benchmark::State& state) {
     next = (next + 1) % frames.size();
   }
   const auto steps = static_cast<double>(frames.size() - 1);
-  if (refreshed == 0) {
-    state.SkipWithError("no two consecutive snapshots differ");
-    return;
-  }
   state.counters["frames"] = static_cast<double>(frames.size());
   state.counters["voxels"] = voxels / static_cast<double>(frames.size());
   state.counters["input_changed_pct"] = 100.0 * sum.input_changed / sum.shared;
