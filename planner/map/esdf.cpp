@@ -342,4 +342,30 @@ traj::DistanceSample Esdf::evaluateBox(const Eigen::Vector3d& p) const {
   return s;
 }
 
+std::optional<Eigen::Vector3d> nearestVoxelWithClearance(const Esdf& field,
+                                                         const Eigen::Vector3d& p, double clearance,
+                                                         double radius) {
+  if (field.empty()) return std::nullopt;
+  const VoxelBox& box = field.box();
+  const double res = box.resolution;
+  const Eigen::Vector3i c = voxelIndex(p, res);
+  const int reach = static_cast<int>(std::ceil(radius / res)) + 1;
+  std::optional<Eigen::Vector3d> best;
+  double best_d2 = radius * radius;
+  for (int dz = -reach; dz <= reach; ++dz) {
+    for (int dy = -reach; dy <= reach; ++dy) {
+      for (int dx = -reach; dx <= reach; ++dx) {
+        const Eigen::Vector3i v = c + Eigen::Vector3i(dx, dy, dz);
+        const Eigen::Vector3d centre = voxelCenter(v, res);
+        const double d2 = (centre - p).squaredNorm();
+        if (d2 > best_d2 || (best && d2 == best_d2)) continue;
+        if (!box.contains(v) || field.voxelDistance(v) < clearance) continue;
+        best = centre;
+        best_d2 = d2;
+      }
+    }
+  }
+  return best;
+}
+
 }  // namespace gpa::map

@@ -102,4 +102,12 @@ class Esdf final : public traj::DistanceField {
   traj::DistanceSample evaluateBox(const Eigen::Vector3d& p) const;  // without the half-spaces
 };
 
+// The centre of the voxel nearest to p (Euclidean distance from p) whose exact value
+// (Esdf::voxelDistance) is at least `clearance`, within `radius` of p and inside the field's box;
+// none when there is no such voxel. Every voxel of the cube about p is tried; ties go to the
+// lowest index (z, then y, then x).
+std::optional<Eigen::Vector3d> nearestVoxelWithClearance(const Esdf& field,
+                                                         const Eigen::Vector3d& p, double clearance,
+                                                         double radius);
+
 }  // namespace gpa::map

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -465,3 +466,43 @@ TEST(Esdf, SurfaceSceneMatchesBoundaryBruteForce) {
 }
 
 }  // namespace
+
+// nearestVoxelWithClearance against a search over every voxel of the box, with the brute-force
+// field as its truth: the distance from p to the answer is the least any qualifying voxel has.
+TEST(Esdf, NearestVoxelWithClearanceIsTheBruteForceNearest) {
+  const VoxelBox box = makeBox({16, 14, 12}, {-8, -3, 2});
+  const BinaryOccupancy o = gpa::test::randomOccupancy(box, 0.04, 11);
+  Esdf esdf;
+  esdf.compute(o);
+  const std::vector<double> truth = gpa::test::bruteForceSignedDistance(o);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int found = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::Vector3d p =
+        box.minCorner() +
+        (box.maxCorner() - box.minCorner()).cwiseProduct(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    const double clearance = 0.1 + 0.2 * u(rng), radius = 0.3 * u(rng) + 0.05;
+    double want = std::numeric_limits<double>::infinity();
+    for (int z = 0; z < box.size.z(); ++z)
+      for (int y = 0; y < box.size.y(); ++y)
+        for (int x = 0; x < box.size.x(); ++x) {
+          if (truth[box.linear({x, y, z})] < clearance - 1e-6) continue;
+          const double d =
+              (gpa::map::voxelCenter(globalIndex(box, x, y, z), box.resolution) - p).norm();
+          if (d <= radius) want = std::min(want, d);
+        }
+    const std::optional<Eigen::Vector3d> got =
+        gpa::map::nearestVoxelWithClearance(esdf, p, clearance, radius);
+    SCOPED_TRACE(testing::Message()
+                 << "p " << p.transpose() << " clearance " << clearance << " radius " << radius);
+    ASSERT_EQ(got.has_value(), std::isfinite(want));
+    if (!got) continue;
+    ++found;
+    EXPECT_NEAR((*got - p).norm(), want, 1e-9);
+    EXPECT_GE(esdf.evaluate(*got, 0.0).distance, clearance - 1e-5);
+  }
+  EXPECT_GT(found, 50);  // both outcomes are exercised
+  EXPECT_LT(found, 200);
+  EXPECT_FALSE(gpa::map::nearestVoxelWithClearance(Esdf{}, {0, 0, 0}, 0.1, 1.0).has_value());
+}
