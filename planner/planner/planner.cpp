@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include "planner/map/grid_path_search.hpp"
@@ -49,6 +50,20 @@ std::string validate(const PlannerConfig& c) {
   if (!(std::isfinite(c.voxel_allowance) && c.voxel_allowance >= 0.0))
     return "voxel_allowance: must not be negative";
   return {};
+}
+
+int moveWaypointsOffObstacles(std::vector<Eigen::Vector3d>& path, const map::Esdf& esdf,
+                              double radius, double clearance) {
+  int moved = 0;
+  for (std::size_t i = 1; i + 1 < path.size(); ++i) {
+    if (esdf.evaluate(path[i], 0.0).distance >= radius) continue;
+    if (const std::optional<Eigen::Vector3d> clear =
+            map::nearestVoxelWithClearance(esdf, path[i], clearance, 2.0 * clearance)) {
+      path[i] = *clear;
+      ++moved;
+    }
+  }
+  return moved;
 }
 
 const char* toString(PlanStatus s) {
@@ -153,6 +168,8 @@ Plan Planner::replan(const ReplanRequest& r) {
   // obstacle along itself, not around it).
   std::vector<Eigen::Vector3d> path = plan.intent.path.path;
   if (path.size() >= 2) path.front() = r.start.col(0);
+  plan.moved_waypoints = moveWaypointsOffObstacles(path, esdf_, config_.optimizer.drone_radius,
+                                                   config_.grid.inflation_radius + 1e-6);
   std::vector<Eigen::Vector3d> warm;
   for (std::size_t i = 0; i + 1 < path.size(); ++i) {
     warm.push_back(path[i]);

@@ -35,13 +35,28 @@ struct PlannerConfig {
   // nearer: the optimiser keeps its drone radius plus this much from the map (0.05 m at the
   // default 0.1 m voxels), so that its clearance holds against the true surfaces.
   double voxel_allowance = 0.05;
-  map::GridPathSearchConfig search;  // A* for warm-start legs the map blocks (see replan)
+  // A* for warm-start legs the map blocks (see replan). A step into unknown space costs the same
+  // as one into space seen free: the legs end beside obstacles Algorithm 1 saw in one frame, and
+  // a detour through seen space (the search's default factor 2) lengthens the warm start and
+  // slows the flight, for no fewer failed replans (forest, 10 paired seeds).
+  map::GridPathSearchConfig search = {.unknown_cost_factor = 1.0};
   // EGO-Planner's uniform B-spline optimiser instead of ours: the baseline of the paper's
   // speed-keeping comparison (Sec. VI-B), on the same map, intent and warm start.
   bool bspline = false;
   traj::BsplineOptimizerConfig bspline_config;
 };
 std::string validate(const PlannerConfig& config);
+
+// Algorithm 1's waypoints lie beside a cluster's edge as the depth image shows it, at times nearer
+// the obstacle than the post-check allows (the map's voxels reach up to one beyond the edge): the
+// warm start then runs into the obstacle, and no A* leg can end there (A* runs on the inflated
+// grid). Each inner waypoint of `path` (not its ends) whose field value is below `radius` moves to
+// the nearest voxel centre whose exact value is at least `clearance`, within 2 clearance of it
+// (map::nearestVoxelWithClearance), and stays where it is when there is none. The planner passes
+// the drone radius and the inflation radius: a narrow opening's waypoint, clear of the radius
+// though within the inflation, is not moved. Returns how many moved.
+int moveWaypointsOffObstacles(std::vector<Eigen::Vector3d>& path, const map::Esdf& esdf,
+                              double radius, double clearance);
 
 enum class PlanStatus {
   kPlanned,  // a trajectory that passed the optimiser's post-check
@@ -76,7 +91,8 @@ struct Plan {
   // not counted in it).
   double esdf_ms = 0.0, intent_ms = 0.0, optimize_ms = 0.0;
   double esdf_cpu_ms = 0.0, intent_cpu_ms = 0.0, optimize_cpu_ms = 0.0;
-  int searched_legs = 0;  // warm-start legs the map blocked, replaced by A* polylines
+  int searched_legs = 0;    // warm-start legs the map blocked, replaced by A* polylines
+  int moved_waypoints = 0;  // Algorithm 1's waypoints nearer than the radius, moved out
 };
 
 class Planner {

@@ -54,7 +54,8 @@ constexpr const char* kUsage =
     "the 100 Hz trace: time, position, velocity, speed, desired speed, flying, yaw, true "
     "clearance;\n"
     "and replans-<seed>.csv, one line per replan: time, status, reason, milliseconds, iterations,\n"
-    "the local target's range, the desired speed and the warm-start legs replaced by A*.\n"
+    "the local target's range, the desired speed, the warm-start legs replaced by A* and the\n"
+    "waypoints moved out of the drone's radius.\n"
     "--record: one MCAP file per trial (trial-<seed>.mcap): what the runtime consumed and\n"
     "commanded, every replan's statistics, the trial's metadata and the scenario file.\n"
     "--snapshots: every K-th replan (default 20) saved as gpa-server saves a replan snapshot,\n"
@@ -212,7 +213,7 @@ bool writeTrace(const std::string& path, const gpa::eval::TrialResult& r,
 bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
   std::ofstream out(path);
   out << "t,status,reason,esdf_ms,intent_ms,optimize_ms,iterations,restarts,target_range,desired_"
-         "speed,searched_legs,"
+         "speed,searched_legs,moved_waypoints,"
          "target_moved,target_passed,head_clearance,min_clearance,cpu_ms\n";
   char line[192];
   for (const gpa::runtime::ReplanRecord& p : r.stats.history) {
@@ -221,10 +222,10 @@ bool writeReplans(const std::string& path, const gpa::eval::TrialResult& r) {
     std::replace(reason.begin(), reason.end(), '\n', ' ');
     std::snprintf(line, sizeof line, "%.2f,%s,", p.t, gpa::planner::toString(p.status));
     out << line << reason;
-    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%d,%.3f,%.3f,%d,%d,%d,%.3f,%.3f,%.3f\n",
+    std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%d,%d,%.3f,%.3f,%d,%d,%d,%d,%.3f,%.3f,%.3f\n",
                   p.esdf_ms, p.intent_ms, p.optimize_ms, p.iterations, p.restarts, p.target_range,
-                  p.desired_speed, p.searched_legs, p.target_moved ? 1 : 0, p.target_passed,
-                  p.head_clearance, p.min_clearance, p.cpu_ms);
+                  p.desired_speed, p.searched_legs, p.moved_waypoints, p.target_moved ? 1 : 0,
+                  p.target_passed, p.head_clearance, p.min_clearance, p.cpu_ms);
     out << line;
   }
   return static_cast<bool>(out);

@@ -2,7 +2,8 @@
 // a replan through the gap the gaze chooses, checked against the true pillars; each stage's CPU
 // time against its wall time and the process's CPU clock; hover without
 // intent or speed; the window following the drone; yaw tracking against its rate and
-// acceleration limits and the analytic bang-bang time.
+// acceleration limits and the analytic bang-bang time; Algorithm 1's waypoints moved off the
+// obstacles they lie too near, against brute force.
 #include <gtest/gtest.h>
 #include <time.h>
 
@@ -10,6 +11,7 @@
 #include <numbers>
 
 #include "common/intent_scenes.hpp"
+#include "common/occupancy_scenes.hpp"
 #include "planner/planner/planner.hpp"
 #include "planner/traj/yaw.hpp"
 
@@ -133,6 +135,55 @@ TEST(Planner, TheRcBaselinePlansWithTheSameOptimiser) {
   ASSERT_EQ(plan.status, PlanStatus::kPlanned) << plan.reason;
   EXPECT_EQ(plan.intent.path.path.size(), 2u);
   EXPECT_GE(plan.result.check.min_clearance, 0.2);
+}
+
+// A waypoint nearer a pillar than the radius moves to the nearest voxel centre outside the
+// clearance, found here by brute force over the box with distances to the pillar's voxel centres
+// computed directly; one beyond the radius and the path's ends stay.
+TEST(Planner, WaypointsNearerThanTheRadiusMoveToTheNearestClearVoxel) {
+  map::VoxelBox box;
+  box.min_index = Eigen::Vector3i(-10, -10, 0);
+  box.size = Eigen::Vector3i(20, 20, 10);
+  box.resolution = 0.1;
+  map::BinaryOccupancy o = test::emptyOccupancy(box);
+  std::vector<Eigen::Vector3d> pillar;  // voxel centres
+  for (int z = 0; z < 10; ++z)
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 2; ++x) {
+        test::markPoint(o, Eigen::Vector3d(0.05 + 0.1 * x, 0.05 + 0.1 * y, 0.05 + 0.1 * z));
+        pillar.push_back(Eigen::Vector3d(0.05 + 0.1 * x, 0.05 + 0.1 * y, 0.05 + 0.1 * z));
+      }
+  map::Esdf esdf;
+  esdf.compute(o);
+  auto toPillar = [&](const Eigen::Vector3d& p) {
+    double d = 1e9;
+    for (const Eigen::Vector3d& c : pillar) d = std::min(d, (p - c).norm());
+    return d;
+  };
+  const double radius = 0.25, clearance = 0.35;
+  const Eigen::Vector3d near(0.1 - 0.17, 0.13, 0.52), beside(0.1, 0.1 + 0.1 + 0.27, 0.5);
+  std::vector<Eigen::Vector3d> path = {Eigen::Vector3d(0.1, -0.05, 0.5), near, beside,
+                                       Eigen::Vector3d(-0.02, 0.1, 0.5)};
+  const std::vector<Eigen::Vector3d> before = path;
+  ASSERT_LT(esdf.evaluate(near, 0.0).distance, radius);
+  ASSERT_GE(esdf.evaluate(beside, 0.0).distance, radius);
+  EXPECT_EQ(moveWaypointsOffObstacles(path, esdf, radius, clearance), 1);
+  EXPECT_EQ(path[0], before[0]);
+  EXPECT_EQ(path[2], before[2]);
+  EXPECT_EQ(path[3], before[3]);
+  double best = 1e9;
+  for (int z = 0; z < 10; ++z)
+    for (int y = 0; y < 20; ++y)
+      for (int x = 0; x < 20; ++x) {
+        const Eigen::Vector3d c = map::voxelCenter(box.min_index + Eigen::Vector3i(x, y, z), 0.1);
+        if (toPillar(c) >= clearance) best = std::min(best, (c - near).norm());
+      }
+  EXPECT_NEAR((path[1] - near).norm(), best, 1e-9);
+  EXPECT_GE(toPillar(path[1]), clearance);
+  // nothing within reach: the waypoint stays
+  std::vector<Eigen::Vector3d> boxed = before;
+  EXPECT_EQ(moveWaypointsOffObstacles(boxed, esdf, radius, 5.0), 0);
+  EXPECT_EQ(boxed, before);
 }
 
 TEST(Planner, TheWindowFollowsTheDroneUnlessLocked) {

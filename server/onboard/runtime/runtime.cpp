@@ -283,6 +283,7 @@ void Runtime::tick(double now) {
       record.iterations = plan.optimized ? plan.result.iterations : 0;
       record.desired_speed = plan.desired_speed;
       record.searched_legs = plan.searched_legs;
+      record.moved_waypoints = plan.moved_waypoints;
       if (plan.intent.valid) {
         record.target_range = (plan.intent.target.point - head.position).norm();
         record.target_moved = plan.intent.target.moved;

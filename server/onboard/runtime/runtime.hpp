@@ -87,6 +87,7 @@ struct ReplanRecord {
   double target_range = 0.0;   // m from the drone to the local target (0 when no intent)
   double desired_speed = 0.0;  // m/s, from the throttle
   int searched_legs = 0;       // warm-start legs the map blocked, replaced by A* polylines
+  int moved_waypoints = 0;     // Algorithm 1's waypoints nearer than the radius, moved out
   bool target_moved = false;   // the intent ray was blocked: the target stopped short (LocalTarget)
   int target_passed = 0;       // narrow obstacles the ray was let through
   double head_clearance = 0.0;  // m, the optimised trajectory's start from the map's obstacles
