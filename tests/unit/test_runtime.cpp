@@ -235,6 +235,44 @@ TEST(Runtime, FliesThroughTheGapTheOperatorLooksThrough) {
   EXPECT_EQ(st.history.size(), static_cast<std::size_t>(st.replans));
 }
 
+// A vehicle pushed off its reference (a gust: 0.3 m aside, at rest) is replanned for from where
+// it is, not from where the reference says it should be; one within the tracking allowance keeps
+// the reference's continuity.
+TEST(Runtime, AReplanStartsFromTheVehicleWhenItIsOffTheReference) {
+  const traj::AnalyticDistanceField world = test::emptyScene();
+  sim::SimVehicle vehicle;
+  vehicle.reset(test::kDronePosition, 0.0);
+  TruthDepthCamera depth(world, vehicle);
+  FixatingOperator eye(vehicle, {20.0, 0.0, 1.0});
+  Throttle throttle(0.6);
+  Runtime runtime({}, vehicle, depth, geometry::CameraModel{}, throttle, &eye);
+  fly(runtime, vehicle, world, 0.0, 2.0);
+  ASSERT_EQ(runtime.mode(), Mode::kFlying);
+  const double allowance = runtime.config().tracking_allowance;
+  // on the reference: the replan's start is the reference's point, within the allowance
+  const int before = runtime.stats().replans;
+  double t = 2.01;
+  for (; runtime.stats().replans == before; t += 0.01) {
+    vehicle.advanceTo(t);
+    runtime.tick(t);
+  }
+  ASSERT_EQ(runtime.stats().history.back().status, planner::PlanStatus::kPlanned);
+  const double on = (runtime.trajectory().position(0.0) - vehicle.state().position).norm();
+  EXPECT_LE(on, allowance);
+  EXPECT_GT(on, 0.0);  // the reference's point, not the vehicle's
+  // pushed aside
+  const Eigen::Vector3d pushed = vehicle.state().position + Eigen::Vector3d(0.0, 0.3, 0.0);
+  vehicle.reset(pushed, 0.0, t);
+  const int pushed_at = runtime.stats().replans;
+  for (; runtime.stats().replans == pushed_at; t += 0.01) {
+    vehicle.advanceTo(t);
+    runtime.tick(t);
+  }
+  ASSERT_EQ(runtime.stats().history.back().status, planner::PlanStatus::kPlanned);
+  EXPECT_LT((runtime.trajectory().position(0.0) - vehicle.state().position).norm(), 1e-9);
+  EXPECT_LT((runtime.trajectory().velocity(0.0) - vehicle.state().velocity).norm(), 1e-9);
+}
+
 TEST(Runtime, AStaleThrottleBrakesToAHover) {
   const traj::AnalyticDistanceField world = test::emptyScene();
   sim::SimVehicle vehicle;

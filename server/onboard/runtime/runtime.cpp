@@ -35,6 +35,7 @@ std::string validate(const RuntimeConfig& c) {
   if (!positive(c.lost_input_stop_s)) return "lost_input_stop_s: must be positive";
   if (!positive(c.new_fixation_px)) return "new_fixation_px: must be positive";
   if (!positive(c.escape_speed)) return "escape_speed: must be positive";
+  if (!positive(c.tracking_allowance)) return "tracking_allowance: must be positive";
   return {};
 }
 
@@ -251,7 +252,15 @@ void Runtime::tick(double now) {
 
   // 3. Replan at a new depth frame or a new fixation.
   if (depth_ && throttle_fresh && intent_fresh && (new_depth || new_intent)) {
-    const link::TrajectorySetpoint head = sample(now);  // continuity with what is being flown
+    link::TrajectorySetpoint head = sample(now);  // continuity with what is being flown ...
+    // ... unless the vehicle is farther from it than the tracking allowance: the plan's clearance
+    // is the reference's, so it starts where the vehicle is, at its velocity.
+    const link::VehicleState vehicle = vehicle_.state();
+    if (mode_ == Mode::kFlying &&
+        (vehicle.position - head.position).norm() > config_.tracking_allowance) {
+      head.position = vehicle.position;
+      head.velocity = vehicle.velocity;
+    }
     planner::ReplanRequest request;
     request.start << head.position, head.velocity, head.acceleration;
     request.depth = &depth_->image;

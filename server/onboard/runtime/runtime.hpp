@@ -50,6 +50,11 @@ struct RuntimeConfig {
                                     // within stale_input_s + this of the last sample
   double new_fixation_px = 20.0;    // a fixation that moved this far is a new gaze (replan)
   double escape_speed = 0.5;        // m/s, the peak of the move out of an obstacle's reach (below)
+  // m: a replan starts from the reference being flown (continuity), unless the vehicle is farther
+  // from it than this; then from the vehicle's position and velocity. The post-check clears the
+  // reference by the drone radius, so a vehicle that has fallen behind or run ahead of it (a
+  // tight turn at the tilt limit) must not be planned for as if it were on it.
+  double tracking_allowance = 0.05;
 };
 std::string validate(const RuntimeConfig& config);
 

@@ -122,6 +122,7 @@ void visit(V& v, RuntimeConfig& c) {
   v("lost_input_stop_s", c.lost_input_stop_s);
   v("new_fixation_px", c.new_fixation_px);
   v("escape_speed", c.escape_speed);
+  v("tracking_allowance", c.tracking_allowance);
 }
 
 }  // namespace
