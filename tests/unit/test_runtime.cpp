@@ -235,27 +235,38 @@ TEST(Runtime, FliesThroughTheGapTheOperatorLooksThrough) {
   EXPECT_EQ(st.history.size(), static_cast<std::size_t>(st.replans));
 }
 
+// The runtime flying the simulated vehicle over the empty scene, the eye on a point 20 m ahead.
+struct OpenSky {
+  explicit OpenSky(double throttle_value) : throttle(throttle_value) {}
+  const traj::AnalyticDistanceField world = test::emptyScene();
+  sim::SimVehicle vehicle;
+  bool placed = (vehicle.reset(test::kDronePosition, 0.0), true);  // before the runtime sees it
+  TruthDepthCamera depth{world, vehicle};
+  FixatingOperator eye{vehicle, {20.0, 0.0, 1.0}};
+  Throttle throttle;
+  Runtime runtime{{}, vehicle, depth, geometry::CameraModel{}, throttle, &eye};
+};
+
 // A vehicle pushed off its reference (a gust: 0.3 m aside, at rest) is replanned for from where
 // it is, not from where the reference says it should be; one within the tracking allowance keeps
 // the reference's continuity.
 TEST(Runtime, AReplanStartsFromTheVehicleWhenItIsOffTheReference) {
-  const traj::AnalyticDistanceField world = test::emptyScene();
-  sim::SimVehicle vehicle;
-  vehicle.reset(test::kDronePosition, 0.0);
-  TruthDepthCamera depth(world, vehicle);
-  FixatingOperator eye(vehicle, {20.0, 0.0, 1.0});
-  Throttle throttle(0.6);
-  Runtime runtime({}, vehicle, depth, geometry::CameraModel{}, throttle, &eye);
-  fly(runtime, vehicle, world, 0.0, 2.0);
+  OpenSky sky(0.6);
+  sim::SimVehicle& vehicle = sky.vehicle;
+  Runtime& runtime = sky.runtime;
+  fly(runtime, vehicle, sky.world, 0.0, 2.0);
   ASSERT_EQ(runtime.mode(), Mode::kFlying);
   const double allowance = runtime.config().tracking_allowance;
   // on the reference: the replan's start is the reference's point, within the allowance
-  const int before = runtime.stats().replans;
-  double t = 2.01;
-  for (; runtime.stats().replans == before; t += 0.01) {
-    vehicle.advanceTo(t);
-    runtime.tick(t);
-  }
+  double t = 2.0;
+  auto untilTheNextReplan = [&] {
+    for (const int before = runtime.stats().replans; runtime.stats().replans == before;) {
+      t += 0.01;
+      vehicle.advanceTo(t);
+      runtime.tick(t);
+    }
+  };
+  untilTheNextReplan();
   ASSERT_EQ(runtime.stats().history.back().status, planner::PlanStatus::kPlanned);
   const double on = (runtime.trajectory().position(0.0) - vehicle.state().position).norm();
   EXPECT_LE(on, allowance);
@@ -263,11 +274,7 @@ TEST(Runtime, AReplanStartsFromTheVehicleWhenItIsOffTheReference) {
   // pushed aside
   const Eigen::Vector3d pushed = vehicle.state().position + Eigen::Vector3d(0.0, 0.3, 0.0);
   vehicle.reset(pushed, 0.0, t);
-  const int pushed_at = runtime.stats().replans;
-  for (; runtime.stats().replans == pushed_at; t += 0.01) {
-    vehicle.advanceTo(t);
-    runtime.tick(t);
-  }
+  untilTheNextReplan();
   ASSERT_EQ(runtime.stats().history.back().status, planner::PlanStatus::kPlanned);
   EXPECT_LT((runtime.trajectory().position(0.0) - vehicle.state().position).norm(), 1e-9);
   EXPECT_LT((runtime.trajectory().velocity(0.0) - vehicle.state().velocity).norm(), 1e-9);
@@ -296,13 +303,11 @@ TEST(Runtime, AStaleThrottleBrakesToAHover) {
 // commands nothing and says why; resumed, it starts afresh where the vehicle is then, not where it
 // was, and flies again.
 TEST(Runtime, SuspendedItCommandsNothingAndResumesWhereTheVehicleIsThen) {
-  const traj::AnalyticDistanceField world = test::emptyScene();
-  sim::SimVehicle vehicle;
-  vehicle.reset(test::kDronePosition, 0.0);
-  TruthDepthCamera depth(world, vehicle);
-  FixatingOperator eye(vehicle, {20.0, 0.0, 1.0});
-  Throttle throttle(0.8);
-  Runtime runtime({}, vehicle, depth, geometry::CameraModel{}, throttle, &eye);
+  OpenSky sky(0.8);
+  const traj::AnalyticDistanceField& world = sky.world;
+  sim::SimVehicle& vehicle = sky.vehicle;
+  Throttle& throttle = sky.throttle;
+  Runtime& runtime = sky.runtime;
   fly(runtime, vehicle, world, 0.0, 1.5);
   ASSERT_EQ(runtime.mode(), Mode::kFlying);
   runtime.suspend("the flight controller is in POSCTL");
