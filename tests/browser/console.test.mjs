@@ -31,6 +31,21 @@ after(async () => {
 });
 
 const hudNumber = (page, id) => page.$eval(`#${id}`, (e) => parseFloat(e.textContent));
+// Whether the drone hovers with its attitude still: the runtime's mode is hover and the vehicle's
+// attitude turns by less than 0.2 degrees over 0.3 s of the flight's clock.
+async function hoversStill(page) {
+  const vehicle = () => page.evaluate(() => window.gpaConsole.state.vehicle);
+  const a = await vehicle();
+  if (a?.mode !== "hover") return false;
+  let b = a;
+  for (const t0 = Date.now(); b.t < a.t + 0.3 && Date.now() - t0 < 2000;) {
+    await new Promise((r) => setTimeout(r, 50));
+    b = await vehicle();
+  }
+  const dot = Math.abs(a.q.x * b.q.x + a.q.y * b.q.y + a.q.z * b.q.z + a.q.w * b.q.w);
+  const turned = (2 * Math.acos(Math.min(1, dot)) * 180) / Math.PI;
+  return b.mode === "hover" && b.t >= a.t + 0.3 && turned < 0.2;
+}
 const fpvState = (page) => page.evaluate(() => ({ frames: window.gpaConsole.fpv.frames, stamp: String(window.gpaConsole.fpv.imageStampNs) }));
 
 function noErrors(watch, what) {
@@ -142,6 +157,9 @@ test("mouse gaze moves the overlay and the plan", async () => {
     return { ring: ring?.position ?? null, target: target?.position ?? null };
   }, near);
   const lookAt = async (u, v, name) => {
+    // The look is held on its world direction (look.js): pressed while the braking drone still
+    // pitches, the ring would drift from the pressed pixel as the camera levels.
+    await until("the drone to hover with its attitude still", () => hoversStill(page), 20000, 0);
     await page.mouse.move(box.x + u * box.width, box.y + v * box.height);
     await page.mouse.down();
     try {
@@ -168,7 +186,6 @@ test("mouse gaze moves the overlay and the plan", async () => {
     }
   };
   const left = await lookAt(0.3, 0.5, "03-gaze-left");
-  await until("the drone to stop", async () => (await hudNumber(page, "speed")) < 0.2, 20000);
   const right = await lookAt(0.7, 0.5, "04-gaze-right");
   console.log(`the HUD's gaze while looking: ${left.reading}; ${right.reading}`);
   assert.ok(Math.abs(left.ring.x - 0.3 * 640) < 40, `the fixation ring follows the mouse on the left (${left.ring.x.toFixed(0)} px)`);
