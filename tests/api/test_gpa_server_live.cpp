@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -389,7 +390,7 @@ TEST(GpaServerLive, RealCamerasFeedTheVideoAndTheReplans) {
   viewer.subscribe("/fpv/image");
   viewer.subscribe("/plan/stats");
   SteadyPilot pilot(app.port());
-  int frames = 0, decoded = 0, replans = 0;
+  int frames = 0, decoded = 0, replans = 0, mapped = 0, unsummed = 0;
   std::vector<double> depth_ages;
   const auto t0 = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5)) {
@@ -397,7 +398,14 @@ TEST(GpaServerLive, RealCamerasFeedTheVideoAndTheReplans) {
     if (!in || in->text) continue;
     if (in->topic == "/plan/stats") {
       ++replans;
-      depth_ages.push_back(json::parse(in->payload)["depth_age_ms"].get<double>());
+      const json stats = json::parse(in->payload);
+      depth_ages.push_back(stats["depth_age_ms"].get<double>());
+      // The CPU time by stage adds up to the replan's.
+      const double esdf = stats["esdf_cpu_ms"].get<double>();
+      const double stages =
+          esdf + stats["intent_cpu_ms"].get<double>() + stats["optimize_cpu_ms"].get<double>();
+      if (std::abs(stages - stats["cpu_ms"].get<double>()) > 1e-9) ++unsummed;
+      if (esdf > 0.0) ++mapped;
       continue;
     }
     if (in->topic != "/fpv/image") continue;
@@ -426,6 +434,8 @@ TEST(GpaServerLive, RealCamerasFeedTheVideoAndTheReplans) {
   EXPECT_GE(frames, 50);  // 30 Hz for 5 s, a busy machine dropping some
   EXPECT_GT(decoded, 3);
   EXPECT_GE(replans, 5);
+  EXPECT_EQ(unsummed, 0);
+  EXPECT_GT(mapped, 0);
   EXPECT_GT(median_age, 0.0);  // stamped at capture, before the replan
   EXPECT_LT(median_age, 500.0);
   EXPECT_EQ(cameras["depth"]["state"], "ok") << cameras.dump();

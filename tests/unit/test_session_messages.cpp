@@ -90,5 +90,22 @@ TEST(SessionMessages, PlanStatsWriteNullForWhatWasNotMeasured) {
   EXPECT_EQ(k["solve_ms"], 1.0);
 }
 
+TEST(SessionMessages, PlanStatsGiveTheCpuTimeOfEachStage) {
+  PlanStatsMessage m;
+  m.status = "planned";
+  m.esdf_cpu_ms = 1.25;
+  m.intent_cpu_ms = 0.25;
+  m.optimize_cpu_ms = 2.5;
+  m.cpu_ms = 4.0;
+  const json j = json::parse(planStatsJson(m));
+  EXPECT_EQ(j["esdf_cpu_ms"], 1.25);
+  EXPECT_EQ(j["intent_cpu_ms"], 0.25);
+  EXPECT_EQ(j["optimize_cpu_ms"], 2.5);
+  EXPECT_EQ(j["cpu_ms"], 4.0);
+  const json properties = json::parse(planStatsSchema().schema)["properties"];
+  for (const char* key : {"esdf_cpu_ms", "intent_cpu_ms", "optimize_cpu_ms"})
+    EXPECT_EQ(properties[key]["type"], "number") << key;
+}
+
 }  // namespace
 }  // namespace gpa::session

@@ -133,15 +133,17 @@ test("hudFields: only the readings of the changed keys, formatted as the HUD sho
   const s = {
     vehicle: { speed: 1.234, desired_speed: 2, throttle: 0.5, mode: "hover", mode_reason: "no gaze", intent: "rc", perception_aware: false },
     metrics: { replan_rate: 9.96, passed: 3, total: 10, collisions: 1 },
-    planStats: { esdf_ms: 1.25, intent_ms: 0.5, optimize_ms: 3, status: "planned" },
+    planStats: { esdf_ms: 1.25, intent_ms: 0.5, optimize_ms: 3, cpu_ms: 4.06, status: "planned" },
     frameStampNs: 1000000000n, clockOffsetMs: 0, rttMs: null, videoFps: 29, videoDropped: 2,
   };
   assert.deepEqual(hudFields(s, all("vehicle"), 0), {
     speed: "1.23 m/s", desired: "2.00 m/s", "throttle-now": "0.50", mode: "hover (no gaze)", intent: "rc, J_vis off",
   });
   assert.deepEqual(hudFields(s, all("metrics", "planStats"), 0), {
-    replans: "10.0 Hz", course: "3 / 10 passed", contacts: "1", solve: "4.8 ms (planned)", gaze: "–",
+    replans: "10.0 Hz", course: "3 / 10 passed", contacts: "1", solve: "4.8 · CPU 4.1 ms (planned)", gaze: "–",
   });
+  assert.equal(hudFields({ ...s, planStats: { ...s.planStats, cpu_ms: undefined } }, all("planStats"), 0).solve, "4.8 ms (planned)",
+    "a server without the CPU time: the wall time alone");
   const gaze = { ...s.metrics, gaze_rate: 119.6, gaze_confidence: 0.946, gaze_age_ms: 19.4, gaze_state: "fixating" };
   assert.equal(hudFields({ ...s, metrics: gaze }, all("metrics"), 0).gaze, "120 Hz · conf 0.95 · age 19 ms · fixating");
   assert.equal(hudFields({ ...s, metrics: { ...gaze, gaze_rate: 0, gaze_confidence: null, gaze_age_ms: null, gaze_state: "lost" } },

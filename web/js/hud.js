@@ -67,7 +67,9 @@ export function hudFields(s, changed, nowMs) {
   if (changed.has("planStats") && s.planStats) {
     const p = s.planStats;
     const total = (p.esdf_ms ?? 0) + (p.intent_ms ?? 0) + (p.optimize_ms ?? 0);
-    out.solve = `${total.toFixed(1)} ms (${p.status})`;  // wall; the chart draws the CPU time too
+    // Wall time, and the planner's own CPU time, which a busy machine does not inflate.
+    const times = typeof p.cpu_ms === "number" ? `${total.toFixed(1)} · CPU ${p.cpu_ms.toFixed(1)}` : total.toFixed(1);
+    out.solve = `${times} ms (${p.status})`;
   }
   if (changed.has("frameStampNs") && s.frameStampNs !== null) {
     // A replay's frames were captured when it was recorded: their age says nothing of the link.
@@ -95,7 +97,7 @@ export class HudView {
       const el = this.root.querySelector(`#${id}`);
       if (el.textContent !== text) {
         el.textContent = text;
-        if (id === "mode") el.title = text;  // the whole reason, which its cell cuts short
+        el.title = text;  // the whole reading, which its cell may cut short
       }
     }
     if (changed.has("gazeMode") || changed.has("status")) {

@@ -1,6 +1,7 @@
 // Strip charts (uPlot, served from web/node_modules) over the last minute of the flight's
 // simulation clock: speed against desired speed, clearance (the true one of the vehicle state and
-// the planner's own figure for its trajectory), and the replan's time (wall and CPU). A flight that starts
+// the planner's own figure for its trajectory), and the replan's time (wall and CPU, and the CPU
+// time of its two costly stages). A flight that starts
 // again (its clock runs backwards) clears them. Its root is the plots' box; it reads vehicle and
 // planStats from the store.
 
@@ -96,11 +97,13 @@ export class Plots {
       { label: "plan (map)", stroke: "#ce93d8" },
     ], "m", height, false, (min, max) => [Math.min(0, min), Math.max(1, max * 1.1)], window);
     // Wall time grows with the machine's load; the replanning thread's CPU time is the planner's
-    // own work, so the two apart say whether the planner or the machine is slow.
-    this.solve = new Strip(box("solve"), "Replan time: wall (red), CPU (green), optimisation wall (blue), ms", [
+    // own work, so the two apart say whether the planner or the machine is slow. The stages are
+    // drawn in CPU time, which keeps its meaning on a busy machine.
+    this.solve = new Strip(box("solve"), "Replan ms: wall (red), CPU (green): ESDF (violet) + optimise (blue)", [
       { label: "wall", stroke: "#ef9a9a" },
       { label: "CPU", stroke: "#a5d6a7" },
-      { label: "optimise", stroke: "#90caf9" },
+      { label: "ESDF CPU", stroke: "#ce93d8" },
+      { label: "optimise CPU", stroke: "#90caf9" },
     ], "ms", height, true, (min, max) => [0, Math.max(5, max * 1.1)], window);
     this.strips = [this.speed, this.clearance, this.solve];
     this.resizer = new ResizeObserver(() => this.strips.forEach((s) => s.resize()));
@@ -143,6 +146,6 @@ export class Plots {
     // window holds no obstacle at all).
     this.planClearance = p.status === "planned" && p.min_clearance !== null ? Math.min(p.min_clearance, 5) : null;
     const total = (p.esdf_ms ?? 0) + (p.intent_ms ?? 0) + (p.optimize_ms ?? 0);
-    this.solve.push(p.t, [total, p.cpu_ms ?? null, p.optimize_ms ?? null]);
+    this.solve.push(p.t, [total, p.cpu_ms ?? null, p.esdf_cpu_ms ?? null, p.optimize_cpu_ms ?? null]);
   }
 }

@@ -85,7 +85,9 @@ bool sameBits(const link::TrajectorySetpoint& a, const link::TrajectorySetpoint&
 // Numbers are JSON's shortest round trip on both sides, so equal text is equal bits.
 std::vector<std::string> differingKeys(const std::string& recorded, const std::string& rerun) {
   const json a = json::parse(recorded), b = json::parse(rerun);
-  static const char* const kTimes[] = {"solve_ms", "esdf_ms", "intent_ms", "optimize_ms", "cpu_ms"};
+  static const char* const kTimes[] = {"solve_ms",      "esdf_ms",        "intent_ms",
+                                       "optimize_ms",   "cpu_ms",         "esdf_cpu_ms",
+                                       "intent_cpu_ms", "optimize_cpu_ms"};
   std::vector<std::string> out;
   for (const auto& [key, value] : a.items()) {
     if (std::find(std::begin(kTimes), std::end(kTimes), key) != std::end(kTimes)) continue;

@@ -288,6 +288,9 @@ void Runtime::tick(double now) {
       record.esdf_ms = plan.esdf_ms;
       record.intent_ms = plan.intent_ms;
       record.optimize_ms = plan.optimize_ms;
+      record.esdf_cpu_ms = plan.esdf_cpu_ms;
+      record.intent_cpu_ms = plan.intent_cpu_ms;
+      record.optimize_cpu_ms = plan.optimize_cpu_ms;
       record.cpu_ms = plan.esdf_cpu_ms + plan.intent_cpu_ms + plan.optimize_cpu_ms;
       record.iterations = plan.optimized ? plan.result.iterations : 0;
       record.desired_speed = plan.desired_speed;

@@ -87,6 +87,7 @@ struct ReplanRecord {
   std::string reason;
   double esdf_ms = 0.0, intent_ms = 0.0, optimize_ms = 0.0;
   double cpu_ms = 0.0;  // the three stages' CPU time on the replanning thread (planner::Plan)
+  double esdf_cpu_ms = 0.0, intent_cpu_ms = 0.0, optimize_cpu_ms = 0.0;  // cpu_ms by stage
   int iterations = 0;
   int restarts = 0;            // the optimiser's warm restarts after a failed post-check
   double target_range = 0.0;   // m from the drone to the local target (0 when no intent)

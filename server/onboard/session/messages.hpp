@@ -108,6 +108,7 @@ struct PlanStatsMessage {
   int iterations = 0, restarts = 0, searched_legs = 0;
   double esdf_ms = 0.0, intent_ms = 0.0, optimize_ms = 0.0;
   double cpu_ms = 0.0;  // the stages' CPU time on the replanning thread
+  double esdf_cpu_ms = 0.0, intent_cpu_ms = 0.0, optimize_cpu_ms = 0.0;  // cpu_ms by stage
   double desired_speed = 0.0, target_range = 0.0, head_clearance = 0.0, min_clearance = 0.0;
   bool target_moved = false;
   std::optional<double> duration;  // s of the planned trajectory

@@ -96,6 +96,9 @@ PlanStatsMessage planStatsOf(const runtime::ReplanRecord& r, const runtime::Runt
   m.intent_ms = r.intent_ms;
   m.optimize_ms = r.optimize_ms;
   m.cpu_ms = r.cpu_ms;
+  m.esdf_cpu_ms = r.esdf_cpu_ms;
+  m.intent_cpu_ms = r.intent_cpu_ms;
+  m.optimize_cpu_ms = r.optimize_cpu_ms;
   m.desired_speed = r.desired_speed;
   m.target_range = r.target_range;
   m.target_moved = r.target_moved;
